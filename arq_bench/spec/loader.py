@@ -231,12 +231,12 @@ def check_consistency(spec: PrototypeSpec) -> None:
         raise _FieldError("geometry.joint_radius_m", "the sliding joint must sit inside the motor radius")
     cage_centre = g.cage_tip_radius_m - g.cage_arc_radius_m
     prop_reach = abs(cage_centre - g.motor_radius_m) + g.prop_radius_m + g.cage_prop_clearance_m
-    if prop_reach > g.cage_arc_radius_m - g.cage_wall_m / 2:
+    if prop_reach > g.cage_arc_radius_m - g.cage_wall_m:
         raise _FieldError(
             "geometry.cage_arc_radius_m",
             f"cage does not enclose the propeller: the prop disc plus clearance reaches "
             f"{prop_reach * 1e3:.1f} mm from the cage centre, the cage's inner face is at "
-            f"{(g.cage_arc_radius_m - g.cage_wall_m / 2) * 1e3:.1f} mm",
+            f"{(g.cage_arc_radius_m - g.cage_wall_m) * 1e3:.1f} mm",
         )
     if g.cage_tip_radius_m <= g.motor_radius_m + g.prop_radius_m:
         raise _FieldError("geometry.cage_tip_radius_m", "cage tip must reach beyond the propeller tip")

@@ -106,6 +106,7 @@ class Parts:
     bolt_rod: Part
     shock_body: Part
     shock_rod: Part
+    hall_sensor: Part
     outer_arm: Part
     motor: Part
     propeller: Part

@@ -1,0 +1,238 @@
+"""The kinematic tree of the ARQ: links, joints, mass properties, visuals and collisions.
+
+Three variants come from one spec:
+
+* ``compliant``  the base plus four sliding arm links on prismatic joints along the arm axes
+  (compression positive, limits [0, stroke]); the motor, propeller and cage ride on the slider;
+* ``rigid``      the same links with the joints fixed, plus the jigs that lock them;
+* ``no_battery`` the compliant robot without its battery (the paper's drop test).
+
+Mass properties come from the part meshes and densities plus the lumped components, combined
+per link with the parallel-axis theorem; nothing here is typed in.
+
+Collision geometry is simplified on purpose and kept apart from the visual meshes: the centre
+stack and the battery are boxes; each cage arc is a chain of :data:`CAGE_SEGMENTS` boxes
+tangent to the band (an odd count, so one box faces the tip squarely); the motor and the
+propeller disc are cylinders; the outer arm is a box. Boxes and cylinders are exact convex
+primitives for Bullet, where a moving concave mesh would collide as its convex hull.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..cad.mass import MassProperties, box_inertia, combine, rotation_z
+from ..cad.meshes import ResolvedPart, resolve_parts
+from ..cad.parts import OUTER_ARM_START_M, arm_layout
+from ..spec import PrototypeSpec
+
+VARIANTS = ("compliant", "rigid", "no_battery")
+CAGE_SEGMENTS = 13
+JIG_SIZE_M = (0.020, 0.016, 0.012)
+FRAME_MASS_KG = 1e-6
+"""Mass given to the massless frame links (rotor, Hall, magnet): PyBullet gives a link with no
+<inertial> a mass of 1 kg, so each frame carries a token mass instead (12 frames: 12 mg)."""
+
+COLOURS = {
+    "centre_body": (0.15, 0.15, 0.15, 1.0),
+    "inner_arm": (0.2, 0.2, 0.2, 1.0),
+    "outer_arm": (0.2, 0.2, 0.2, 1.0),
+    "bolt_barrel": (0.8, 0.65, 0.25, 1.0),
+    "bolt_rod": (0.85, 0.7, 0.3, 1.0),
+    "shock_body": (0.75, 0.1, 0.1, 1.0),
+    "shock_rod": (0.8, 0.8, 0.8, 1.0),
+    "hall_sensor": (0.1, 0.1, 0.1, 1.0),
+    "magnet": (0.6, 0.6, 0.7, 1.0),
+    "motor": (0.35, 0.35, 0.4, 1.0),
+    "propeller": (0.2, 0.45, 0.9, 0.6),
+    "cage": (0.95, 0.95, 0.9, 1.0),
+    "component": (0.2, 0.6, 0.3, 1.0),
+    "battery": (0.9, 0.75, 0.1, 1.0),
+    "jig": (1.0, 0.5, 0.0, 1.0),
+}
+
+
+@dataclass(frozen=True)
+class Visual:
+    name: str
+    xyz: tuple[float, float, float]
+    yaw: float
+    rgba: tuple[float, float, float, float]
+    mesh_part: str = ""  # a part mesh, drawn in its own frame
+    box: tuple[float, float, float] | None = None
+
+
+@dataclass(frozen=True)
+class Collision:
+    name: str
+    kind: str  # "box" or "cylinder" (axis z)
+    size: tuple[float, ...]  # box extents, or (radius, length)
+    xyz: tuple[float, float, float]
+    yaw: float = 0.0
+
+
+@dataclass(frozen=True)
+class Link:
+    name: str
+    mass: MassProperties
+    visuals: tuple[Visual, ...] = ()
+    collisions: tuple[Collision, ...] = ()
+
+
+@dataclass(frozen=True)
+class Joint:
+    name: str
+    kind: str  # "prismatic" or "fixed"
+    parent: str
+    child: str
+    xyz: tuple[float, float, float]
+    yaw: float
+    axis: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    lower: float = 0.0
+    upper: float = 0.0
+    effort: float = 0.0
+    velocity: float = 0.0
+
+
+@dataclass(frozen=True)
+class Assembly:
+    name: str
+    variant: str
+    links: tuple[Link, ...]
+    joints: tuple[Joint, ...]
+    parts: dict[str, ResolvedPart] = field(repr=False)
+    part_masses_kg: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def total_mass_kg(self) -> float:
+        return sum(link.mass.mass for link in self.links)
+
+    def link(self, name: str) -> Link:
+        return next(link for link in self.links if link.name == name)
+
+
+def _frame_link(name: str) -> Link:
+    return Link(name, MassProperties.of(FRAME_MASS_KG, (0, 0, 0), np.eye(3) * 1e-12))
+
+
+def _box_body(mass: float, size, xyz) -> MassProperties:
+    return MassProperties.of(mass, xyz, box_inertia(mass, size))
+
+
+def _rot(yaw: float, xyz) -> tuple[float, float, float]:
+    return tuple(float(v) for v in rotation_z(yaw) @ np.asarray(xyz, dtype=float))
+
+
+def build_assembly(spec: PrototypeSpec, variant: str = "compliant",
+                   parts: dict[str, ResolvedPart] | None = None) -> Assembly:
+    """Build one variant of the robot from the spec (``parts`` may be passed in to reuse them)."""
+    if variant not in VARIANTS:
+        raise ValueError(f"unknown variant {variant!r}; expected one of {VARIANTS}")
+    parts = parts if parts is not None else resolve_parts(spec)
+    g, d = spec.geometry, spec.dimensions
+    lay = arm_layout(spec)
+    yaws = [float(np.radians(a)) for a in g.arm_angles_deg]
+    j = lay.joint_x
+
+    base_bodies: list[MassProperties] = []
+    base_visuals: list[Visual] = []
+    arm_bodies: list[MassProperties] = []  # in the arm link frame, identical for every arm
+    arm_visuals: list[Visual] = []
+    for name, part in parts.items():
+        if part.carrier == "base":
+            base_bodies.append(part.mass)
+            base_visuals.append(Visual(name, (0.0, 0.0, 0.0), 0.0, COLOURS[name], mesh_part=name))
+        elif part.carrier == "base_per_arm":
+            for i, yaw in enumerate(yaws):
+                base_bodies.append(part.mass.moved(rotation_z(yaw), (0, 0, 0)))
+                base_visuals.append(Visual(f"{name}_{i + 1}", (0.0, 0.0, 0.0), yaw, COLOURS[name],
+                                           mesh_part=name))
+        else:
+            arm_bodies.append(part.mass.moved(np.eye(3), (-j, 0.0, 0.0)))
+            arm_visuals.append(Visual(name, (-j, 0.0, 0.0), 0.0, COLOURS[name], mesh_part=name))
+
+    for cname, comp in spec.components.items():
+        if comp.battery and variant == "no_battery":
+            continue
+        colour = COLOURS["battery" if comp.battery else "component"]
+        if not comp.per_arm:
+            base_bodies.append(_box_body(comp.mass_kg, comp.size_m, comp.position_m))
+            base_visuals.append(Visual(cname, comp.position_m, 0.0, colour, box=comp.size_m))
+        elif comp.on == "arm":
+            xyz = (comp.position_m[0] - j, comp.position_m[1], comp.position_m[2])
+            arm_bodies.append(_box_body(comp.mass_kg, comp.size_m, xyz))
+            arm_visuals.append(Visual(cname, xyz, 0.0, colour, box=comp.size_m))
+        else:
+            for i, yaw in enumerate(yaws):
+                xyz = _rot(yaw, comp.position_m)
+                base_bodies.append(_box_body(comp.mass_kg, comp.size_m, comp.position_m).moved(
+                    rotation_z(yaw), (0, 0, 0)))
+                base_visuals.append(Visual(f"{cname}_{i + 1}", xyz, yaw, colour, box=comp.size_m))
+    if variant == "rigid":
+        jig_mass = spec.rigid.jig_mass_kg / len(yaws)
+        for i, yaw in enumerate(yaws):
+            xyz = _rot(yaw, (j, 0.0, 0.0))
+            base_bodies.append(_box_body(jig_mass, JIG_SIZE_M, (j, 0, 0)).moved(rotation_z(yaw), (0, 0, 0)))
+            base_visuals.append(Visual(f"jig_{i + 1}", xyz, yaw, COLOURS["jig"], box=JIG_SIZE_M))
+
+    base_collisions = [
+        Collision("centre_body", "box",
+                  (*d.body_plate_size_m, d.body_plate_gap_m + 2 * d.body_plate_thickness_m), (0, 0, 0)),
+    ]
+    for cname, comp in spec.components.items():
+        if comp.battery and variant != "no_battery":
+            base_collisions.append(Collision(cname, "box", comp.size_m, comp.position_m))
+    arm_collisions = _arm_collisions(spec)
+
+    links = [Link("base", combine(base_bodies), tuple(base_visuals), tuple(base_collisions))]
+    joints = []
+    arm_mass = combine(arm_bodies)
+    stroke = g.stroke_m
+    for i, yaw in enumerate(yaws):
+        n = i + 1
+        links.append(Link(f"arm_{n}", arm_mass, tuple(arm_visuals), arm_collisions))
+        joints.append(Joint(
+            f"arm_joint_{n}", "fixed" if variant == "rigid" else "prismatic", "base", f"arm_{n}",
+            _rot(yaw, (j, 0.0, 0.0)), yaw, axis=(-1.0, 0.0, 0.0), lower=0.0, upper=stroke,
+            effort=spec.springs.hard_stop_load_limit_n, velocity=20.0,
+        ))
+        for frame, parent, xyz, fyaw in (
+            (f"rotor_{n}", f"arm_{n}", (lay.motor_x - j, 0.0, lay.prop_z), 0.0),
+            (f"magnet_{n}", f"arm_{n}",
+             (lay.magnet_x - d.magnet_thickness_m / 2 - j, 0.0, lay.hall_z), 0.0),
+            (f"hall_{n}", "base", _rot(yaw, (lay.hall_x, 0.0, lay.hall_z)), yaw),
+        ):
+            links.append(_frame_link(frame))
+            joints.append(Joint(f"{frame}_frame", "fixed", parent, frame, xyz, fyaw))
+
+    part_masses = {name: p.mass.mass for name, p in parts.items()}
+    return Assembly(spec.name, variant, tuple(links), tuple(joints), parts, part_masses)
+
+
+def _arm_collisions(spec: PrototypeSpec) -> tuple[Collision, ...]:
+    g, d = spec.geometry, spec.dimensions
+    lay = arm_layout(spec)
+    j = lay.joint_x
+    half = np.radians(g.cage_arc_half_angle_deg)
+    step = 2 * half / CAGE_SEGMENTS
+    r_mid = g.cage_arc_radius_m - g.cage_wall_m / 2
+    # Tangent boxes whose outer faces touch the band's outer radius at their middles.
+    length = 2 * g.cage_arc_radius_m * np.tan(step / 2)
+    out = []
+    for k in range(CAGE_SEGMENTS):
+        a = -half + (k + 0.5) * step
+        xyz = (lay.cage_centre_x + r_mid * np.cos(a) - j, r_mid * np.sin(a), lay.prop_z)
+        out.append(Collision(f"cage_{k}", "box", (g.cage_wall_m, length, g.cage_band_height_m),
+                             tuple(map(float, xyz)), float(a)))
+    out.append(Collision("motor", "cylinder", (d.motor_radius_m, d.motor_height_m),
+                         (lay.motor_x - j, 0.0, lay.motor_z)))
+    out.append(Collision("propeller", "cylinder", (g.prop_radius_m, d.propeller_thickness_m),
+                         (lay.motor_x - j, 0.0, lay.prop_z)))
+    x0, x1 = j + OUTER_ARM_START_M, lay.motor_x + d.motor_radius_m
+    out.append(Collision("outer_arm", "box", (x1 - x0, *d.arm_section_m),
+                         ((x0 + x1) / 2 - j, 0.0, lay.arm_z)))
+    return tuple(out)
+
+
