@@ -54,7 +54,7 @@ def resolve_parts(spec: PrototypeSpec) -> dict[str, ResolvedPart]:
 
 
 def resolve_part(name: str, part: Part, spec: PrototypeSpec) -> ResolvedPart:
-    where = f"parts.{name}"
+    where = f"{spec.source_path}: parts.{name}"
     if part.mesh:
         path = (Path(spec.source_path).parent / part.mesh).resolve()
         mesh, digest = load_user_mesh(path, part.mesh_units, where)
@@ -65,7 +65,7 @@ def resolve_part(name: str, part: Part, spec: PrototypeSpec) -> ResolvedPart:
         if part.mass_kg is None:
             raise MeshError(
                 f"{where}.mesh: {origin} is not watertight ({_open_edges(mesh)} open edges), so its "
-                f"volume and mass are undefined; repair it or give {where}.mass_kg"
+                f"volume and mass are undefined; repair it or give parts.{name}.mass_kg"
             )
         mass = _solid_properties(mesh.convex_hull, 1.0).scaled_to(part.mass_kg)
     else:

@@ -57,7 +57,8 @@ def pole_urdf(diameter_m: float = DEFAULT_POLE_DIAMETER_M, height_m: float = 3.0
     origin = f'<origin xyz="0 0 {height_m / 2:.6g}" rpy="0 0 0"/>'
     link = (
         '  <link name="pole">\n'
-        f'    <inertial>{origin}<mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>\n'
+        f'    <inertial>{origin}<mass value="0"/>'
+        '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>\n'
         f'    <visual>{origin}{geom}<material name="pole_m"><color rgba="0.3 0.5 0.7 1"/></material></visual>\n'
         f"    <collision>{origin}{geom}</collision>\n"
         "  </link>\n"

@@ -1,0 +1,26 @@
+"""Shared fixtures: a default build of the ARQ's URDFs in a temporary directory."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from arq_bench.spec import DEFAULT_SPEC
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="session")
+def built(tmp_path_factory) -> Path:
+    """cad/arq.toml built into <tmp>/urdf and <tmp>/cad/meshes; returns <tmp>."""
+    from arq_bench.model.urdf import build
+    from arq_bench.spec import load_spec
+
+    root = tmp_path_factory.mktemp("arq")
+    (root / "cad").mkdir()
+    spec_path = root / "cad" / "arq.toml"
+    shutil.copy(DEFAULT_SPEC, spec_path)
+    build(load_spec(spec_path))
+    return root

@@ -1,0 +1,199 @@
+"""The URDFs as the simulators load them: masses, extents, joints, frames, staleness."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+from arq_bench.cli import main
+from arq_bench.model.inspect import inspect_urdf
+from arq_bench.model.urdf import read_metadata
+from arq_bench.spec import load_spec
+
+REPO = Path(__file__).resolve().parents[1]
+PAPER_MASS_KG = 1.419  # the paper: 1.419 kg with the battery
+PAPER_NO_BATTERY_KG = 1.12
+PAPER_JIGS_KG = 0.025
+PAPER_PROP_TIP_TO_TIP_M = 0.380
+PAPER_CAGE_TIP_TO_TIP_M = 0.590
+
+
+@pytest.fixture(scope="module")
+def reports(built):
+    return {v: inspect_urdf(built / "urdf" / f) for v, f in
+            (("compliant", "arq.urdf"), ("rigid", "arq_rigid.urdf"), ("no_battery", "arq_no_battery.urdf"))}
+
+
+def test_masses_as_loaded_match_the_paper(reports):
+    assert reports["compliant"]["total_mass_kg"] == pytest.approx(PAPER_MASS_KG, abs=0.002)
+    assert reports["no_battery"]["total_mass_kg"] == pytest.approx(PAPER_NO_BATTERY_KG, abs=0.002)
+    diff = reports["rigid"]["total_mass_kg"] - reports["compliant"]["total_mass_kg"]
+    assert diff == pytest.approx(PAPER_JIGS_KG, abs=1e-7)
+
+
+def test_tip_to_tip_extents_measured_on_the_loaded_model_match_the_paper(reports):
+    for report in reports.values():
+        ext = report["extents"]
+        assert ext["prop_tip_to_tip_m"] == pytest.approx(PAPER_PROP_TIP_TO_TIP_M, abs=0.005)
+        assert ext["cage_tip_to_tip_m"] == pytest.approx(PAPER_CAGE_TIP_TO_TIP_M, abs=0.005)
+
+
+def test_compliant_arms_are_prismatic_along_the_arm_compression_positive(reports):
+    spec = load_spec()
+    joints = [j for j in reports["compliant"]["joints"] if j["type"] == "prismatic"]
+    assert [j["child"] for j in joints] == ["arm_1", "arm_2", "arm_3", "arm_4"]
+    for joint, angle in zip(joints, spec.geometry.arm_angles_deg):
+        a = math.radians(angle)
+        np.testing.assert_allclose(joint["axis_in_body"], [-math.cos(a), -math.sin(a), 0.0], atol=1e-7)
+        assert joint["lower_m"] == 0.0
+        assert joint["upper_m"] == pytest.approx(spec.geometry.stroke_m)
+
+
+def test_rigid_variant_has_no_moving_joint(reports):
+    assert all(j["type"] == "fixed" for j in reports["rigid"]["joints"])
+
+
+def test_rotor_frames_sit_on_the_arms_at_the_motor_radius(reports):
+    spec = load_spec()
+    rotors = reports["compliant"]["rotors"]
+    assert [r["name"] for r in rotors] == ["rotor_1", "rotor_2", "rotor_3", "rotor_4"]
+    for rotor, angle in zip(rotors, spec.geometry.arm_angles_deg):
+        x, y, z = rotor["position_m"]
+        assert math.hypot(x, y) == pytest.approx(spec.geometry.motor_radius_m, abs=1e-6)
+        assert math.degrees(math.atan2(y, x)) == pytest.approx(angle, abs=1e-4)
+        assert z == pytest.approx(spec.geometry.prop_height_m, abs=1e-6)
+
+
+def test_every_mesh_resolves_in_yourdfpy(built):
+    import yourdfpy
+
+    for name in ("arq.urdf", "arq_rigid.urdf", "arq_no_battery.urdf"):
+        robot = yourdfpy.URDF.load(str(built / "urdf" / name))
+        meshes = [v.geometry.mesh.filename for link in robot.robot.links for v in link.visuals
+                  if v.geometry.mesh is not None]
+        assert meshes
+        for m in meshes:
+            assert (built / "urdf" / m).is_file(), m
+
+
+def test_obstacles_load_in_pybullet(built):
+    from arq_bench.physics.client import connect, load_urdf
+
+    with connect() as client:
+        for f in sorted((built / "urdf" / "obstacles").glob("*.urdf")):
+            assert load_urdf(str(f), client) >= 0
+
+
+def test_pole_diameter_is_a_parameter():
+    from arq_bench.model.obstacles import pole_urdf
+
+    assert 'radius="0.15"' in pole_urdf()
+    assert 'radius="0.25"' in pole_urdf(0.5)
+    with pytest.raises(ValueError):
+        pole_urdf(0.0)
+
+
+def test_the_committed_urdfs_are_up_to_date():
+    status = main(["urdf", "build", "--check"])
+    assert status == 0, "run `arq-bench urdf build` and commit the result"
+
+
+def test_a_second_build_leaves_fresh_files_alone(built, capsys):
+    spec = built / "cad" / "arq.toml"
+    before = {p: p.stat().st_mtime_ns for p in (built / "urdf").glob("*.urdf")}
+    assert main(["urdf", "build", "--spec", str(spec)]) == 0
+    assert "up to date, left alone: 8 files" in capsys.readouterr().out
+    assert before == {p: p.stat().st_mtime_ns for p in (built / "urdf").glob("*.urdf")}
+
+
+def test_replacing_a_part_mesh_changes_mass_and_inertia_as_trimesh_says(tmp_path, built, capsys):
+    spec_path = tmp_path / "cad" / "arq.toml"
+    spec_path.parent.mkdir()
+    shutil.copy(built / "cad" / "arq.toml", spec_path)
+    assert main(["urdf", "build", "--spec", str(spec_path)]) == 0
+    old = inspect_urdf(tmp_path / "urdf" / "arq.urdf")
+    capsys.readouterr()
+
+    # The user's own cage: a full ring instead of the arc, exported in metres.
+    ring = trimesh.creation.annulus(r_min=0.105, r_max=0.110, height=0.02, sections=96)
+    ring.apply_translation([0.175, 0.0, 0.026])
+    ring.export(tmp_path / "cad" / "my_cage.stl")
+    text = spec_path.read_text().replace('cage = { material = "nylon" }',
+                                         'cage = { material = "nylon", mesh = "my_cage.stl" }')
+    spec_path.write_text(text)
+
+    assert main(["urdf", "build", "--spec", str(spec_path), "--check"]) == 1
+    assert "stale: " in capsys.readouterr().out
+    assert main(["urdf", "build", "--spec", str(spec_path)]) == 0
+    out = capsys.readouterr().out
+    assert "cage mass 43.6 g -> " in out
+    assert main(["urdf", "build", "--spec", str(spec_path), "--check"]) == 0
+    new = inspect_urdf(tmp_path / "urdf" / "arq.urdf")
+
+    spec = load_spec(spec_path)
+    rho = spec.materials["nylon"].density_kg_m3
+    j = spec.geometry.joint_radius_m
+    old_cage = trimesh.load_mesh(tmp_path / "cad" / "meshes" / "arq_cage.stl")  # now the new one
+    generated = load_spec(built / "cad" / "arq.toml")
+    from arq_bench.cad.parts import generate_part
+
+    def about_link_origin(mesh):
+        m = mesh.copy()
+        m.apply_translation([-j, 0, 0])
+        m.density = rho
+        return m.mass, m.moment_inertia_frame(np.eye(4))
+
+    m_new, i_new = about_link_origin(old_cage)
+    m_old, i_old = about_link_origin(generate_part("cage", generated))
+
+    def link_about_origin(report):
+        link = next(x for x in report["links"] if x["name"] == "arm_1")
+        c = np.array(link["com_m"])
+        return link["mass_kg"], np.array(link["inertia_kg_m2"]) + link["mass_kg"] * (c @ c * np.eye(3) - np.outer(c, c))
+
+    mo, io = link_about_origin(old)
+    mn, in_ = link_about_origin(new)
+    assert mn - mo == pytest.approx(m_new - m_old, abs=1e-7)
+    np.testing.assert_allclose(in_ - io, i_new - i_old, atol=2e-9)
+    assert new["total_mass_kg"] - old["total_mass_kg"] == pytest.approx(4 * (m_new - m_old), abs=1e-6)
+
+
+def test_urdf_records_the_inputs_it_came_from(built):
+    meta = read_metadata(built / "urdf" / "arq.urdf")
+    assert len(meta["inputs_sha256"]) == 64
+    assert meta["variant"] == "compliant"
+    assert meta["parts_kg"]["cage"] > 0
+
+
+def test_inspect_json_through_the_console_script_is_clean_json(built):
+    exe = Path(sys.executable).with_name("arq-bench")
+    result = subprocess.run([str(exe), "urdf", "inspect", str(built / "urdf" / "arq.urdf"), "--json"],
+                            capture_output=True, text=True, check=True)
+    report = json.loads(result.stdout)
+    assert report["total_mass_kg"] == pytest.approx(PAPER_MASS_KG, abs=0.002)
+    assert result.stderr == ""
+
+
+def test_show_renders_a_picture_of_the_model(built, tmp_path, capsys):
+    import matplotlib.image as mpimg
+
+    out = tmp_path / "model.png"
+    assert main(["urdf", "show", str(built / "urdf" / "arq.urdf"), "-o", str(out)]) == 0
+    assert "wrote" in capsys.readouterr().out
+    img = mpimg.imread(out)
+    assert img.shape[0] == 700 and img.shape[1] == 1800
+    # The model fills part of the frame: neither blank nor a single colour.
+    assert 0.02 < np.mean(np.any(img[:, :, :3] < 0.9, axis=2)) < 0.9
+
+
+def test_inspect_of_a_missing_file_is_one_line(capsys):
+    assert main(["urdf", "inspect", "no/such.urdf"]) == 2
+    assert capsys.readouterr().err.strip() == "error: no/such.urdf: file not found"
