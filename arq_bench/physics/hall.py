@@ -1,0 +1,172 @@
+"""The Hall sensor chain of one arm: magnet field -> A1302 -> Arduino Nano ADC -> UART.
+
+What the real robot measures is a 10-bit count per arm, 200 times a second; everything
+between the arm's compression and that count lives here:
+
+* gap: the magnet rides on the sliding adapter, the sensor on the bolt barrel; at full
+  length the gap is ``hall_gap_at_full_stroke + stroke``, at minimum length
+  ``hall_gap_at_full_stroke`` (``gap = gap_min + stroke - q``);
+* field on the axis of an axially magnetised disc (remanence Br, radius R, thickness L) at a
+  distance z from its face: ``B = Br/2 [(z+L)/sqrt(R^2+(z+L)^2) - z/sqrt(R^2+z^2)]``;
+* A1302 (datasheet): ratiometric, quiescent output Vcc/2, sensitivity 1.3 mV/G at 5 V (scaling
+  with Vcc), output clipped to 0.2-4.7 V at 5 V, about 150 uV rms noise; the motors add a
+  ripple under 0.5 % of the output (the paper's measurement), growing with motor speed;
+* ADC: 10 bits over the 5 V reference, ``counts = floor(V / Vref * 2^bits)``;
+* UART: the four counts reach the companion ``uart_delay_s`` after they were sampled.
+
+Faults (a stuck channel, a dropped sample, a noise burst) can be injected per channel and time.
+``HallCalibration`` is what the robot's software would use to turn counts into d in [0, 1]: a
+monotone lookup measured on the bench by pushing each arm through its stroke, because the
+field falls so steeply with distance that a linear map of counts is blind to the first
+millimetres of compression.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+import random
+from dataclasses import dataclass
+
+from ..spec import PrototypeSpec
+
+
+@dataclass(frozen=True)
+class HallFault:
+    """A fault on one channel between ``t_start_s`` and ``t_end_s``.
+
+    ``kind``: ``"stuck"`` (the count freezes at ``value`` or, if ``value`` is None, at the last
+    good count), ``"drop"`` (the sample is lost: no reading is sent), ``"burst"`` (noise of
+    ``value`` volts rms is added).
+    """
+
+    kind: str
+    channel: int
+    t_start_s: float
+    t_end_s: float
+    value: float | None = None
+
+    def active(self, t: float) -> bool:
+        return self.t_start_s <= t < self.t_end_s
+
+
+@dataclass(frozen=True)
+class HallReading:
+    """One UART message: the four counts sampled at ``t_sample_s``; None where dropped."""
+
+    t_sample_s: float
+    t_arrival_s: float
+    counts: tuple[int | None, ...]
+
+
+def disc_magnet_field_t(distance_m: float, remanence_t: float, radius_m: float, thickness_m: float) -> float:
+    """On-axis flux density of an axially magnetised disc at ``distance_m`` from its face."""
+    z, r, length = distance_m, radius_m, thickness_m
+    return remanence_t / 2 * ((z + length) / math.sqrt(r * r + (z + length) ** 2) - z / math.sqrt(r * r + z * z))
+
+
+class HallChain:
+    """The four Hall channels of one vehicle, with their noise, interference and faults."""
+
+    def __init__(self, spec: PrototypeSpec, seed: int = 0, faults: tuple[HallFault, ...] = ()):
+        h, g, d = spec.hall, spec.geometry, spec.dimensions
+        self._br, self._r, self._l = h.magnet_remanence_t, d.magnet_radius_m, d.magnet_thickness_m
+        self._gap_min, self._stroke = g.hall_gap_at_full_stroke_m, g.stroke_m
+        scale = h.supply_v / 5.0  # the datasheet figures are stated at 5 V; the part is ratiometric
+        self._v_quiescent = h.quiescent_fraction * h.supply_v
+        self._sensitivity = h.sensitivity_v_per_t * scale
+        self._v_min, self._v_max = h.output_min_v * scale, h.output_max_v * scale
+        self._noise = h.noise_rms_v
+        self._interference = h.motor_interference_fraction
+        self._levels = 2 ** h.adc_bits
+        self._per_count = h.adc_reference_v / self._levels
+        self._delay = h.uart_delay_s
+        self.period_s = 1.0 / h.rate_hz
+        self._faults = tuple(faults)
+        self._last_good: list[int | None] = [None] * spec.arm_count
+        self._rng = random.Random(seed)
+
+    def gap_m(self, compression_m: float) -> float:
+        return self._gap_min + self._stroke - compression_m
+
+    def voltage(self, compression_m: float, motor_fraction: float = 0.0, phase: float = 0.0) -> float:
+        """Noise-free sensor output for a compression, with the motor ripple at ``phase``.
+
+        ``motor_fraction`` is the motor speed over its maximum (0..1).
+        """
+        b = disc_magnet_field_t(self.gap_m(compression_m), self._br, self._r, self._l)
+        v = self._v_quiescent + self._sensitivity * b
+        v *= 1.0 + self._interference * motor_fraction * math.sin(phase)
+        return min(max(v, self._v_min), self._v_max)
+
+    def to_counts(self, volts: float) -> int:
+        return min(self._levels - 1, max(0, int(volts / self._per_count)))
+
+    def sample(self, t: float, compressions, motor_fractions, motor_phases) -> HallReading | None:
+        """Sample the four channels at ``t``; None if the whole message is dropped."""
+        counts: list[int | None] = []
+        for ch, (q, mf, ph) in enumerate(zip(compressions, motor_fractions, motor_phases)):
+            v = self.voltage(q, mf, ph) + self._rng.gauss(0.0, self._noise)
+            dropped = False
+            stuck = None
+            for fault in self._faults:
+                if fault.channel != ch or not fault.active(t):
+                    continue
+                if fault.kind == "burst":
+                    v += self._rng.gauss(0.0, fault.value or 0.0)
+                elif fault.kind == "drop":
+                    dropped = True
+                elif fault.kind == "stuck":
+                    stuck = int(fault.value) if fault.value is not None else self._last_good[ch]
+            c = self.to_counts(min(max(v, self._v_min), self._v_max))
+            if stuck is not None:
+                c = stuck
+            elif not dropped:
+                self._last_good[ch] = c
+            counts.append(None if dropped else c)
+        if all(c is None for c in counts):
+            return None
+        return HallReading(t, t + self._delay, tuple(counts))
+
+
+@dataclass(frozen=True)
+class HallCalibration:
+    """Counts -> d in [0, 1], from a bench sweep of the arm through its stroke.
+
+    ``counts`` rise monotonically with ``d``; readings at or below the rest count give 0, at or
+    above the full-stroke count give 1, in between the table is interpolated linearly.
+    """
+
+    counts: tuple[float, ...]
+    d: tuple[float, ...]
+
+    def to_d(self, count: float) -> float:
+        c = self.counts
+        if count <= c[0]:
+            return 0.0
+        if count >= c[-1]:
+            return 1.0
+        k = bisect.bisect_right(c, count)
+        f = (count - c[k - 1]) / (c[k] - c[k - 1])
+        return self.d[k - 1] + f * (self.d[k] - self.d[k - 1])
+
+
+def bench_calibration(spec: PrototypeSpec, points: int = 400) -> HallCalibration:
+    """The calibration a user would measure with a jig: the count at each compression.
+
+    The table keeps, for each distinct count, the smallest compression that produces it (the
+    ADC staircase), so that d is 0 until the first count above the rest reading.
+    """
+    chain = HallChain(spec)
+    stroke = spec.geometry.stroke_m
+    counts, ds = [], []
+    for i in range(points + 1):
+        q = stroke * i / points
+        c = chain.to_counts(chain.voltage(q))
+        if not counts or c > counts[-1]:
+            counts.append(float(c))
+            ds.append(q / stroke)
+    if len(counts) < 2:
+        raise ValueError("the Hall sensor does not see the arm move: counts are constant over the stroke")
+    ds[-1] = 1.0
+    return HallCalibration(tuple(counts), tuple(ds))
