@@ -51,7 +51,7 @@ def load_spec(path: str | Path = DEFAULT_SPEC, overrides: dict[str, Any] | None 
     -------
     PrototypeSpec
         The validated spec, with ``provenance`` for every number and ``canonical_json``
-        (the parsed content, for hashing).
+        (the parsed values without their provenance, for hashing).
     """
     path = Path(path)
     try:
@@ -73,12 +73,21 @@ def load_spec(path: str | Path = DEFAULT_SPEC, overrides: dict[str, Any] | None 
             **values,
             source_path=str(path.resolve()),
             provenance=types.MappingProxyType(provenance),
-            canonical_json=json.dumps(raw, sort_keys=True, separators=(",", ":")),
+            canonical_json=json.dumps(_values_only(raw), sort_keys=True, separators=(",", ":")),
         )
         check_consistency(spec)
     except _FieldError as exc:
         raise SpecError(f"{path}: {exc.where}: {exc.reason}") from None
     return spec
+
+
+def _values_only(node: Any) -> Any:
+    """The parsed file without provenance: what the model is built from (notes don't count)."""
+    if isinstance(node, dict):
+        if "value" in node and set(node) <= {"value", "source", "note"}:
+            return node["value"]
+        return {k: _values_only(v) for k, v in node.items()}
+    return node
 
 
 class _FieldError(Exception):
