@@ -60,8 +60,8 @@ def test_readings_are_whole_counts_of_a_10_bit_adc(spec):
                  if chain.to_counts(chain.voltage(i * 1e-6)) != chain.to_counts(chain.voltage((i - 1) * 1e-6))]
         measured = (edges[-1] - edges[0]) / (len(edges) - 1)
         gap = g.hall_gap_at_full_stroke_m + g.stroke_m - q
-        dbdq = -(disc_magnet_field_t(gap + 1e-7, h.magnet_remanence_t, d.magnet_radius_m, d.magnet_thickness_m)
-                 - disc_magnet_field_t(gap - 1e-7, h.magnet_remanence_t, d.magnet_radius_m, d.magnet_thickness_m)) / 2e-7
+        magnet = (h.magnet_remanence_t, d.magnet_radius_m, d.magnet_thickness_m)
+        dbdq = -(disc_magnet_field_t(gap + 1e-7, *magnet) - disc_magnet_field_t(gap - 1e-7, *magnet)) / 2e-7
         assert measured == pytest.approx(lsb / (h.sensitivity_v_per_t * dbdq), rel=0.15)
 
 
