@@ -1,0 +1,197 @@
+"""A PyBullet world with the floor, the rig's obstacles and one ARQ, stepped at a fixed rate.
+
+The world owns the client and the vehicle's body: loading (with the URDF's own inertia),
+deterministic engine settings, PyBullet's default damping switched off (it quietly slows a
+flying body), the cage's contact parameters, the rotors, and the compliant arms. It knows
+nothing of the onboard software: it takes normalized motor commands and gives back states.
+
+Rotor wrench. The thrust of each rotor acts on its sliding arm at the rotor frame, along body
+z, and the drag torque about body z. A prismatic joint along a horizontal arm transmits every
+force component across the arm axis and every torque, and thrust has no component along the
+arm, so the same force at the same point applied to the base gives the same generalized
+forces (the Jacobians of the point on the slider and on the base differ only in the column of
+the joint coordinate, which multiplies a zero axial component). The world therefore applies
+the net rotor wrench to the base in two calls per step, with each rotor's moment arm moved in
+by its arm's compression: thrust moves with the arm, at a fraction of the cost of four
+forces on four links (tests/physics/test_world.py checks the equivalence).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import ArqError
+from ..model.urdf import variant_filename
+from ..spec import PrototypeSpec
+from .client import connect, load_urdf, pb
+from .rotors import RotorModel, Rotors
+from .schedule import Schedule
+
+REPO_URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
+GRAVITY = 9.81
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """An obstacle URDF placed in the world (yaw about z)."""
+
+    urdf: str
+    position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    yaw: float = 0.0
+    fixed: bool = True
+
+
+@dataclass(frozen=True)
+class VehicleState:
+    """The true state of the vehicle: centre of mass, body orientation, body rates."""
+
+    t_s: float
+    position: tuple[float, float, float]
+    quaternion_wxyz: tuple[float, float, float, float]
+    velocity: tuple[float, float, float]
+    rates_body: tuple[float, float, float]
+    rotation_rows: tuple[tuple[float, float, float], ...]  # R, body to world
+
+
+def _quat_rows(x, y, z, w):
+    return ((1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
+            (2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
+            (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)))
+
+
+class World:
+    """One client, one vehicle, its obstacles; ``step()`` advances one physics step."""
+
+    def __init__(self, spec: PrototypeSpec, variant: str = "compliant", urdf_dir: str | Path | None = None,
+                 obstacles: tuple[Obstacle, ...] = (), start_position=(0.0, 0.0, 1.0), start_yaw: float = 0.0,
+                 physics_hz: float | None = None, gui: bool = False, floor: bool = True,
+                 hover_start: bool = True):
+        self.spec = spec
+        self.schedule = Schedule.from_spec(spec, physics_hz)
+        self.dt = self.schedule.dt_s
+        self.t = 0.0
+        self.steps = 0
+        urdf_dir = Path(urdf_dir) if urdf_dir else REPO_URDF_DIR
+        stem = Path(spec.source_path).stem
+        urdf = urdf_dir / variant_filename(stem, variant)
+        if not urdf.is_file():
+            raise ArqError(f"{urdf}: not found; run `arq-bench urdf build`")
+        self._ctx = connect(gui)
+        self.client = c = self._ctx.__enter__()
+        pb.setPhysicsEngineParameter(fixedTimeStep=self.dt, deterministicOverlappingPairs=1,
+                                     physicsClientId=c)
+        pb.setGravity(0, 0, -GRAVITY, physicsClientId=c)
+        if floor:
+            self.floor = load_urdf(str(urdf_dir / "obstacles" / "floor.urdf"), c, useFixedBase=True)
+        self.obstacles = [
+            load_urdf(o.urdf, c, basePosition=o.position,
+                      baseOrientation=pb.getQuaternionFromEuler((0, 0, o.yaw)), useFixedBase=o.fixed)
+            for o in obstacles
+        ]
+        self.body = load_urdf(str(urdf), c, basePosition=start_position,
+                              baseOrientation=pb.getQuaternionFromEuler((0, 0, start_yaw)))
+        self._links = {pb.getJointInfo(self.body, j, physicsClientId=c)[12].decode(): j
+                       for j in range(pb.getNumJoints(self.body, physicsClientId=c))}
+        self.arm_joints = [self._links[f"arm_{i + 1}"] for i in range(spec.arm_count)
+                           if pb.getJointInfo(self.body, self._links[f"arm_{i + 1}"],
+                                              physicsClientId=c)[2] == pb.JOINT_PRISMATIC]
+        self._configure_dynamics()
+        self._measure_geometry()
+        self.rotors = Rotors(RotorModel.from_spec(spec), self.dt,
+                             initial_thrust_n=self.mass_kg * GRAVITY / spec.arm_count if hover_start else 0.0)
+        self.compression = [0.0] * spec.arm_count
+
+    # -- set-up ---------------------------------------------------------------------------
+    def _configure_dynamics(self) -> None:
+        c, b = self.client, self.body
+        contact = self.spec.contact
+        for link in range(-1, pb.getNumJoints(b, physicsClientId=c)):
+            pb.changeDynamics(b, link, linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
+        for link in self._links.values():
+            if pb.getJointInfo(b, link, physicsClientId=c)[12].decode().startswith("arm_"):
+                pb.changeDynamics(b, link, lateralFriction=contact.friction, restitution=contact.restitution,
+                                  contactStiffness=contact.stiffness_n_m, contactDamping=contact.damping_n_s_m,
+                                  physicsClientId=c)
+        if self.arm_joints:
+            pb.setJointMotorControlArray(b, self.arm_joints, pb.VELOCITY_CONTROL,
+                                         forces=[0.0] * len(self.arm_joints), physicsClientId=c)
+
+    def _measure_geometry(self) -> None:
+        """Mass, the base's inertial frame, and the rotor positions from the loaded model."""
+        c, b = self.client, self.body
+        dyn = pb.getDynamicsInfo(b, -1, physicsClientId=c)
+        self.mass_kg = dyn[0] + sum(pb.getDynamicsInfo(b, j, physicsClientId=c)[0]
+                                    for j in range(pb.getNumJoints(b, physicsClientId=c)))
+        # Base inertial frame relative to the body (URDF base) frame.
+        self._inertial_offset = dyn[3]
+        self._inertial_rows = _quat_rows(*dyn[4])
+        self._inertial_inv_orn = pb.invertTransform((0, 0, 0), dyn[4])[1]
+        com_pos, com_orn = pb.getBasePositionAndOrientation(b, physicsClientId=c)
+        inv_pos, inv_orn = pb.invertTransform(com_pos, com_orn)
+        # Rotor positions and arm axes in the base's inertial frame (where forces are applied).
+        self._rotor_xy = []
+        self._arm_axis_xy = []
+        for i in range(self.spec.arm_count):
+            link = self._links[f"rotor_{i + 1}"]
+            world = pb.getLinkState(b, link, computeForwardKinematics=True, physicsClientId=c)[4]
+            p, _ = pb.multiplyTransforms(inv_pos, inv_orn, world, (0, 0, 0, 1))
+            self._rotor_xy.append((p[0], p[1]))
+            a = math.radians(self.spec.geometry.arm_angles_deg[i])
+            r = self._inertial_rows  # body -> inertial is R^T
+            ax = (r[0][0] * math.cos(a) + r[1][0] * math.sin(a), r[0][1] * math.cos(a) + r[1][1] * math.sin(a))
+            self._arm_axis_xy.append(ax)
+        r = self._inertial_rows
+        self._z_in_inertial = (r[2][0], r[2][1], r[2][2])
+
+    # -- stepping -------------------------------------------------------------------------
+    def command(self, u) -> None:
+        """Normalized motor commands in [0, 1] (1 = PWM cap)."""
+        self.rotors.command(u)
+
+    def _apply_rotor_wrench(self) -> None:
+        thrusts = self.rotors.thrusts()
+        total = 0.0
+        mx = my = 0.0
+        for t, (x, y), (ax, ay), q in zip(thrusts, self._rotor_xy, self._arm_axis_xy, self.compression):
+            x -= q * ax
+            y -= q * ay
+            total += t
+            mx += y * t
+            my -= x * t
+        yaw = sum(self.rotors.drag_torques())
+        zx, zy, zz = self._z_in_inertial
+        c, b = self.client, self.body
+        # Force along body z through the COM, torque = thrust moments + drag, in the COM frame.
+        pb.applyExternalForce(b, -1, (zx * total, zy * total, zz * total), (0.0, 0.0, 0.0), pb.LINK_FRAME,
+                              physicsClientId=c)
+        pb.applyExternalTorque(b, -1, (mx + zx * yaw, my + zy * yaw, zz * yaw), pb.LINK_FRAME, physicsClientId=c)
+
+    def step(self) -> None:
+        self.rotors.step()
+        self._apply_rotor_wrench()
+        pb.stepSimulation(physicsClientId=self.client)
+        self.steps += 1
+        self.t = self.steps * self.dt
+
+    # -- reading --------------------------------------------------------------------------
+    def state(self) -> VehicleState:
+        c, b = self.client, self.body
+        pos, orn = pb.getBasePositionAndOrientation(b, physicsClientId=c)
+        vel, omega = pb.getBaseVelocity(b, physicsClientId=c)
+        x, y, z, w = pb.multiplyTransforms((0, 0, 0), orn, (0, 0, 0), self._inertial_inv_orn)[1]
+        rows = _quat_rows(x, y, z, w)
+        rates = tuple(rows[0][k] * omega[0] + rows[1][k] * omega[1] + rows[2][k] * omega[2] for k in range(3))
+        return VehicleState(self.t, pos, (w, x, y, z), vel, rates, rows)
+
+    def close(self) -> None:
+        if self._ctx is not None:
+            self._ctx.__exit__(None, None, None)
+            self._ctx = None
+
+    def __enter__(self) -> World:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -1,0 +1,136 @@
+"""The world: hover, free fall, the rotor wrench's frames and its equivalence, determinism."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from arq_bench.physics.client import pb
+from arq_bench.physics.rotors import RotorModel
+from arq_bench.physics.world import GRAVITY, World
+from arq_bench.spec import load_spec
+
+PAPER_DROP_HEIGHT_M = 1.8
+PAPER_DROP_SPEED_M_S = 5.94  # sqrt(2 g 1.8)
+
+
+@pytest.fixture(scope="module")
+def spec():
+    return load_spec()
+
+
+def hover_command(world: World) -> list[float]:
+    model = world.rotors.model
+    return [world.mass_kg * GRAVITY / 4 / model.thrust_cap_n] * 4
+
+
+def test_thrust_equal_to_weight_holds_altitude(spec):
+    with World(spec, variant="rigid", start_position=(0, 0, 1.0)) as world:
+        world.command(hover_command(world))
+        z0 = world.state().position[2]
+        for _ in range(2000):
+            world.step()
+        s = world.state()
+    assert s.position[2] == pytest.approx(z0, abs=1e-3)
+    assert max(abs(v) for v in s.velocity) < 1e-3
+    assert max(abs(r) for r in s.rates_body) < 1e-3
+
+
+def test_free_fall_from_1_8_m_reaches_5_94_m_s_at_the_floor(spec):
+    with World(spec, variant="no_battery", hover_start=False) as world:
+        # Put the lowest point of the robot 1.8 m above the floor.
+        lo = min(pb.getAABB(world.body, link, physicsClientId=world.client)[0][2]
+                 for link in range(-1, pb.getNumJoints(world.body, physicsClientId=world.client)))
+        pos, orn = pb.getBasePositionAndOrientation(world.body, physicsClientId=world.client)
+        pb.resetBasePositionAndOrientation(world.body, (pos[0], pos[1], pos[2] - lo + PAPER_DROP_HEIGHT_M), orn,
+                                           physicsClientId=world.client)
+        world.command([0.0] * 4)
+        speed = None
+        for _ in range(1000):
+            before = world.state().velocity[2]
+            world.step()
+            if pb.getContactPoints(world.body, world.floor, physicsClientId=world.client):
+                speed = -before
+                break
+    assert speed == pytest.approx(PAPER_DROP_SPEED_M_S, rel=0.01)
+
+
+def test_drag_torques_yaw_the_body_as_the_spin_convention_says(spec):
+    with World(spec, variant="rigid") as world:
+        hover = hover_command(world)[0]
+        # Speed up the counter-clockwise rotors (spin +1): their drag yaws the body clockwise.
+        u = [hover * (1.2 if s > 0 else 0.8) for s in world.rotors.model.spin]
+        world.command(u)
+        for _ in range(300):
+            world.step()
+        assert world.state().rates_body[2] < -0.1
+
+
+def test_thrust_moments_roll_the_body_the_right_way(spec):
+    with World(spec, variant="rigid") as world:
+        hover = hover_command(world)[0]
+        world.command([hover * 1.1, hover * 1.1, hover * 0.9, hover * 0.9])  # front rotors harder
+        for _ in range(200):
+            world.step()
+        # More thrust in front (+x) pitches the nose up: negative rate about body y.
+        assert world.state().rates_body[1] < -0.1
+
+
+def test_net_wrench_on_the_base_equals_thrust_on_the_sliding_arms(spec):
+    """Apply the rotor forces to the four rotor links instead; the motion must be the same."""
+    q = [0.006, 0.0, 0.009, 0.0]
+    runs = []
+    for per_link in (False, True):
+        with World(spec, start_position=(0, 0, 2.0)) as world:
+            c, b = world.client, world.body
+            for j, qi in zip(world.arm_joints, q):
+                pb.resetJointState(b, j, qi, physicsClientId=c)
+                pb.setJointMotorControl2(b, j, pb.POSITION_CONTROL, targetPosition=qi, force=1e4,
+                                         positionGain=1.0, physicsClientId=c)
+            world.compression = q
+            hover = hover_command(world)[0]
+            world.command([hover * 1.15, hover * 0.95, hover * 1.05, hover * 0.9])
+            for _ in range(300):
+                world.rotors.step()
+                if per_link:
+                    # World frame at each rotor frame's origin. (PyBullet's LINK_FRAME on a child
+                    # link disagrees with this and with the base wrench, by about 2 % here.)
+                    rows = world.state().rotation_rows
+                    for i, t in enumerate(world.rotors.thrusts()):
+                        link = world._links[f"rotor_{i + 1}"]
+                        at = pb.getLinkState(b, link, computeForwardKinematics=True, physicsClientId=c)[4]
+                        pb.applyExternalForce(b, link, (rows[0][2] * t, rows[1][2] * t, rows[2][2] * t), at,
+                                              pb.WORLD_FRAME, physicsClientId=c)
+                    yaw = sum(world.rotors.drag_torques())
+                    pb.applyExternalTorque(b, -1, (rows[0][2] * yaw, rows[1][2] * yaw, rows[2][2] * yaw),
+                                           pb.WORLD_FRAME, physicsClientId=c)
+                else:
+                    world._apply_rotor_wrench()
+                pb.stepSimulation(physicsClientId=c)
+            s = world.state()
+            runs.append((s.position, s.quaternion_wxyz))
+    (p0, q0), (p1, q1) = runs
+    assert max(abs(a - b) for a, b in zip(p0, p1)) < 1e-6
+    assert max(abs(a - b) for a, b in zip(q0, q1)) < 1e-6
+    assert math.hypot(p0[0], p0[1]) > 0.01  # it did move
+
+
+def test_same_commands_give_bit_identical_states(spec):
+    def run():
+        with World(spec) as world:
+            hover = hover_command(world)[0]
+            out = []
+            for k in range(500):
+                world.command([hover * (1 + 0.1 * math.sin(0.01 * k + i)) for i in range(4)])
+                world.step()
+                out.append(world.state())
+            return out
+
+    assert run() == run()
+
+
+def test_rotor_model_thrust_cap_matches_the_world(spec):
+    with World(spec, variant="rigid") as world:
+        assert world.rotors.model == RotorModel.from_spec(spec)
+        assert world.mass_kg == pytest.approx(1.444, abs=0.002)
