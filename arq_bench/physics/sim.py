@@ -1,0 +1,120 @@
+"""The simulated robot in its world, run on the multi-rate schedule against flight software.
+
+``Simulation`` is the step loop. At every physics step it runs the tasks the schedule says
+are due, in the schedule's order, then steps the world:
+
+* ``imu``        sample the IMU (acceleration from the change of velocity over its period);
+* ``hall``       sample the four Hall channels (200 Hz); the reading is queued and delivered
+                 when its UART delay has passed;
+* ``mocap``      sample motion capture; delivered after its latency;
+* deliveries     readings whose arrival time has come go to the software, oldest first;
+* ``setpoint``   the companion computer's tick (50 Hz: planner and geometric controller);
+* ``inner_loop`` PX4's attitude and rate loop with the attitude estimate; it returns the four
+                 normalized motor commands the world applies until the next tick.
+
+The flight software is anything with the methods of :class:`FlightSoftware`; it is handed only
+what the real robot's software gets. Noise comes from per-sensor streams seeded by the trial
+seed, so the same seed gives the same run, bit for bit.
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+from typing import Protocol
+
+from ..spec import PrototypeSpec
+from .client import pb
+from .hall import HallChain, HallFault, HallReading
+from .sensors import AttitudeEstimate, Imu, ImuSample, Mocap, MocapSample
+from .world import VehicleState, World
+
+
+class FlightSoftware(Protocol):
+    """What the step loop calls; the onboard stack's adapter implements it."""
+
+    def on_imu(self, sample: ImuSample) -> None: ...
+
+    def on_hall(self, reading: HallReading) -> None: ...
+
+    def on_mocap(self, sample: MocapSample) -> None: ...
+
+    def setpoint_tick(self, t: float) -> None: ...
+
+    def inner_loop_tick(self, t: float, quaternion_wxyz, rates_body) -> list[float]: ...
+
+
+class Simulation:
+    """A world, its sensors and a flight software, stepped on the schedule."""
+
+    def __init__(self, world: World, software: FlightSoftware, seed: int = 0, noise: bool = True,
+                 hall_faults: tuple[HallFault, ...] = ()):
+        spec: PrototypeSpec = world.spec
+        self.world = world
+        self.software = software
+        self.schedule = world.schedule
+        self.hall = HallChain(spec, seed=seed, faults=hall_faults)
+        self.mocap = Mocap(spec, seed=seed, noise=noise)
+        self.imu = Imu(spec, seed=seed, noise=noise)
+        self.attitude = AttitudeEstimate(spec, seed=seed, noise=noise)
+        self._hall_queue: collections.deque[HallReading] = collections.deque()
+        self._imu_prev_velocity: tuple[float, float, float] | None = None
+        self._imu_dt = self.schedule.dt_s * self.schedule.periods["imu"]
+        self._periods = self.schedule.periods
+        self.calls = collections.Counter()
+
+    def _joint_compressions(self) -> list[float]:
+        w = self.world
+        if not w.arm_joints:
+            return [0.0] * w.spec.arm_count
+        states = pb.getJointStates(w.body, w.arm_joints, physicsClientId=w.client)
+        return [s[0] for s in states]
+
+    def step(self) -> VehicleState | None:
+        """One physics step with whatever tasks are due; returns the state if it was read."""
+        w, sw, p = self.world, self.software, self._periods
+        n, t = w.steps, w.t
+        state = None
+        if n % p["imu"] == 0:
+            state = w.state()
+            v = state.velocity
+            prev = self._imu_prev_velocity or v
+            accel = tuple((a - b) / self._imu_dt for a, b in zip(v, prev))
+            self._imu_prev_velocity = v
+            sw.on_imu(self.imu.sample(t, accel, state.rotation_rows, state.rates_body))
+            self.calls["imu"] += 1
+        if n % p["hall"] == 0:
+            fractions = w.rotors.speed_fractions()
+            omegas = w.rotors.omega
+            phases = [(o * t) % (2 * math.pi) for o in omegas]
+            reading = self.hall.sample(t, self._joint_compressions(), fractions, phases)
+            if reading is not None:
+                self._hall_queue.append(reading)
+            self.calls["hall"] += 1
+        if n % p["mocap"] == 0:
+            state = state or w.state()
+            self.mocap.sample(t, state.position, state.velocity)
+            self.calls["mocap"] += 1
+        while self._hall_queue and self._hall_queue[0].t_arrival_s <= t + 1e-12:
+            sw.on_hall(self._hall_queue.popleft())
+        arrived = self.mocap.arrived(t)
+        if arrived is not None:
+            sw.on_mocap(arrived)
+        if n % p["setpoint"] == 0:
+            sw.setpoint_tick(t)
+            self.calls["setpoint"] += 1
+        if n % p["inner_loop"] == 0:
+            state = state or w.state()
+            q, rates = self.attitude.estimate(state.quaternion_wxyz, state.rates_body)
+            w.command(sw.inner_loop_tick(t, q, rates))
+            self.calls["inner_loop"] += 1
+        w.step()
+        return state
+
+    def run(self, duration_s: float, on_step=None) -> None:
+        """Run for ``duration_s``; ``on_step(sim, state_or_None)`` is called after every step."""
+        steps = int(round(duration_s / self.schedule.dt_s))
+        for _ in range(steps):
+            state = self.step()
+            if on_step is not None:
+                on_step(self, state)
