@@ -197,3 +197,13 @@ def test_show_renders_a_picture_of_the_model(built, tmp_path, capsys):
 def test_inspect_of_a_missing_file_is_one_line(capsys):
     assert main(["urdf", "inspect", "no/such.urdf"]) == 2
     assert capsys.readouterr().err.strip() == "error: no/such.urdf: file not found"
+
+
+def test_frames_read_from_the_file_match_the_loaded_model(reports, built):
+    from arq_bench.model.frames import fixed_frames
+
+    frames = fixed_frames(built / "urdf" / "arq.urdf")
+    for rotor in reports["compliant"]["rotors"]:
+        assert frames[rotor["name"]].position_in_base == pytest.approx(rotor["position_m"], abs=1e-7)
+        assert frames[rotor["name"]].parent == rotor["name"].replace("rotor", "arm")
+    assert frames["hall_1"].parent == "base"

@@ -25,10 +25,11 @@ from __future__ import annotations
 
 import bisect
 import math
-import random
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from ..spec import PrototypeSpec
+from .sensors import NormalStream
 
 
 @dataclass(frozen=True)
@@ -50,8 +51,7 @@ class HallFault:
         return self.t_start_s <= t < self.t_end_s
 
 
-@dataclass(frozen=True)
-class HallReading:
+class HallReading(NamedTuple):
     """One UART message: the four counts sampled at ``t_sample_s``; None where dropped."""
 
     t_sample_s: float
@@ -84,7 +84,7 @@ class HallChain:
         self.period_s = 1.0 / h.rate_hz
         self._faults = tuple(faults)
         self._last_good: list[int | None] = [None] * spec.arm_count
-        self._rng = random.Random(seed)
+        self._normal = NormalStream(seed, "hall")
 
     def gap_m(self, compression_m: float) -> float:
         return self._gap_min + self._stroke - compression_m
@@ -106,14 +106,14 @@ class HallChain:
         """Sample the four channels at ``t``; None if the whole message is dropped."""
         counts: list[int | None] = []
         for ch, (q, mf, ph) in enumerate(zip(compressions, motor_fractions, motor_phases)):
-            v = self.voltage(q, mf, ph) + self._rng.gauss(0.0, self._noise)
+            v = self.voltage(q, mf, ph) + self._normal(self._noise)
             dropped = False
             stuck = None
             for fault in self._faults:
                 if fault.channel != ch or not fault.active(t):
                     continue
                 if fault.kind == "burst":
-                    v += self._rng.gauss(0.0, fault.value or 0.0)
+                    v += self._normal(fault.value or 0.0)
                 elif fault.kind == "drop":
                     dropped = True
                 elif fault.kind == "stuck":

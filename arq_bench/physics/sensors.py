@@ -7,41 +7,67 @@
 * IMU: specific force (acceleration minus gravity, in the body frame) and body rates, at
   ``imu.rate_hz``, with white noise and a constant bias per trial drawn from the seed.
 
-All noise comes from one seeded ``random.Random`` per sensor, so the same seed gives the same
-stream and switching one sensor's noise off does not shift another's. Per-sample work is
-plain float arithmetic.
+All noise comes from one seeded stream per sensor (:class:`NormalStream`), so the same seed
+gives the same samples and switching one sensor's noise off does not shift another's.
+Per-sample work is plain float arithmetic.
 """
 
 from __future__ import annotations
 
 import collections
 import math
-import random
-from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
 
 from ..spec import PrototypeSpec
 
 G = 9.81
 
 
-@dataclass(frozen=True)
-class MocapSample:
+class MocapSample(NamedTuple):
     t_sample_s: float
     t_arrival_s: float
     position: tuple[float, float, float]
     velocity: tuple[float, float, float]
 
 
-@dataclass(frozen=True)
-class ImuSample:
+class ImuSample(NamedTuple):
     t_s: float
     specific_force: tuple[float, float, float]  # body frame, m/s^2 (reads +g up when hovering)
     rates: tuple[float, float, float]  # body frame, rad/s
 
 
-def _seed(seed: int, stream: str) -> int:
-    """A per-sensor seed derived from the trial seed (stable across runs, unlike hash())."""
-    return (seed * 1_000_003 + sum(ord(c) << (8 * i) for i, c in enumerate(stream))) & 0x7FFFFFFF
+class NormalStream:
+    """Standard normal numbers for one sensor, drawn from numpy in blocks and handed out one
+    float at a time (a Python-level Gaussian per sample cost more than the physics step)."""
+
+    BLOCK = 4096
+
+    def __init__(self, seed: int, name: str):
+        # A stable per-sensor seed from the trial seed and the sensor's name (hash() is salted).
+        self._rng = np.random.default_rng([seed, *name.encode()])
+        self._block: list[float] = []
+        self._i = 0
+
+    def __call__(self, sigma: float) -> float:
+        if self._i == len(self._block):
+            self._refill()
+        self._i += 1
+        return sigma * self._block[self._i - 1]
+
+    def take(self, k: int) -> list[float]:
+        """The next ``k`` standard normal numbers."""
+        if self._i + k > len(self._block):
+            self._refill()
+        i = self._i
+        self._i = i + k
+        return self._block[i:i + k]
+
+    def _refill(self) -> None:
+        rest = self._block[self._i:]
+        self._block = rest + self._rng.standard_normal(self.BLOCK).tolist()
+        self._i = 0
 
 
 class Mocap:
@@ -53,13 +79,14 @@ class Mocap:
         self._latency = o.mocap_latency_s
         self._sp = o.mocap_position_noise_m if noise else 0.0
         self._sv = o.mocap_velocity_noise_m_s if noise else 0.0
-        self._rng = random.Random(_seed(seed, "mocap"))
+        self._normal = NormalStream(seed, "mocap")
         self._queue: collections.deque[MocapSample] = collections.deque()
 
     def sample(self, t: float, position, velocity) -> None:
-        g = self._rng.gauss
-        p = tuple(x + g(0.0, self._sp) for x in position)
-        v = tuple(x + g(0.0, self._sv) for x in velocity)
+        e = self._normal.take(6)
+        sp, sv = self._sp, self._sv
+        p = (position[0] + sp * e[0], position[1] + sp * e[1], position[2] + sp * e[2])
+        v = (velocity[0] + sv * e[3], velocity[1] + sv * e[4], velocity[2] + sv * e[5])
         self._queue.append(MocapSample(t, t + self._latency, p, v))
 
     def arrived(self, t: float) -> MocapSample | None:
@@ -84,16 +111,17 @@ class AttitudeEstimate:
         o = spec.odometry
         self._sa = o.attitude_noise_rad if noise else 0.0
         self._sr = o.rate_noise_rad_s if noise else 0.0
-        self._rng = random.Random(_seed(seed, "attitude"))
+        self._normal = NormalStream(seed, "attitude")
 
     def estimate(self, quat_wxyz, rates):
-        g = self._rng.gauss
-        if self._sa > 0.0:
-            ex, ey, ez = g(0.0, self._sa), g(0.0, self._sa), g(0.0, self._sa)
-            angle = math.sqrt(ex * ex + ey * ey + ez * ez)
-            s = math.sin(angle / 2) / angle if angle > 0 else 0.5
-            quat_wxyz = _quat_mul(quat_wxyz, (math.cos(angle / 2), ex * s, ey * s, ez * s))
-        return quat_wxyz, tuple(r + g(0.0, self._sr) for r in rates)
+        e = self._normal.take(6)
+        sr, h = self._sr, self._sa / 2
+        if h > 0.0:
+            # A small rotation error (milliradians): the first-order quaternion, normalized.
+            ex, ey, ez = h * e[3], h * e[4], h * e[5]
+            k = 1.0 / math.sqrt(1.0 + ex * ex + ey * ey + ez * ez)
+            quat_wxyz = _quat_mul(quat_wxyz, (k, ex * k, ey * k, ez * k))
+        return quat_wxyz, (rates[0] + sr * e[0], rates[1] + sr * e[1], rates[2] + sr * e[2])
 
 
 class Imu:
@@ -102,11 +130,10 @@ class Imu:
     def __init__(self, spec: PrototypeSpec, seed: int = 0, noise: bool = True):
         i = spec.imu
         self.period_s = 1.0 / i.rate_hz
-        self._rng = random.Random(_seed(seed, "imu"))
-        g = self._rng.gauss
+        self._normal = n = NormalStream(seed, "imu")
         k = 1.0 if noise else 0.0
-        self._ba = tuple(k * g(0.0, i.accel_bias_m_s2) for _ in range(3))
-        self._bg = tuple(k * g(0.0, i.gyro_bias_rad_s) for _ in range(3))
+        self._ba = tuple(k * n(i.accel_bias_m_s2) for _ in range(3))
+        self._bg = tuple(k * n(i.gyro_bias_rad_s) for _ in range(3))
         self._na, self._ng = k * i.accel_noise_m_s2, k * i.gyro_noise_rad_s
 
     def sample(self, t: float, accel_world, rotation_rows, rates) -> ImuSample:
@@ -117,6 +144,7 @@ class Imu:
         f = (r[0][0] * ax + r[1][0] * ay + r[2][0] * az,
              r[0][1] * ax + r[1][1] * ay + r[2][1] * az,
              r[0][2] * ax + r[1][2] * ay + r[2][2] * az)
-        g = self._rng.gauss
-        return ImuSample(t, tuple(x + b + g(0.0, self._na) for x, b in zip(f, self._ba)),
-                         tuple(x + b + g(0.0, self._ng) for x, b in zip(rates, self._bg)))
+        e = self._normal.take(6)
+        na, ng, ba, bg = self._na, self._ng, self._ba, self._bg
+        return ImuSample(t, (f[0] + ba[0] + na * e[0], f[1] + ba[1] + na * e[1], f[2] + ba[2] + na * e[2]),
+                         (rates[0] + bg[0] + ng * e[3], rates[1] + bg[1] + ng * e[4], rates[2] + bg[2] + ng * e[5]))

@@ -60,7 +60,9 @@ class Simulation:
         self._hall_queue: collections.deque[HallReading] = collections.deque()
         self._imu_prev_velocity: tuple[float, float, float] | None = None
         self._imu_dt = self.schedule.dt_s * self.schedule.periods["imu"]
-        self._periods = self.schedule.periods
+        p = self.schedule.periods
+        self._p_imu, self._p_hall, self._p_mocap = p["imu"], p["hall"], p["mocap"]
+        self._p_setpoint, self._p_inner = p["setpoint"], p["inner_loop"]
         self.calls = collections.Counter()
 
     def _joint_compressions(self) -> list[float]:
@@ -72,10 +74,10 @@ class Simulation:
 
     def step(self) -> VehicleState | None:
         """One physics step with whatever tasks are due; returns the state if it was read."""
-        w, sw, p = self.world, self.software, self._periods
+        w, sw = self.world, self.software
         n, t = w.steps, w.t
         state = None
-        if n % p["imu"] == 0:
+        if n % self._p_imu == 0:
             state = w.state()
             v = state.velocity
             prev = self._imu_prev_velocity or v
@@ -83,7 +85,7 @@ class Simulation:
             self._imu_prev_velocity = v
             sw.on_imu(self.imu.sample(t, accel, state.rotation_rows, state.rates_body))
             self.calls["imu"] += 1
-        if n % p["hall"] == 0:
+        if n % self._p_hall == 0:
             fractions = w.rotors.speed_fractions()
             omegas = w.rotors.omega
             phases = [(o * t) % (2 * math.pi) for o in omegas]
@@ -91,7 +93,7 @@ class Simulation:
             if reading is not None:
                 self._hall_queue.append(reading)
             self.calls["hall"] += 1
-        if n % p["mocap"] == 0:
+        if n % self._p_mocap == 0:
             state = state or w.state()
             self.mocap.sample(t, state.position, state.velocity)
             self.calls["mocap"] += 1
@@ -100,10 +102,10 @@ class Simulation:
         arrived = self.mocap.arrived(t)
         if arrived is not None:
             sw.on_mocap(arrived)
-        if n % p["setpoint"] == 0:
+        if n % self._p_setpoint == 0:
             sw.setpoint_tick(t)
             self.calls["setpoint"] += 1
-        if n % p["inner_loop"] == 0:
+        if n % self._p_inner == 0:
             state = state or w.state()
             q, rates = self.attitude.estimate(state.quaternion_wxyz, state.rates_body)
             w.command(sw.inner_loop_tick(t, q, rates))

@@ -21,8 +21,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 from ..errors import ArqError
+from ..model.frames import fixed_frames
 from ..model.urdf import variant_filename
 from ..spec import PrototypeSpec
 from .client import connect, load_urdf, pb
@@ -43,9 +45,11 @@ class Obstacle:
     fixed: bool = True
 
 
-@dataclass(frozen=True)
-class VehicleState:
-    """The true state of the vehicle: centre of mass, body orientation, body rates."""
+class VehicleState(NamedTuple):
+    """The true state of the vehicle: centre of mass, body orientation, body rates.
+
+    (A NamedTuple: made at every inner-loop tick, where a frozen dataclass costs microseconds.)
+    """
 
     t_s: float
     position: tuple[float, float, float]
@@ -90,13 +94,16 @@ class World:
                       baseOrientation=pb.getQuaternionFromEuler((0, 0, o.yaw)), useFixedBase=o.fixed)
             for o in obstacles
         ]
+        # Fixed frame links (rotor, Hall, magnet; the arms of the rigid robot) are merged into
+        # their parents: 12 links fewer to step; their poses are read from the file instead.
+        self.urdf = urdf
+        self.frames = fixed_frames(urdf)
         self.body = load_urdf(str(urdf), c, basePosition=start_position,
-                              baseOrientation=pb.getQuaternionFromEuler((0, 0, start_yaw)))
+                              baseOrientation=pb.getQuaternionFromEuler((0, 0, start_yaw)),
+                              flags=pb.URDF_MERGE_FIXED_LINKS)
         self._links = {pb.getJointInfo(self.body, j, physicsClientId=c)[12].decode(): j
                        for j in range(pb.getNumJoints(self.body, physicsClientId=c))}
-        self.arm_joints = [self._links[f"arm_{i + 1}"] for i in range(spec.arm_count)
-                           if pb.getJointInfo(self.body, self._links[f"arm_{i + 1}"],
-                                              physicsClientId=c)[2] == pb.JOINT_PRISMATIC]
+        self.arm_joints = [self._links[f"arm_{i + 1}"] for i in range(spec.arm_count) if f"arm_{i + 1}" in self._links]
         self._configure_dynamics()
         self._measure_geometry()
         self.rotors = Rotors(RotorModel.from_spec(spec), self.dt,
@@ -109,9 +116,10 @@ class World:
         contact = self.spec.contact
         for link in range(-1, pb.getNumJoints(b, physicsClientId=c)):
             pb.changeDynamics(b, link, linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
-        for link in self._links.values():
-            if pb.getJointInfo(b, link, physicsClientId=c)[12].decode().startswith("arm_"):
-                pb.changeDynamics(b, link, lateralFriction=contact.friction, restitution=contact.restitution,
+        # The cage rides on the arm links; on the rigid robot they are merged into the base.
+        cage_links = [self._links[n] for n in self._links if n.startswith("arm_")] or [-1]
+        for link in cage_links:
+            pb.changeDynamics(b, link, lateralFriction=contact.friction, restitution=contact.restitution,
                                   contactStiffness=contact.stiffness_n_m, contactDamping=contact.damping_n_s_m,
                                   physicsClientId=c)
         if self.arm_joints:
@@ -128,15 +136,14 @@ class World:
         self._inertial_offset = dyn[3]
         self._inertial_rows = _quat_rows(*dyn[4])
         self._inertial_inv_orn = pb.invertTransform((0, 0, 0), dyn[4])[1]
-        com_pos, com_orn = pb.getBasePositionAndOrientation(b, physicsClientId=c)
-        inv_pos, inv_orn = pb.invertTransform(com_pos, com_orn)
+        self._inertial_is_body = max(abs(v) for v in dyn[4][:3]) < 1e-12
         # Rotor positions and arm axes in the base's inertial frame (where forces are applied).
+        inv_pos, inv_orn = pb.invertTransform(dyn[3], dyn[4])
         self._rotor_xy = []
         self._arm_axis_xy = []
         for i in range(self.spec.arm_count):
-            link = self._links[f"rotor_{i + 1}"]
-            world = pb.getLinkState(b, link, computeForwardKinematics=True, physicsClientId=c)[4]
-            p, _ = pb.multiplyTransforms(inv_pos, inv_orn, world, (0, 0, 0, 1))
+            in_body = self.frames[f"rotor_{i + 1}"].position_in_base
+            p, _ = pb.multiplyTransforms(inv_pos, inv_orn, in_body, (0, 0, 0, 1))
             self._rotor_xy.append((p[0], p[1]))
             a = math.radians(self.spec.geometry.arm_angles_deg[i])
             r = self._inertial_rows  # body -> inertial is R^T
@@ -151,7 +158,7 @@ class World:
         self.rotors.command(u)
 
     def _apply_rotor_wrench(self) -> None:
-        thrusts = self.rotors.thrusts()
+        thrusts, yaw = self.rotors.wrench()
         total = 0.0
         mx = my = 0.0
         for t, (x, y), (ax, ay), q in zip(thrusts, self._rotor_xy, self._arm_axis_xy, self.compression):
@@ -160,7 +167,6 @@ class World:
             total += t
             mx += y * t
             my -= x * t
-        yaw = sum(self.rotors.drag_torques())
         zx, zy, zz = self._z_in_inertial
         c, b = self.client, self.body
         # Force along body z through the COM, torque = thrust moments + drag, in the COM frame.
@@ -180,7 +186,10 @@ class World:
         c, b = self.client, self.body
         pos, orn = pb.getBasePositionAndOrientation(b, physicsClientId=c)
         vel, omega = pb.getBaseVelocity(b, physicsClientId=c)
-        x, y, z, w = pb.multiplyTransforms((0, 0, 0), orn, (0, 0, 0), self._inertial_inv_orn)[1]
+        if self._inertial_is_body:
+            x, y, z, w = orn
+        else:
+            x, y, z, w = pb.multiplyTransforms((0, 0, 0), orn, (0, 0, 0), self._inertial_inv_orn)[1]
         rows = _quat_rows(x, y, z, w)
         rates = tuple(rows[0][k] * omega[0] + rows[1][k] * omega[1] + rows[2][k] * omega[2] for k in range(3))
         return VehicleState(self.t, pos, (w, x, y, z), vel, rates, rows)

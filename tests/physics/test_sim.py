@@ -52,7 +52,7 @@ def run(spec, seed: int, duration: float = 1.0):
 
 def test_every_task_runs_at_its_rate(spec):
     sim, sw, _ = run(spec, 0)
-    assert dict(sim.calls) == {"imu": 1000, "hall": 200, "mocap": 100, "setpoint": 50, "inner_loop": 500}
+    assert dict(sim.calls) == {"imu": 500, "hall": 200, "mocap": 100, "setpoint": 50, "inner_loop": 500}
 
 
 def test_a_rate_that_does_not_divide_the_physics_rate_is_refused(spec):

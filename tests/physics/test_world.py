@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import pytest
 
@@ -11,6 +13,7 @@ from arq_bench.physics.rotors import RotorModel
 from arq_bench.physics.world import GRAVITY, World
 from arq_bench.spec import load_spec
 
+REPO = Path(__file__).resolve().parents[2]
 PAPER_DROP_HEIGHT_M = 1.8
 PAPER_DROP_SPEED_M_S = 5.94  # sqrt(2 g 1.8)
 
@@ -80,6 +83,9 @@ def test_thrust_moments_roll_the_body_the_right_way(spec):
 def test_net_wrench_on_the_base_equals_thrust_on_the_sliding_arms(spec):
     """Apply the rotor forces to the four rotor links instead; the motion must be the same."""
     q = [0.006, 0.0, 0.009, 0.0]
+    urdf = ET.parse(REPO / "urdf" / "arq.urdf").getroot()
+    rotor_offsets = [tuple(map(float, urdf.find(f"joint[@name='rotor_{i}_frame']/origin").get("xyz").split()))
+                     for i in range(1, 5)]
     runs = []
     for per_link in (False, True):
         with World(spec, start_position=(0, 0, 2.0)) as world:
@@ -98,8 +104,10 @@ def test_net_wrench_on_the_base_equals_thrust_on_the_sliding_arms(spec):
                     # link disagrees with this and with the base wrench, by about 2 % here.)
                     rows = world.state().rotation_rows
                     for i, t in enumerate(world.rotors.thrusts()):
-                        link = world._links[f"rotor_{i + 1}"]
-                        at = pb.getLinkState(b, link, computeForwardKinematics=True, physicsClientId=c)[4]
+                        link = world._links[f"arm_{i + 1}"]
+                        frame_pos, frame_orn = pb.getLinkState(b, link, computeForwardKinematics=True,
+                                                               physicsClientId=c)[4:6]
+                        at, _ = pb.multiplyTransforms(frame_pos, frame_orn, rotor_offsets[i], (0, 0, 0, 1))
                         pb.applyExternalForce(b, link, (rows[0][2] * t, rows[1][2] * t, rows[2][2] * t), at,
                                               pb.WORLD_FRAME, physicsClientId=c)
                     yaw = sum(world.rotors.drag_torques())

@@ -1,0 +1,74 @@
+"""Physics speed: the vehicle with all forces and sensors against the bare engine.
+
+Prints, for urdf/arq.urdf at the spec's physics rate on one core:
+  bare      pb.stepSimulation of the same URDF with nothing applied (the engine's own limit)
+  world     World.step(): rotors, net rotor wrench, compliant arms
+  sim       Simulation.step(): the world plus IMU, Hall, mocap, attitude estimate and an
+            open-loop flight software at their rates (free flight, hovering)
+as wall time per simulated second and as steps per second, and the ratio sim / bare.
+Targets (issue 3): sim under 20 ms per simulated second; at least a third of the bare rate.
+
+    python benchmarks/bench_physics.py [--seconds 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from arq_bench.physics.client import pb
+from arq_bench.physics.sim import Simulation
+from arq_bench.physics.world import GRAVITY, World
+from arq_bench.spec import load_spec
+
+
+class Hover:
+    def __init__(self, u):
+        self.u = [u] * 4
+
+    def on_imu(self, s): pass
+
+    def on_hall(self, r): pass
+
+    def on_mocap(self, s): pass
+
+    def setpoint_tick(self, t): pass
+
+    def inner_loop_tick(self, t, q, w):
+        return self.u
+
+
+def measure(fn, steps: int) -> float:
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        fn()
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per measurement")
+    args = ap.parse_args()
+    spec = load_spec()
+    rows = []
+    with World(spec, start_position=(0, 0, 50.0)) as world:
+        steps = int(args.seconds / world.dt)
+        c = world.client
+        bare = measure(lambda: pb.stepSimulation(physicsClientId=c), steps)
+    with World(spec, start_position=(0, 0, 50.0)) as world:
+        world.command([world.mass_kg * GRAVITY / 4 / world.rotors.model.thrust_cap_n] * 4)
+        w = measure(world.step, steps)
+    with World(spec, start_position=(0, 0, 50.0)) as world:
+        sim = Simulation(world, Hover(world.mass_kg * GRAVITY / 4 / world.rotors.model.thrust_cap_n))
+        s = measure(sim.step, steps)
+    for name, wall in (("bare", bare), ("world", w), ("sim", s)):
+        rows.append((name, wall / args.seconds * 1e3, steps / wall))
+    print(f"{'':6s} {'ms per sim s':>13s} {'steps/s':>10s}   ({steps} steps at {1 / world.dt:.0f} Hz)")
+    for name, ms, sps in rows:
+        print(f"{name:6s} {ms:13.2f} {sps:10.0f}")
+    print(f"sim / bare rate: {rows[2][2] / rows[0][2]:.2f} (target >= 0.33); "
+          f"sim {rows[2][1]:.1f} ms per simulated second (target < 20)")
+
+
+if __name__ == "__main__":
+    main()
