@@ -252,18 +252,29 @@ class Control:
     rate_d: tuple[float, ...] = field(metadata=vec(3, "", ge=0))
     max_rate_rad_s: tuple[float, ...] = field(metadata=vec(3, "rad/s", gt=0))
     max_tilt_deg: float = field(metadata=num("deg", gt=0, lt=90))
+    yaw_weight: float = field(metadata=num("", ge=0, le=1))
+    rate_int_limit: tuple[float, ...] = field(metadata=vec(3, "", ge=0))
+    rate_d_cutoff_hz: float = field(metadata=num("Hz", gt=0))
 
 
 @dataclass(frozen=True)
 class Detection:
+    """Hall-based detection (the paper's algorithm) and the IMU-based baseline."""
+
     threshold: float = field(metadata=num("", gt=0))
     samples_after_max: int = field(metadata=num("", ge=0))
+    range_tolerance: float = field(metadata=num("", ge=0, lt=1))
+    stuck_samples: int = field(metadata=num("", ge=2))
+    imu_threshold_m_s2: float = field(metadata=num("m/s^2", gt=0))
+    imu_window_s: float = field(metadata=num("s", gt=0))
+    imu_intensity: float = field(metadata=num("", gt=0))
 
 
 @dataclass(frozen=True)
 class Recovery:
     max_velocity_m_s: float = field(metadata=num("m/s", gt=0))
     max_acceleration_m_s2: float = field(metadata=num("m/s^2", gt=0))
+    min_duration_s: float = field(metadata=num("s", gt=0))
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,206 @@
+"""PX4-style inner loop: attitude P controller to body rates, rate PID, then the mixer.
+
+This module owns what the Pixhawk does with ``setpoint_raw/attitude`` in offboard mode,
+following PX4's multicopter controllers (``AttitudeControl.cpp``, ``RateControl.cpp``, v1.12+):
+
+* attitude: the desired attitude is split into a reduced (thrust-axis) part and a yaw part;
+  the yaw part is weighted by ``MC_YAW_WEIGHT`` so roll and pitch come first; the error
+  quaternion gives ``rate_sp = 2 · imag(q⁻¹ q_d) ∘ K_att`` (K_att = MC_ROLL_P, MC_PITCH_P,
+  MC_YAW_P / MC_YAW_WEIGHT, as PX4 compensates the weight), clipped to MC_*RATE_MAX;
+* rates: ``u = K_p e + ∫ K_i e - K_d α̇`` on the measured angular acceleration (low-passed at
+  IMU_DGYRO_CUTOFF; PX4 uses a 2nd-order filter, here 1st-order), the integrator limited to
+  MC_*R_INT_LIM, shrunk for large errors (PX4's i_factor), and frozen on an axis while the
+  mixer saturated it in the direction of the error (PX4's anti-windup);
+* ``u`` is PX4's normalized torque in [-1, 1]; it is turned into N·m with, per axis, the
+  largest moment the rotors can make within the PWM cap (two rotors at the cap, two at zero;
+  ``Mixer.max_moment_n_m``: about 1.25 N·m roll/pitch and 0.14 N·m yaw for the ARQ). That is
+  what full-scale normalized torque means on a PX4 airframe whose PWM_MAX is the cap.
+* collective thrust = normalized thrust x the collective the cap allows (no tilt compensation:
+  PX4 does none in offboard attitude mode).
+
+It runs at ``rates.inner_loop_hz``; the set-points arrive at ``rates.setpoint_hz`` and are held
+between updates, as PX4 holds the last offboard set-point.
+"""
+
+from __future__ import annotations
+
+import math
+
+from . import _linalg as la
+from .messages import AttitudeSetpoint, RotorCommand, WrenchCommand
+from .mixer import Mixer
+from .params import OnboardParams
+
+_I_FACTOR_RATE = math.radians(400.0)  # PX4 RateControl: integrator fades out at 400 deg/s error
+
+
+def quat_between(v1: la.Vec3, v2: la.Vec3) -> la.Quat:
+    """Shortest rotation taking unit vector v1 to v2 (PX4 ``Quatf(v1, v2)``)."""
+    cr = la.cross(v1, v2)
+    dt = la.dot(v1, v2)
+    if la.norm(cr) < 1e-6 and dt < 0.0:
+        # 180°: any axis orthogonal to v1.
+        ax = (1.0, 0.0, 0.0) if abs(v1[0]) < 0.9 else (0.0, 1.0, 0.0)
+        c = la.cross(v1, ax)
+        n = la.norm(c)
+        return (0.0, c[0] / n, c[1] / n, c[2] / n)
+    return la.quat_normalize((dt + math.sqrt(la.dot(v1, v1) * la.dot(v2, v2)), cr[0], cr[1], cr[2]))
+
+
+def attitude_rate_setpoint(
+    q: la.Quat, q_d: la.Quat, gain: la.Vec3, yaw_weight: float, max_rate: la.Vec3
+) -> la.Vec3:
+    """PX4's quaternion attitude P controller.
+
+    Parameters
+    ----------
+    q, q_d
+        Current and desired attitude (w, x, y, z), body to world.
+    gain
+        MC_ROLL_P, MC_PITCH_P, MC_YAW_P (1/s).
+    yaw_weight
+        MC_YAW_WEIGHT in [0, 1].
+    max_rate
+        Rate limits (rad/s).
+
+    Returns
+    -------
+    tuple of float
+        Body-rate set-point (rad/s).
+    """
+    r = la.quat_to_mat(q)
+    rd = la.quat_to_mat(q_d)
+    e_z = (r[2], r[5], r[8])
+    e_z_d = (rd[2], rd[5], rd[8])
+    qd_red = quat_between(e_z, e_z_d)
+    if abs(qd_red[1]) > 1.0 - 1e-5 or abs(qd_red[2]) > 1.0 - 1e-5:
+        # Thrust axes opposite: the reduced attitude is ill-defined, go for the full one.
+        qd_red = q_d
+    else:
+        qd_red = la.quat_mul(qd_red, q)
+    q_mix = la.quat_mul(la.quat_conj(qd_red), q_d)
+    if q_mix[0] < 0.0:
+        q_mix = (-q_mix[0], -q_mix[1], -q_mix[2], -q_mix[3])
+    w = min(max(q_mix[0], -1.0), 1.0)
+    z = min(max(q_mix[3], -1.0), 1.0)
+    yaw_part = (math.cos(yaw_weight * math.acos(w)), 0.0, 0.0, math.sin(yaw_weight * math.asin(z)))
+    qd_w = la.quat_mul(qd_red, yaw_part)
+    qe = la.quat_mul(la.quat_conj(q), qd_w)
+    sgn = 2.0 if qe[0] >= 0.0 else -2.0
+    kz = gain[2] / yaw_weight if yaw_weight > 1e-4 else gain[2]
+    out = (sgn * qe[1] * gain[0], sgn * qe[2] * gain[1], sgn * qe[3] * kz)
+    return (
+        min(max(out[0], -max_rate[0]), max_rate[0]),
+        min(max(out[1], -max_rate[1]), max_rate[1]),
+        min(max(out[2], -max_rate[2]), max_rate[2]),
+    )
+
+
+class AttitudeRateController:
+    """The Pixhawk's inner loop: attitude P, rate PID and mixer, at ``rates.inner_loop_hz``.
+
+    Parameters
+    ----------
+    params
+        Onboard parameters (``control`` gains, ``rates.inner_loop_hz``).
+    mixer
+        The allocation to drive; built from ``params.vehicle`` when omitted.
+    """
+
+    def __init__(self, params: OnboardParams, mixer: Mixer | None = None) -> None:
+        c = params.control
+        self.mixer = mixer or Mixer(params.vehicle)
+        self.dt = 1.0 / params.rates.inner_loop_hz
+        self.att_p = tuple(c.attitude_p)
+        self.yaw_weight = c.yaw_weight
+        self.max_rate = tuple(c.max_rate_rad_s)
+        self.kp = tuple(c.rate_p)
+        self.ki = tuple(c.rate_i)
+        self.kd = tuple(c.rate_d)
+        self.int_lim = tuple(c.rate_int_limit)
+        tau = 1.0 / (2.0 * math.pi * c.rate_d_cutoff_hz)
+        self._alpha = self.dt / (self.dt + tau)
+        self.torque_scale = self.mixer.max_moment_n_m
+        self.max_thrust_n = self.mixer.max_collective_n
+        self.fault = ""
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the integrator, the derivative filter and the held set-point."""
+        self._integral = [0.0, 0.0, 0.0]
+        self._prev_rates: la.Vec3 | None = None
+        self._accel = [0.0, 0.0, 0.0]
+        self._setpoint = AttitudeSetpoint(0.0, (1.0, 0.0, 0.0, 0.0), 0.0)
+        self._last_torque = (0.0, 0.0, 0.0)
+        self._last_cmd = RotorCommand(0.0, (0.0, 0.0, 0.0, 0.0))
+        self._saturated = False
+        self.rate_setpoint: la.Vec3 = (0.0, 0.0, 0.0)
+
+    def set_attitude_setpoint(self, sp: AttitudeSetpoint) -> None:
+        """Accept an offboard set-point (50 Hz); a non-finite one is refused and the last kept."""
+        q = sp.quaternion
+        if la.all_finite(sp.thrust, *q) and q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3] > 0.5:
+            self._setpoint = AttitudeSetpoint(sp.t, la.quat_normalize(q), min(max(sp.thrust, 0.0), 1.0))
+            self.fault = ""
+        else:
+            self.fault = "non-finite attitude set-point refused"
+
+    def update(self, t: float, quaternion: la.Quat, body_rates: la.Vec3) -> RotorCommand:
+        """One inner-loop tick: estimated attitude and gyro rates in, rotor thrusts out.
+
+        Parameters
+        ----------
+        t
+            Time of the tick (s).
+        quaternion
+            Estimated attitude (w, x, y, z).
+        body_rates
+            Gyro rates (rad/s), body frame.
+
+        Returns
+        -------
+        RotorCommand
+            Thrusts in [0, cap]. A non-finite state holds the previous command.
+        """
+        if not la.all_finite(*quaternion, *body_rates):
+            self.fault = "non-finite attitude or rates: holding the last rotor command"
+            return RotorCommand(t, self._last_cmd.thrust_n, self._last_cmd.saturated)
+        sp = self._setpoint
+        rate_sp = attitude_rate_setpoint(
+            la.quat_normalize(quaternion), sp.quaternion, self.att_p, self.yaw_weight, self.max_rate
+        )
+        self.rate_setpoint = rate_sp
+        torque = self.rate_control(rate_sp, body_rates)
+        s = self.torque_scale
+        wrench = WrenchCommand(t, sp.thrust * self.max_thrust_n,
+                               (torque[0] * s[0], torque[1] * s[1], torque[2] * s[2]))
+        cmd = self.mixer.mix(wrench)
+        self._saturated = cmd.saturated
+        self._last_cmd = cmd
+        return cmd
+
+    def rate_control(self, rate_sp: la.Vec3, rates: la.Vec3) -> la.Vec3:
+        """PX4 rate PID: normalized torque in [-1, 1] per axis (updates the integrator)."""
+        dt = self.dt
+        prev = self._prev_rates
+        acc = self._accel
+        if prev is not None:
+            a = self._alpha
+            for i in range(3):
+                acc[i] += a * ((rates[i] - prev[i]) / dt - acc[i])
+        self._prev_rates = rates
+        integ = self._integral
+        out = [0.0, 0.0, 0.0]
+        for i in range(3):
+            err = rate_sp[i] - rates[i]
+            u = self.kp[i] * err + integ[i] - self.kd[i] * acc[i]
+            out[i] = min(max(u, -1.0), 1.0)
+            # Anti-windup: do not integrate further into a saturated mixer.
+            if self._saturated and err * self._last_torque[i] > 0.0:
+                continue
+            k = err / _I_FACTOR_RATE
+            i_factor = max(0.0, 1.0 - k * k)
+            lim = self.int_lim[i]
+            integ[i] = min(max(integ[i] + i_factor * self.ki[i] * err * dt, -lim), lim)
+        self._last_torque = (out[0], out[1], out[2])
+        return self._last_torque

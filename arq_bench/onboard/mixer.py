@@ -1,0 +1,122 @@
+"""Control allocation: collective thrust and body moment to rotor thrusts, within the PWM cap.
+
+The allocation matrix is built from the rotor positions and spin directions of the model: rotor
+i at (x_i, y_i, z_i) pushing T_i along body z gives the moment (y_i T_i, -x_i T_i, 0), and its
+drag gives -spin_i c_f T_i about z (a rotor spinning counter-clockwise seen from above twists
+the body clockwise). For a "+" layout with spins (-1, +1, -1, +1) this is the paper's eq. (1).
+During a collision the arm is shorter; like the paper (footnote to eq. (1)), the mixer keeps the
+nominal geometry.
+
+Saturation keeps thrust first: the collective thrust is held (clipped to what the cap allows),
+then the roll/pitch moment is scaled down until every rotor fits in [0, cap], then the yaw
+moment. No rotor is ever asked for more than the cap.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .messages import RotorCommand, WrenchCommand
+from .params import VehicleParams
+
+
+def allocation_matrix(vehicle: VehicleParams) -> np.ndarray:
+    """The matrix B with (f, M1, M2, M3) = B (T_1, ..., T_n).
+
+    Parameters
+    ----------
+    vehicle
+        Rotor positions, spins and the torque-to-thrust coefficient c_f.
+
+    Returns
+    -------
+    numpy.ndarray
+        4 x n; column i is (1, y_i, -x_i, -spin_i c_f).
+    """
+    cf = vehicle.torque_to_thrust_m
+    cols = [(1.0, p[1], -p[0], -s * cf) for p, s in zip(vehicle.rotor_positions_m, vehicle.spins)]
+    return np.array(cols, dtype=float).T
+
+
+class Mixer:
+    """Rotor thrusts from a wrench, thrust first, never above the PWM cap.
+
+    Parameters
+    ----------
+    vehicle
+        The airframe (nominal rotor positions are used even while an arm is compressed).
+    """
+
+    def __init__(self, vehicle: VehicleParams) -> None:
+        b = allocation_matrix(vehicle)
+        if b.shape != (4, 4) or abs(np.linalg.det(b)) < 1e-12:
+            raise ValueError("the allocation needs four rotors with an invertible layout")
+        inv = np.linalg.inv(b)
+        self.vehicle = vehicle
+        self.matrix = b
+        # Columns of B⁻¹ as float tuples: the per-call work stays in plain Python.
+        self._u_f = tuple(float(v) for v in inv[:, 0])
+        self._u_x = tuple(float(v) for v in inv[:, 1])
+        self._u_y = tuple(float(v) for v in inv[:, 2])
+        self._u_z = tuple(float(v) for v in inv[:, 3])
+        self.cap_n = vehicle.thrust_cap_per_rotor_n
+        # The largest collective thrust with every rotor within the cap and no moment.
+        self.max_collective_n = self.cap_n / max(self._u_f)
+        # Largest moment about each axis the rotors can make within [0, cap]: the scale that
+        # turns PX4's normalized torque (-1..1) into N·m (see attitude.py).
+        self.max_moment_n_m = tuple(
+            float(sum(self.cap_n * max(0.0, b[axis, i]) for i in range(4))) for axis in (1, 2, 3)
+        )
+
+    def mix(self, wrench: WrenchCommand) -> RotorCommand:
+        """Rotor thrusts for a wrench.
+
+        Parameters
+        ----------
+        wrench
+            Collective thrust (N) and body moment (N·m). A non-finite entry gives zero moment
+            on that axis (and zero thrust if the thrust is not finite): a NaN never reaches
+            a rotor.
+
+        Returns
+        -------
+        RotorCommand
+            Thrust per rotor in [0, cap]; ``saturated`` when a moment had to be reduced.
+        """
+        f = wrench.thrust_n
+        mx, my, mz = wrench.moment_n_m
+        if not math.isfinite(f):
+            f = 0.0
+        if not math.isfinite(mx):
+            mx = 0.0
+        if not math.isfinite(my):
+            my = 0.0
+        if not math.isfinite(mz):
+            mz = 0.0
+        f = min(max(f, 0.0), self.max_collective_n)
+        cap = self.cap_n
+        uf, ux, uy, uz = self._u_f, self._u_x, self._u_y, self._u_z
+        base = [f * uf[i] for i in range(4)]
+        rp = [mx * ux[i] + my * uy[i] for i in range(4)]
+        s_rp = _largest_scale(base, rp, cap)
+        base = [base[i] + s_rp * rp[i] for i in range(4)]
+        yw = [mz * uz[i] for i in range(4)]
+        s_y = _largest_scale(base, yw, cap)
+        thrust = tuple(min(max(base[i] + s_y * yw[i], 0.0), cap) for i in range(4))
+        return RotorCommand(wrench.t, thrust, s_rp < 1.0 or s_y < 1.0)
+
+
+def _largest_scale(base: list[float], delta: list[float], cap: float) -> float:
+    """Largest s in [0, 1] with 0 <= base_i + s delta_i <= cap for every i (base is feasible)."""
+    s = 1.0
+    for b, d in zip(base, delta):
+        if d > 0.0:
+            room = cap - b
+            if room < s * d:
+                s = max(room, 0.0) / d
+        elif d < 0.0:
+            if b < -s * d:
+                s = max(b, 0.0) / -d
+    return s
