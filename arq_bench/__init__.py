@@ -10,3 +10,17 @@ The package follows the data flow of SPEC.md §4:
 """
 
 __version__ = "0.1.0"
+
+# The small public API of the onboard stack, imported on first use so that `import arq_bench`
+# stays light (no numpy, and never pybullet or trimesh).
+_ONBOARD_API = ("characterize", "min_snap", "min_snap_waypoints", "segment_time", "recovery_target")
+
+__all__ = ["__version__", *_ONBOARD_API]
+
+
+def __getattr__(name: str):
+    if name in _ONBOARD_API:
+        from . import onboard
+
+        return getattr(onboard, name)
+    raise AttributeError(f"module 'arq_bench' has no attribute {name!r}")

@@ -139,8 +139,10 @@ class AttitudeRateController:
     def set_attitude_setpoint(self, sp: AttitudeSetpoint) -> None:
         """Accept an offboard set-point (50 Hz); a non-finite one is refused and the last kept."""
         q = sp.quaternion
-        if la.all_finite(sp.thrust, *q) and q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3] > 0.5:
-            self._setpoint = AttitudeSetpoint(sp.t, la.quat_normalize(q), min(max(sp.thrust, 0.0), 1.0))
+        norm2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
+        if la.all_finite(sp.thrust, *q) and norm2 > 0.5:
+            thrust = min(max(sp.thrust, 0.0), 1.0)
+            self._setpoint = AttitudeSetpoint(sp.t, la.quat_normalize(q), thrust)
             self.fault = ""
         else:
             self.fault = "non-finite attitude set-point refused"

@@ -148,7 +148,8 @@ class GeometricController:
     >>> from arq_bench.onboard import GeometricController, default_params
     >>> from arq_bench.onboard.messages import Odometry, TrackingReference
     >>> ctrl = GeometricController(default_params())
-    >>> odom = Odometry(0.0, (0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    >>> zero = (0.0, 0.0, 0.0)
+    >>> odom = Odometry(0.0, (0.0, 0.0, 1.0), zero, (1.0, 0.0, 0.0, 0.0), zero)
     >>> sp = ctrl.attitude_setpoint(odom, TrackingReference(0.0, (0.0, 0.0, 1.0)))
     >>> round(sp.thrust, 3)  # hover at the PWM cap of 2 x weight: half throttle
     0.5
@@ -244,7 +245,8 @@ class GeometricController:
     def attitude_setpoint(self, odom: Odometry, ref: TrackingReference) -> AttitudeSetpoint:
         """(R_d, f) as ``setpoint_raw/attitude``: thrust normalized to the PWM cap (1.0)."""
         terms = self.compute(odom, ref, with_moment=False)
-        return AttitudeSetpoint(odom.t, terms.quaternion_desired, terms.thrust_n / self.max_thrust_n)
+        thrust = terms.thrust_n / self.max_thrust_n
+        return AttitudeSetpoint(odom.t, terms.quaternion_desired, thrust)
 
     def wrench(self, odom: Odometry, ref: TrackingReference) -> WrenchCommand:
         """(f, M) of the full-moment controller, for the mixer."""

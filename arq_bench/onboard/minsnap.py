@@ -177,7 +177,9 @@ def solve_kkt(q: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return sol[:n]
 
 
-def min_snap(x0, v0, xd, duration: float, t_start: float = 0.0, yaw: float = 0.0) -> PolynomialTrajectory:
+def min_snap(
+    x0, v0, xd, duration: float, t_start: float = 0.0, yaw: float = 0.0
+) -> PolynomialTrajectory:
     """The paper's single minimum-snap segment, per axis.
 
     Parameters

@@ -36,7 +36,8 @@ def allocation_matrix(vehicle: VehicleParams) -> np.ndarray:
         4 x n; column i is (1, y_i, -x_i, -spin_i c_f).
     """
     cf = vehicle.torque_to_thrust_m
-    cols = [(1.0, p[1], -p[0], -s * cf) for p, s in zip(vehicle.rotor_positions_m, vehicle.spins)]
+    rotors = zip(vehicle.rotor_positions_m, vehicle.spins, strict=True)
+    cols = [(1.0, p[1], -p[0], -s * cf) for p, s in rotors]
     return np.array(cols, dtype=float).T
 
 
@@ -111,7 +112,7 @@ class Mixer:
 def _largest_scale(base: list[float], delta: list[float], cap: float) -> float:
     """Largest s in [0, 1] with 0 <= base_i + s delta_i <= cap for every i (base is feasible)."""
     s = 1.0
-    for b, d in zip(base, delta):
+    for b, d in zip(base, delta, strict=True):
         if d > 0.0:
             room = cap - b
             if room < s * d:

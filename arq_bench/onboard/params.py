@@ -66,7 +66,8 @@ class VehicleParams:
     @property
     def arm_length_m(self) -> float:
         """Nominal centre-to-rotor distance in the x-y plane (mean over rotors)."""
-        return sum(math.hypot(p[0], p[1]) for p in self.rotor_positions_m) / len(self.rotor_positions_m)
+        arms = [math.hypot(p[0], p[1]) for p in self.rotor_positions_m]
+        return sum(arms) / len(arms)
 
 
 @dataclass(frozen=True)

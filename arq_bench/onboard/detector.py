@@ -1,0 +1,201 @@
+"""Collision characterization and detection from the four Hall channels (paper, Section IV).
+
+This module owns:
+
+* :func:`characterize`: project each arm's compression d_i onto body x/y by its arm angle α_i,
+  (d_i cos α_i, d_i sin α_i) — for arm 1 at α_1 = -θ/2 that is the paper's
+  d_1x = d_1 cos(θ/2), d_1y = -d_1 sin(θ/2) — sum to (d_x, d_y), and return the intensity
+  C_B = √(d_x² + d_y²) and direction Ψ_B = atan2(d_y, d_x) in (-π, π], CCW positive;
+* :class:`HallCollisionDetector`: the paper's algorithm. C_max starts at 0 and the flag false;
+  samples with C_B below the threshold (0.1) are ignored; above it the sample with the largest
+  C_B is kept; every later sample that does not beat it counts, and N (= 5) samples after the
+  maximum the flag rises, reporting the characterization at the maximum. The flag stays up
+  until :meth:`HallCollisionDetector.reset`.
+
+Bad samples are handled explicitly, channel by channel, and reported in the status: a NaN or
+infinite value, a value outside [-tol, 1 + tol] (``detection.range_tolerance``), a channel the
+transport flagged invalid, and a *stuck* channel (bit-identical for ``detection.stuck_samples``
+samples while its own d is above the threshold: a resting arm legitimately reads a constant
+0). An invalid channel contributes nothing to the sum for that sample; values within the
+tolerance band are clipped to [0, 1].
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from .messages import CollisionEvent, DetectorStatus, HallSample
+
+
+def characterize(d: Sequence[float], arm_angles: Sequence[float]) -> tuple[float, float]:
+    """Collision intensity C_B and direction Ψ_B from the arm compressions.
+
+    Parameters
+    ----------
+    d
+        Compression of each arm, d_i in [0, 1].
+    arm_angles
+        Angle α_i of each arm in the body frame (rad), CCW from body x; the ARQ's are
+        (-45°, 45°, 135°, -135°).
+
+    Returns
+    -------
+    (C_B, Ψ_B)
+        Intensity (≥ 0) and direction in (-π, π] (0 when C_B is 0).
+
+    Examples
+    --------
+    >>> import math
+    >>> from arq_bench import characterize
+    >>> angles = [math.radians(a) for a in (-45, 45, 135, -135)]
+    >>> c, psi = characterize([0.5, 0.5, 0.0, 0.0], angles)   # arms 1 and 2: straight ahead
+    >>> round(c, 6), round(psi, 6)
+    (0.707107, 0.0)
+    """
+    if len(d) != len(arm_angles):
+        raise ValueError(f"{len(d)} compressions for {len(arm_angles)} arms")
+    dx = 0.0
+    dy = 0.0
+    for di, a in zip(d, arm_angles, strict=True):
+        dx += di * math.cos(a)
+        dy += di * math.sin(a)
+    return _intensity_direction(dx, dy)
+
+
+def _intensity_direction(dx: float, dy: float) -> tuple[float, float]:
+    c = math.sqrt(dx * dx + dy * dy)
+    if c == 0.0:
+        return 0.0, 0.0
+    psi = math.atan2(dy, dx)
+    if psi <= -math.pi:  # atan2(-0.0, -x) = -π; the paper's range is (-π, π]
+        psi = math.pi
+    return c, psi
+
+
+class HallCollisionDetector:
+    """The paper's maximum-tracking detector on 200 Hz Hall samples.
+
+    Parameters
+    ----------
+    arm_angles
+        Arm angles (rad), body frame.
+    threshold
+        C_B below it is ignored (``detection.threshold``, 0.1 in the paper).
+    samples_after_max
+        N: the flag rises N samples after the maximum (``detection.samples_after_max``, 5).
+    range_tolerance
+        d in [-tol, 1 + tol] is clipped to [0, 1]; outside, the channel is invalid.
+    stuck_samples
+        Bit-identical readings above the threshold for this many samples mark a stuck channel.
+    """
+
+    source = "hall"
+
+    def __init__(
+        self,
+        arm_angles: Sequence[float],
+        threshold: float,
+        samples_after_max: int,
+        range_tolerance: float = 0.05,
+        stuck_samples: int = 100,
+    ) -> None:
+        self.cos = tuple(math.cos(a) for a in arm_angles)
+        self.sin = tuple(math.sin(a) for a in arm_angles)
+        self.n_arms = len(self.cos)
+        self.threshold = float(threshold)
+        self.samples_after_max = int(samples_after_max)
+        self.tol = float(range_tolerance)
+        self.stuck_samples = int(stuck_samples)
+        self._last_raw = [math.nan] * self.n_arms
+        self._same_count = [0] * self.n_arms
+        self.reset()
+
+    @classmethod
+    def from_params(cls, params) -> HallCollisionDetector:
+        """Build from :class:`~arq_bench.onboard.params.OnboardParams`."""
+        det = params.detection
+        return cls(params.arm_angles_rad, det.threshold, det.samples_after_max,
+                   det.range_tolerance, det.stuck_samples)
+
+    def reset(self) -> None:
+        """Back to C_max = 0, flag false (the stuck-channel watch carries on)."""
+        self.c_max = 0.0
+        self.psi_at_max = 0.0
+        self.t_at_max = math.nan
+        self.count_after_max = 0
+        self.detected = False
+        self.event: CollisionEvent | None = None
+        self.status = DetectorStatus(math.nan, 0.0, 0.0, False, False)
+
+    @property
+    def in_contact(self) -> bool:
+        """A maximum above the threshold is being tracked and the flag is not up yet."""
+        return self.c_max > 0.0 and not self.detected
+
+    def update(self, sample: HallSample) -> CollisionEvent | None:
+        """Feed one Hall sample.
+
+        Parameters
+        ----------
+        sample
+            The four compressions and transport validity flags.
+
+        Returns
+        -------
+        CollisionEvent or None
+            The event on the sample where the flag rises, else None. :attr:`status` always
+            holds the sample's C_B, Ψ_B and the invalid channels with their reasons.
+        """
+        dx = 0.0
+        dy = 0.0
+        invalid: list[tuple[int, str]] = []
+        thr = self.threshold
+        for i in range(self.n_arms):
+            raw = sample.d[i]
+            why = ""
+            if not sample.valid[i]:
+                why = "flagged invalid by the transport"
+            elif not math.isfinite(raw):
+                why = "not a number"
+            elif raw < -self.tol or raw > 1.0 + self.tol:
+                why = f"out of range ({raw:.3g})"
+            else:
+                if raw == self._last_raw[i] and raw > thr:
+                    self._same_count[i] += 1
+                else:
+                    self._same_count[i] = 1
+                self._last_raw[i] = raw
+                if self._same_count[i] >= self.stuck_samples:
+                    why = f"stuck at {raw:.3g}"
+            if why:
+                invalid.append((i, why))
+                continue
+            di = 0.0 if raw < 0.0 else (1.0 if raw > 1.0 else raw)
+            dx += di * self.cos[i]
+            dy += di * self.sin[i]
+        c, psi = _intensity_direction(dx, dy)
+        event = None
+        if not self.detected:
+            if c > thr and c > self.c_max:
+                self.c_max = c
+                self.psi_at_max = psi
+                self.t_at_max = sample.t
+                self.count_after_max = 0
+            elif self.c_max > 0.0:
+                self.count_after_max += 1
+                if self.count_after_max >= self.samples_after_max:
+                    self.detected = True
+                    event = CollisionEvent(sample.t, self.t_at_max, self.c_max, self.psi_at_max,
+                                           self.source, tuple(i for i, _ in invalid))
+                    self.event = event
+            # N = 0: the flag rises on the maximum itself (the first sample above threshold).
+            if not self.detected and self.c_max > 0.0 and self.samples_after_max == 0:
+                self.detected = True
+                event = CollisionEvent(sample.t, self.t_at_max, self.c_max, self.psi_at_max,
+                                       self.source, tuple(i for i, _ in invalid))
+                self.event = event
+        self.status = DetectorStatus(
+            sample.t, c, psi, self.in_contact, self.detected, tuple(invalid)
+        )
+        return event

@@ -1,0 +1,172 @@
+"""The recovery supervisor: modes, recovery target and recovery plan (paper, Section V).
+
+This module owns the trajectory node's decisions:
+
+    nominal --(detector tracking a maximum)--> contact --(flag)--> recovery --(t ≥ T)--> hover
+
+* nominal / contact: the mission trajectory is tracked (the paper changes nothing until the
+  flag rises; the mixer keeps the nominal arm length meanwhile);
+* on the flag: the recovery target of SPEC.md §2, with its erratum applied: x_d,B =
+  Rot(z, Ψ_B) [-C_B, 0, 0]ᵀ, rotated body→world by the yaw alone, added to the position at
+  detection, height kept; then one minimum-snap segment from the position and velocity at
+  detection (a(0) free), T from :func:`~arq_bench.onboard.minsnap.segment_time`, yaw held;
+* hover: the target is held; the detector is re-armed, so a new collision plans a new recovery.
+
+With ``recovery_enabled=False`` (the ablations) the events are still recorded but the mission
+trajectory is kept: the mode returns to nominal.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+from . import _linalg as la
+from .messages import CollisionEvent, Mode, Odometry, TrackingReference
+from .minsnap import PolynomialTrajectory, min_snap, segment_time
+from .params import OnboardParams
+
+
+class Trajectory(Protocol):
+    """Anything that gives the controller a reference at an absolute time."""
+
+    def reference(self, t: float) -> TrackingReference: ...
+
+
+class Detector(Protocol):
+    """The interface shared by the Hall and IMU detectors."""
+
+    detected: bool
+
+    @property
+    def in_contact(self) -> bool: ...
+
+    def update(self, sample) -> CollisionEvent | None: ...
+
+    def reset(self) -> None: ...
+
+
+@dataclass(frozen=True)
+class HoverReference:
+    """Hold a position and yaw."""
+
+    position: tuple[float, float, float]
+    yaw: float = 0.0
+
+    def reference(self, t: float) -> TrackingReference:
+        return TrackingReference(t, self.position, yaw=self.yaw)
+
+
+def recovery_target(
+    position: la.Vec3, yaw: float, intensity: float, direction_rad: float
+) -> la.Vec3:
+    """Where to go after a collision (SPEC.md §2, erratum applied).
+
+    Parameters
+    ----------
+    position
+        World position at detection (m).
+    yaw
+        Vehicle yaw at detection (rad).
+    intensity, direction_rad
+        C_B and Ψ_B (body frame).
+
+    Returns
+    -------
+    tuple of float
+        p + Rot(z, yaw) Rot(z, Ψ_B) [-C_B, 0, 0]ᵀ, with the height of p.
+    """
+    a = yaw + direction_rad
+    return (
+        position[0] - intensity * math.cos(a),
+        position[1] - intensity * math.sin(a),
+        position[2],
+    )
+
+
+class RecoverySupervisor:
+    """Chooses the reference the controller tracks.
+
+    Parameters
+    ----------
+    params
+        Onboard parameters (``recovery`` limits).
+    mission
+        The trajectory flown until a collision.
+    detector
+        A :class:`~arq_bench.onboard.detector.HallCollisionDetector` or
+        :class:`~arq_bench.onboard.imu_detector.ImuCollisionDetector`.
+    recovery_enabled
+        False for the ablations: detect, record, keep the mission.
+    """
+
+    def __init__(
+        self,
+        params: OnboardParams,
+        mission: Trajectory,
+        detector: Detector,
+        recovery_enabled: bool = True,
+    ) -> None:
+        self.params = params
+        self.mission = mission
+        self.detector = detector
+        self.recovery_enabled = recovery_enabled
+        self.mode = Mode.NOMINAL
+        self.events: list[CollisionEvent] = []
+        self.transitions: list[tuple[float, Mode]] = [(math.nan, Mode.NOMINAL)]
+        self.odometry: Odometry | None = None
+        self.target: la.Vec3 | None = None
+        self.plan: PolynomialTrajectory | None = None
+        self.fault = ""
+
+    def on_odometry(self, odom: Odometry) -> None:
+        """Keep the latest finite odometry (the state a plan would start from)."""
+        if la.all_finite(*odom.position, *odom.velocity, *odom.quaternion):
+            self.odometry = odom
+        else:
+            self.fault = f"non-finite odometry at t={odom.t:.3f} ignored"
+
+    def on_sensor(self, sample) -> CollisionEvent | None:
+        """Feed a Hall (or IMU) sample to the detector and act on what it says."""
+        event = self.detector.update(sample)
+        t = sample.t
+        if self.mode is Mode.NOMINAL and self.detector.in_contact:
+            self._enter(Mode.CONTACT, t)
+        if event is not None:
+            self.events.append(event)
+            if self.recovery_enabled and self._plan(event):
+                self._enter(Mode.RECOVERY, t)
+            elif self.mode is Mode.CONTACT:
+                self._enter(Mode.NOMINAL, t)
+        return event
+
+    def reference(self, t: float) -> TrackingReference:
+        """The reference for time t (also advances recovery → hover)."""
+        if self.mode is Mode.RECOVERY and self.plan is not None:
+            if t < self.plan.t_start + self.plan.duration:
+                return self.plan.reference(t)
+            self._enter(Mode.HOVER, t)
+            self.detector.reset()
+        if self.mode is Mode.HOVER and self.target is not None:
+            return TrackingReference(t, self.target, yaw=self.plan.yaw if self.plan else 0.0)
+        return self.mission.reference(t)
+
+    def _plan(self, event: CollisionEvent) -> bool:
+        odom = self.odometry
+        if odom is None:
+            self.fault = "collision detected before any valid odometry: no recovery planned"
+            return False
+        yaw = la.yaw_of(la.quat_to_mat(odom.quaternion))
+        target = recovery_target(odom.position, yaw, event.intensity, event.direction_rad)
+        rec = self.params.recovery
+        duration = segment_time(odom.position, odom.velocity, target, rec.max_velocity_m_s,
+                                rec.max_acceleration_m_s2, rec.min_duration_s)
+        self.target = target
+        self.plan = min_snap(odom.position, odom.velocity, target, duration,
+                             t_start=event.t_detect, yaw=yaw)
+        return True
+
+    def _enter(self, mode: Mode, t: float) -> None:
+        self.mode = mode
+        self.transitions.append((t, mode))
