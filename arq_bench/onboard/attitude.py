@@ -11,10 +11,11 @@ following PX4's multicopter controllers (``AttitudeControl.cpp``, ``RateControl.
   IMU_DGYRO_CUTOFF; PX4 uses a 2nd-order filter, here 1st-order), the integrator limited to
   MC_*R_INT_LIM, shrunk for large errors (PX4's i_factor), and frozen on an axis while the
   mixer saturated it in the direction of the error (PX4's anti-windup);
-* ``u`` is PX4's normalized torque in [-1, 1]; it is turned into N·m with, per axis, the
-  largest moment the rotors can make within the PWM cap (two rotors at the cap, two at zero;
-  ``Mixer.max_moment_n_m``: about 1.25 N·m roll/pitch and 0.14 N·m yaw for the ARQ). That is
-  what full-scale normalized torque means on a PX4 airframe whose PWM_MAX is the cap.
+* ``u`` is PX4's normalized torque in [-1, 1]; it is turned into N·m with the scale PX4's own
+  control allocation gives it (:func:`~arq_bench.onboard.mixer.px4_torque_scale`: the
+  normalized pseudo-inverse of the effectiveness matrix, full actuator output = the PWM cap;
+  about 1.76 N·m roll/pitch and 0.28 N·m yaw for the ARQ), so PX4's default gains mean on
+  this model what they mean on a PX4 airframe whose PWM_MAX is the cap.
 * collective thrust = normalized thrust x the collective the cap allows (no tilt compensation:
   PX4 does none in offboard attitude mode).
 
@@ -120,7 +121,7 @@ class AttitudeRateController:
         self.int_lim = tuple(c.rate_int_limit)
         tau = 1.0 / (2.0 * math.pi * c.rate_d_cutoff_hz)
         self._alpha = self.dt / (self.dt + tau)
-        self.torque_scale = self.mixer.max_moment_n_m
+        self.torque_scale = self.mixer.normalized_torque_scale_n_m
         self.max_thrust_n = self.mixer.max_collective_n
         self.fault = ""
         self.reset()

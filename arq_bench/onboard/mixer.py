@@ -41,6 +41,40 @@ def allocation_matrix(vehicle: VehicleParams) -> np.ndarray:
     return np.array(cols, dtype=float).T
 
 
+def px4_torque_scale(b: np.ndarray, full_thrust_n: float) -> tuple[float, float, float]:
+    """N·m per unit of PX4's normalized roll, pitch and yaw torque.
+
+    PX4's control allocation (``ControlAllocationPseudoInverse``, ``normalize_rpy``) scales
+    the pseudo-inverse of the effectiveness matrix, in actuator outputs (1 = full thrust) per
+    N·m, so that a unit roll or pitch command moves the actuators by a root-mean-square of
+    sqrt(1/2) over the rotors that take part (the same scale for roll and pitch, the larger of
+    the two), and a unit yaw command moves the most-used actuator by 1. A unit normalized
+    torque therefore makes 1/scale N·m. Full output here is the PWM cap.
+
+    Parameters
+    ----------
+    b
+        Allocation matrix (4 x n), N and N·m per N of rotor thrust.
+    full_thrust_n
+        Rotor thrust at full actuator output (the cap).
+
+    Returns
+    -------
+    tuple of float
+        Roll, pitch, yaw: N·m per unit normalized torque (for the ARQ about 1.76, 1.76 and
+        0.28 N·m).
+    """
+    mix = np.linalg.pinv(b * full_thrust_n)  # n x 4: actuator outputs per (N, N·m)
+
+    def rp_scale(col: np.ndarray) -> float:
+        nz = int(np.sum(np.abs(col) > 1e-9))
+        return float(np.sqrt(np.sum(col**2) / (nz / 2.0))) if nz else 1.0
+
+    s_rp = max(rp_scale(mix[:, 1]), rp_scale(mix[:, 2]))
+    s_y = float(np.max(mix[:, 3]))
+    return (1.0 / s_rp, 1.0 / s_rp, 1.0 / s_y)
+
+
 class Mixer:
     """Rotor thrusts from a wrench, thrust first, never above the PWM cap.
 
@@ -65,11 +99,12 @@ class Mixer:
         self.cap_n = vehicle.thrust_cap_per_rotor_n
         # The largest collective thrust with every rotor within the cap and no moment.
         self.max_collective_n = self.cap_n / max(self._u_f)
-        # Largest moment about each axis the rotors can make within [0, cap]: the scale that
-        # turns PX4's normalized torque (-1..1) into N·m (see attitude.py).
+        # Largest moment about each axis the rotors can make within [0, cap] (two at the cap,
+        # two at zero for an X).
         self.max_moment_n_m = tuple(
             float(sum(self.cap_n * max(0.0, b[axis, i]) for i in range(4))) for axis in (1, 2, 3)
         )
+        self.normalized_torque_scale_n_m = px4_torque_scale(b, self.cap_n)
 
     def mix(self, wrench: WrenchCommand) -> RotorCommand:
         """Rotor thrusts for a wrench.
