@@ -154,6 +154,8 @@ class PolynomialTrajectory:
 
 def _as_axes(value, dims: int | None = None) -> np.ndarray:
     arr = np.atleast_1d(np.asarray(value, dtype=float))
+    if np.ndim(value) == 0 and dims is not None:
+        arr = np.full(dims, float(value))  # a scalar applies to every axis
     if arr.ndim != 1 or (dims is not None and arr.shape[0] != dims):
         raise ValueError(f"expected a scalar or a {dims or 'n'}-vector, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):

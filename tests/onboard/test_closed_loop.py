@@ -33,7 +33,9 @@ MOTOR_TAU = 0.020
 PHYSICS_HZ = PARAMS.rates.physics_hz
 ARM_ANGLES = np.radians([-45.0, 45.0, 135.0, -135.0])
 MOTOR_RADIUS = 0.380 / 2 - 0.0635
-ROTOR_POS = np.array([[MOTOR_RADIUS * math.cos(a), MOTOR_RADIUS * math.sin(a), 0.02] for a in ARM_ANGLES])
+ROTOR_POS = np.array(
+    [[MOTOR_RADIUS * math.cos(a), MOTOR_RADIUS * math.sin(a), 0.02] for a in ARM_ANGLES]
+)
 SPIN = np.array([1.0, -1.0, 1.0, -1.0])
 C_F = 0.010
 
@@ -140,7 +142,8 @@ def attitude_error_norm(q: np.ndarray, yaw_d: float = 0.0) -> float:
 @pytest.mark.parametrize("mode", ["attitude", "moment"])
 def test_errors_converge_from_one_metre_offset_and_thirty_degree_tilt(mode):
     target = (0.0, 0.0, 1.0)
-    t, s = fly(mode, hover_at(target), initial_state((1.0, 0.0, 1.0), roll_rad=math.radians(30)), 8.0)
+    start = initial_state((1.0, 0.0, 1.0), roll_rad=math.radians(30))
+    t, s = fly(mode, hover_at(target), start, 8.0)
     e_x = np.linalg.norm(s[:, 0:3] - target, axis=1)
     e_v = np.linalg.norm(s[:, 3:6], axis=1)
     e_r = np.array([attitude_error_norm(q) for q in s[:, 6:10]])

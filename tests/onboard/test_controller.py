@@ -1,0 +1,165 @@
+"""Lee's geometric controller against hand-computed cases."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from arq_bench.onboard import GeometricController, Odometry, TrackingReference, default_params
+from arq_bench.onboard.controller import (
+    angular_velocity_error,
+    attitude_error,
+    desired_rotation,
+    reference_angular_velocity,
+)
+
+PARAMS = default_params()
+MG = 1.419 * 9.81
+ZERO = (0.0, 0.0, 0.0)
+
+
+def rx(a):
+    c, s = math.cos(a), math.sin(a)
+    return (1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+
+
+def rz(a):
+    c, s = math.cos(a), math.sin(a)
+    return (c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+
+
+EYE = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+
+
+def odom(position=(0.0, 0.0, 1.0), velocity=ZERO, quaternion=(1.0, 0.0, 0.0, 0.0), rates=ZERO):
+    return Odometry(0.0, position, velocity, quaternion, rates)
+
+
+def test_attitude_error_of_a_roll_is_its_sine_about_x():
+    # R_dᵀR - RᵀR_d = Rx(θ) - Rx(θ)ᵀ has 2 sin θ at (2,1): e_R = (sin θ, 0, 0).
+    assert attitude_error(rx(0.3), EYE) == pytest.approx((math.sin(0.3), 0.0, 0.0), abs=1e-15)
+
+
+def test_attitude_error_of_a_yaw_offset_is_the_sine_of_the_difference_about_z():
+    e = attitude_error(rz(1.0), rz(0.4))
+    assert e == pytest.approx((0.0, 0.0, math.sin(0.6)), abs=1e-15)
+
+
+def test_attitude_error_vanishes_at_half_a_turn():
+    # Lee's e_R is zero at 180°: the known antipodal equilibrium of this error function.
+    assert attitude_error(rx(math.pi), EYE) == pytest.approx(ZERO, abs=1e-15)
+
+
+def test_angular_velocity_error_maps_the_desired_rate_into_the_body_frame():
+    # R = I, R_d = Rz(90°), Ω_d = e_x: RᵀR_d Ω_d = e_y, so e_Ω = Ω - e_y.
+    e = angular_velocity_error(EYE, rz(math.pi / 2), (0.1, 0.2, 0.3), (1.0, 0.0, 0.0))
+    assert e == pytest.approx((0.1, -0.8, 0.3), abs=1e-15)
+
+
+def test_desired_rotation_of_a_vertical_thrust_is_the_yaw_rotation():
+    assert desired_rotation((0.0, 0.0, 1.0), 0.7) == pytest.approx(rz(0.7), abs=1e-15)
+
+
+def test_hover_thrust_is_the_weight_projected_on_the_body_axis():
+    ctrl = GeometricController(PARAMS)
+    terms = ctrl.compute(odom(), TrackingReference(0.0, (0.0, 0.0, 1.0)))
+    assert terms.thrust_n == pytest.approx(MG)
+    tilted = (math.cos(math.pi / 12), math.sin(math.pi / 12), 0.0, 0.0)  # 30° roll
+    terms = ctrl.compute(odom(quaternion=tilted), TrackingReference(0.0, (0.0, 0.0, 1.0)))
+    assert terms.thrust_n == pytest.approx(MG * math.cos(math.pi / 6))
+
+
+def test_moment_of_a_rolled_vehicle_at_rest_is_minus_k_r_sine():
+    ctrl = GeometricController(PARAMS)
+    q = (math.cos(0.05), math.sin(0.05), 0.0, 0.0)  # 0.1 rad roll
+    terms = ctrl.compute(odom(quaternion=q), TrackingReference(0.0, (0.0, 0.0, 1.0)))
+    k_r = PARAMS.control.k_r[0]
+    assert terms.e_r == pytest.approx((math.sin(0.1), 0.0, 0.0), abs=1e-12)
+    assert terms.moment_n_m == pytest.approx((-k_r * math.sin(0.1), 0.0, 0.0), abs=1e-12)
+
+
+def test_moment_cancels_the_gyroscopic_term():
+    # At R = R_d, Ω_d = 0: M = -k_Ω Ω + Ω × JΩ.
+    ctrl = GeometricController(PARAMS)
+    om = (0.5, -0.3, 0.2)
+    terms = ctrl.compute(odom(rates=om), TrackingReference(0.0, (0.0, 0.0, 1.0)))
+    j = np.diag([0.0095, 0.0095, 0.017])
+    want = -np.array(PARAMS.control.k_omega) * om + np.cross(om, j @ om)
+    assert terms.moment_n_m == pytest.approx(tuple(want), abs=1e-12)
+
+
+def test_position_error_tilts_the_thrust_towards_the_target():
+    ctrl = GeometricController(PARAMS)
+    terms = ctrl.compute(odom(position=(0.1, 0.0, 1.0)), TrackingReference(0.0, (0.0, 0.0, 1.0)))
+    fd = np.array([-PARAMS.control.k_x[0] * 0.1, 0.0, MG])
+    b3 = np.array(terms.rotation_desired).reshape(3, 3)[:, 2]
+    assert b3 == pytest.approx(fd / np.linalg.norm(fd), abs=1e-12)
+
+
+def test_tilt_of_the_desired_thrust_is_limited_to_max_tilt():
+    ctrl = GeometricController(PARAMS)
+    terms = ctrl.compute(odom(position=(10.0, 0.0, 1.0)), TrackingReference(0.0, (0.0, 0.0, 1.0)))
+    b3 = np.array(terms.rotation_desired).reshape(3, 3)[:, 2]
+    assert math.degrees(math.acos(b3[2])) == pytest.approx(PARAMS.control.max_tilt_deg)
+
+
+def test_thrust_never_exceeds_the_pwm_cap():
+    ctrl = GeometricController(PARAMS)
+    sp = ctrl.attitude_setpoint(odom(position=(0.0, 0.0, -50.0)), TrackingReference(0.0, (0, 0, 1.0)))
+    assert sp.thrust == 1.0
+    terms = ctrl.compute(odom(position=(0.0, 0.0, -50.0)), TrackingReference(0.0, (0, 0, 1.0)))
+    assert terms.thrust_n == pytest.approx(4 * PARAMS.vehicle.thrust_cap_per_rotor_n)
+
+
+def test_non_finite_odometry_holds_the_last_setpoint():
+    ctrl = GeometricController(PARAMS)
+    ref = TrackingReference(0.0, (0.0, 0.0, 1.0))
+    good = ctrl.attitude_setpoint(odom(position=(0.2, 0.0, 1.0)), ref)
+    bad = ctrl.attitude_setpoint(odom(position=(math.nan, 0.0, 1.0)), ref)
+    assert bad.quaternion == good.quaternion and bad.thrust == good.thrust
+    assert "odometry" in ctrl.fault
+    assert all(math.isfinite(v) for v in (*bad.quaternion, bad.thrust))
+
+
+def test_non_finite_odometry_before_any_good_one_gives_level_hover():
+    ctrl = GeometricController(PARAMS)
+    w = ctrl.wrench(odom(velocity=(math.inf, 0.0, 0.0)), TrackingReference(0.0, (0.0, 0.0, 1.0)))
+    assert w.thrust_n == pytest.approx(MG) and w.moment_n_m == ZERO
+
+
+def _rd_of_reference(t):
+    """R_d of a circle with yaw spinning: reference thrust direction and yaw, built by hand."""
+    r, w, wy = 0.8, 1.3, 0.4
+    acc = np.array([-r * w * w * math.cos(w * t), -r * w * w * math.sin(w * t), 9.81])
+    b3 = acc / np.linalg.norm(acc)
+    b1c = np.array([math.cos(wy * t), math.sin(wy * t), 0.0])
+    b2 = np.cross(b3, b1c)
+    b2 /= np.linalg.norm(b2)
+    return np.column_stack([np.cross(b2, b3), b2, b3])
+
+
+def _circle_reference(t):
+    r, w, wy = 0.8, 1.3, 0.4
+    c, s = math.cos(w * t), math.sin(w * t)
+    return TrackingReference(
+        t, (r * c, r * s, 1.0), (-r * w * s, r * w * c, 0.0), (-r * w**2 * c, -r * w**2 * s, 0.0),
+        (r * w**3 * s, -r * w**3 * c, 0.0), (r * w**4 * c, r * w**4 * s, 0.0),
+        yaw=wy * t, yaw_rate=wy, yaw_acceleration=0.0,
+    )
+
+
+def test_desired_angular_velocity_matches_finite_differences_of_the_desired_rotation():
+    t, h = 0.9, 1e-5
+
+    def omega_fd(t):
+        rd = _rd_of_reference(t)
+        rdot = (_rd_of_reference(t + h) - _rd_of_reference(t - h)) / (2 * h)
+        w = rd.T @ rdot
+        return np.array([w[2, 1], w[0, 2], w[1, 0]])
+
+    om, dom = reference_angular_velocity(_circle_reference(t), 9.81)
+    assert om == pytest.approx(tuple(omega_fd(t)), abs=1e-8)
+    dom_fd = (omega_fd(t + 1e-3) - omega_fd(t - 1e-3)) / 2e-3
+    assert dom == pytest.approx(tuple(dom_fd), abs=1e-5)

@@ -1,0 +1,187 @@
+"""Minimum-snap trajectories: constraints, optimality, closed forms, the segment-time rule."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from numpy.polynomial import polynomial as P
+from scipy.linalg import null_space
+from scipy.optimize import minimize
+
+import arq_bench
+from arq_bench.onboard.minsnap import (
+    derivative_row,
+    min_snap,
+    min_snap_waypoints,
+    segment_time,
+    snap_hessian,
+)
+
+
+def snap_cost(c: np.ndarray, duration: float) -> float:
+    """∫_0^T (P⁽⁴⁾)² dt by exact polynomial integration (numpy), independent of the Hessian."""
+    s = P.polyder(c, 4)
+    integral = P.polyint(P.polymul(s, s))
+    return float(P.polyval(duration, integral) - P.polyval(0.0, integral))
+
+
+def test_notes_reference_case_coefficients_and_cost():
+    traj = arq_bench.min_snap(0.0, 2.0, -0.5, 2.0)
+    want = [0, 2, -3.40625, 1.3697917, 0, 0, -0.0501302, 0.0107422, 0, 0]
+    assert traj.coefficients.shape == (1, 1, 10)
+    assert traj.coefficients[0, 0] == pytest.approx(want, abs=5e-8)
+    assert traj.cost() == pytest.approx(99.2578, abs=5e-5)
+    assert traj.acceleration(0.0)[0] == pytest.approx(-6.8125)
+
+
+def test_hessian_is_exact():
+    rng = np.random.default_rng(1)
+    for duration in (0.3, 1.0, 2.7):
+        q = snap_hessian(duration)
+        for _ in range(5):
+            c = rng.normal(size=10)
+            assert c @ q @ c == pytest.approx(snap_cost(c, duration), rel=1e-10)
+
+
+def test_every_constraint_is_met_to_1e_9():
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        x0, v0, xd = rng.normal(size=3), rng.normal(size=3) * 2, rng.normal(size=3)
+        duration = rng.uniform(0.5, 4.0)
+        traj = min_snap(x0, v0, xd, duration, t_start=3.0)
+        assert np.abs(traj.position(3.0) - x0).max() < 1e-9
+        assert np.abs(traj.velocity(3.0) - v0).max() < 1e-9
+        assert np.abs(traj.position(3.0 + duration) - xd).max() < 1e-9
+        assert np.abs(traj.velocity(3.0 + duration)).max() < 1e-9
+        assert np.abs(traj.acceleration(3.0 + duration)).max() < 1e-9
+
+
+def _constraints(duration):
+    a = np.array([derivative_row(0, 0), derivative_row(0, 1), derivative_row(duration, 0),
+                  derivative_row(duration, 1), derivative_row(duration, 2)])
+    return a
+
+
+def test_no_feasible_perturbation_lowers_the_cost():
+    duration = 1.7
+    c = min_snap(0.3, -1.2, 1.0, duration).coefficients[0, 0]
+    base = snap_cost(c, duration)
+    null = null_space(_constraints(duration))
+    assert null.shape[1] == 5
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        step = null @ rng.normal(size=5)
+        for eps in (1e-3, 1e-1, 1.0):
+            assert snap_cost(c + eps * step, duration) > base
+    # First-order optimality: the gradient 2Qc lies in the row space of A.
+    grad = 2 * snap_hessian(duration) @ c
+    assert np.abs(null.T @ grad).max() < 1e-8 * max(1.0, np.abs(grad).max())
+
+
+def test_a_general_purpose_optimizer_does_not_beat_it():
+    duration = 2.0
+    a = _constraints(duration)
+    b = np.array([0.0, 2.0, -0.5, 0.0, 0.0])
+    best = min_snap(0.0, 2.0, -0.5, duration).cost()
+    res = minimize(
+        lambda c: snap_cost(c, duration), x0=np.zeros(10), method="SLSQP",
+        constraints=[{"type": "eq", "fun": lambda c: a @ c - b}],
+        options={"ftol": 1e-14, "maxiter": 1000},
+    )
+    assert np.abs(a @ res.x - b).max() < 1e-6
+    assert res.fun >= best - 1e-6 * best
+
+
+def test_matches_the_euler_lagrange_closed_form():
+    # Minimizing ∫ (P⁽⁴⁾)² gives P⁽⁸⁾ = 0: a degree-7 polynomial. The free boundary
+    # derivatives give the natural conditions P⁽⁴⁾(0) = P⁽⁵⁾(0) = 0 (a(0) and the jerk at 0
+    # free) and P⁽⁴⁾(T) = 0 (the jerk at T free): 8 linear conditions, solved here by hand.
+    x0, v0, xd, duration = 0.4, -1.5, 2.0, 1.3
+    rows = [derivative_row(0, 0, 8), derivative_row(0, 1, 8), derivative_row(duration, 0, 8),
+            derivative_row(duration, 1, 8), derivative_row(duration, 2, 8),
+            derivative_row(0, 4, 8), derivative_row(0, 5, 8), derivative_row(duration, 4, 8)]
+    closed = np.linalg.solve(np.array(rows), [x0, v0, xd, 0, 0, 0, 0, 0])
+    c = min_snap(x0, v0, xd, duration).coefficients[0, 0]
+    assert c[:8] == pytest.approx(closed, abs=1e-9)
+    assert c[8:] == pytest.approx([0.0, 0.0], abs=1e-9)
+
+
+def test_derivatives_are_consistent_with_the_position():
+    traj = min_snap([0.0, 1.0, 2.0], [1.0, -0.5, 0.2], [0.5, 0.0, 2.0], 1.5)
+    h = 1e-4
+    for t in (0.2, 0.7, 1.1):
+        for k, f in enumerate((traj.velocity, traj.acceleration, traj.jerk, traj.snap), 1):
+            lower = traj.derivative(t - h, k - 1)
+            upper = traj.derivative(t + h, k - 1)
+            assert f(t) == pytest.approx((upper - lower) / (2 * h), rel=1e-5, abs=1e-6)
+
+
+def test_reference_message_matches_the_evaluators():
+    traj = min_snap([0.0, 1.0, 2.0], [1.0, -0.5, 0.2], [0.5, 0.0, 2.0], 1.5, t_start=10.0, yaw=0.3)
+    ref = traj.reference(10.6)
+    assert ref.position == pytest.approx(tuple(traj.position(10.6)))
+    assert ref.snap == pytest.approx(tuple(traj.snap(10.6)))
+    assert ref.yaw == 0.3
+    assert traj.reference(20.0).position == pytest.approx((0.5, 0.0, 2.0))
+
+
+def test_waypoints_single_segment_equals_min_snap():
+    one = min_snap_waypoints([[0.0], [-0.5]], [2.0], v0=2.0)
+    assert one.coefficients[0, 0] == pytest.approx(min_snap(0.0, 2.0, -0.5, 2.0).coefficients[0, 0])
+
+
+def test_waypoints_pass_through_with_continuous_derivatives():
+    wp = np.array([[0, 0, 1], [1, 0.5, 1.2], [2, -0.3, 1.0], [3.5, 0, 1.0]], dtype=float)
+    durs = [1.0, 1.4, 0.8]
+    traj = min_snap_waypoints(wp, durs, v0=[0.2, 0, 0], v_end=[2.0, 0, 0])
+    knots = np.cumsum([0.0, *durs])
+    for i, t in enumerate(knots):
+        assert np.abs(traj.position(t) - wp[i]).max() < 1e-9
+    assert np.abs(traj.velocity(knots[-1]) - [2.0, 0, 0]).max() < 1e-9
+    assert np.abs(traj.acceleration(knots[-1])).max() < 1e-9
+    for s in range(2):
+        end = traj.coefficients[s] @ np.array([derivative_row(durs[s], k) for k in range(7)]).T
+        start = traj.coefficients[s + 1] @ np.array([derivative_row(0.0, k) for k in range(7)]).T
+        assert np.abs(end - start).max() < 1e-9 * max(1.0, np.abs(end).max())
+
+
+def test_waypoint_cost_is_minimal_among_feasible_perturbations():
+    wp = np.array([[0.0], [1.0], [0.5]])
+    durs = [1.0, 1.5]
+    traj = min_snap_waypoints(wp, durs)
+    base = traj.cost()
+    rng = np.random.default_rng(5)
+    # Adding a piecewise polynomial that is zero with its constraint derivatives everywhere
+    # they are imposed is a feasible move: build one from the null space of the constraints.
+    rows = []
+    z = np.zeros(10)
+    rows += [np.r_[derivative_row(0, 0), z], np.r_[derivative_row(0, 1), z]]
+    rows += [np.r_[derivative_row(1.0, 0), z], np.r_[z, derivative_row(0, 0)]]
+    rows += [np.r_[derivative_row(1.0, k), -derivative_row(0, k)] for k in range(1, 7)]
+    rows += [np.r_[z, derivative_row(1.5, k)] for k in range(3)]
+    null = null_space(np.array(rows))
+    for _ in range(100):
+        step = (null @ rng.normal(size=null.shape[1])).reshape(2, 1, 10)
+        moved = type(traj)(traj.coefficients + 0.1 * step, traj.durations)
+        assert moved.cost() > base
+
+
+def test_segment_time_rule_by_hand():
+    # Rest start, short: 2 sqrt(d / a) = 2 sqrt(0.25 / 2).
+    assert segment_time([0, 0, 0], [0, 0, 0], [0.25, 0, 0], 1.0, 2.0) == pytest.approx(
+        2 * math.sqrt(0.125))
+    # Rest start, long: 2 v/a + (d - v²/a)/v = 1 + 1.5.
+    assert segment_time([0, 0, 0], [0, 0, 0], [0, 2.0, 0], 1.0, 2.0) == pytest.approx(2.5)
+    # Moving at 1 m/s away from the goal: brake 0.5 s over 0.25 m, then 1.5 m from rest: 2 s.
+    assert segment_time([0, 0, 0], [1.0, 0, 0], [-1.25, 0, 0], 1.0, 2.0) == pytest.approx(2.5)
+    # Nothing to do: the floor.
+    assert segment_time([1, 1, 1], [0, 0, 0], [1, 1, 1], 1.0, 2.0, t_min=0.5) == 0.5
+
+
+def test_bad_boundary_values_are_refused():
+    with pytest.raises(ValueError, match="non-finite"):
+        min_snap([0.0, math.nan, 0.0], 0.0 * np.ones(3), np.ones(3), 1.0)
+    with pytest.raises(ValueError, match="duration"):
+        min_snap(0.0, 0.0, 1.0, 0.0)
