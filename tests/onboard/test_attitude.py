@@ -48,7 +48,8 @@ def test_rate_pid_first_tick_is_proportional_then_integrates():
     assert u1 == pytest.approx((C.rate_p[0], 0.0, 0.0))
     u2 = ctl.rate_control((1.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     i_factor = 1.0 - (1.0 / math.radians(400.0)) ** 2
-    assert u2[0] == pytest.approx(C.rate_p[0] + i_factor * C.rate_i[0] * 1.0 / PARAMS.rates.inner_loop_hz)
+    dt = 1.0 / PARAMS.rates.inner_loop_hz
+    assert u2[0] == pytest.approx(C.rate_p[0] + i_factor * C.rate_i[0] * 1.0 * dt)
 
 
 def test_rate_integrator_is_limited():

@@ -107,9 +107,9 @@ def test_tilt_of_the_desired_thrust_is_limited_to_max_tilt():
 
 def test_thrust_never_exceeds_the_pwm_cap():
     ctrl = GeometricController(PARAMS)
-    sp = ctrl.attitude_setpoint(odom(position=(0.0, 0.0, -50.0)), TrackingReference(0.0, (0, 0, 1.0)))
-    assert sp.thrust == 1.0
-    terms = ctrl.compute(odom(position=(0.0, 0.0, -50.0)), TrackingReference(0.0, (0, 0, 1.0)))
+    far_below, ref = odom(position=(0.0, 0.0, -50.0)), TrackingReference(0.0, (0.0, 0.0, 1.0))
+    assert ctrl.attitude_setpoint(far_below, ref).thrust == 1.0
+    terms = ctrl.compute(far_below, ref)
     assert terms.thrust_n == pytest.approx(4 * PARAMS.vehicle.thrust_cap_per_rotor_n)
 
 

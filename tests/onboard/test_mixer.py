@@ -19,7 +19,8 @@ MG = 1.419 * 9.81
 def test_rotor_layout_comes_from_the_spec_geometry():
     r = 0.380 / 2 - 0.0635
     for p, a in zip(VEHICLE.rotor_positions_m, (-45, 45, 135, -135), strict=True):
-        assert p == pytest.approx((r * math.cos(math.radians(a)), r * math.sin(math.radians(a)), 0.02))
+        a = math.radians(a)
+        assert p == pytest.approx((r * math.cos(a), r * math.sin(a), 0.02))
     assert VEHICLE.spins == (1.0, -1.0, 1.0, -1.0)
     assert VEHICLE.max_thrust_per_rotor_n == pytest.approx(4.58 * MG / 4)
     assert VEHICLE.thrust_cap_per_rotor_n == pytest.approx(2.0 * MG / 4)
@@ -58,7 +59,8 @@ def test_saturation_keeps_thrust_and_roll_pitch_direction_and_drops_yaw_first():
     cmd = mixer.mix(WrenchCommand(0.0, MG, (0.5, 0.0, 1.0)))
     f, mx, my, mz = allocation_matrix(VEHICLE) @ cmd.thrust_n
     assert cmd.saturated
-    assert f == pytest.approx(MG) and mx == pytest.approx(0.5) and my == pytest.approx(0.0, abs=1e-12)
+    assert f == pytest.approx(MG) and mx == pytest.approx(0.5)
+    assert my == pytest.approx(0.0, abs=1e-12)
     assert 0.0 < mz < 1.0
     assert max(cmd.thrust_n) <= cap + 1e-12 and min(cmd.thrust_n) >= 0.0
 

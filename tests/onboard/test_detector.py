@@ -1,0 +1,168 @@
+"""Hall collision detection on synthetic 200 Hz sequences (paper's algorithm, SPEC.md §2)."""
+
+from __future__ import annotations
+
+import cmath
+import math
+
+import numpy as np
+import pytest
+
+from arq_bench.onboard import HallCollisionDetector, HallSample, default_params
+
+PARAMS = default_params()
+N = PARAMS.detection.samples_after_max
+THRESHOLD = PARAMS.detection.threshold
+ANGLES = [math.radians(a) for a in (-45.0, 45.0, 135.0, -135.0)]
+DT = 1.0 / 200.0
+
+
+def test_spec_carries_the_papers_parameters():
+    assert THRESHOLD == 0.1 and N == 5
+
+
+def make():
+    return HallCollisionDetector.from_params(PARAMS)
+
+
+def run(det, rows, valid=None):
+    """Feed rows of four compressions; return the index of the event (or None) and statuses."""
+    fired, statuses, events = None, [], []
+    for j, d in enumerate(rows):
+        ok = valid[j] if valid is not None else (True,) * 4
+        ev = det.update(HallSample(j * DT, tuple(float(v) for v in d), ok))
+        statuses.append(det.status)
+        if ev is not None:
+            events.append(ev)
+            fired = j if fired is None else fired
+    return fired, statuses, events
+
+
+def one_arm(profile, arm=0):
+    rows = np.zeros((len(profile), 4))
+    rows[:, arm] = profile
+    return rows
+
+
+def test_single_pulse_flags_exactly_n_samples_after_the_maximum():
+    profile = [0.0] * 10 + [0.2, 0.4, 0.6, 0.8, 0.6, 0.4, 0.2] + [0.0] * 20
+    fired, _, events = run(make(), one_arm(profile, arm=1))
+    assert fired == 13 + N
+    ev = events[0]
+    assert ev.intensity == pytest.approx(0.8) and ev.direction_rad == pytest.approx(ANGLES[1])
+    assert ev.t_peak == pytest.approx(13 * DT) and ev.t_detect == pytest.approx((13 + N) * DT)
+    assert len(events) == 1
+
+
+def test_double_pulse_within_n_samples_moves_the_maximum():
+    profile = [0.0] * 10 + [0.3, 0.5, 0.3, 0.3, 0.7, 0.2] + [0.0] * 20
+    fired, _, events = run(make(), one_arm(profile))
+    assert fired == 14 + N and events[0].intensity == pytest.approx(0.7)
+
+
+def test_double_pulse_after_the_flag_is_not_a_second_detection_until_reset():
+    first = [0.0] * 5 + [0.4, 0.6, 0.4] + [0.0] * 10
+    second = [0.5, 0.9, 0.5] + [0.0] * 10
+    det = make()
+    fired, _, events = run(det, one_arm(first + second))
+    assert fired == 6 + N and len(events) == 1 and events[0].intensity == pytest.approx(0.6)
+    det.reset()
+    fired, _, events = run(det, one_arm(second))
+    assert fired == 1 + N and events[0].intensity == pytest.approx(0.9)
+
+
+def test_noise_just_under_the_threshold_never_flags():
+    rng = np.random.default_rng(11)
+    # Arm 1 noisy just under the threshold (C = d_1 exactly), the opposite arm 3 noisy too
+    # (it can only reduce C), arms 2 and 4 at rest.
+    rows = np.zeros((4000, 4))
+    rows[:, 0] = rng.uniform(0.09, 0.0999, 4000)
+    rows[:, 2] = rng.uniform(0.0, 0.01, 4000)
+    fired, statuses, _ = run(make(), rows)
+    c = [s.intensity for s in statuses]
+    assert 0.099 < max(c) < THRESHOLD  # close under, never over
+    assert fired is None
+    assert not any(s.in_contact or s.detected for s in statuses)
+
+
+def expected_flag(c):
+    """Declarative form of the algorithm: the first m with C_m above the threshold, above
+    every earlier C, and not exceeded in the next N samples; the flag rises at m + N."""
+    for m in range(len(c) - N):
+        if c[m] > THRESHOLD and c[m] > max(c[:m], default=0.0) and max(c[m + 1:m + N + 1]) <= c[m]:
+            return m + N
+    return None
+
+
+def test_noise_just_over_the_threshold_flags_n_samples_after_its_maximum():
+    rng = np.random.default_rng(12)
+    for trial in range(20):
+        rows = np.zeros((400, 4))
+        rows[:, 1] = rng.uniform(0.09, 0.11, 400)  # half the samples cross
+        rows[:, 0] = rng.uniform(0.0, 0.01, 400)
+        c = [abs(sum(d * cmath.exp(1j * a) for d, a in zip(r, ANGLES, strict=True)))
+             for r in rows]
+        want = expected_flag(c)
+        assert want is not None, trial
+        fired, _, events = run(make(), rows)
+        assert fired == want
+        assert events[0].intensity == pytest.approx(c[want - N])
+
+
+def test_nan_burst_is_reported_and_never_propagates():
+    rows = np.zeros((60, 4))
+    rows[20:30, 2] = math.nan
+    fired, statuses, _ = run(make(), rows)
+    assert fired is None
+    for j, s in enumerate(statuses):
+        assert math.isfinite(s.intensity) and math.isfinite(s.direction_rad)
+        assert (s.invalid == ((2, "not a number"),)) == (20 <= j < 30)
+
+
+def test_nan_burst_during_a_pulse_still_flags_n_after_the_maximum():
+    rows = one_arm([0.0] * 10 + [0.3, 0.6, 0.9, 0.6, 0.3] + [0.0] * 20)
+    rows[8:16, 3] = math.nan
+    fired, _, events = run(make(), rows)
+    assert fired == 12 + N
+    assert events[0].intensity == pytest.approx(0.9)
+    assert events[0].direction_rad == pytest.approx(ANGLES[0])
+
+
+def test_out_of_range_value_marks_the_channel_invalid():
+    rows = np.zeros((20, 4))
+    rows[5, 1] = 1.5
+    rows[6, 1] = -0.3
+    fired, statuses, _ = run(make(), rows)
+    assert fired is None
+    assert statuses[5].invalid[0][0] == 1 and "out of range" in statuses[5].invalid[0][1]
+    assert statuses[6].invalid[0][0] == 1
+    assert statuses[5].intensity == 0.0
+
+
+def test_values_within_the_tolerance_are_clipped_not_rejected():
+    rows = np.array([[-0.03, 0.0, 0.0, 0.0], [1.04, 0.0, 0.0, 0.0]])
+    _, statuses, _ = run(make(), rows)
+    assert statuses[0].invalid == () and statuses[0].intensity == 0.0
+    assert statuses[1].invalid == () and statuses[1].intensity == pytest.approx(1.0)
+
+
+def test_stuck_channel_is_marked_and_dropped():
+    k = PARAMS.detection.stuck_samples
+    rows = np.zeros((k + 20, 4))
+    rows[:, 0] = 0.5  # bit-identical, above the threshold
+    _, statuses, _ = run(make(), rows)
+    assert statuses[k - 2].invalid == ()
+    assert statuses[k - 1].invalid[0][0] == 0 and "stuck" in statuses[k - 1].invalid[0][1]
+    assert statuses[-1].intensity == 0.0
+
+
+def test_resting_arm_reading_a_constant_zero_is_not_stuck():
+    _, statuses, _ = run(make(), np.zeros((1000, 4)))
+    assert all(s.invalid == () for s in statuses)
+
+
+def test_transport_invalid_flag_is_respected():
+    rows = one_arm([0.0, 0.9, 0.9, 0.0])
+    valid = [(True,) * 4, (False, True, True, True), (False, True, True, True), (True,) * 4]
+    _, statuses, _ = run(make(), rows, valid)
+    assert statuses[1].intensity == 0.0 and statuses[1].invalid[0][0] == 0
