@@ -1,0 +1,138 @@
+"""The recovery supervisor: modes, recovery target (SPEC.md §2 with its erratum) and plan."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from arq_bench.onboard import (
+    HallCollisionDetector,
+    HallSample,
+    HoverReference,
+    ImuCollisionDetector,
+    ImuSample,
+    Mode,
+    Odometry,
+    RecoverySupervisor,
+    default_params,
+    recovery_target,
+)
+
+PARAMS = default_params()
+N = PARAMS.detection.samples_after_max
+
+
+def yaw_quat(yaw):
+    return (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+
+
+def test_recovery_target_by_hand():
+    # Facing +y (yaw 90°), hit straight ahead (Ψ = 0) with C = 0.5: back off along -y.
+    assert recovery_target((1.0, 2.0, 3.0), math.pi / 2, 0.5, 0.0) == pytest.approx((1.0, 1.5, 3.0))
+    # Facing +x, hit on arm 2 (Ψ = 45°): back off towards -x-y, height kept.
+    r = 0.8 / math.sqrt(2)
+    assert recovery_target((0.0, 0.0, 1.2), 0.0, 0.8, math.pi / 4) == pytest.approx((-r, -r, 1.2))
+
+
+def pulse_on_arm(det_sup, arm, t0, peak=0.6):
+    profile = [0.0, 0.3, peak, 0.3, 0.0] + [0.0] * (N + 2)
+    events = []
+    for j, v in enumerate(profile):
+        d = [0.0] * 4
+        d[arm] = v
+        ev = det_sup.on_sensor(HallSample(t0 + j * 0.005, tuple(d)))
+        events.append(ev)
+    return events
+
+
+def make(recovery_enabled=True):
+    mission = HoverReference((2.0, 0.0, 1.0))
+    det = HallCollisionDetector.from_params(PARAMS)
+    return RecoverySupervisor(PARAMS, mission, det, recovery_enabled), mission
+
+
+def test_modes_go_nominal_contact_recovery_hover():
+    sup, _ = make()
+    sup.on_odometry(Odometry(1.0, (0.5, 0.0, 1.0), (1.0, 0.0, 0.0), yaw_quat(0.0), (0, 0, 0)))
+    assert sup.mode is Mode.NOMINAL
+    pulse_on_arm(sup, 0, 1.0)
+    modes = [m for _, m in sup.transitions]
+    assert modes == [Mode.NOMINAL, Mode.CONTACT, Mode.RECOVERY]
+    # The flag rose N samples after the peak (sample 2): t = 1.0 + (2 + N) * 5 ms.
+    assert sup.events[0].t_detect == pytest.approx(1.0 + (2 + N) * 0.005)
+    plan = sup.plan
+    assert plan.t_start == sup.events[0].t_detect
+    t_end = plan.t_start + plan.duration
+    sup.reference(t_end - 1e-3)
+    assert sup.mode is Mode.RECOVERY
+    hold = sup.reference(t_end + 0.1)
+    assert sup.mode is Mode.HOVER and hold.position == pytest.approx(sup.target)
+
+
+def test_recovery_plan_starts_at_the_state_at_detection_and_ends_at_rest_on_the_target():
+    sup, _ = make()
+    yaw = 0.3
+    sup.on_odometry(Odometry(1.0, (0.5, 0.2, 1.1), (0.8, 0.1, 0.0), yaw_quat(yaw), (0, 0, 0)))
+    pulse_on_arm(sup, 1, 1.0, peak=0.7)
+    ev = sup.events[0]
+    assert ev.intensity == pytest.approx(0.7) and ev.direction_rad == pytest.approx(math.pi / 4)
+    want = recovery_target((0.5, 0.2, 1.1), yaw, 0.7, math.pi / 4)
+    assert sup.target == pytest.approx(want)
+    plan = sup.plan
+    start = sup.reference(plan.t_start)
+    assert start.position == pytest.approx((0.5, 0.2, 1.1))
+    assert start.velocity == pytest.approx((0.8, 0.1, 0.0))
+    assert start.yaw == pytest.approx(yaw)
+    end = plan.reference(plan.t_start + plan.duration)
+    assert end.position == pytest.approx(want, abs=1e-9)
+    assert np.abs(end.velocity).max() < 1e-9 and np.abs(end.acceleration).max() < 1e-9
+    assert plan.coefficients.shape == (1, 3, 10)
+
+
+def test_recovery_switched_off_keeps_the_mission():
+    sup, mission = make(recovery_enabled=False)
+    sup.on_odometry(Odometry(1.0, (0.5, 0.0, 1.0), (1.0, 0.0, 0.0), yaw_quat(0.0), (0, 0, 0)))
+    pulse_on_arm(sup, 0, 1.0)
+    assert len(sup.events) == 1 and sup.plan is None
+    assert sup.mode is Mode.NOMINAL
+    assert sup.reference(5.0).position == mission.position
+
+
+def test_detection_before_any_odometry_plans_nothing_and_says_so():
+    sup, mission = make()
+    pulse_on_arm(sup, 0, 1.0)
+    assert len(sup.events) == 1 and sup.plan is None and "odometry" in sup.fault
+    assert sup.reference(2.0).position == mission.position
+
+
+def test_non_finite_odometry_is_not_used_for_planning():
+    sup, _ = make()
+    sup.on_odometry(Odometry(1.0, (0.5, 0.0, 1.0), (0.0, 0.0, 0.0), yaw_quat(0.0), (0, 0, 0)))
+    sup.on_odometry(Odometry(1.01, (math.nan, 0.0, 1.0), (0.0, 0.0, 0.0), yaw_quat(0.0), (0, 0, 0)))
+    pulse_on_arm(sup, 0, 1.0)
+    assert sup.plan.reference(sup.plan.t_start).position == pytest.approx((0.5, 0.0, 1.0))
+    assert all(math.isfinite(v) for v in sup.target)
+
+
+def test_hover_rearms_the_detector_for_a_second_collision():
+    sup, _ = make()
+    sup.on_odometry(Odometry(1.0, (0.5, 0.0, 1.0), (0.0, 0.0, 0.0), yaw_quat(0.0), (0, 0, 0)))
+    pulse_on_arm(sup, 0, 1.0)
+    t_end = sup.plan.t_start + sup.plan.duration
+    sup.reference(t_end + 0.01)
+    assert sup.mode is Mode.HOVER
+    pulse_on_arm(sup, 2, t_end + 0.1)
+    assert len(sup.events) == 2 and sup.mode is Mode.RECOVERY
+
+
+def test_imu_detector_plugs_into_the_same_supervisor():
+    det = ImuCollisionDetector.from_params(PARAMS, 1000.0)
+    sup = RecoverySupervisor(PARAMS, HoverReference((0.0, 0.0, 1.0)), det)
+    sup.on_odometry(Odometry(0.0, (0.0, 0.0, 1.0), (1.0, 0.0, 0.0), yaw_quat(0.0), (0, 0, 0)))
+    for j in range(40):
+        ax = -30.0 if j >= 20 else 0.0
+        sup.on_sensor(ImuSample(j * 1e-3, (ax, 0.0, 9.81), (0.0, 0.0, 0.0)))
+    assert sup.mode is Mode.RECOVERY and sup.events[0].source == "imu"
+    assert sup.target == pytest.approx((-PARAMS.detection.imu_intensity, 0.0, 1.0))
