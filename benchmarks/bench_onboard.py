@@ -25,7 +25,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from arq_bench.onboard import (  # noqa: E402
     AttitudeRateController,
-    AttitudeSetpoint,
     GeometricController,
     HallCollisionDetector,
     HallSample,

@@ -180,7 +180,7 @@ def solve_kkt(q: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def min_snap(
-    x0, v0, xd, duration: float, t_start: float = 0.0, yaw: float = 0.0
+    x0, v0, xd, T: float, t_start: float = 0.0, yaw: float = 0.0  # noqa: N803 (the paper's T)
 ) -> PolynomialTrajectory:
     """The paper's single minimum-snap segment, per axis.
 
@@ -190,8 +190,8 @@ def min_snap(
         Position and velocity at the start (scalar or vector; a(0) is left free).
     xd
         Goal position; the goal velocity and acceleration are zero.
-    duration
-        T (s); see :func:`segment_time` for the rule the supervisor uses.
+    T
+        Duration (s); see :func:`segment_time` for the rule the supervisor uses.
     t_start
         Absolute start time (s).
     yaw
@@ -206,7 +206,7 @@ def min_snap(
     --------
     >>> from arq_bench import min_snap
     >>> traj = min_snap(0.0, 2.0, -0.5, 2.0)          # NOTES.md reference case
-    >>> [round(c, 5) for c in traj.coefficients[0, 0, :4]]
+    >>> [round(float(c), 5) for c in traj.coefficients[0, 0, :4]]
     [0.0, 2.0, -3.40625, 1.36979]
     >>> round(traj.cost(), 4)
     99.2578
@@ -214,9 +214,9 @@ def min_snap(
     x0a = _as_axes(x0)
     dims = x0a.shape[0]
     v0a, xda = _as_axes(v0, dims), _as_axes(xd, dims)
-    if not (duration > 0 and math.isfinite(duration)):
-        raise ValueError(f"duration must be positive and finite, got {duration}")
-    t = float(duration)
+    if not (T > 0 and math.isfinite(T)):
+        raise ValueError(f"duration T must be positive and finite, got {T}")
+    t = float(T)
     a = np.array([derivative_row(0.0, 0), derivative_row(0.0, 1),
                   derivative_row(t, 0), derivative_row(t, 1), derivative_row(t, 2)])
     b = np.array([x0a, v0a, xda, np.zeros(dims), np.zeros(dims)])
