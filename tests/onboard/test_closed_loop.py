@@ -199,3 +199,37 @@ def test_tracks_a_figure_eight(mode, bound_m):
     # The error does not grow: the second loop is no worse than the first.
     first, second = err[(t >= 1.0) & (t < 6.0)], err[t >= 7.0]
     assert np.max(second) <= np.max(first) * 1.05
+
+
+def test_hall_pulse_in_hover_flies_the_recovery_and_hovers_at_the_target():
+    """The whole stack at its rates: Hall at 200 Hz, odometry at 100 Hz, set-points at 50 Hz."""
+    from arq_bench.onboard import HallCollisionDetector, HallSample, Mode, RecoverySupervisor
+    from arq_bench.onboard.supervisor import HoverReference
+
+    start = (0.0, 0.0, 1.0)
+    detector = HallCollisionDetector.from_params(PARAMS)
+    sup = RecoverySupervisor(PARAMS, HoverReference(start), detector)
+    ctrl = GeometricController(PARAMS)
+    inner = AttitudeRateController(PARAMS)
+    dt = 1.0 / PHYSICS_HZ
+    s = initial_state(start)
+    cmd = s[13:17].copy()
+    pulse = {200 + j: v for j, v in enumerate([0.2, 0.5, 0.6, 0.4, 0.1])}  # arm 1, from t = 1 s
+    for k in range(round(6.0 * PHYSICS_HZ)):
+        t = k * dt
+        if k % 10 == 0:  # 100 Hz mocap
+            sup.on_odometry(odometry(t, s))
+        if k % 5 == 0:  # 200 Hz Hall
+            d1 = pulse.get(k // 5, 0.0)
+            sup.on_sensor(HallSample(t, (d1, 0.0, 0.0, 0.0)))
+        if k % 20 == 0:
+            inner.set_attitude_setpoint(ctrl.attitude_setpoint(odometry(t, s), sup.reference(t)))
+        if k % 2 == 0:
+            cmd = np.array(inner.update(t, tuple(s[6:10]), tuple(s[10:13])).thrust_n)
+        s = rk4(s, cmd, dt)
+    assert [m for _, m in sup.transitions][1:] == [Mode.CONTACT, Mode.RECOVERY, Mode.HOVER]
+    assert sup.events[0].t_detect == pytest.approx(1.0 + (2 + 5) * 0.005)
+    a = ARM_ANGLES[0]
+    target = (-0.6 * math.cos(a), -0.6 * math.sin(a), 1.0)  # opposite arm 1, same height
+    assert sup.target == pytest.approx(target, abs=1e-6)
+    assert np.linalg.norm(s[0:3] - target) < 0.01 and np.linalg.norm(s[3:6]) < 0.01
