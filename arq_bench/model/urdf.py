@@ -46,9 +46,14 @@ def _generator_digest() -> str:
     return h.hexdigest()
 
 
+MODEL_SECTIONS = ("name", "geometry", "dimensions", "materials", "parts", "components", "springs", "rigid")
+"""The spec sections a URDF is made from; a change elsewhere (gains, sensors) leaves it fresh."""
+
+
 def input_digest(spec: PrototypeSpec, parts, variant: str) -> str:
     h = hashlib.sha256()
-    h.update(spec.canonical_json.encode())
+    values = json.loads(spec.canonical_json)
+    h.update(json.dumps({k: values.get(k) for k in MODEL_SECTIONS}, sort_keys=True).encode())
     h.update(variant.encode())
     for name in sorted(parts):
         h.update(f"{name}:{parts[name].digest}".encode())

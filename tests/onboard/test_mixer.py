@@ -10,6 +10,7 @@ import pytest
 
 from arq_bench.onboard import Mixer, WrenchCommand, allocation_matrix, default_params
 from arq_bench.onboard.mixer import px4_torque_scale
+from arq_bench.spec import load_spec
 
 PARAMS = default_params()
 VEHICLE = PARAMS.vehicle
@@ -20,7 +21,7 @@ def test_rotor_layout_comes_from_the_spec_geometry():
     r = 0.380 / 2 - 0.0635
     for p, a in zip(VEHICLE.rotor_positions_m, (-45, 45, 135, -135), strict=True):
         a = math.radians(a)
-        assert p == pytest.approx((r * math.cos(a), r * math.sin(a), 0.02))
+        assert p == pytest.approx((r * math.cos(a), r * math.sin(a), load_spec().geometry.prop_height_m))
     assert VEHICLE.spins == (1.0, -1.0, 1.0, -1.0)
     assert VEHICLE.max_thrust_per_rotor_n == pytest.approx(4.58 * MG / 4)
     assert VEHICLE.thrust_cap_per_rotor_n == pytest.approx(2.0 * MG / 4)
