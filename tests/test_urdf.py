@@ -207,3 +207,31 @@ def test_frames_read_from_the_file_match_the_loaded_model(reports, built):
         assert frames[rotor["name"]].position_in_base == pytest.approx(rotor["position_m"], abs=1e-7)
         assert frames[rotor["name"]].parent == rotor["name"].replace("rotor", "arm")
     assert frames["hall_1"].parent == "base"
+
+
+def test_vehicle_mass_properties_match_the_loaded_links(built):
+    """m and J for the controller, against the links PyBullet loaded, combined in the test."""
+    from arq_bench.model.assembly import vehicle_mass_properties
+    from arq_bench.physics.client import connect, load_urdf, pb
+
+    body = vehicle_mass_properties(load_spec(built / "cad" / "arq.toml"))
+    with connect() as c:
+        b = load_urdf(str(built / "urdf" / "arq.urdf"), c)
+        parts = [(pb.getDynamicsInfo(b, -1, physicsClientId=c), pb.getBasePositionAndOrientation(b, physicsClientId=c))]
+        for j in range(pb.getNumJoints(b, physicsClientId=c)):
+            ls = pb.getLinkState(b, j, computeForwardKinematics=True, physicsClientId=c)
+            parts.append((pb.getDynamicsInfo(b, j, physicsClientId=c), (ls[0], ls[1])))
+        # The body (URDF base) frame in the world: the base's inertial frame less its local offset.
+        dyn = parts[0][0]
+        inv = pb.invertTransform(dyn[3], dyn[4])
+        base_pos = np.array(pb.multiplyTransforms(*parts[0][1], *inv)[0])
+        mass = sum(d[0] for d, _ in parts)
+        com = sum(d[0] * np.array(p) for d, (p, _) in parts) / mass
+        inertia = np.zeros((3, 3))
+        for d, (p, o) in parts:
+            r = np.array(pb.getMatrixFromQuaternion(o)).reshape(3, 3)
+            off = np.array(p) - com
+            inertia += r @ np.diag(d[2]) @ r.T + d[0] * (off @ off * np.eye(3) - np.outer(off, off))
+    assert body.mass == pytest.approx(mass, rel=1e-7)
+    np.testing.assert_allclose(np.array(body.com) + base_pos, com, atol=1e-7)
+    np.testing.assert_allclose(body.inertia_matrix, inertia, rtol=1e-5, atol=1e-9)

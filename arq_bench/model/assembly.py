@@ -236,3 +236,22 @@ def _arm_collisions(spec: PrototypeSpec) -> tuple[Collision, ...]:
     return tuple(out)
 
 
+
+
+def vehicle_mass_properties(spec: PrototypeSpec, variant: str = "compliant") -> MassProperties:
+    """The whole vehicle as one rigid body at rest (arms at full length), in the body frame.
+
+    This is what the onboard controller is given as m and J: the model's values, as a real
+    robot would be given identified ones.
+    """
+    assembly = build_assembly(spec, variant)
+    placed = {"base": (np.eye(3), np.zeros(3))}
+    bodies = []
+    for joint in assembly.joints:  # parents come before children
+        r_parent, t_parent = placed[joint.parent]
+        r = r_parent @ rotation_z(joint.yaw)
+        placed[joint.child] = (r, t_parent + r_parent @ np.asarray(joint.xyz))
+    for link in assembly.links:
+        r, t = placed[link.name]
+        bodies.append(link.mass.moved(r, t))
+    return combine(bodies)

@@ -1,4 +1,4 @@
-"""The example in docs/onboard.md runs, and the docstring examples hold."""
+"""The onboard example in README.md runs, and the docstring examples hold."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import arq_bench.onboard.controller
 import arq_bench.onboard.detector
 import arq_bench.onboard.minsnap
 
-DOC = Path(__file__).resolve().parents[2] / "docs" / "onboard.md"
+DOC = Path(__file__).resolve().parents[2] / "README.md"
 
 
 def test_docs_example_runs():
