@@ -1,0 +1,277 @@
+"""Compliant arms: each arm's prismatic joint is a preloaded spring-damper between two hard stops.
+
+Coordinates: ``q`` is the compression of an arm (m), 0 at full length (free flight, held on the
+outer stop by the preload), ``stroke`` at minimum length (inner stop); ``q̇ > 0`` compresses.
+The URDF's prismatic joints have axis (-1, 0, 0), so PyBullet's joint position is ``q`` and a
+positive joint force compresses.
+
+Formulation (figures measured in docs/arm_formulation.md; re-run tests/physics/test_arm.py and
+benchmarks/bench_arm.py to reproduce them):
+
+* Everything is joint-space, per arm, in plain floats, with the arm's effective mass
+  ``m_eff = 1 / (M⁻¹)_ii`` from ``pb.calculateMassMatrix`` at construction (for a fixed base it is
+  the sliding mass; for the free vehicle it includes the recoil of the body).
+* Spring explicit, damper implicit (per sub-step of length h)::
+
+      v⁺ = (v + h (-F0 - k q) / m_eff) / (1 + h c / m_eff)
+      F  = -F0 - k q - c v⁺                (applied as TORQUE_CONTROL, lasts one step)
+
+  PyBullet's semi-implicit Euler then lands on exactly this v⁺ (fixed base) and q⁺ = q + h v⁺.
+  Implicit damping is unconditionally stable for any c/m and conserves an overdamped impulse
+  (the displacement Σ h v₀/(1+hc/m)ⁿ = m v₀/c is exact); the explicit spring is symplectic
+  (peak compression from q = 0 exact in its modified energy) and needs ω h small.
+* Sub-stepping while an arm moves: the world steps at ``dt / n`` with
+  ``n = ceil(dt · sqrt(k / m_eff_min) / THETA)``, fixed by the spring and the mass (never by
+  the state), and at ``dt`` while every arm rests on its outer stop.
+* Hard stops are this model's, not PyBullet's: PyBullet enforces URDF prismatic limits as an
+  after-the-fact constraint (measured here: a slider at 5 m/s overshoots the limit by 3 mm =
+  v·dt at 1 ms, then is pushed back at 0.6 m/s), and an active limit row costs ~13 µs/step
+  at rest on it. The model widens PyBullet's limits out of the way and makes the stops
+  *speculative and inelastic*: if the predicted ``q + h v⁺`` would leave ``[0, stroke]``, the
+  stop adds the force that lands the arm exactly on it. That force times h is the reported
+  hard-stop impulse. The prediction includes the generalised force from the rest of the world
+  (contacts, body acceleration), estimated from the previous sub-step's velocity change
+  (``m_eff (v_measured - v_expected) / h``), so a push smaller than the preload leaves the arm
+  on the stop.
+* An arm resting on its outer stop with nothing pushing it costs nothing: the preload and the
+  stop's reaction cancel, so no force is applied; one batched ``getJointStates`` per step
+  checks that every arm is still exactly at rest (``|q| <= Q_REST``, ``|q̇| <= V_REST``).
+  Limitation: the first step of a push that starts while an arm rests is not resisted by the
+  preload (error ``F0 · dt`` of impulse, e.g. 0.004 N·s against 0.2 N·s for a 0.1 kg arm hit
+  at 2 m/s).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+from arq_bench.physics.client import pb
+
+THETA = 0.1
+"""ω·h per sub-step while an arm moves (accuracy of the explicit spring; see the docs note)."""
+Q_REST = 1e-9
+"""|q| (m) at or below which an arm counts as on its outer stop."""
+V_REST = 1e-6
+"""|q̇| (m/s) at or below which an arm on its outer stop counts as at rest."""
+F_REST = 1e-6
+"""|estimated push| (N) below which an arm on its stop may go back to the free resting path."""
+
+
+class CompliantArms:
+    """The spring-damper-hard-stop model of the arms of one loaded vehicle.
+
+    Per world step call :meth:`step` (it sub-steps the world when an arm moves, calling
+    ``apply_forces(h)`` before every ``pb.stepSimulation`` so the world re-applies its own
+    one-step forces), or drive it yourself: ``n = arms.substeps()``, set the time step to
+    ``dt / n`` and, n times, ``arms.before_step(dt / n)`` then ``pb.stepSimulation``.
+
+    Outputs after each world step (plain tuples of floats, one per arm, in ``joints`` order):
+    ``compression`` (m, at the start of the last sub-step), ``spring_force`` (N, force of the
+    shock absorber on the arm averaged over the step, positive pushing the arm out: F0 + k q
+    + c q̇; the preload F0 at rest), ``stop_impulse`` (N·s, magnitude delivered by the hard
+    stops during the step; F0·dt at rest on the outer stop).
+
+    ``joints`` may be empty (the rigid vehicle): then :meth:`step` just steps the world.
+    """
+
+    def __init__(self, client: int, body: int, joints: Sequence[int], springs, stroke_m: float,
+                 dt: float = 1e-3, m_eff: Sequence[float] | None = None,
+                 theta: float = THETA) -> None:
+        self.client = client
+        self.body = body
+        self.joints = list(joints)
+        self.k = float(springs.stiffness_n_m)
+        self.c = float(springs.damping_n_s_m)
+        self.f0 = float(springs.preload_n)
+        self.stroke = float(stroke_m)
+        self.dt = float(dt)
+        n = len(self.joints)
+        for link in range(-1, pb.getNumJoints(body, physicsClientId=client)):
+            pb.changeDynamics(body, link, linearDamping=0.0, angularDamping=0.0,
+                              physicsClientId=client)
+        self.trace: list | None = None
+        """Set to a list to record ``(t, q tuple, q̇ tuple)`` at the start of every sub-step."""
+        self.t = 0.0
+        self._h_set = None
+        self._h_prev = self.dt
+        self._acc = False  # forces of this world step are being summed
+        self._s = None  # states read by substeps(), for the next before_step()
+        if n == 0:
+            self.m_eff: tuple[float, ...] = ()
+            self.n_sub = 1
+            self._rest_out = ((), (), ())
+            self.compression = self.spring_force = self.stop_impulse = ()
+            self.all_rest = True
+            return
+        cid = client
+        # No default velocity motor, no PyBullet damping, PyBullet's limits out of the way.
+        pb.setJointMotorControlArray(body, self.joints, pb.VELOCITY_CONTROL, forces=[0.0] * n,
+                                     physicsClientId=cid)
+        for j in self.joints:
+            wide = 10.0 * self.stroke + 1.0
+            pb.changeDynamics(body, j, jointLowerLimit=-wide, jointUpperLimit=wide,
+                              physicsClientId=cid)
+        self.m_eff = tuple(float(m) for m in m_eff) if m_eff is not None else self._mass()
+        m_min = min(self.m_eff)
+        self.rate = max(math.sqrt(self.k / m_min), self.c / m_min)
+        """The fastest rate of the arm's motion (1/s): ω_n, or c/m when the damper dominates."""
+        self.n_sub = max(1, math.ceil(self.dt * self.rate / theta))
+        zeros = (0.0,) * n
+        self._rest_out = (zeros, (self.f0,) * n, (self.f0 * self.dt,) * n)
+        self.compression, self.spring_force, self.stop_impulse = self._rest_out
+        s = pb.getJointStates(body, self.joints, physicsClientId=cid)
+        self.all_rest = all(abs(x[0]) <= Q_REST and abs(x[1]) <= V_REST for x in s)
+        self._rest = [self.all_rest] * n
+        self._v_exp = [x[1] for x in s]  # velocity expected from our own forces
+        self._push = [0.0] * n  # estimated generalised force from the rest of the world (N)
+        self._f = [0.0] * n
+        self._f_sum = [0.0] * n
+        self._j_sum = [0.0] * n
+
+    def _mass(self) -> tuple[float, ...]:
+        """m_eff = 1 / (M⁻¹)_ii at the current configuration (done once, numpy is fine here)."""
+        import numpy as np
+
+        cid = self.client
+        movable = [j for j in range(pb.getNumJoints(self.body, physicsClientId=cid))
+                   if pb.getJointInfo(self.body, j, physicsClientId=cid)[2] != pb.JOINT_FIXED]
+        pos = [s[0] for s in pb.getJointStates(self.body, movable, physicsClientId=cid)]
+        mass = np.array(pb.calculateMassMatrix(self.body, pos, physicsClientId=cid))
+        offset = mass.shape[0] - len(movable)  # 6 for a floating base, 0 for a fixed one
+        inv = np.linalg.inv(mass)
+        return tuple(1.0 / float(inv[offset + movable.index(j), offset + movable.index(j)])
+                     for j in self.joints)
+
+    def substeps(self) -> int:
+        """Sub-steps the next world step needs: 1 while every arm rests, else ``n_sub``.
+
+        Reads the arms (one batched call, reused by the next :meth:`before_step`)."""
+        if not self.joints:
+            return 1
+        s = self._s = pb.getJointStates(self.body, self.joints, physicsClientId=self.client)
+        if self.all_rest and self._resting(s):
+            return 1
+        return self.n_sub
+
+    @staticmethod
+    def _resting(s) -> bool:
+        for x in s:
+            if x[0] > Q_REST or x[0] < -Q_REST or x[1] > V_REST or x[1] < -V_REST:
+                return False
+        return True
+
+    def step(self, apply_forces: Callable[[float], None] | None = None) -> int:
+        """Advance the world by ``dt``; returns the number of sub-steps it took.
+
+        ``apply_forces(h)`` (optional) is called before every ``pb.stepSimulation``: the
+        world's one-step forces (rotor thrust, drag) must be applied again at each sub-step."""
+        n = self.substeps()
+        h = self.dt / n
+        if h != self._h_set:
+            pb.setTimeStep(h, physicsClientId=self.client)
+            self._h_set = h
+        cid = self.client
+        for _ in range(n):
+            if apply_forces is not None:
+                apply_forces(h)
+            self.before_step(h)
+            pb.stepSimulation(physicsClientId=cid)
+        self._finish(n)
+        return n
+
+    def _finish(self, n: int) -> None:
+        if not self._acc:
+            self.compression, self.spring_force, self.stop_impulse = self._rest_out
+            return
+        self.spring_force = tuple(f / n for f in self._f_sum)
+        self.stop_impulse = tuple(self._j_sum)
+        self._f_sum = [0.0] * len(self.joints)
+        self._j_sum = [0.0] * len(self.joints)
+        self._acc = not self.all_rest
+
+    def before_step(self, h: float) -> None:
+        """Apply this (sub-)step's arm forces (one batched read unless :meth:`substeps` just
+        read, one batched write unless every arm rests); call before ``pb.stepSimulation``
+        with the time step ``h`` that the world is about to take."""
+        joints = self.joints
+        if not joints:
+            self.t += h
+            return
+        cid = self.client
+        s, self._s = self._s, None
+        if s is None:
+            s = pb.getJointStates(self.body, joints, physicsClientId=cid)
+        if self.trace is not None:
+            self.trace.append((self.t, tuple(x[0] for x in s), tuple(x[1] for x in s)))
+        self.t += h
+        h_prev, self._h_prev = self._h_prev, h
+        if self.all_rest:
+            if self._resting(s):  # the fast path: every arm on its stop, nothing pushing
+                if self._acc:  # the rest of a world step in which an arm came to rest
+                    for i in range(len(joints)):
+                        self._f_sum[i] += self.f0
+                        self._j_sum[i] += self.f0 * h
+                return
+            self.all_rest = False
+            if not self._acc:
+                self._acc = True
+                self._f_sum = [0.0] * len(joints)
+                self._j_sum = [0.0] * len(joints)
+        k, c, f0, stroke = self.k, self.c, self.f0, self.stroke
+        forces = self._f
+        f_sum, j_sum = self._f_sum, self._j_sum
+        comp = []
+        all_rest = True
+        for i, x in enumerate(s):
+            q, v = x[0], x[1]
+            m = self.m_eff[i]
+            if self._rest[i]:
+                # Leaving the stop: no force of ours acted last step, and the first update of
+                # the spring and preload is a half kick (leapfrog start), so that PyBullet's
+                # semi-implicit Euler, whose velocities then sit half a step before its
+                # positions, is second order. The implicit damper takes the full step (its
+                # displacement m v0 / c is then exact).
+                push = m * v / h_prev
+                hk = 0.5 * h
+            else:
+                push = m * (v - self._v_exp[i]) / h_prev
+                hk = h
+            self._push[i] = push
+            # Spring explicit, damper implicit, preload; the push only in the stop's prediction.
+            f_s = -f0 - k * q
+            v_new = (v + hk * f_s / m) / (1.0 + h * c / m)
+            f_sd = f_s - c * v_new
+            f = f_s * (hk / h) - c * v_new
+            v_pred = v + h * (f + push) / m
+            q_pred = q + h * v_pred
+            if q_pred < 0.0:  # outer stop (full length): land on it
+                f_stop = m * (-q / h - v_pred) / h
+                if q > Q_REST:  # arriving: inelastic impact at the crossing velocity
+                    a = q / (q - q_pred)
+                    j_sum[i] += m * max(0.0, -(v + (a + 0.5) * (v_pred - v)))
+                else:  # on the stop: it holds what pushes the arm out
+                    j_sum[i] += h * max(0.0, -(f + push))
+            elif q_pred > stroke:  # inner stop (minimum length)
+                f_stop = m * ((stroke - q) / h - v_pred) / h
+                if q < stroke - Q_REST:
+                    a = (stroke - q) / (q_pred - q)
+                    j_sum[i] += m * max(0.0, v + (a + 0.5) * (v_pred - v))
+                else:
+                    j_sum[i] += h * max(0.0, f + push)
+            else:
+                f_stop = 0.0
+            f += f_stop
+            forces[i] = f
+            self._v_exp[i] = v + h * f / m
+            f_sum[i] -= f_sd
+            comp.append(q)
+            rest = (-Q_REST <= q <= Q_REST and -V_REST <= v <= V_REST
+                    and -F_REST <= push <= F_REST and q_pred <= 0.0)
+            self._rest[i] = rest
+            all_rest = all_rest and rest
+        self.compression = tuple(comp)
+        pb.setJointMotorControlArray(self.body, joints, pb.TORQUE_CONTROL, forces=forces,
+                                     physicsClientId=cid)
+        if all_rest:
+            self.all_rest = True

@@ -1,0 +1,278 @@
+"""The compliant arms against the closed-form mass-spring-damper with preload and hard stops.
+
+The analytic case (base fixed, one slider, q(0) = 0, q̇(0) = v0 inward):
+m q̈ + c q̇ + k q = -F0 while 0 < q < stroke. With x = q + F0/k the motion is the free response
+of a linear oscillator from x(0) = F0/k, ẋ(0) = v0; the peak is where ẋ = 0 and the arm is
+back on its stop where x = F0/k again (the stop is inelastic, so that is the settling time).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from pathlib import Path
+
+import pytest
+
+from arq_bench.physics.arm import CompliantArms
+from arq_bench.physics.client import connect, load_urdf, pb
+from arq_bench.spec import load_spec
+from arq_bench.spec.schema import Springs
+
+URDF = Path(__file__).resolve().parents[2] / "urdf" / "arq.urdf"
+V0 = 2.0
+DT = 1e-3
+TOL = 0.03
+
+
+def response(k: float, c: float, m: float, f0: float, v0: float = V0):
+    """x(t), ẋ(t) of m ẍ + c ẋ + k x = 0 from x(0) = F0/k, ẋ(0) = v0, and the peak time."""
+    d = f0 / k
+    wn = math.sqrt(k / m)
+    zeta = c / (2.0 * math.sqrt(k * m))
+    s = zeta * wn
+    if zeta < 1.0 - 1e-9:  # underdamped
+        wd = wn * math.sqrt(1.0 - zeta * zeta)
+        a, b = d, (v0 + s * d) / wd
+
+        def x(t):
+            return math.exp(-s * t) * (a * math.cos(wd * t) + b * math.sin(wd * t))
+
+        tp = math.atan2(b * wd - s * a, a * wd + s * b) / wd
+    elif zeta <= 1.0 + 1e-9:  # critically damped
+        a, b = d, v0 + wn * d
+
+        def x(t):
+            return (a + b * t) * math.exp(-wn * t)
+
+        tp = v0 / (wn * b)
+    else:  # overdamped
+        r = wn * math.sqrt(zeta * zeta - 1.0)
+        r1, r2 = -s + r, -s - r
+        c1 = (v0 - r2 * d) / (r1 - r2)
+        c2 = d - c1
+
+        def x(t):
+            return c1 * math.exp(r1 * t) + c2 * math.exp(r2 * t)
+
+        tp = math.log(-c2 * r2 / (c1 * r1)) / (r1 - r2)
+    return x, tp, d
+
+
+def analytic_peak_and_return(k: float, c: float, m: float, f0: float, v0: float = V0):
+    """Peak compression (m) and the time (s) the arm is back on its outer stop."""
+    x, tp, d = response(k, c, m, f0, v0)
+    lo, hi = tp, tp + 1e-4
+    while x(hi) > d:  # bracket the return, then bisect (x falls monotonically to it)
+        lo, hi = hi, tp + 2.0 * (hi - tp)
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if x(mid) > d else (lo, mid)
+    return x(tp) - d, 0.5 * (lo + hi)
+
+
+def prismatic(body: int, cid: int) -> list[int]:
+    return [j for j in range(pb.getNumJoints(body, physicsClientId=cid))
+            if pb.getJointInfo(body, j, physicsClientId=cid)[2] == pb.JOINT_PRISMATIC]
+
+
+@functools.cache
+def simulate_hit(k: float, c: float, m: float, f0: float, v0: float = V0, stroke: float = 0.1):
+    """Fixed base, arm 1 with sliding mass m hit at v0 from full length, run until well after
+    the analytic return. Returns (peak, return time, final q, final q̇, resting at the end,
+    per-step outputs [(compression, spring force, stop impulse) of arm 1])."""
+    _, t_ret = analytic_peak_and_return(k, c, m, f0, v0) if f0 > 0 else (None, 0.05)
+    with connect() as cid:
+        body = load_urdf(URDF, cid, useFixedBase=True)
+        joints = prismatic(body, cid)
+        pb.changeDynamics(body, joints[0], mass=m, physicsClientId=cid)
+        arms = CompliantArms(cid, body, joints, Springs(k, c, f0, 400.0), stroke, dt=DT)
+        pb.resetJointState(body, joints[0], 0.0, v0, physicsClientId=cid)
+        arms.trace = []
+        outputs = []
+        for _ in range(int((1.5 * t_ret + 0.02) / DT) + 1):
+            arms.step()
+            outputs.append((arms.compression[0], arms.spring_force[0], arms.stop_impulse[0]))
+        q_end, v_end = pb.getJointState(body, joints[0], physicsClientId=cid)[:2]
+        trace, rest = arms.trace, arms.all_rest
+    peak = max(q[0] for _, q, _ in trace)
+    t_back = None
+    for (t, q, v), (_, q1, _) in zip(trace, trace[1:]):
+        if q[0] > 0.0 and q1[0] <= 0.0 and v[0] < 0.0:
+            t_back = t + q[0] / -v[0]  # the free motion crosses q = 0 within this sub-step
+            break
+    return peak, t_back, q_end, v_end, rest, outputs
+
+
+CORNERS = [(k, c, m) for k in (300.0, 2000.0, 50000.0) for c in (0.0, 20.0, 300.0)
+           for m in (0.02, 0.1, 0.2)]
+F0 = load_spec().springs.preload_n
+
+
+@pytest.mark.parametrize(("k", "c", "m"), CORNERS)
+def test_peak_compression_matches_analytic(k, c, m):
+    expected, _ = analytic_peak_and_return(k, c, m, F0)
+    peak = simulate_hit(k, c, m, F0)[0]
+    assert peak == pytest.approx(expected, rel=TOL)
+
+
+@pytest.mark.parametrize(("k", "c", "m"), CORNERS)
+def test_return_to_stop_time_matches_analytic(k, c, m):
+    _, expected = analytic_peak_and_return(k, c, m, F0)
+    t_back = simulate_hit(k, c, m, F0)[1]
+    assert t_back is not None
+    assert t_back == pytest.approx(expected, rel=TOL)
+
+
+@pytest.mark.parametrize(("k", "c", "m"), CORNERS)
+def test_arm_comes_to_rest_on_its_stop_without_blow_up(k, c, m):
+    expected, _ = analytic_peak_and_return(k, c, m, F0)
+    peak, _, q_end, v_end, rest, outputs = simulate_hit(k, c, m, F0)
+    assert all(math.isfinite(f) and -1e-12 <= q <= expected * (1 + TOL) for q, f, _ in outputs)
+    assert abs(q_end) < 1e-9 and abs(v_end) < 1e-6 and rest
+
+
+def test_settling_without_preload_into_the_2_percent_band():
+    """No preload, overdamped: the arm creeps back; settling = last exit from 2 % of peak."""
+    k, c, m = 2000.0, 60.0, 0.1  # zeta = 2.1
+    x, tp, _ = response(k, c, m, 0.0)
+    peak = x(tp)
+    lo, hi = tp, 1.0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if x(mid) > 0.02 * peak else (lo, mid)
+    with connect() as cid:
+        body = load_urdf(URDF, cid, useFixedBase=True)
+        joints = prismatic(body, cid)
+        pb.changeDynamics(body, joints[0], mass=m, physicsClientId=cid)
+        arms = CompliantArms(cid, body, joints, Springs(k, c, 0.0, 400.0), 0.1, dt=DT)
+        pb.resetJointState(body, joints[0], 0.0, V0, physicsClientId=cid)
+        arms.trace = []
+        for _ in range(int(1.5 * lo / DT)):
+            arms.step()
+        trace = arms.trace
+    sim_peak = max(q[0] for _, q, _ in trace)
+    band = 0.02 * sim_peak
+    settle = next(t + (q[0] - band) / -v[0] for (t, q, v), (_, q1, _) in zip(trace, trace[1:])
+                  if q[0] > band >= q1[0])
+    assert sim_peak == pytest.approx(peak, rel=TOL)
+    assert settle == pytest.approx(lo, rel=TOL)
+
+
+def test_inner_stop_holds_and_reports_the_impact_impulse():
+    """Spec spring (undamped), 12 mm stroke, hit at 6 m/s: the arm reaches minimum length at
+    v_s = sqrt(v0² - ω² (x_s² - δ²)) and the inelastic stop takes m v_s."""
+    spec = load_spec()
+    sp, stroke, v0 = spec.springs, spec.geometry.stroke_m, 6.0
+    k, f0, m = sp.stiffness_n_m, sp.preload_n, 0.1
+    with connect() as cid:
+        body = load_urdf(URDF, cid, useFixedBase=True)
+        joints = prismatic(body, cid)
+        pb.changeDynamics(body, joints[0], mass=m, physicsClientId=cid)
+        arms = CompliantArms(cid, body, joints, Springs(k, 0.0, f0, 400.0), stroke, dt=DT)
+        pb.resetJointState(body, joints[0], 0.0, v0, physicsClientId=cid)
+        arms.trace = []
+        impulses = []
+        for _ in range(40):
+            arms.step()
+            impulses.append((arms.compression[0], arms.stop_impulse[0]))
+        trace = arms.trace
+    d = f0 / k
+    v_s = math.sqrt(v0 ** 2 - k / m * ((stroke + d) ** 2 - d ** 2))
+    assert max(q[0] for _, q, _ in trace) <= stroke + 1e-12
+    assert max(q[0] for _, q, _ in trace) == pytest.approx(stroke, abs=1e-12)
+    inner = sum(j for q, j in impulses if q > stroke / 2)
+    assert inner > 0
+    assert inner == pytest.approx(m * v_s, rel=TOL)
+
+
+def free_vehicle(cid: int):
+    body = load_urdf(URDF, cid)
+    joints = prismatic(body, cid)
+    spec = load_spec()
+    arms = CompliantArms(cid, body, joints, spec.springs, spec.geometry.stroke_m, dt=DT)
+    return body, joints, arms
+
+
+def total_mass(body: int, cid: int) -> float:
+    return sum(pb.getDynamicsInfo(body, j, physicsClientId=cid)[0]
+               for j in range(-1, pb.getNumJoints(body, physicsClientId=cid)))
+
+
+def test_arm_at_rest_under_preload_stays_on_its_stop_under_thrust():
+    """Free vehicle, gravity, thrust on the four rotors for a 2 g climb: compression < 0.1 mm."""
+    with connect() as cid:
+        body, joints, arms = free_vehicle(cid)
+        pb.setGravity(0, 0, -9.81, physicsClientId=cid)
+        thrust = 3 * 9.81 * total_mass(body, cid) / 4
+        rotors = [j + 1 for j in joints]  # rotor_i is the first child of arm_i
+        assert all(pb.getJointInfo(body, r, physicsClientId=cid)[12].decode().startswith("rotor")
+                   for r in rotors)
+
+        def apply(h):
+            for r in rotors:
+                pb.applyExternalForce(body, r, (0, 0, thrust), (0, 0, 0), pb.LINK_FRAME,
+                                      physicsClientId=cid)
+
+        worst = 0.0
+        for _ in range(300):
+            arms.step(apply)
+            worst = max(worst, *(abs(q) for q in arms.compression))
+            worst = max(worst, *(abs(s[0]) for s in pb.getJointStates(body, joints,
+                                                                     physicsClientId=cid)))
+        vz = pb.getBaseVelocity(body, physicsClientId=cid)[0][2]
+    assert vz == pytest.approx(2 * 9.81 * 0.3, rel=0.05)  # it did climb at 2 g
+    assert worst < 1e-4
+
+
+def test_push_below_preload_leaves_the_arm_on_its_stop():
+    """Free vehicle accelerated at 2 g along arm 1 (the inertial push m a ≈ 1.9 N on that arm
+    is below the 4 N preload): every arm stays within 0.1 mm of full length."""
+    with connect() as cid:
+        body, joints, arms = free_vehicle(cid)
+        total = total_mass(body, cid)
+        pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=cid)
+        rot = pb.getMatrixFromQuaternion(orn)
+        info = pb.getJointInfo(body, joints[0], physicsClientId=cid)
+        # arm 1 points out along its joint frame's +x (the joint axis, -x, is compression)
+        yaw = pb.getEulerFromQuaternion(info[15])[2]
+        out = (math.cos(yaw) * rot[0] + math.sin(yaw) * rot[1],
+               math.cos(yaw) * rot[3] + math.sin(yaw) * rot[4], 0.0)
+        force = tuple(2 * 9.81 * total * u for u in out)
+        com = pb.getDynamicsInfo(body, -1, physicsClientId=cid)[3]
+
+        def apply(h):
+            p = pb.getBasePositionAndOrientation(body, physicsClientId=cid)[0]
+            pb.applyExternalForce(body, -1, force, (p[0] + com[0], p[1] + com[1], p[2]),
+                                  pb.WORLD_FRAME, physicsClientId=cid)
+
+        worst = 0.0
+        for _ in range(200):
+            arms.step(apply)
+            worst = max(worst, *(abs(s[0]) for s in pb.getJointStates(body, joints,
+                                                                     physicsClientId=cid)))
+    assert worst < 1e-4
+
+
+def test_resting_arms_take_one_step_and_report_the_preload():
+    with connect() as cid:
+        _, _, arms = free_vehicle(cid)
+        spec = load_spec()
+        steps = [arms.step() for _ in range(50)]
+        outputs = (arms.compression, arms.spring_force, arms.stop_impulse)
+    assert steps == [1] * 50
+    assert outputs == ((0.0,) * 4, (spec.springs.preload_n,) * 4,
+                       (spec.springs.preload_n * DT,) * 4)
+    assert all(type(x) is float for out in outputs for x in out)
+
+
+def test_rigid_vehicle_has_no_arms_and_just_steps():
+    with connect() as cid:
+        body = load_urdf(URDF.with_name("arq_rigid.urdf"), cid)
+        arms = CompliantArms(cid, body, [], load_spec().springs, 0.012, dt=DT)
+        pb.setGravity(0, 0, -9.81, physicsClientId=cid)
+        for _ in range(100):
+            assert arms.step() == 1
+        vz = pb.getBaseVelocity(body, physicsClientId=cid)[0][2]
+    assert (arms.compression, arms.spring_force, arms.stop_impulse) == ((), (), ())
+    assert vz == pytest.approx(-9.81 * 0.1, rel=1e-6)
