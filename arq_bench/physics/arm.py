@@ -54,6 +54,10 @@ Q_REST = 1e-9
 """|q| (m) at or below which an arm counts as on its outer stop."""
 V_REST = 1e-6
 """|q̇| (m/s) at or below which an arm on its outer stop counts as at rest."""
+Q_HELD = 1e-6
+V_HELD = 1e-3
+"""An arm within Q_HELD (m) of a stop and slower than V_HELD (m/s) is held there by a push:
+it needs no sub-steps (it moves less than 1 µm per step)."""
 F_REST = 1e-6
 """|estimated push| (N) below which an arm on its stop may go back to the free resting path."""
 
@@ -152,7 +156,13 @@ class CompliantArms:
         s = self._s = pb.getJointStates(self.body, self.joints, physicsClientId=self.client)
         if self.all_rest and self._resting(s):
             return 1
-        return self.n_sub
+        stroke = self.stroke
+        for x in s:  # an arm held still on a stop by a push needs no sub-steps either
+            q = x[0]
+            if (x[1] > V_HELD or x[1] < -V_HELD
+                    or (Q_HELD < q < stroke - Q_HELD) or q < -Q_HELD or q > stroke + Q_HELD):
+                return self.n_sub
+        return 1
 
     @staticmethod
     def _resting(s) -> bool:
@@ -247,24 +257,24 @@ class CompliantArms:
             q_pred = q + h * v_pred
             if q_pred < 0.0:  # outer stop (full length): land on it
                 f_stop = m * (-q / h - v_pred) / h
-                if q > Q_REST:  # arriving: inelastic impact at the crossing velocity
+                if q > Q_HELD:  # arriving: inelastic impact at the crossing velocity
                     a = q / (q - q_pred)
                     j_sum[i] += m * max(0.0, -(v + (a + 0.5) * (v_pred - v)))
                 else:  # on the stop: it holds what pushes the arm out
-                    j_sum[i] += h * max(0.0, -(f + push))
+                    j_sum[i] += h * max(0.0, -(f_s + push))
             elif q_pred > stroke:  # inner stop (minimum length)
                 f_stop = m * ((stroke - q) / h - v_pred) / h
-                if q < stroke - Q_REST:
+                if q < stroke - Q_HELD:
                     a = (stroke - q) / (q_pred - q)
                     j_sum[i] += m * max(0.0, v + (a + 0.5) * (v_pred - v))
                 else:
-                    j_sum[i] += h * max(0.0, f + push)
+                    j_sum[i] += h * max(0.0, f_s + push)
             else:
                 f_stop = 0.0
             f += f_stop
             forces[i] = f
-            self._v_exp[i] = v + h * f / m
-            f_sum[i] -= f_sd
+            self._v_exp[i] = v_end = v + h * f / m
+            f_sum[i] -= f_s - c * (v_end + h * push / m) if f_stop else f_sd
             comp.append(q)
             rest = (-Q_REST <= q <= Q_REST and -V_REST <= v <= V_REST
                     and -F_REST <= push <= F_REST and q_pred <= 0.0)

@@ -231,13 +231,13 @@ def test_push_below_preload_leaves_the_arm_on_its_stop():
     with connect() as cid:
         body, joints, arms = free_vehicle(cid)
         total = total_mass(body, cid)
-        pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=cid)
+        # Arm 1 points out along its URDF link frame's +x (the joint axis, -x, compresses).
+        # (Not getJointInfo's frames: they are the inertial frames, which PyBullet rotates
+        # to the principal axes of the arm's inertia.)
+        orn = pb.getLinkState(body, joints[0], computeForwardKinematics=True,
+                              physicsClientId=cid)[5]
         rot = pb.getMatrixFromQuaternion(orn)
-        info = pb.getJointInfo(body, joints[0], physicsClientId=cid)
-        # arm 1 points out along its joint frame's +x (the joint axis, -x, is compression)
-        yaw = pb.getEulerFromQuaternion(info[15])[2]
-        out = (math.cos(yaw) * rot[0] + math.sin(yaw) * rot[1],
-               math.cos(yaw) * rot[3] + math.sin(yaw) * rot[4], 0.0)
+        out = (rot[0], rot[3], rot[6])
         force = tuple(2 * 9.81 * total * u for u in out)
         com = pb.getDynamicsInfo(body, -1, physicsClientId=cid)[3]
 
