@@ -50,6 +50,9 @@ from arq_bench.physics.client import pb
 
 THETA = 0.1
 """ω·h per sub-step while an arm moves (accuracy of the explicit spring; see the docs note)."""
+THETA_C = 0.1
+"""(c / m)·h per sub-step while an arm moves (the implicit damper is stable for any value;
+this is for the accuracy of the peak and of the return to the stop)."""
 Q_REST = 1e-9
 """|q| (m) at or below which an arm counts as on its outer stop."""
 V_REST = 1e-6
@@ -81,7 +84,7 @@ class CompliantArms:
 
     def __init__(self, client: int, body: int, joints: Sequence[int], springs, stroke_m: float,
                  dt: float = 1e-3, m_eff: Sequence[float] | None = None,
-                 theta: float = THETA) -> None:
+                 theta: float = THETA, theta_c: float | None = None) -> None:
         self.client = client
         self.body = body
         self.joints = list(joints)
@@ -118,13 +121,15 @@ class CompliantArms:
                               physicsClientId=cid)
         self.m_eff = tuple(float(m) for m in m_eff) if m_eff is not None else self._mass()
         m_min = min(self.m_eff)
-        self.rate = max(math.sqrt(self.k / m_min), self.c / m_min)
+        theta_c = THETA_C if theta_c is None else theta_c
+        self.rate = max(math.sqrt(self.k / m_min), self.c / m_min * theta / theta_c)
         """The fastest rate of the arm's motion (1/s): ω_n, or c/m when the damper dominates."""
         self.n_sub = max(1, math.ceil(self.dt * self.rate / theta))
         zeros = (0.0,) * n
         self._rest_out = (zeros, (self.f0,) * n, (self.f0 * self.dt,) * n)
         self.compression, self.spring_force, self.stop_impulse = self._rest_out
         s = pb.getJointStates(body, self.joints, physicsClientId=cid)
+        self._zero = tuple((0.0, 0.0, (0.0,) * 6, 0.0) for _ in s)
         self.all_rest = all(abs(x[0]) <= Q_REST and abs(x[1]) <= V_REST for x in s)
         self._rest = [self.all_rest] * n
         self._v_exp = [x[1] for x in s]  # velocity expected from our own forces
@@ -176,12 +181,31 @@ class CompliantArms:
 
         ``apply_forces(h)`` (optional) is called before every ``pb.stepSimulation``: the
         world's one-step forces (rotor thrust, drag) must be applied again at each sub-step."""
-        n = self.substeps()
+        cid = self.client
+        if self.all_rest and self.joints:  # the fast path, kept lean: one read, no write
+            s = pb.getJointStates(self.body, self.joints, physicsClientId=cid)
+            if s == self._zero or self._resting(s):
+                if self._h_set != self.dt:
+                    pb.setTimeStep(self.dt, physicsClientId=cid)
+                    self._h_set = self.dt
+                if self.trace is not None:
+                    self.trace.append((self.t, tuple(x[0] for x in s), tuple(x[1] for x in s)))
+                self.t += self.dt
+                self._h_prev = self.dt
+                if apply_forces is not None:
+                    apply_forces(self.dt)
+                pb.stepSimulation(physicsClientId=cid)
+                if self._acc:
+                    self._finish(1)
+                return 1
+            self._s = s
+            n = self.n_sub
+        else:
+            n = self.substeps()
         h = self.dt / n
         if h != self._h_set:
-            pb.setTimeStep(h, physicsClientId=self.client)
+            pb.setTimeStep(h, physicsClientId=cid)
             self._h_set = h
-        cid = self.client
         for _ in range(n):
             if apply_forces is not None:
                 apply_forces(h)
