@@ -7,7 +7,9 @@ motors, URDF joint limits active on the outer stop; and as the arm model configu
 motors off, PyBullet's limits out of the way, no PyBullet damping); the same with the arm
 model, arms at rest (with and without the world's 4 rotor forces per step); one arm pushed
 and oscillating off its stop (spec spring: sub-stepped); and the worst corner of the spring
-range on a 20 g arm. Medians of 5 runs (the last row: 1/50 of the steps).
+range on a 20 g arm. Also the bare step and the model at rest with the fixed frame links
+(rotor_i, magnet_i, hall_i) merged into their parents (URDF_MERGE_FIXED_LINKS).
+Fastest of 7 runs (the last row: 1/50 of the steps).
 """
 
 from __future__ import annotations
@@ -32,8 +34,9 @@ def prismatic(body: int, cid: int) -> list[int]:
             if pb.getJointInfo(body, j, physicsClientId=cid)[2] == pb.JOINT_PRISMATIC]
 
 
-def timed(setup, steps: int, reps: int = 5) -> tuple[float, float]:
-    """Median µs per world step and mean sub-steps per world step."""
+def timed(setup, steps: int, reps: int = 7) -> tuple[float, float]:
+    """Fastest of the runs (µs per world step: the least disturbed by other processes on a
+    shared machine) and mean sub-steps per world step."""
     per, subs = [], []
     for _ in range(reps):
         with connect() as cid:
@@ -46,7 +49,7 @@ def timed(setup, steps: int, reps: int = 5) -> tuple[float, float]:
                 n += step() or 1
             per.append((time.perf_counter() - t0) / steps * 1e6)
             subs.append(n / steps)
-    return statistics.median(per), statistics.mean(subs)
+    return min(per), statistics.mean(subs)
 
 
 def bare_as_loaded(cid):
@@ -63,6 +66,24 @@ def bare_configured(cid):
     pb.setGravity(0, 0, -9.81, physicsClientId=cid)
     pb.setTimeStep(DT, physicsClientId=cid)
     return lambda: pb.stepSimulation(physicsClientId=cid)
+
+
+def bare_merged(cid):
+    body = load_urdf(URDF, cid, flags=pb.URDF_MERGE_FIXED_LINKS)
+    spec = load_spec()
+    CompliantArms(cid, body, prismatic(body, cid), spec.springs, spec.geometry.stroke_m, DT)
+    pb.setGravity(0, 0, -9.81, physicsClientId=cid)
+    pb.setTimeStep(DT, physicsClientId=cid)
+    return lambda: pb.stepSimulation(physicsClientId=cid)
+
+
+def merged_model(cid):
+    body = load_urdf(URDF, cid, flags=pb.URDF_MERGE_FIXED_LINKS)
+    spec = load_spec()
+    arms = CompliantArms(cid, body, prismatic(body, cid), spec.springs, spec.geometry.stroke_m,
+                         DT)
+    pb.setGravity(0, 0, -9.81, physicsClientId=cid)
+    return arms.step
 
 
 def model(cid, rotor_forces=False, push=False, springs=None, mass=None):
@@ -105,6 +126,8 @@ def main() -> None:
         ("bare stepSimulation, as loaded (URDF limits active)", bare_as_loaded),
         ("bare stepSimulation, motors off, limits widened", bare_configured),
         ("arm model, 4 arms at rest", model),
+        ("bare, URDF_MERGE_FIXED_LINKS (4 links instead of 16)", bare_merged),
+        ("arm model at rest, URDF_MERGE_FIXED_LINKS", merged_model),
         ("arm model, at rest, + 4 rotor forces per step", lambda c: model(c, rotor_forces=True)),
         ("arm model, arm 1 pushed and oscillating (spec spring)",
          lambda c: model(c, push=True)),
@@ -112,7 +135,7 @@ def main() -> None:
          lambda c: model(c, push=True, springs=Springs(50000.0, 300.0, 4.0, 400.0),
                          mass=0.02)),
     ]
-    print(f"{'case':58s} {'µs/step':>9s} {'sub-steps':>9s}  (1 ms steps, median of 5 runs)")
+    print(f"{'case':58s} {'µs/step':>9s} {'sub-steps':>9s}  (1 ms steps, fastest of 7 runs)")
     for i, (name, setup) in enumerate(rows):
         us, n = timed(setup, steps if i < len(rows) - 1 else max(20, steps // 50))
         print(f"{name:58s} {us:9.1f} {n:9.2f}")

@@ -39,6 +39,20 @@ benchmarks/bench_arm.py to reproduce them):
   Limitation: the first step of a push that starts while an arm rests is not resisted by the
   preload (error ``F0 · dt`` of impulse, e.g. 0.004 N·s against 0.2 N·s for a 0.1 kg arm hit
   at 2 m/s).
+
+Measured (fixed base, one arm hit at 2 m/s from full length, F0 = 4 N, dt = 1 ms, the 27
+corners k ∈ {300, 2000, 50000} N/m × c ∈ {0, 20, 300} N·s/m × m ∈ {0.02, 0.1, 0.2} kg, against
+the closed form): worst peak-compression error 1.07 %, worst return-to-stop error 1.24 %,
+every corner back at rest on its stop. The same update at n = 1: stable, but up to +60 %
+(peak) and +54 % (return) off. Half-kick omitted: -4.0 % on the peak at (300, 0, 0.02);
+THETA = 0.2: 6.6 % on the return at (2000, 20, 0.02).
+
+Cost per 1 ms step (benchmarks/bench_arm.py, fastest of 7 runs, shared 2-core machine):
+bare stepSimulation of urdf/arq.urdf as loaded 24.5 µs (URDF limit rows active), with motors
+off and limits widened 16.0 µs, with this model and all arms at rest 19.9 µs (+ ~4 µs: one
+getJointStates); with URDF_MERGE_FIXED_LINKS 5.4 µs bare, 9.2 µs with the model at rest.
+Spec arm pushed and oscillating: 72 µs (1.93 sub-steps per step). Worst corner
+(c = 300 N·s/m on 20 g, n = 150): ~4.8 ms per step while it moves.
 """
 
 from __future__ import annotations
@@ -161,6 +175,9 @@ class CompliantArms:
         s = self._s = pb.getJointStates(self.body, self.joints, physicsClientId=self.client)
         if self.all_rest and self._resting(s):
             return 1
+        return self._moving(s)
+
+    def _moving(self, s) -> int:
         stroke = self.stroke
         for x in s:  # an arm held still on a stop by a push needs no sub-steps either
             q = x[0]
@@ -199,7 +216,7 @@ class CompliantArms:
                     self._finish(1)
                 return 1
             self._s = s
-            n = self.n_sub
+            n = self._moving(s)
         else:
             n = self.substeps()
         h = self.dt / n

@@ -276,3 +276,17 @@ def test_rigid_vehicle_has_no_arms_and_just_steps():
         vz = pb.getBaseVelocity(body, physicsClientId=cid)[0][2]
     assert (arms.compression, arms.spring_force, arms.stop_impulse) == ((), (), ())
     assert vz == pytest.approx(-9.81 * 0.1, rel=1e-6)
+
+
+def test_substeps_are_fixed_by_the_spring_and_the_mass():
+    """n = ceil(dt · max(ω_n, c/m) / 0.1): 2 for the spec's arm, 16 for 50 kN/m on 20 g."""
+    with connect() as cid:
+        _, _, arms = free_vehicle(cid)
+        n_spec = arms.n_sub
+    with connect() as cid:
+        body = load_urdf(URDF, cid, useFixedBase=True)
+        joints = prismatic(body, cid)
+        pb.changeDynamics(body, joints[0], mass=0.02, physicsClientId=cid)
+        stiff = CompliantArms(cid, body, joints, Springs(50000.0, 0.0, 4.0, 400.0), 0.012, DT)
+        n_stiff = stiff.n_sub
+    assert (n_spec, n_stiff) == (2, 16)
