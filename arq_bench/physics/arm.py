@@ -85,7 +85,8 @@ class CompliantArms:
     Per world step call :meth:`step` (it sub-steps the world when an arm moves, calling
     ``apply_forces(h)`` before every ``pb.stepSimulation`` so the world re-applies its own
     one-step forces), or drive it yourself: ``n = arms.substeps()``, set the time step to
-    ``dt / n`` and, n times, ``arms.before_step(dt / n)`` then ``pb.stepSimulation``.
+    ``dt / n`` and, n times, ``arms.before_step(dt / n)`` then ``pb.stepSimulation``; then
+    ``arms.end_step(n)`` to update the outputs.
 
     Outputs after each world step (plain tuples of floats, one per arm, in ``joints`` order):
     ``compression`` (m, at the start of the last sub-step), ``spring_force`` (N, force of the
@@ -118,6 +119,7 @@ class CompliantArms:
         self._h_prev = self.dt
         self._acc = False  # forces of this world step are being summed
         self._s = None  # states read by substeps(), for the next before_step()
+        self._awake = 0  # world steps still to sub-step whatever the arms do (wake())
         if n == 0:
             self.m_eff: tuple[float, ...] = ()
             self.n_sub = 1
@@ -136,9 +138,10 @@ class CompliantArms:
         self.m_eff = tuple(float(m) for m in m_eff) if m_eff is not None else self._mass()
         m_min = min(self.m_eff)
         theta_c = THETA_C if theta_c is None else theta_c
-        self.rate = max(math.sqrt(self.k / m_min), self.c / m_min * theta / theta_c)
-        """The fastest rate of the arm's motion (1/s): ω_n, or c/m when the damper dominates."""
-        self.n_sub = max(1, math.ceil(self.dt * self.rate / theta))
+        self.n_sub = max(1, math.ceil(self.dt * max(math.sqrt(self.k / m_min) / theta,
+                                                    self.c / m_min / theta_c)))
+        """Sub-steps per world step while an arm moves: ω_n·h <= theta and (c/m)·h <= theta_c
+        for the lightest arm; a function of the spring and the mass only."""
         zeros = (0.0,) * n
         self._rest_out = (zeros, (self.f0,) * n, (self.f0 * self.dt,) * n)
         self.compression, self.spring_force, self.stop_impulse = self._rest_out
@@ -166,13 +169,25 @@ class CompliantArms:
         return tuple(1.0 / float(inv[offset + movable.index(j), offset + movable.index(j)])
                      for j in self.joints)
 
+    def wake(self, steps: int) -> None:
+        """Sub-step the next ``steps`` world steps even while the arms rest.
+
+        For a world that knows a contact is coming (the cage near an obstacle): a push that
+        starts while the arms rest meets no preload for one (sub-)step, so sub-stepping the
+        approach cuts that error from F0·dt to F0·dt/n_sub."""
+        self._awake = max(self._awake, int(steps))
+
     def substeps(self) -> int:
-        """Sub-steps the next world step needs: 1 while every arm rests, else ``n_sub``.
+        """Sub-steps the next world step needs: 1 while every arm rests or is held still on
+        a stop (unless woken), else ``n_sub``.
 
         Reads the arms (one batched call, reused by the next :meth:`before_step`)."""
         if not self.joints:
             return 1
         s = self._s = pb.getJointStates(self.body, self.joints, physicsClientId=self.client)
+        if self._awake:
+            self._awake -= 1
+            return self.n_sub
         if self.all_rest and self._resting(s):
             return 1
         return self._moving(s)
@@ -199,7 +214,7 @@ class CompliantArms:
         ``apply_forces(h)`` (optional) is called before every ``pb.stepSimulation``: the
         world's one-step forces (rotor thrust, drag) must be applied again at each sub-step."""
         cid = self.client
-        if self.all_rest and self.joints:  # the fast path, kept lean: one read, no write
+        if self.all_rest and self.joints and not self._awake:  # the fast path: one read
             s = pb.getJointStates(self.body, self.joints, physicsClientId=cid)
             if s == self._zero or self._resting(s):
                 if self._h_set != self.dt:
@@ -212,8 +227,7 @@ class CompliantArms:
                 if apply_forces is not None:
                     apply_forces(self.dt)
                 pb.stepSimulation(physicsClientId=cid)
-                if self._acc:
-                    self._finish(1)
+                self.compression, self.spring_force, self.stop_impulse = self._rest_out
                 return 1
             self._s = s
             n = self._moving(s)
@@ -228,10 +242,11 @@ class CompliantArms:
                 apply_forces(h)
             self.before_step(h)
             pb.stepSimulation(physicsClientId=cid)
-        self._finish(n)
+        self.end_step(n)
         return n
 
-    def _finish(self, n: int) -> None:
+    def end_step(self, n: int) -> None:
+        """Update the outputs after a world step of ``n`` sub-steps (:meth:`step` calls it)."""
         if not self._acc:
             self.compression, self.spring_force, self.stop_impulse = self._rest_out
             return

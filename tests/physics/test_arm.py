@@ -130,6 +130,7 @@ def test_arm_comes_to_rest_on_its_stop_without_blow_up(k, c, m):
     peak, _, q_end, v_end, rest, outputs = simulate_hit(k, c, m, F0)
     assert all(math.isfinite(f) and -1e-12 <= q <= expected * (1 + TOL) for q, f, _ in outputs)
     assert abs(q_end) < 1e-9 and abs(v_end) < 1e-6 and rest
+    assert outputs[-1] == (0.0, F0, F0 * DT)  # back to the resting outputs
 
 
 def test_settling_without_preload_into_the_2_percent_band():
@@ -290,3 +291,29 @@ def test_substeps_are_fixed_by_the_spring_and_the_mass():
         stiff = CompliantArms(cid, body, joints, Springs(50000.0, 0.0, 4.0, 400.0), 0.012, DT)
         n_stiff = stiff.n_sub
     assert (n_spec, n_stiff) == (2, 16)
+
+
+def test_world_forces_are_applied_once_per_substep():
+    with connect() as cid:
+        body = load_urdf(URDF, cid, useFixedBase=True)
+        joints = prismatic(body, cid)
+        arms = CompliantArms(cid, body, joints, load_spec().springs, 0.012, dt=DT)
+        pb.resetJointState(body, joints[0], 0.0, V0, physicsClientId=cid)
+        calls = []
+        taken = [arms.step(calls.append) for _ in range(10)]
+    assert taken[0] == arms.n_sub > 1
+    assert len(calls) == sum(taken)
+    assert sum(calls) == pytest.approx(10 * DT, rel=1e-12)
+
+
+def test_woken_arms_substep_at_rest():
+    with connect() as cid:
+        _, _, arms = free_vehicle(cid)
+        arms.wake(3)
+        taken = [arms.step() for _ in range(5)]
+    assert taken == [arms.n_sub] * 3 + [1, 1]
+
+
+def test_same_inputs_give_the_same_numbers():
+    run = simulate_hit.__wrapped__
+    assert run(2000.0, 20.0, 0.02, F0) == run(2000.0, 20.0, 0.02, F0)
