@@ -317,3 +317,23 @@ def test_woken_arms_substep_at_rest():
 def test_same_inputs_give_the_same_numbers():
     run = simulate_hit.__wrapped__
     assert run(2000.0, 20.0, 0.02, F0) == run(2000.0, 20.0, 0.02, F0)
+
+
+def test_free_vehicle_hit_matches_the_joint_with_its_effective_mass():
+    """Free-floating vehicle, spec springs, arm 1 hit at 2 m/s relative to the body: the
+    closed form with m = m_eff = 1/(M⁻¹)_ii (body recoil and rotation included)."""
+    sp = load_spec().springs
+    with connect() as cid:
+        body, joints, arms = free_vehicle(cid)
+        m = arms.m_eff[0]
+        pb.resetJointState(body, joints[0], 0.0, V0, physicsClientId=cid)
+        arms.trace = []
+        for _ in range(60):
+            arms.step()
+        trace = arms.trace
+    peak, t_ret = analytic_peak_and_return(sp.stiffness_n_m, sp.damping_n_s_m, m, sp.preload_n)
+    t_back = next(t + q[0] / -v[0] for (t, q, v), (_, q1, _) in zip(trace, trace[1:])
+                  if q[0] > 0.0 and q1[0] <= 0.0 and v[0] < 0.0)
+    assert m < 0.0972  # lighter than the slider: the body recoils
+    assert max(q[0] for _, q, _ in trace) == pytest.approx(peak, rel=TOL)
+    assert t_back == pytest.approx(t_ret, rel=TOL)
