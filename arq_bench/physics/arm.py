@@ -38,7 +38,7 @@ benchmarks/bench_arm.py to reproduce them):
   checks that every arm is still exactly at rest (``|q| <= Q_REST``, ``|q̇| <= V_REST``).
   Limitation: the first step of a push that starts while an arm rests is not resisted by the
   preload (error ``F0 · dt`` of impulse, e.g. 0.004 N·s against 0.2 N·s for a 0.1 kg arm hit
-  at 2 m/s).
+  at 2 m/s); :meth:`CompliantArms.wake` sub-steps an approach the world sees coming.
 
 Measured (fixed base, one arm hit at 2 m/s from full length, F0 = 4 N, dt = 1 ms, the 27
 corners k ∈ {300, 2000, 50000} N/m × c ∈ {0, 20, 300} N·s/m × m ∈ {0.02, 0.1, 0.2} kg, against
@@ -99,7 +99,7 @@ class CompliantArms:
 
     def __init__(self, client: int, body: int, joints: Sequence[int], springs, stroke_m: float,
                  dt: float = 1e-3, m_eff: Sequence[float] | None = None,
-                 theta: float = THETA, theta_c: float | None = None) -> None:
+                 theta: float | None = None, theta_c: float | None = None) -> None:
         self.client = client
         self.body = body
         self.joints = list(joints)
@@ -137,6 +137,7 @@ class CompliantArms:
                               physicsClientId=cid)
         self.m_eff = tuple(float(m) for m in m_eff) if m_eff is not None else self._mass()
         m_min = min(self.m_eff)
+        theta = THETA if theta is None else theta
         theta_c = THETA_C if theta_c is None else theta_c
         self.n_sub = max(1, math.ceil(self.dt * max(math.sqrt(self.k / m_min) / theta,
                                                     self.c / m_min / theta_c)))
