@@ -337,3 +337,27 @@ def test_free_vehicle_hit_matches_the_joint_with_its_effective_mass():
     assert m < 0.0972  # lighter than the slider: the body recoils
     assert max(q[0] for _, q, _ in trace) == pytest.approx(peak, rel=TOL)
     assert t_back == pytest.approx(t_ret, rel=TOL)
+
+
+def test_manual_substepping_gives_the_same_numbers_as_step():
+    def run(manual: bool):
+        with connect() as cid:
+            body = load_urdf(URDF, cid, useFixedBase=True)
+            joints = prismatic(body, cid)
+            arms = CompliantArms(cid, body, joints, load_spec().springs, 0.012, dt=DT)
+            pb.resetJointState(body, joints[0], 0.0, V0, physicsClientId=cid)
+            out = []
+            for _ in range(30):
+                if manual:
+                    n = arms.substeps()
+                    pb.setTimeStep(DT / n, physicsClientId=cid)
+                    for _ in range(n):
+                        arms.before_step(DT / n)
+                        pb.stepSimulation(physicsClientId=cid)
+                    arms.end_step(n)
+                else:
+                    arms.step()
+                out.append((arms.compression, arms.spring_force, arms.stop_impulse))
+            return out
+
+    assert run(True) == run(False)
