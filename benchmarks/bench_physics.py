@@ -38,16 +38,21 @@ class Hover:
         return self.u
 
 
-def measure(fn, steps: int) -> float:
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        fn()
-    return time.perf_counter() - t0
+def measure(fn, steps: int, repeats: int = 5) -> float:
+    """Best of ``repeats`` timings of ``steps`` calls (the machine is shared: the minimum is the
+    figure least disturbed by other work)."""
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per measurement")
+    ap.add_argument("--seconds", type=float, default=1.0, help="simulated seconds per timing (best of 5)")
     args = ap.parse_args()
     spec = load_spec()
     rows = []

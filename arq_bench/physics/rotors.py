@@ -83,10 +83,12 @@ class Rotors:
 
     def wrench(self) -> tuple[list[float], float]:
         """The four thrusts and the summed drag torque about body z, in one pass."""
-        k, c = self.model.k_f, self.model.c_f
+        k = self.model.k_f
         thrusts = [k * w * w for w in self.omega]
-        yaw = -c * sum(s * t for s, t in zip(self.model.spin, thrusts))
-        return thrusts, yaw
+        yaw = 0.0
+        for s, t in zip(self.model.spin, thrusts):
+            yaw -= s * t
+        return thrusts, self.model.c_f * yaw
 
     def drag_torques(self) -> list[float]:
         """Reaction torque on the body about each rotor's axis (body z)."""

@@ -89,6 +89,11 @@ class Mocap:
         v = (velocity[0] + sv * e[3], velocity[1] + sv * e[4], velocity[2] + sv * e[5])
         self._queue.append(MocapSample(t, t + self._latency, p, v))
 
+    def pending_until(self, t: float) -> bool:
+        """Whether a sample has arrived by ``t`` (cheap: the step loop asks every step)."""
+        q = self._queue
+        return bool(q) and q[0].t_arrival_s <= t + 1e-12
+
     def arrived(self, t: float) -> MocapSample | None:
         """The newest sample that has arrived by ``t`` (older ones are dropped), if any."""
         latest = None

@@ -97,11 +97,11 @@ class Simulation:
             state = state or w.state()
             self.mocap.sample(t, state.position, state.velocity)
             self.calls["mocap"] += 1
-        while self._hall_queue and self._hall_queue[0].t_arrival_s <= t + 1e-12:
-            sw.on_hall(self._hall_queue.popleft())
-        arrived = self.mocap.arrived(t)
-        if arrived is not None:
-            sw.on_mocap(arrived)
+        hq = self._hall_queue
+        while hq and hq[0].t_arrival_s <= t + 1e-12:
+            sw.on_hall(hq.popleft())
+        if self.mocap.pending_until(t):
+            sw.on_mocap(self.mocap.arrived(t))
         if n % self._p_setpoint == 0:
             sw.setpoint_tick(t)
             self.calls["setpoint"] += 1

@@ -27,6 +27,7 @@ from ..errors import ArqError
 from ..model.frames import fixed_frames
 from ..model.urdf import variant_filename
 from ..spec import PrototypeSpec
+from .arm import CompliantArms
 from .client import connect, load_urdf, pb
 from .rotors import RotorModel, Rotors
 from .schedule import Schedule
@@ -104,27 +105,26 @@ class World:
         self._links = {pb.getJointInfo(self.body, j, physicsClientId=c)[12].decode(): j
                        for j in range(pb.getNumJoints(self.body, physicsClientId=c))}
         self.arm_joints = [self._links[f"arm_{i + 1}"] for i in range(spec.arm_count) if f"arm_{i + 1}" in self._links]
-        self._configure_dynamics()
+        self._configure_contact()
         self._measure_geometry()
         self.rotors = Rotors(RotorModel.from_spec(spec), self.dt,
                              initial_thrust_n=self.mass_kg * GRAVITY / spec.arm_count if hover_start else 0.0)
-        self.compression = [0.0] * spec.arm_count
+        # The arms' spring-damper-hard-stop model (it also switches off PyBullet's damping on
+        # the whole body and its joint motors and limits).
+        self.arms = CompliantArms(c, self.body, self.arm_joints, spec.springs, spec.geometry.stroke_m, dt=self.dt)
+        self.compression = (0.0,) * spec.arm_count
+        self.compression_active = False
 
     # -- set-up ---------------------------------------------------------------------------
-    def _configure_dynamics(self) -> None:
+    def _configure_contact(self) -> None:
         c, b = self.client, self.body
         contact = self.spec.contact
-        for link in range(-1, pb.getNumJoints(b, physicsClientId=c)):
-            pb.changeDynamics(b, link, linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
         # The cage rides on the arm links; on the rigid robot they are merged into the base.
         cage_links = [self._links[n] for n in self._links if n.startswith("arm_")] or [-1]
         for link in cage_links:
             pb.changeDynamics(b, link, lateralFriction=contact.friction, restitution=contact.restitution,
                                   contactStiffness=contact.stiffness_n_m, contactDamping=contact.damping_n_s_m,
                                   physicsClientId=c)
-        if self.arm_joints:
-            pb.setJointMotorControlArray(b, self.arm_joints, pb.VELOCITY_CONTROL,
-                                         forces=[0.0] * len(self.arm_joints), physicsClientId=c)
 
     def _measure_geometry(self) -> None:
         """Mass, the base's inertial frame, and the rotor positions from the loaded model."""
@@ -157,27 +157,43 @@ class World:
         """Normalized motor commands in [0, 1] (1 = PWM cap)."""
         self.rotors.command(u)
 
-    def _apply_rotor_wrench(self) -> None:
+    def _apply_rotor_wrench(self, h: float | None = None) -> None:
+        """Net thrust along body z and the rotor moments, on the base, in one or two calls.
+
+        The roll and pitch moments of the thrusts are made by applying the net thrust at its
+        centre of thrust (a force along z at (x, y) has moment (y F, -x F, 0)); a second call
+        adds the yaw (drag) torque when there is any."""
         thrusts, yaw = self.rotors.wrench()
-        total = 0.0
-        mx = my = 0.0
-        for t, (x, y), (ax, ay), q in zip(thrusts, self._rotor_xy, self._arm_axis_xy, self.compression):
-            x -= q * ax
-            y -= q * ay
-            total += t
-            mx += y * t
-            my -= x * t
-        zx, zy, zz = self._z_in_inertial
+        total = mx = my = 0.0
+        if self.compression_active:
+            for t, (x, y), (ax, ay), q in zip(thrusts, self._rotor_xy, self._arm_axis_xy, self.compression):
+                total += t
+                mx += (y - q * ay) * t
+                my -= (x - q * ax) * t
+        else:
+            for t, (x, y) in zip(thrusts, self._rotor_xy):
+                total += t
+                mx += y * t
+                my -= x * t
         c, b = self.client, self.body
-        # Force along body z through the COM, torque = thrust moments + drag, in the COM frame.
+        zx, zy, zz = self._z_in_inertial
+        if self._inertial_is_body:
+            at = (-my / total, mx / total, 0.0) if total > 0.0 else (0.0, 0.0, 0.0)
+            pb.applyExternalForce(b, -1, (0.0, 0.0, total), at, pb.LINK_FRAME, physicsClientId=c)
+            if yaw != 0.0:
+                pb.applyExternalTorque(b, -1, (0.0, 0.0, yaw), pb.LINK_FRAME, physicsClientId=c)
+            return
         pb.applyExternalForce(b, -1, (zx * total, zy * total, zz * total), (0.0, 0.0, 0.0), pb.LINK_FRAME,
                               physicsClientId=c)
         pb.applyExternalTorque(b, -1, (mx + zx * yaw, my + zy * yaw, zz * yaw), pb.LINK_FRAME, physicsClientId=c)
 
     def step(self) -> None:
+        """One physics step (sub-stepped by the arm model while an arm moves)."""
         self.rotors.step()
-        self._apply_rotor_wrench()
-        pb.stepSimulation(physicsClientId=self.client)
+        self.arms.step(self._apply_rotor_wrench)
+        if self.arm_joints:
+            self.compression = self.arms.compression
+            self.compression_active = not self.arms.all_rest
         self.steps += 1
         self.t = self.steps * self.dt
 

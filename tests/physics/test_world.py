@@ -94,7 +94,7 @@ def test_net_wrench_on_the_base_equals_thrust_on_the_sliding_arms(spec):
                 pb.resetJointState(b, j, qi, physicsClientId=c)
                 pb.setJointMotorControl2(b, j, pb.POSITION_CONTROL, targetPosition=qi, force=1e4,
                                          positionGain=1.0, physicsClientId=c)
-            world.compression = q
+            world.compression, world.compression_active = q, True
             hover = hover_command(world)[0]
             world.command([hover * 1.15, hover * 0.95, hover * 1.05, hover * 0.9])
             for _ in range(300):
