@@ -84,7 +84,9 @@ class HallChain:
         self.period_s = 1.0 / h.rate_hz
         self._faults = tuple(faults)
         self._last_good: list[int | None] = [None] * spec.arm_count
+        self._inv_omega_max = 1.0 / spec.rotors.max_speed_rad_s
         self._normal = NormalStream(seed, "hall")
+        self._v_rest = self._field_volts(0.0)
 
     def gap_m(self, compression_m: float) -> float:
         return self._gap_min + self._stroke - compression_m
@@ -94,19 +96,39 @@ class HallChain:
 
         ``motor_fraction`` is the motor speed over its maximum (0..1).
         """
-        b = disc_magnet_field_t(self.gap_m(compression_m), self._br, self._r, self._l)
-        v = self._v_quiescent + self._sensitivity * b
+        v = self._field_volts(compression_m)
         v *= 1.0 + self._interference * motor_fraction * math.sin(phase)
         return min(max(v, self._v_min), self._v_max)
 
     def to_counts(self, volts: float) -> int:
         return min(self._levels - 1, max(0, int(volts / self._per_count)))
 
-    def sample(self, t: float, compressions, motor_fractions, motor_phases) -> HallReading | None:
-        """Sample the four channels at ``t``; None if the whole message is dropped."""
+    def sample(self, t: float, compressions, motor_speeds_rad_s) -> HallReading | None:
+        """Sample the four channels at ``t``; None if the whole message is dropped.
+
+        ``motor_speeds_rad_s``: the rotors' speeds, for the ripple (amplitude grows with the
+        speed, phase = speed x t)."""
+        if self._faults:
+            return self._sample_with_faults(t, compressions, motor_speeds_rad_s)
+        noise = self._normal.take(4)
+        counts = []
+        for q, w, e in zip(compressions, motor_speeds_rad_s, noise):
+            v = self._v_rest if -1e-9 < q < 1e-9 else self._field_volts(q)
+            v = v * (1.0 + self._interference * w * self._inv_omega_max * math.sin(w * t)) + self._noise * e
+            v = self._v_min if v < self._v_min else self._v_max if v > self._v_max else v
+            c = int(v / self._per_count)
+            counts.append(self._levels - 1 if c >= self._levels else c)
+        self._last_good = counts
+        return HallReading(t, t + self._delay, tuple(counts))
+
+    def _field_volts(self, compression_m: float) -> float:
+        return self._v_quiescent + self._sensitivity * disc_magnet_field_t(
+            self.gap_m(compression_m), self._br, self._r, self._l)
+
+    def _sample_with_faults(self, t: float, compressions, motor_speeds_rad_s) -> HallReading | None:
         counts: list[int | None] = []
-        for ch, (q, mf, ph) in enumerate(zip(compressions, motor_fractions, motor_phases)):
-            v = self.voltage(q, mf, ph) + self._normal(self._noise)
+        for ch, (q, w) in enumerate(zip(compressions, motor_speeds_rad_s)):
+            v = self.voltage(q, w * self._inv_omega_max, w * t) + self._normal(self._noise)
             dropped = False
             stuck = None
             for fault in self._faults:

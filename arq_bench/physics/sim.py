@@ -20,7 +20,6 @@ seed, so the same seed gives the same run, bit for bit.
 from __future__ import annotations
 
 import collections
-import math
 from typing import Protocol
 
 from ..spec import PrototypeSpec
@@ -80,16 +79,14 @@ class Simulation:
         if n % self._p_imu == 0:
             state = w.state()
             v = state.velocity
-            prev = self._imu_prev_velocity or v
-            accel = tuple((a - b) / self._imu_dt for a, b in zip(v, prev))
+            p = self._imu_prev_velocity or v
+            k = 1.0 / self._imu_dt
+            accel = ((v[0] - p[0]) * k, (v[1] - p[1]) * k, (v[2] - p[2]) * k)
             self._imu_prev_velocity = v
             sw.on_imu(self.imu.sample(t, accel, state.rotation_rows, state.rates_body))
             self.calls["imu"] += 1
         if n % self._p_hall == 0:
-            fractions = w.rotors.speed_fractions()
-            omegas = w.rotors.omega
-            phases = [(o * t) % (2 * math.pi) for o in omegas]
-            reading = self.hall.sample(t, self._joint_compressions(), fractions, phases)
+            reading = self.hall.sample(t, self._joint_compressions(), w.rotors.omega)
             if reading is not None:
                 self._hall_queue.append(reading)
             self.calls["hall"] += 1

@@ -206,8 +206,10 @@ class World:
             x, y, z, w = orn
         else:
             x, y, z, w = pb.multiplyTransforms((0, 0, 0), orn, (0, 0, 0), self._inertial_inv_orn)[1]
-        rows = _quat_rows(x, y, z, w)
-        rates = tuple(rows[0][k] * omega[0] + rows[1][k] * omega[1] + rows[2][k] * omega[2] for k in range(3))
+        r0, r1, r2 = rows = _quat_rows(x, y, z, w)
+        ox, oy, oz = omega
+        rates = (r0[0] * ox + r1[0] * oy + r2[0] * oz, r0[1] * ox + r1[1] * oy + r2[1] * oz,
+                 r0[2] * ox + r1[2] * oy + r2[2] * oz)
         return VehicleState(self.t, pos, (w, x, y, z), vel, rates, rows)
 
     def close(self) -> None:

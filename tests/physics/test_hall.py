@@ -49,7 +49,7 @@ def test_readings_are_whole_counts_of_a_10_bit_adc(spec):
     chain = HallChain(spec)
     lsb = spec.hall.adc_reference_v / 2**spec.hall.adc_bits
     assert lsb == pytest.approx(0.00488, abs=1e-5)  # 4.9 mV per count at 5 V
-    reading = chain.sample(0.0, [0.0, 0.004, 0.008, 0.012], [0.0] * 4, [0.0] * 4)
+    reading = chain.sample(0.0, [0.0, 0.004, 0.008, 0.012], [0.0] * 4)
     assert all(isinstance(c, int) and 0 <= c < 1024 for c in reading.counts)
     assert list(reading.counts) == sorted(reading.counts)
     # One count is one LSB of voltage: its width in compression is LSB / (S dB/dq), coarse at
@@ -74,7 +74,7 @@ def test_motor_ripple_stays_under_half_a_percent(spec):
 
 def test_the_reading_arrives_after_the_uart_delay(spec):
     chain = HallChain(spec)
-    reading = chain.sample(0.125, [0.0] * 4, [0.0] * 4, [0.0] * 4)
+    reading = chain.sample(0.125, [0.0] * 4, [0.0] * 4)
     assert reading.t_arrival_s - reading.t_sample_s == pytest.approx(spec.hall.uart_delay_s)
 
 
@@ -82,7 +82,7 @@ def test_faults_stuck_drop_and_burst(spec):
     faults = (HallFault("stuck", 0, 0.0, 1.0, 700), HallFault("drop", 1, 0.0, 1.0),
               HallFault("burst", 2, 0.0, 1.0, 0.2))
     chain, clean = HallChain(spec, seed=1, faults=faults), HallChain(spec, seed=1)
-    args = ([0.005] * 4, [0.0] * 4, [0.0] * 4)
+    args = ([0.005] * 4, [0.0] * 4)
     faulty = [chain.sample(0.5, *args).counts for _ in range(20)]
     normal = [clean.sample(0.5, *args).counts for _ in range(20)]
     assert all(r[0] == 700 for r in faulty)
@@ -92,7 +92,16 @@ def test_faults_stuck_drop_and_burst(spec):
     assert after[0] != 700 and after[1] is not None
 
 
+def test_the_fast_path_reads_what_the_reference_chain_reads(spec):
+    """Without faults the sampler takes a shortcut; it must give the voltage() chain's counts."""
+    fast, slow = HallChain(spec, seed=4), HallChain(spec, seed=4, faults=(HallFault("drop", 0, 9.0, 9.5),))
+    for k in range(200):
+        q = [0.0, 0.012 * k / 200, 0.006, 0.0001 * k]
+        w = [900.0 + k, 1500.0, 0.0, 2400.0]
+        assert fast.sample(0.005 * k, q, w) == slow.sample(0.005 * k, q, w)
+
+
 def test_same_seed_same_readings(spec):
     a, b = HallChain(spec, seed=7), HallChain(spec, seed=7)
-    args = ([0.003] * 4, [0.5] * 4, [1.0] * 4)
+    args = ([0.003] * 4, [1200.0] * 4)
     assert [a.sample(0.0, *args) for _ in range(50)] == [b.sample(0.0, *args) for _ in range(50)]

@@ -142,3 +142,38 @@ def test_rotor_model_thrust_cap_matches_the_world(spec):
     with World(spec, variant="rigid") as world:
         assert world.rotors.model == RotorModel.from_spec(spec)
         assert world.mass_kg == pytest.approx(1.444, abs=0.002)
+
+
+def test_preload_holds_the_arms_at_full_length_through_a_2g_manoeuvre(spec):
+    """Thrust at the cap (2 g) with a hard roll: the arms feel the body's angular acceleration
+    and rate along their axes, and must not move."""
+    with World(spec, start_position=(0, 0, 5.0)) as world:
+        worst = fastest = 0.0
+        for k in range(600):
+            world.command([1.0, 0.6, 0.6, 1.0] if k < 150 else [1.0, 1.0, 1.0, 1.0])
+            world.step()
+            q = pb.getJointStates(world.body, world.arm_joints, physicsClientId=world.client)
+            worst = max(worst, max(abs(s[0]) for s in q))
+            fastest = max(fastest, max(abs(r) for r in world.state().rates_body))
+    assert fastest > 5.0  # rad/s: it really manoeuvred
+    assert worst < 1e-4
+
+
+@pytest.mark.parametrize("obstacle, position", [("wall.urdf", (0.35, 0.0, 0.0)), ("pole.urdf", (0.5, 0.0, 0.0)),
+                                                ("ladder.urdf", (0.6, 0.0, 0.0))])
+def test_flying_into_an_obstacle_compresses_an_arm(spec, obstacle, position):
+    from arq_bench.physics.world import REPO_URDF_DIR, Obstacle
+
+    urdf = str(REPO_URDF_DIR / "obstacles" / obstacle)
+    with World(spec, obstacles=(Obstacle(urdf, position, yaw=0.0 if obstacle != "ladder.urdf" else math.pi),),
+               start_position=(0, 0, 1.0), start_yaw=math.radians(45)) as world:
+        pb.resetBaseVelocity(world.body, (2.0, 0, 0), (0, 0, 0), physicsClientId=world.client)
+        world.command(hover_command(world))
+        worst = 0.0
+        for _ in range(300):
+            world.step()
+            worst = max(worst, max(world.arms.compression))
+    assert worst > 0.002, f"no arm compressed against the {obstacle}"
+    # The speculative inner stop can be overrun for one sub-step by a sudden contact (the push
+    # it predicts with is one sub-step old): measured 0.6 mm at 2 m/s, see docs/physics.md.
+    assert worst <= spec.geometry.stroke_m + 0.0007
