@@ -7,10 +7,13 @@ compression and the wall time, so the 1 kHz results can be read against the conv
     python benchmarks/physics_step_study.py
 """
 
-import time, math
-from arq_bench.physics.world import World, Obstacle, REPO_URDF_DIR
+import math
+import time
+
 from arq_bench.physics.client import pb
+from arq_bench.physics.world import REPO_URDF_DIR, Obstacle, World
 from arq_bench.spec import load_spec
+
 spec=load_spec()
 wall=str(REPO_URDF_DIR/'obstacles'/'wall.urdf')
 for variant in ("rigid","compliant"):
@@ -22,7 +25,7 @@ for variant in ("rigid","compliant"):
         pb.resetBaseVelocity(b,(2.0,0,0),(0,0,0),physicsClientId=c)
         pen=0; t0=None; t1=None; qmax=0
         t=time.perf_counter()
-        for k in range(int(0.4*hz)):
+        for _k in range(int(0.4*hz)):
             w.step()
             cps=pb.getContactPoints(b,w.obstacles[0],physicsClientId=c)
             if cps:
