@@ -139,6 +139,7 @@ def console_main() -> None:
     try:
         status = main()
         sys.stdout.flush()
-    except BrokenPipeError:  # e.g. piped into `head`
+    except BrokenPipeError:  # e.g. piped into `head`: stop quietly
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 (lives until exit)
         status = 0
     sys.exit(status)

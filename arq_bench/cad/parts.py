@@ -201,10 +201,10 @@ def generate_part(name: str, spec: PrototypeSpec) -> trimesh.Trimesh:
         half = np.radians(g.cage_arc_half_angle_deg)
         band = _translate(
             arc_band(g.cage_arc_radius_m, g.cage_wall_m, g.cage_band_height_m, half),
-            [lay.cage_centre_x, 0.0, lay.prop_z],
+            [lay.cage_centre_x, 0.0, g.cage_band_centre_z_m],
         )
         r_in = g.cage_arc_radius_m - g.cage_wall_m
-        spoke_z = lay.prop_z - g.cage_band_height_m / 2 + d.cage_spoke_section_m[1] / 2
+        spoke_z = g.cage_band_centre_z_m - g.cage_band_height_m / 2 + d.cage_spoke_section_m[1] / 2
         hub = (lay.motor_x + d.motor_radius_m, 0.0)
         ends = [(lay.cage_centre_x + r_in * np.cos(a), r_in * np.sin(a)) for a in (-half, half)]
         tip = (lay.cage_centre_x + r_in, 0.0)

@@ -12,8 +12,11 @@ per link with the parallel-axis theorem; nothing here is typed in.
 
 Collision geometry is simplified on purpose and kept apart from the visual meshes: the centre
 stack and the battery are boxes; each cage arc is a chain of :data:`CAGE_SEGMENTS` boxes
-tangent to the band (an odd count, so one box faces the tip squarely); the motor and the
-propeller disc are cylinders; the outer arm is a box. Boxes and cylinders are exact convex
+of spheres as tall as the band, inside its outer face (an odd count, so one sits on the
+tip): each touches a wall, a pole or a ladder tread at a single point, so the contact of a
+pressed hoop grows sphere by sphere, and PyBullet's per-point contact stiffness means the
+same thing in every rig. The motor and the propeller disc are cylinders; the outer arm is a
+box. Boxes and cylinders are exact convex
 primitives for Bullet, where a moving concave mesh would collide as its convex hull.
 """
 
@@ -67,8 +70,8 @@ class Visual:
 @dataclass(frozen=True)
 class Collision:
     name: str
-    kind: str  # "box" or "cylinder" (axis z)
-    size: tuple[float, ...]  # box extents, or (radius, length)
+    kind: str  # "box", "cylinder" (axis z) or "sphere"
+    size: tuple[float, ...]  # box extents, (radius, length) or (radius,)
     xyz: tuple[float, float, float]
     yaw: float = 0.0
 
@@ -217,15 +220,15 @@ def _arm_collisions(spec: PrototypeSpec) -> tuple[Collision, ...]:
     j = lay.joint_x
     half = np.radians(g.cage_arc_half_angle_deg)
     step = 2 * half / CAGE_SEGMENTS
-    r_mid = g.cage_arc_radius_m - g.cage_wall_m / 2
-    # Tangent boxes whose outer faces touch the band's outer radius at their middles.
-    length = 2 * g.cage_arc_radius_m * np.tan(step / 2)
+    # Spheres as tall as the band, inside its outer face: each touches a wall, a pole or a
+    # tread at one point, so a pressed hoop's contact patch grows sphere by sphere.
+    r = g.cage_band_height_m / 2
+    r_centre = g.cage_arc_radius_m - r
     out = []
     for k in range(CAGE_SEGMENTS):
         a = -half + (k + 0.5) * step
-        xyz = (lay.cage_centre_x + r_mid * np.cos(a) - j, r_mid * np.sin(a), lay.prop_z)
-        out.append(Collision(f"cage_{k}", "box", (g.cage_wall_m, length, g.cage_band_height_m),
-                             tuple(map(float, xyz)), float(a)))
+        xyz = (lay.cage_centre_x + r_centre * np.cos(a) - j, r_centre * np.sin(a), g.cage_band_centre_z_m)
+        out.append(Collision(f"cage_{k}", "sphere", (r,), tuple(map(float, xyz)), float(a)))
     out.append(Collision("motor", "cylinder", (d.motor_radius_m, d.motor_height_m),
                          (lay.motor_x - j, 0.0, lay.motor_z)))
     out.append(Collision("propeller", "cylinder", (g.prop_radius_m, d.propeller_thickness_m),

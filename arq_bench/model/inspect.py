@@ -124,13 +124,15 @@ def _extents(path: Path) -> dict:
 
 
 def _horizontal_reach(geometry, pose: np.ndarray) -> float:
-    """Largest distance from the body z axis reached by a box or a cylinder."""
+    """Largest distance from the body z axis reached by a box, a sphere or a cylinder."""
     if geometry.box is not None:
         sx, sy, sz = geometry.box.size
         corners = np.array([[a * sx / 2, b * sy / 2, c * sz / 2, 1.0]
                             for a in (-1, 1) for b in (-1, 1) for c in (-1, 1)])
         pts = (pose @ corners.T).T[:, :2]
         return float(np.max(np.hypot(pts[:, 0], pts[:, 1])))
+    if geometry.sphere is not None:
+        return float(math.hypot(pose[0, 3], pose[1, 3]) + geometry.sphere.radius)
     if geometry.cylinder is not None:
         r, length = geometry.cylinder.radius, geometry.cylinder.length
         angles = np.linspace(0, 2 * math.pi, 720, endpoint=False)

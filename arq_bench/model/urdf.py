@@ -125,6 +125,8 @@ def _geometry(parent: ET.Element, kind: str, size, mesh: str = "") -> None:
         ET.SubElement(geom, "mesh", filename=mesh)
     elif kind == "box":
         ET.SubElement(geom, "box", size=_fmt(size))
+    elif kind == "sphere":
+        ET.SubElement(geom, "sphere", radius=f"{size[0]:.9g}")
     else:
         ET.SubElement(geom, "cylinder", radius=f"{size[0]:.9g}", length=f"{size[1]:.9g}")
 

@@ -101,8 +101,8 @@ def from_spec(
     -------
     OnboardParams
         Rotor positions at ``geometry.motor_radius_m`` along each arm angle and at
-        ``geometry.prop_height_m``; spins from ``rotors.spin``; per-rotor maximum thrust
-        ``max_thrust_to_weight · m g / 4`` and cap ``thrust_cap_to_weight · m g / 4``.
+        ``geometry.prop_height_m``; spins from ``rotors.spin``; per-rotor maximum thrust and
+        PWM cap from ``spec.rotor_thrust_limits_n`` (the paper's ratios at its 1.419 kg).
     """
     flat: list[float] = []
     for row in inertia:
@@ -114,16 +114,15 @@ def from_spec(
     r = g.motor_radius_m
     angles = tuple(math.radians(a) for a in g.arm_angles_deg)
     positions = tuple((r * math.cos(a), r * math.sin(a), g.prop_height_m) for a in angles)
-    weight = mass_kg * GRAVITY_M_S2
-    n = len(positions)
+    max_thrust, thrust_cap = spec.rotor_thrust_limits_n
     vehicle = VehicleParams(
         mass_kg=float(mass_kg),
         inertia_kg_m2=tuple(flat),
         rotor_positions_m=positions,
         spins=tuple(float(s) for s in spec.rotors.spin),
         torque_to_thrust_m=spec.rotors.torque_to_thrust_m,
-        max_thrust_per_rotor_n=spec.rotors.max_thrust_to_weight * weight / n,
-        thrust_cap_per_rotor_n=spec.rotors.thrust_cap_to_weight * weight / n,
+        max_thrust_per_rotor_n=max_thrust,
+        thrust_cap_per_rotor_n=thrust_cap,
     )
     return OnboardParams(
         vehicle=vehicle,

@@ -41,10 +41,7 @@ class RotorModel:
     @staticmethod
     def from_spec(spec: PrototypeSpec) -> RotorModel:
         r = spec.rotors
-        n = spec.arm_count
-        weight = spec.reference.total_mass_kg * G
-        t_max = r.max_thrust_to_weight * weight / n
-        t_cap = r.thrust_cap_to_weight * weight / n
+        t_max, t_cap = spec.rotor_thrust_limits_n
         k_f = t_max / r.max_speed_rad_s**2
         return RotorModel(k_f, r.torque_to_thrust_m, r.motor_time_constant_s, r.max_speed_rad_s,
                           math.sqrt(t_cap / k_f), tuple(r.spin))

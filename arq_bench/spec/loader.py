@@ -76,7 +76,7 @@ def load_spec(path: str | Path = DEFAULT_SPEC, overrides: dict[str, Any] | None 
             canonical_json=json.dumps(_values_only(raw), sort_keys=True, separators=(",", ":")),
         )
         check_consistency(spec)
-    except _FieldError as exc:
+    except FieldError as exc:
         raise SpecError(f"{path}: {exc.where}: {exc.reason}") from None
     return spec
 
@@ -90,7 +90,7 @@ def _values_only(node: Any) -> Any:
     return node
 
 
-class _FieldError(Exception):
+class FieldError(Exception):
     def __init__(self, where: str, reason: str):
         super().__init__(f"{where}: {reason}")
         self.where = where or "(top level)"
@@ -117,15 +117,24 @@ def _join(where: str, key: str) -> str:
     return f"{where}.{key}" if where else key
 
 
-def _build(cls: type, table: Any, where: str, provenance: dict) -> dict:
+def build_dataclass(cls: type, table: Any, where: str = "", provenance: dict | None = None) -> dict:
+    """Check a parsed TOML table against a dataclass schema; return the constructor arguments.
+
+    With ``provenance`` (a dict to fill) every number must be written with its provenance, as
+    in a prototype spec; with None numbers are plain (rig scenarios). Raises ``FieldError``.
+    """
+    return _build(cls, table, where, provenance)
+
+
+def _build(cls: type, table: Any, where: str, provenance: dict | None) -> dict:
     if not isinstance(table, dict):
-        raise _FieldError(where, f"must be a table, got {_kind(table)}")
+        raise FieldError(where, f"must be a table, got {_kind(table)}")
     hints = typing.get_type_hints(cls)
     fields = [f for f in dataclasses.fields(cls) if not f.metadata.get("internal")]
     names = {f.name for f in fields}
     for key in table:
         if key not in names:
-            raise _FieldError(_join(where, key), f"unknown key (expected one of: {', '.join(sorted(names))})")
+            raise FieldError(_join(where, key), f"unknown key (expected one of: {', '.join(sorted(names))})")
     out = {}
     for f in fields:
         at = _join(where, f.name)
@@ -133,19 +142,19 @@ def _build(cls: type, table: Any, where: str, provenance: dict) -> dict:
             has_default = f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING
             if has_default:
                 continue
-            raise _FieldError(at, "missing")
+            raise FieldError(at, "missing")
         out[f.name] = _convert(hints[f.name], table[f.name], at, f.metadata, provenance)
     return out
 
 
-def _convert(tp: Any, raw: Any, where: str, meta: typing.Mapping, provenance: dict) -> Any:
+def _convert(tp: Any, raw: Any, where: str, meta: typing.Mapping, provenance: dict | None) -> Any:
     origin = typing.get_origin(tp)
     args = typing.get_args(tp)
     if dataclasses.is_dataclass(tp):
         return tp(**_build(tp, raw, where, provenance))
     if origin is dict:
         if not isinstance(raw, dict):
-            raise _FieldError(where, f"must be a table, got {_kind(raw)}")
+            raise FieldError(where, f"must be a table, got {_kind(raw)}")
         return types.MappingProxyType(
             {k: _convert(args[1], v, _join(where, k), meta, provenance) for k, v in raw.items()}
         )
@@ -154,60 +163,60 @@ def _convert(tp: Any, raw: Any, where: str, meta: typing.Mapping, provenance: di
         return _convert(inner[0], raw, where, meta, provenance)
     if origin is typing.Literal:
         if raw not in args:
-            raise _FieldError(where, f"must be one of {', '.join(map(repr, args))}, got {raw!r}")
+            raise FieldError(where, f"must be one of {', '.join(map(repr, args))}, got {raw!r}")
         return raw
     if tp is str:
         if not isinstance(raw, str):
-            raise _FieldError(where, f"must be a string, got {_kind(raw)}")
+            raise FieldError(where, f"must be a string, got {_kind(raw)}")
         return raw
     if tp is bool:
         if not isinstance(raw, bool):
-            raise _FieldError(where, f"must be true or false, got {_kind(raw)}")
+            raise FieldError(where, f"must be true or false, got {_kind(raw)}")
         return raw
-    # Numbers carry their provenance.
-    value = _unwrap(raw, where, provenance)
+    # Numbers carry their provenance (in a prototype spec).
+    value = raw if provenance is None else _unwrap(raw, where, provenance)
     if origin is tuple:
         if not isinstance(value, list):
-            raise _FieldError(where, f"value must be a list of numbers, got {_kind(value)}")
+            raise FieldError(where, f"value must be a list of numbers, got {_kind(value)}")
         if "length" in meta and len(value) != meta["length"]:
-            raise _FieldError(where, f"must have {meta['length']} entries, got {len(value)}")
+            raise FieldError(where, f"must have {meta['length']} entries, got {len(value)}")
         return tuple(_number(args[0], v, f"{where}[{i}]", meta) for i, v in enumerate(value))
     return _number(tp, value, where, meta)
 
 
 def _unwrap(raw: Any, where: str, provenance: dict) -> Any:
     if not isinstance(raw, dict):
-        raise _FieldError(
+        raise FieldError(
             where, 'must be written with its provenance: { value = ..., source = "paper|datasheet|'
             'assumed|calibrated|derived", note = "..." }'
         )
     extra = set(raw) - {"value", "source", "note"}
     if extra:
-        raise _FieldError(_join(where, sorted(extra)[0]), "unknown key (expected value, source, note)")
+        raise FieldError(_join(where, sorted(extra)[0]), "unknown key (expected value, source, note)")
     if "value" not in raw:
-        raise _FieldError(_join(where, "value"), "missing")
+        raise FieldError(_join(where, "value"), "missing")
     source = raw.get("source")
     if source is None:
-        raise _FieldError(_join(where, "source"), "missing (every number needs its provenance)")
+        raise FieldError(_join(where, "source"), "missing (every number needs its provenance)")
     if source not in SOURCES:
-        raise _FieldError(_join(where, "source"), f"must be one of {', '.join(SOURCES)}, got {source!r}")
+        raise FieldError(_join(where, "source"), f"must be one of {', '.join(SOURCES)}, got {source!r}")
     note = raw.get("note", "")
     if not isinstance(note, str):
-        raise _FieldError(_join(where, "note"), f"must be a string, got {_kind(note)}")
+        raise FieldError(_join(where, "note"), f"must be a string, got {_kind(note)}")
     provenance[where] = Provenance(source, note)
     return raw["value"]
 
 
 def _number(tp: Any, value: Any, where: str, meta: typing.Mapping) -> float | int:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise _FieldError(where, f"must be a number, got {_kind(value)}")
+        raise FieldError(where, f"must be a number, got {_kind(value)}")
     if tp is int:
         if isinstance(value, float):
-            raise _FieldError(where, f"must be a whole number, got {value!r}")
+            raise FieldError(where, f"must be a whole number, got {value!r}")
     else:
         value = float(value)
         if not math.isfinite(value):
-            raise _FieldError(where, f"must be finite, got {value!r}")
+            raise FieldError(where, f"must be finite, got {value!r}")
     unit = f" {meta['unit']}" if meta.get("unit") else ""
     for key, ok, word in (
         ("gt", lambda v, b: v > b, "greater than"),
@@ -217,7 +226,7 @@ def _number(tp: Any, value: Any, where: str, meta: typing.Mapping) -> float | in
     ):
         if key in meta and not ok(value, meta[key]):
             what = "negative" if key in ("gt", "ge") and meta[key] == 0 and value < 0 else "out of range"
-            raise _FieldError(where, f"{what}: must be {word} {meta[key]}{unit}, got {value}{unit}")
+            raise FieldError(where, f"{what}: must be {word} {meta[key]}{unit}, got {value}{unit}")
     return value
 
 
@@ -231,43 +240,43 @@ def check_consistency(spec: PrototypeSpec) -> None:
     """The checks that involve more than one field: what no single bound can say."""
     g = spec.geometry
     if g.stroke_m >= spec.sliding_arm_length_m:
-        raise _FieldError(
+        raise FieldError(
             "geometry.stroke_m",
             f"stroke {g.stroke_m * 1e3:.1f} mm is not shorter than the sliding arm "
             f"(joint to motor, {spec.sliding_arm_length_m * 1e3:.1f} mm)",
         )
     if g.joint_radius_m >= g.motor_radius_m:
-        raise _FieldError("geometry.joint_radius_m", "the sliding joint must sit inside the motor radius")
+        raise FieldError("geometry.joint_radius_m", "the sliding joint must sit inside the motor radius")
     cage_centre = g.cage_tip_radius_m - g.cage_arc_radius_m
     prop_reach = abs(cage_centre - g.motor_radius_m) + g.prop_radius_m + g.cage_prop_clearance_m
     if prop_reach > g.cage_arc_radius_m - g.cage_wall_m:
-        raise _FieldError(
+        raise FieldError(
             "geometry.cage_arc_radius_m",
             f"cage does not enclose the propeller: the prop disc plus clearance reaches "
             f"{prop_reach * 1e3:.1f} mm from the cage centre, the cage's inner face is at "
             f"{(g.cage_arc_radius_m - g.cage_wall_m) * 1e3:.1f} mm",
         )
     if g.cage_tip_radius_m <= g.motor_radius_m + g.prop_radius_m:
-        raise _FieldError("geometry.cage_tip_radius_m", "cage tip must reach beyond the propeller tip")
+        raise FieldError("geometry.cage_tip_radius_m", "cage tip must reach beyond the propeller tip")
     for name, part in _parts(spec):
         at = f"parts.{name}"
         if part.material and part.material not in spec.materials:
-            raise _FieldError(f"{at}.material", f"unknown material {part.material!r} (see [materials])")
+            raise FieldError(f"{at}.material", f"unknown material {part.material!r} (see [materials])")
         if not part.material and part.mass_kg is None:
-            raise _FieldError(at, "needs a material or a mass_kg")
+            raise FieldError(at, "needs a material or a mass_kg")
     h = spec.hall
     if h.output_min_v >= h.output_max_v or h.output_max_v > h.supply_v:
-        raise _FieldError("hall.output_max_v", "output swing must satisfy min < max <= supply")
+        raise FieldError("hall.output_max_v", "output swing must satisfy min < max <= supply")
     d = spec.dimensions
     if d.bolt_rod_radius_m >= d.bolt_barrel_radii_m[0]:
-        raise _FieldError("dimensions.bolt_rod_radius_m", "the rod must fit inside the barrel bore")
+        raise FieldError("dimensions.bolt_rod_radius_m", "the rod must fit inside the barrel bore")
     if d.bolt_barrel_radii_m[0] >= d.bolt_barrel_radii_m[1]:
-        raise _FieldError("dimensions.bolt_barrel_radii_m", "bore radius must be below the outer radius")
+        raise FieldError("dimensions.bolt_barrel_radii_m", "bore radius must be below the outer radius")
     n_battery = sum(c.battery for c in spec.components.values())
     if n_battery > 1:
-        raise _FieldError("components", "more than one component is marked battery = true")
+        raise FieldError("components", "more than one component is marked battery = true")
     if spec.rotors.thrust_cap_to_weight > spec.rotors.max_thrust_to_weight:
-        raise _FieldError("rotors.thrust_cap_to_weight", "the PWM cap cannot exceed the maximum thrust")
+        raise FieldError("rotors.thrust_cap_to_weight", "the PWM cap cannot exceed the maximum thrust")
 
 
 def _parts(spec: PrototypeSpec):

@@ -35,13 +35,12 @@ def vec(n: int, unit: str = "", **bounds: float) -> dict:
 
 @dataclass(frozen=True)
 class Reference:
-    """Figures measured on the real ARQ; the model is checked against them, never built from them."""
+    """Figures measured on the real ARQ; the model is checked against them, never built from them.
+
+    (The paper's experimental results live with their rigs, in testbench/*.toml.)"""
 
     total_mass_kg: float = field(metadata=num("kg", gt=0))
     mass_without_battery_kg: float = field(metadata=num("kg", gt=0))
-    wall_one_arm_full_stop_s: float = field(metadata=num("s", gt=0))
-    wall_one_arm_intensity: float = field(metadata=num("", ge=0))
-    wall_one_arm_speed_m_s: float = field(metadata=num("m/s", gt=0))
 
 
 @dataclass(frozen=True)
@@ -58,6 +57,7 @@ class Geometry:
     cage_arc_radius_m: float = field(metadata=num("m", gt=0))
     cage_arc_half_angle_deg: float = field(metadata=num("deg", gt=0, le=180))
     cage_band_height_m: float = field(metadata=num("m", gt=0))
+    cage_band_centre_z_m: float = field(metadata=num("m"))
     cage_wall_m: float = field(metadata=num("m", gt=0))
     cage_prop_clearance_m: float = field(metadata=num("m", ge=0))
     stroke_m: float = field(metadata=num("m", gt=0))
@@ -316,6 +316,17 @@ class PrototypeSpec:
     @property
     def arm_count(self) -> int:
         return len(self.geometry.arm_angles_deg)
+
+    @property
+    def rotor_thrust_limits_n(self) -> tuple[float, float]:
+        """(maximum, PWM cap) thrust of one rotor, N.
+
+        The paper states both as thrust-to-weight ratios of its 1.419 kg robot (4.58 and 2);
+        they are properties of the motors and of the PWM setting, so they stay the same when a
+        variant carries more or less (the jigs, no battery)."""
+        weight = self.reference.total_mass_kg * 9.81
+        n = self.arm_count
+        return (self.rotors.max_thrust_to_weight * weight / n, self.rotors.thrust_cap_to_weight * weight / n)
 
     @property
     def sliding_arm_length_m(self) -> float:

@@ -1,0 +1,114 @@
+"""The onboard stack in the loop: what the robot's computers do with what the bench gives them.
+
+:class:`OnboardFlight` is the glue the real ARQ has between its sensors and its software, and
+nothing more: the companion computer turns the Arduino's raw Hall counts into d with the bench
+calibration, assembles odometry from motion capture and PX4's attitude estimate, runs the
+recovery supervisor (trajectory node) and the geometric controller at 50 Hz, and sends the
+attitude set-point to the PX4-style inner loop, whose rotor thrusts become the normalized
+motor commands the physics applies. It implements :class:`arq_bench.physics.sim.FlightSoftware`.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..onboard import (
+    AttitudeRateController,
+    GeometricController,
+    HallCollisionDetector,
+    HallSample,
+    ImuCollisionDetector,
+    Odometry,
+    RecoverySupervisor,
+)
+from ..onboard.messages import ImuSample as ImuMessage
+from ..physics.hall import HallCalibration, HallReading
+from ..physics.sensors import ImuSample, MocapSample
+
+
+class OnboardFlight:
+    """The companion computer and PX4, fed by the simulated sensors.
+
+    Parameters
+    ----------
+    params
+        Onboard parameters (``arq_bench.onboard.from_spec``).
+    mission
+        The trajectory flown until a collision (anything with ``reference(t)``).
+    calibration
+        Counts to d, per the bench calibration of the Hall chain.
+    detector
+        ``"hall"`` (the paper's) or ``"imu"`` (the baseline).
+    recovery
+        False for the ablations: detect, record, keep the mission.
+    imu_rate_hz
+        Rate of the IMU samples (for the IMU detector's window).
+    motors
+        False for the drop test: the motors stay off.
+    """
+
+    def __init__(self, params, mission, calibration: HallCalibration, detector: str = "hall",
+                 recovery: bool = True, imu_rate_hz: float = 500.0, motors: bool = True):
+        self.params = params
+        self.calibration = calibration
+        self.controller = GeometricController(params)
+        self.inner = AttitudeRateController(params)
+        det = (HallCollisionDetector.from_params(params) if detector == "hall"
+               else ImuCollisionDetector.from_params(params, imu_rate_hz))
+        self.detector_kind = detector
+        self.supervisor = RecoverySupervisor(params, mission, det, recovery_enabled=recovery)
+        self.motors = motors
+        self._cap = params.vehicle.thrust_cap_per_rotor_n
+        self._n = len(params.vehicle.rotor_positions_m)
+        # Until the first odometry arrives (the mocap latency) PX4 holds the hover throttle it
+        # was flying with when the trial starts.
+        v = params.vehicle
+        self._hover_u = v.mass_kg * v.gravity_m_s2 / self._n / self._cap
+        self._mocap: MocapSample | None = None
+        self._attitude = ((1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+        self.last_d: tuple[float, ...] = (0.0,) * self._n
+        self.last_reference = None
+
+    # -- sensors ----------------------------------------------------------------------------
+    def on_hall(self, reading: HallReading) -> None:
+        to_d = self.calibration.to_d
+        d = tuple(math.nan if c is None else to_d(c) for c in reading.counts)
+        valid = tuple(c is not None for c in reading.counts)
+        self.last_d = d
+        if self.detector_kind == "hall":
+            self.supervisor.on_sensor(HallSample(reading.t_arrival_s, d, valid))
+
+    def on_imu(self, sample: ImuSample) -> None:
+        if self.detector_kind == "imu":
+            self.supervisor.on_sensor(ImuMessage(sample.t_s, sample.specific_force, sample.rates))
+
+    def on_mocap(self, sample: MocapSample) -> None:
+        self._mocap = sample
+        q, rates = self._attitude
+        self.supervisor.on_odometry(Odometry(sample.t_arrival_s, sample.position, sample.velocity, q, rates))
+
+    # -- control ----------------------------------------------------------------------------
+    def odometry(self, t: float) -> Odometry | None:
+        m = self._mocap
+        if m is None:
+            return None
+        q, rates = self._attitude
+        return Odometry(t, m.position, m.velocity, q, rates)
+
+    def setpoint_tick(self, t: float) -> None:
+        odom = self.odometry(t)
+        if odom is None or not self.motors:
+            return
+        ref = self.supervisor.reference(t)
+        self.last_reference = ref
+        self.inner.set_attitude_setpoint(self.controller.attitude_setpoint(odom, ref))
+
+    def inner_loop_tick(self, t: float, quaternion_wxyz, rates_body) -> list[float]:
+        self._attitude = (quaternion_wxyz, rates_body)
+        if not self.motors:
+            return [0.0] * self._n
+        if self._mocap is None:
+            return [self._hover_u] * self._n
+        cmd = self.inner.update(t, quaternion_wxyz, rates_body)
+        cap = self._cap
+        return [f / cap for f in cmd.thrust_n]

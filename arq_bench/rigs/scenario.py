@@ -1,0 +1,191 @@
+"""Rig scenarios: the data files under testbench/ that say what a rig does.
+
+A scenario names its rig (``drop``, ``wall``, ``pole``, ``hit``, ``unstructured``), the
+conditions of the experiment (speed, contact type, angles, obstacle parameters), the vehicle
+configuration (compliant or rigid, recovery on or off, Hall or IMU detector), the trials
+(count, base seed, duration), the seeded variation between trials, and the paper's row it
+reproduces (``[paper]``: the paper's figures live here and only here). The success criterion
+is not per scenario: it is one function for every rig (:mod:`arq_bench.rigs.outcome`), with
+its thresholds in ``[criterion]`` so they are stated beside the results they judge.
+
+Overrides from the command line use dotted names (``conditions.speed_m_s=2.0``); a malformed
+file, an unknown key or an impossible value gets one line naming the file, the field and the
+reason.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from ..errors import ArqError
+from ..spec.loader import FieldError, build_dataclass
+from ..spec.schema import num
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+TESTBENCH = Path(__file__).resolve().parents[2] / "testbench"
+RIGS = ("drop", "wall", "pole", "hit", "unstructured")
+
+
+class ScenarioError(ArqError):
+    pass
+
+
+@dataclass(frozen=True)
+class Paper:
+    """The paper's row for this experiment (SPEC.md §3); every field optional."""
+
+    speed_m_s: float | None = field(default=None, metadata=num("m/s", gt=0))
+    successes: int | None = field(default=None, metadata=num("", ge=0))
+    trials: int | None = field(default=None, metadata=num("", ge=1))
+    intensity: float | None = field(default=None, metadata=num("", ge=0))
+    full_stop_s: float | None = field(default=None, metadata=num("s", gt=0))
+    hover_again_s: float | None = field(default=None, metadata=num("s", gt=0))
+    height_m: float | None = field(default=None, metadata=num("m", gt=0))
+    impact_speed_m_s: float | None = field(default=None, metadata=num("m/s", gt=0))
+    result: str = ""
+
+
+@dataclass(frozen=True)
+class Conditions:
+    """What the experimenter sets up. Which fields matter depends on the rig."""
+
+    speed_m_s: float = field(default=2.0, metadata=num("m/s", gt=0, le=10))
+    contact: Literal["one_arm", "two_arms"] = "one_arm"
+    approach_angle_deg: float = field(default=0.0, metadata=num("deg", gt=-60, lt=60))
+    yaw_deg: float = field(default=0.0, metadata=num("deg", ge=-180, le=180))
+    height_m: float = field(default=1.0, metadata=num("m", gt=0.3, le=5))
+    run_up_m: float = field(default=1.5, metadata=num("m", gt=0.2, le=10))
+    pole_diameter_m: float = field(default=0.3, metadata=num("m", gt=0, le=3))
+    lateral_offset_m: float = field(default=0.0, metadata=num("m", ge=-1, le=1))
+    hit_angle_deg: float = field(default=0.0, metadata=num("deg", ge=-180, le=180))
+    hitter_speed_m_s: float = field(default=1.0, metadata=num("m/s", gt=0, le=10))
+    hitter_stroke_m: float = field(default=0.35, metadata=num("m", gt=0, le=2))
+    drop_height_m: float = field(default=1.8, metadata=num("m", gt=0, le=20))
+    drop_roll_deg: float = field(default=0.0, metadata=num("deg", ge=-180, le=180))
+    drop_pitch_deg: float = field(default=0.0, metadata=num("deg", ge=-180, le=180))
+    ladder_seed: int = field(default=0, metadata=num("", ge=0))
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    variant: Literal["compliant", "rigid", "no_battery"] = "compliant"
+    recovery: bool = True
+    detector: Literal["hall", "imu"] = "hall"
+
+
+@dataclass(frozen=True)
+class Trials:
+    count: int = field(default=5, metadata=num("", ge=1, le=10000))
+    seed: int = field(default=0, metadata=num("", ge=0))
+    duration_s: float = field(default=7.0, metadata=num("s", gt=0, le=120))
+
+
+@dataclass(frozen=True)
+class Variation:
+    """Seeded variation between trials: uniform in ±half-width (relative for the speed)."""
+
+    speed_rel: float = field(default=0.0, metadata=num("", ge=0, lt=0.5))
+    yaw_deg: float = field(default=0.0, metadata=num("deg", ge=0, le=45))
+    lateral_m: float = field(default=0.0, metadata=num("m", ge=0, le=0.5))
+    sensor_noise: bool = True
+
+
+@dataclass(frozen=True)
+class Criterion:
+    """The thresholds of the one success criterion (arq_bench/rigs/outcome.py)."""
+
+    hover_radius_m: float = field(default=0.25, metadata=num("m", gt=0))
+    hover_speed_m_s: float = field(default=0.15, metadata=num("m/s", gt=0))
+    hover_hold_s: float = field(default=1.0, metadata=num("s", gt=0))
+    max_tilt_deg: float = field(default=70.0, metadata=num("deg", gt=0, le=180))
+    time_limit_s: float = field(default=6.0, metadata=num("s", gt=0))
+
+
+@dataclass(frozen=True)
+class Scenario:
+    rig: Literal["drop", "wall", "pole", "hit", "unstructured"]
+    name: str = ""
+    description: str = ""
+    paper: Paper = field(default_factory=Paper)
+    conditions: Conditions = field(default_factory=Conditions)
+    vehicle: Vehicle = field(default_factory=Vehicle)
+    trials: Trials = field(default_factory=Trials)
+    variation: Variation = field(default_factory=Variation)
+    criterion: Criterion = field(default_factory=Criterion)
+    source_path: str = field(default="", metadata={"internal": True})
+
+    def with_overrides(self, overrides: dict[str, Any]) -> Scenario:
+        return _apply(self, overrides)
+
+
+def load_scenario(path_or_name: str | Path, overrides: dict[str, Any] | None = None) -> Scenario:
+    """A scenario from a file, or by name from testbench/ (``wall_one_arm``)."""
+    path = Path(path_or_name)
+    if not path.suffix and not path.exists():
+        path = TESTBENCH / f"{path_or_name}.toml"
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        known = ", ".join(sorted(p.stem for p in TESTBENCH.glob("*.toml")))
+        raise ScenarioError(f"{path}: no such scenario (testbench has: {known})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML ({exc})") from None
+    for dotted, value in (overrides or {}).items():
+        *parents, leaf = dotted.split(".")
+        node = raw
+        for key in parents:
+            node = node.setdefault(key, {})
+            if not isinstance(node, dict):
+                raise ScenarioError(f"{path}: override {dotted}: {key} is not a section")
+        node[leaf] = value
+    rig = raw.get("rig")
+    if rig not in RIGS:
+        raise ScenarioError(f"{path}: rig: unknown rig {rig!r} (expected one of: {', '.join(RIGS)})")
+    try:
+        values = build_dataclass(Scenario, raw)
+    except FieldError as exc:
+        raise ScenarioError(f"{path}: {exc.where}: {exc.reason}") from None
+    values.setdefault("name", path.stem)
+    return Scenario(**values, source_path=str(path))
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """``conditions.speed_m_s=2.0`` -> ("conditions.speed_m_s", 2.0), values read as TOML."""
+    if "=" not in text:
+        raise ScenarioError(f"override {text!r}: expected section.field=value")
+    key, value = text.split("=", 1)
+    try:
+        parsed = tomllib.loads(f"v = {value}")["v"]
+    except tomllib.TOMLDecodeError:
+        parsed = value  # a bare word: a string
+    return key.strip(), parsed
+
+
+def _apply(scenario: Scenario, overrides: dict[str, Any]) -> Scenario:
+    raw = _to_raw(scenario)
+    for dotted, value in overrides.items():
+        *parents, leaf = dotted.split(".")
+        node = raw
+        for key in parents:
+            node = node[key]
+        node[leaf] = value
+    try:
+        values = build_dataclass(Scenario, raw)
+    except FieldError as exc:
+        raise ScenarioError(f"{scenario.source_path}: {exc.where}: {exc.reason}") from None
+    return Scenario(**values, source_path=scenario.source_path)
+
+
+def _to_raw(obj: Any) -> Any:
+    if dataclasses.is_dataclass(obj):
+        return {f.name: _to_raw(getattr(obj, f.name)) for f in dataclasses.fields(obj)
+                if not f.metadata.get("internal") and getattr(obj, f.name) is not None}
+    return obj

@@ -1,0 +1,335 @@
+"""One trial: world + vehicle + onboard stack + scenario + seed, run and measured.
+
+``run_trial(scenario, seed)`` builds the rig's world (obstacles placed from the scenario's
+conditions, varied by the seed), puts the hovering vehicle at its start, plans the mission as
+the experimenter would (through the obstacle, which the robot does not know about), runs the
+onboard stack in the loop on the physics schedule, and returns a :class:`TrialResult`: the
+summary figures, the outcome from the one criterion, and a time series for the plots.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..model.assembly import vehicle_mass_properties
+from ..model.obstacles import hitter_urdf, ladder_urdf, pole_urdf
+from ..onboard import from_spec
+from ..onboard.supervisor import HoverReference
+from ..physics.client import pb
+from ..physics.hall import bench_calibration
+from ..physics.sim import Simulation
+from ..physics.world import REPO_URDF_DIR, GRAVITY, Obstacle, World
+from ..spec import PrototypeSpec, load_spec
+from .flight import OnboardFlight
+from .mission import CRUISE_M, Approach
+from .outcome import Limits, TrialSummary, classify
+from .scenario import Scenario
+
+LOG_PERIOD_STEPS = 5
+"""Time series sampled every 5 physics steps (200 Hz, the Hall rate)."""
+WALL_X_M = 3.0
+CONTACT_MARGIN_M = 0.05
+"""The approach reaches full speed this far short of where the cage would touch."""
+
+
+@dataclass
+class TrialResult:
+    summary: TrialSummary
+    series: dict[str, list] = field(default_factory=dict)
+    conditions: dict = field(default_factory=dict)
+
+    def as_dict(self) -> dict:
+        return {"summary": self.summary.as_dict(), "conditions": self.conditions}
+
+
+@dataclass(frozen=True)
+class _Varied:
+    speed: float
+    yaw: float
+    lateral: float
+
+
+def _vary(scenario: Scenario, seed: int) -> _Varied:
+    rng = np.random.default_rng([seed, 7])
+    v = scenario.variation
+    c = scenario.conditions
+    u = rng.uniform(-1.0, 1.0, 3).tolist()
+    return _Varied(c.speed_m_s * (1 + v.speed_rel * u[0]), math.radians(c.yaw_deg + v.yaw_deg * u[1]),
+                   c.lateral_offset_m + v.lateral_m * u[2])
+
+
+def _cage_reach(spec: PrototypeSpec, yaw: float, direction: float) -> float:
+    """How far the cage reaches from the centre along the world direction ``direction``."""
+    g = spec.geometry
+    best = 0.0
+    for a in g.arm_angles_deg:
+        world = yaw + math.radians(a)
+        off = math.cos(world - direction) * g.cage_centre_m
+        if abs(math.remainder(direction - world, 2 * math.pi)) <= math.radians(g.cage_arc_half_angle_deg):
+            best = max(best, off + g.cage_arc_radius_m)
+    return best
+
+
+def _obstacle_dir(tmp: Path) -> Path:
+    tmp.mkdir(parents=True, exist_ok=True)
+    return tmp
+
+
+def build_rig(scenario: Scenario, seed: int, spec: PrototypeSpec, workdir: Path):
+    """The world, the mission and what the measurement needs to know about the rig."""
+    c = scenario.conditions
+    var = _vary(scenario, seed)
+    height = c.height_m
+    obstacles: list[Obstacle] = []
+    rig = scenario.rig
+    info: dict = {"speed": var.speed, "yaw": var.yaw}
+    start = (0.0, var.lateral, height)
+    yaw = var.yaw
+    mission = None
+    if rig in ("wall", "pole", "unstructured"):
+        approach = math.radians(c.approach_angle_deg)
+        if rig == "wall":
+            # One arm: arm 1 (at -theta/2) points at the wall; two arms: the wall is square ahead.
+            base_yaw = -math.radians(spec.geometry.arm_angles_deg[0]) if c.contact == "one_arm" else 0.0
+            yaw = base_yaw + var.yaw
+            obstacles.append(Obstacle(str(REPO_URDF_DIR / "obstacles" / "wall.urdf"), (WALL_X_M, 0.0, 0.0)))
+            surface_x = WALL_X_M
+        elif rig == "pole":
+            path = _obstacle_dir(workdir) / f"pole_{c.pole_diameter_m:.4f}.urdf"
+            path.write_text(pole_urdf(c.pole_diameter_m))
+            obstacles.append(Obstacle(str(path), (WALL_X_M + c.pole_diameter_m / 2, c.lateral_offset_m, 0.0)))
+            surface_x = WALL_X_M
+        else:
+            path = _obstacle_dir(workdir) / f"ladder_{c.ladder_seed + seed}.urdf"
+            path.write_text(ladder_urdf(c.ladder_seed + seed))
+            obstacles.append(Obstacle(str(path), (WALL_X_M + 0.55, 0.0, 0.0)))
+            obstacles.append(Obstacle(str(REPO_URDF_DIR / "obstacles" / "wall.urdf"), (WALL_X_M + 0.55, 0.0, 0.0)))
+            surface_x = WALL_X_M
+        direction = (math.cos(approach), math.sin(approach), 0.0)
+        reach = _cage_reach(spec, yaw, approach)
+        run = (surface_x - start[0] - reach - CONTACT_MARGIN_M) / max(direction[0], 1e-6)
+        contact_point = tuple(s + run * d for s, d in zip(start, direction))
+        run_up = min(c.run_up_m + CRUISE_M, run)
+        first = tuple(p - run_up * d for p, d in zip(contact_point, direction))
+        start = first
+        mission = Approach(start, contact_point, direction, var.speed, yaw)
+        info.update(direction=direction, t_contact_planned=mission.t_contact_planned)
+    elif rig == "hit":
+        mission = HoverReference(start, yaw)
+        path = _obstacle_dir(workdir) / "hitter.urdf"
+        path.write_text(hitter_urdf())
+        # The hitter comes along the chosen body direction (default: along arm 1).
+        hit_dir_body = math.radians(spec.geometry.arm_angles_deg[0] + c.hit_angle_deg)
+        a = yaw + hit_dir_body
+        d = (math.cos(a), math.sin(a), 0.0)
+        gap = _cage_reach(spec, yaw, a) + 0.05 + 0.05  # hitter half depth + a little air
+        p0 = tuple(s + gap * k for s, k in zip(start, d))
+        obstacles.append(Obstacle(str(path), p0, yaw=a, fixed=False))
+        info.update(hitter_start=p0, hit_direction=(-d[0], -d[1], 0.0), direction=(-d[0], -d[1], 0.0))
+    elif rig == "drop":
+        mission = HoverReference(start, yaw)
+    return obstacles, start, yaw, mission, info
+
+
+def run_trial(scenario: Scenario, seed: int, spec: PrototypeSpec | None = None,
+              workdir: str | Path | None = None, record: bool = True) -> TrialResult:
+    """Run one trial of a scenario with a seed; deterministic for a given (scenario, seed)."""
+    spec = spec or load_spec()
+    workdir = Path(workdir) if workdir else Path.cwd() / ".arq_bench_tmp"
+    obstacles, start, yaw, mission, info = build_rig(scenario, seed, spec, workdir)
+    c = scenario.conditions
+    variant = scenario.vehicle.variant
+    world = World(spec, variant=variant, obstacles=tuple(obstacles), start_position=start, start_yaw=yaw,
+                  hover_start=scenario.rig != "drop")
+    try:
+        return _run(scenario, seed, spec, world, mission, info, record)
+    finally:
+        world.close()
+
+
+def _run(scenario, seed, spec, world, mission, info, record) -> TrialResult:
+    c, b = world.client, world.body
+    cond = scenario.conditions
+    rig = scenario.rig
+    body = vehicle_mass_properties(spec, scenario.vehicle.variant)
+    params = from_spec(spec, body.mass, body.inertia_matrix)
+    flight = OnboardFlight(params, mission, bench_calibration(spec), scenario.vehicle.detector,
+                           scenario.vehicle.recovery, spec.imu.rate_hz, motors=rig != "drop")
+    sim = Simulation(world, flight, seed=seed, noise=scenario.variation.sensor_noise)
+    dt = world.dt
+    if rig == "drop":
+        lo = min(pb.getAABB(b, link, physicsClientId=c)[0][2] for link in range(-1, pb.getNumJoints(b, physicsClientId=c)))
+        pos, orn = pb.getBasePositionAndOrientation(b, physicsClientId=c)
+        orn = pb.getQuaternionFromEuler((math.radians(cond.drop_roll_deg), math.radians(cond.drop_pitch_deg), 0.0))
+        pb.resetBasePositionAndOrientation(b, (pos[0], pos[1], pos[2] - lo + cond.drop_height_m), orn,
+                                           physicsClientId=c)
+    hitter_cid = None
+    if rig == "hit":
+        h = world.obstacles[0]
+        p0 = info["hitter_start"]
+        hitter_cid = pb.createConstraint(h, -1, -1, -1, pb.JOINT_FIXED, (0, 0, 0), (0, 0, 0), p0,
+                                         childFrameOrientation=pb.getQuaternionFromEuler((0, 0, 0)),
+                                         physicsClientId=c)
+    s = TrialSummary(rig=rig, seed=seed, speed_m_s=info["speed"])
+    n_arms = spec.arm_count
+    s.max_compression_m = [0.0] * n_arms
+    s.max_d = [0.0] * n_arms
+    obstacle_ids = world.obstacles
+    floor = world.floor
+    series = {k: [] for k in ("t", "x", "y", "z", "vx", "vy", "vz", "x_d", "y_d", "z_d", "vx_d", "vy_d",
+                              "d1", "d2", "d3", "d4", "c_b", "mode", "q1", "q2", "q3", "q4", "tilt_deg")}
+    direction = info.get("direction")
+    stop_found = False
+    hit_t0 = 0.5
+    hover_since = None
+    lowest = _lowest_offset(world)
+    steps = int(round(scenario.trials.duration_s / dt))
+    prev_v = None
+    for n in range(steps):
+        t = world.t
+        if hitter_cid is not None:
+            u = cond.hitter_speed_m_s
+            travel = min(max(t - hit_t0, 0.0) * u, cond.hitter_stroke_m)
+            hd = info["hit_direction"]
+            p = tuple(p0i + travel * k for p0i, k in zip(info["hitter_start"], hd))
+            pb.changeConstraint(hitter_cid, p, maxForce=2000.0, physicsClientId=c)
+        state = sim.step()
+        arms = world.arms
+        if world.arm_joints:
+            for i, q in enumerate(arms.compression):
+                if q > s.max_compression_m[i]:
+                    s.max_compression_m[i] = q
+            fmax = max(arms.spring_force)
+            if fmax > s.peak_spring_force_n:
+                s.peak_spring_force_n = fmax
+            smax = max(arms.stop_impulse) / dt
+            if smax > s.peak_stop_force_n and not arms.all_rest:
+                s.peak_stop_force_n = smax
+        for i, d in enumerate(flight.last_d):
+            if d > s.max_d[i]:
+                s.max_d[i] = d
+        contacts = pb.getContactPoints(b, physicsClientId=c)
+        if contacts:
+            _contacts(s, world, contacts, obstacle_ids, floor, direction)
+        if state is not None:
+            v = state.velocity
+            if prev_v is not None:
+                acc = math.dist(v, prev_v) / (2 * dt)
+                if s.contact_time_s is not None and acc > s.peak_deceleration_m_s2:
+                    s.peak_deceleration_m_s2 = acc
+            prev_v = v
+            r = state.rotation_rows
+            tilt = math.degrees(math.acos(max(-1.0, min(1.0, r[2][2]))))
+            s.max_tilt_deg = max(s.max_tilt_deg, tilt)
+            alt = state.position[2] - lowest
+            s.min_altitude_m = min(s.min_altitude_m, alt)
+            if s.contact_time_s is not None and direction is not None and not stop_found:
+                toward = sum(a * k for a, k in zip(v, direction))
+                if rig == "hit":
+                    toward = -toward
+                if toward <= 0.0 and rig != "hit":
+                    s.full_stop_after_contact_s = t - s.contact_time_s
+                    stop_found = True
+            if rig == "hit" and s.contact_time_s is not None and s.vehicle_speed_after_hit_m_s is None:
+                if t - s.contact_time_s > 0.1:
+                    s.vehicle_speed_after_hit_m_s = math.hypot(v[0], v[1])
+            sup = flight.supervisor
+            target = sup.target
+            if target is not None and s.hover_again_s is None:
+                near = math.dist(state.position, target) < scenario.criterion.hover_radius_m
+                slow = math.hypot(*v) < scenario.criterion.hover_speed_m_s
+                if near and slow:
+                    hover_since = t if hover_since is None else hover_since
+                    if t - hover_since >= scenario.criterion.hover_hold_s and s.contact_time_s is not None:
+                        if hover_since - s.contact_time_s <= scenario.criterion.time_limit_s:
+                            s.hover_again_s = hover_since - s.contact_time_s
+                else:
+                    hover_since = None
+        if record and n % LOG_PERIOD_STEPS == 0:
+            _log(series, world, flight, state or world.state(), mission)
+    sup = flight.supervisor
+    if sup.events:
+        ev = sup.events[0]
+        s.detection_time_s = ev.t_detect
+        s.intensity = ev.intensity
+        s.direction_deg = math.degrees(ev.direction_rad)
+        if s.contact_time_s is not None:
+            s.detection_delay_s = ev.t_detect - s.contact_time_s
+    if sup.target is not None:
+        s.target = list(sup.target)
+    s.in_contact_at_end = any(pb.getContactPoints(b, o, physicsClientId=c) for o in obstacle_ids)
+    limits = Limits(spec.springs.hard_stop_load_limit_n, spec.springs.hard_stop_load_limit_n,
+                    spec.contact.cage_load_limit_n, scenario.criterion.max_tilt_deg)
+    s.outcome = classify(s, limits)
+    if rig == "drop":
+        s.max_d = list(s.max_d)
+    conditions = {"speed_m_s": info["speed"], "yaw_deg": math.degrees(info["yaw"])}
+    return TrialResult(s, series if record else {}, conditions)
+
+
+def _lowest_offset(world: World) -> float:
+    """Height of the centre of mass above the robot's lowest point, at the start."""
+    c, b = world.client, world.body
+    lo = min(pb.getAABB(b, link, physicsClientId=c)[0][2] for link in range(-1, pb.getNumJoints(b, physicsClientId=c)))
+    return pb.getBasePositionAndOrientation(b, physicsClientId=c)[0][2] - lo
+
+
+def _contacts(s: TrialSummary, world: World, contacts, obstacle_ids, floor, direction) -> None:
+    per_link: dict[int, float] = {}
+    touching = None
+    for p in contacts:
+        other = p[2]
+        if other == floor:
+            if world.t > 0.05:
+                s.touched_floor = True
+            continue
+        if other in obstacle_ids:
+            per_link[p[3]] = per_link.get(p[3], 0.0) + p[9]
+            touching = p
+    if per_link:
+        peak = max(per_link.values())
+        if peak > s.peak_cage_force_n:
+            s.peak_cage_force_n = peak
+    if touching is not None and s.contact_time_s is None:
+        s.contact_time_s = world.t
+        state = world.state()
+        v = state.velocity
+        if direction is not None:
+            s.contact_speed_m_s = abs(sum(a * k for a, k in zip(v, direction)))
+        # The contact normal points from the obstacle to the robot: the collision lies along
+        # its opposite, expressed in the body frame (yaw only, as the detector's Ψ_B).
+        nx, ny = -touching[7][0], -touching[7][1]
+        r = state.rotation_rows
+        yaw = math.atan2(r[1][0], r[0][0])
+        s.true_direction_deg = math.degrees(math.remainder(math.atan2(ny, nx) - yaw, 2 * math.pi))
+
+
+def _log(series, world, flight, state, mission) -> None:
+    p, v = state.position, state.velocity
+    ref = flight.last_reference
+    series["t"].append(world.t)
+    for k, val in zip(("x", "y", "z"), p):
+        series[k].append(val)
+    for k, val in zip(("vx", "vy", "vz"), v):
+        series[k].append(val)
+    rp = ref.position if ref is not None else p
+    rv = ref.velocity if ref is not None else (0.0, 0.0, 0.0)
+    for k, val in zip(("x_d", "y_d", "z_d"), rp):
+        series[k].append(val)
+    series["vx_d"].append(rv[0])
+    series["vy_d"].append(rv[1])
+    for i, d in enumerate(flight.last_d):
+        series[f"d{i + 1}"].append(d)
+    series["c_b"].append(flight.supervisor.detector.status.intensity)
+    series["mode"].append(flight.supervisor.mode.value)
+    comp = world.arms.compression if world.arm_joints else (0.0,) * 4
+    for i, q in enumerate(comp):
+        series[f"q{i + 1}"].append(q)
+    series["tilt_deg"].append(math.degrees(math.acos(max(-1.0, min(1.0, state.rotation_rows[2][2])))))
+
+
+__all__ = ["GRAVITY", "TrialResult", "build_rig", "run_trial"]
