@@ -1,0 +1,13 @@
+"""Campaigns: many seeded trials of a rig, run on a process pool or a Dask cluster, stored as they finish.
+
+* ``arq_bench.campaign.store``  the SQLite results database (one committed row per finished trial);
+* ``arq_bench.campaign.runner`` trial specs, seeded variation, the engines and the resume logic;
+* ``arq_bench.campaign._testing`` cheap stand-in trial functions for tests and benchmarks.
+
+Nothing here imports PyBullet: the trial function does, inside the worker.
+"""
+
+from .runner import CampaignSummary, TrialSpec, run_campaign, seeded_trials
+from .store import DuplicateTrialError, ResultStore
+
+__all__ = ["CampaignSummary", "DuplicateTrialError", "ResultStore", "TrialSpec", "run_campaign", "seeded_trials"]

@@ -1,0 +1,348 @@
+"""Running a campaign: N seeded trials on a local process pool or a Dask cluster, each committed as it ends.
+
+A campaign is a name, a list of :class:`TrialSpec` and a trial function. :func:`run_campaign`
+skips the keys the :class:`~arq_bench.campaign.store.ResultStore` already holds (that is the
+resume), runs the rest, and commits each result in the parent process the moment it arrives,
+in whatever order trials finish. Results depend only on each trial's spec (its seed and
+params), never on the worker count, the engine or the order.
+
+Engines:
+
+* ``workers=1``: in this process, one trial after another (debugging, profiling);
+* default: a ``concurrent.futures.ProcessPoolExecutor`` of ``os.cpu_count()`` workers, started
+  with the ``forkserver`` method (``spawn`` where there is none) so that no worker inherits a
+  PyBullet client, a thread or an open database from the parent;
+* ``scheduler="tcp://host:port"``: an existing Dask distributed cluster (the ``cluster`` extra).
+  Its workers must be able to import the trial function's module.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import sys
+import time
+import traceback
+import uuid
+from collections import Counter
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+from ..errors import ArqError
+from .store import ResultStore, to_json
+
+TrialFn = Callable[["TrialSpec"], dict[str, Any]]
+
+CLUSTER_EXTRA_MESSAGE = "the cluster engine needs the 'cluster' extra: pip install arq-bench[cluster]"
+CONNECT_TIMEOUT_S = 5.0
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """One trial of a campaign: everything that decides its result.
+
+    Attributes
+    ----------
+    key
+        Unique within the campaign; the resume key (e.g. ``"0007"``).
+    seed
+        The trial's random seed (non-negative, below 2**63 so SQLite stores it exactly).
+    params
+        The trial's varied conditions (speed, yaw, lateral offset, sensor noise, ...), JSON-serializable.
+    """
+
+    key: str
+    seed: int
+    params: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class CampaignSummary:
+    """What a :func:`run_campaign` call did.
+
+    Attributes
+    ----------
+    name
+        The campaign.
+    total
+        Trials in the campaign.
+    resumed
+        Trials found already stored and skipped.
+    ran
+        Trials run and committed by this call.
+    outcomes
+        Stored trials per outcome, for the whole campaign (earlier runs included).
+    wall_s
+        Wall time of this call, seconds.
+    engine
+        ``"in-process"``, ``"process pool (N workers)"`` or ``"dask tcp://..."``.
+    """
+
+    name: str
+    total: int
+    resumed: int
+    ran: int
+    outcomes: dict[str, int]
+    wall_s: float
+    engine: str
+
+    def __str__(self) -> str:
+        counts = ", ".join(f"{k} {v}" for k, v in sorted(self.outcomes.items())) or "none"
+        return (f"campaign '{self.name}': {self.ran} trials run, {self.resumed} already stored, "
+                f"{self.total} in all ({counts}); {self.wall_s:.1f} s on {self.engine}")
+
+
+def seeded_trials(base_seed: int, n: int,
+                  make_params: Callable[[int, Any], dict[str, Any]] | None = None) -> list[TrialSpec]:
+    """``n`` trials with seeds and params derived from ``base_seed`` alone, keys ``"0000"``, ``"0001"``, ...
+
+    Each trial gets its own child of ``numpy.random.SeedSequence(base_seed)``; that child is split
+    in two, one stream for the trial's seed and one for drawing its params, so the params and
+    the trial's own noise are independent. Trial ``i`` is the same whatever ``n`` is.
+
+    Parameters
+    ----------
+    base_seed
+        The campaign's seed.
+    n
+        Number of trials.
+    make_params
+        ``make_params(i, rng) -> dict``: the varied conditions of trial ``i``, drawn from the
+        ``numpy.random.Generator`` ``rng``. Numpy scalars are turned into plain numbers.
+
+    Examples
+    --------
+    >>> trials = seeded_trials(1, 3, lambda i, rng: {"speed_m_s": 2.58 + 0.05 * rng.standard_normal()})
+    >>> [t.key for t in trials]
+    ['0000', '0001', '0002']
+    """
+    import json
+
+    import numpy as np
+
+    trials = []
+    for i, child in enumerate(np.random.SeedSequence(base_seed).spawn(n)):
+        params_seq, trial_seq = child.spawn(2)
+        seed = int(trial_seq.generate_state(1, np.uint64)[0] >> np.uint64(1))
+        params = make_params(i, np.random.default_rng(params_seq)) if make_params else {}
+        trials.append(TrialSpec(f"{i:04d}", seed, json.loads(to_json(params))))
+    return trials
+
+
+# ---- running one trial (in a worker) ------------------------------------------------------------
+def _run_one(trial_fn: TrialFn, spec: TrialSpec) -> tuple[dict[str, Any], float]:
+    """``(result, wall_s)`` of one trial; a trial that raises or returns a bad result gives outcome "error".
+
+    Runs where the trial runs (worker, cluster node or this process), so the traceback and the
+    JSON check happen there and only plain data travels back.
+    """
+    t0 = time.perf_counter()
+    try:
+        result = trial_fn(spec)
+        if not isinstance(result, dict) or not isinstance(result.get("outcome"), str):
+            raise TypeError(f"the trial function returned {type(result).__name__} without a str 'outcome'")
+        to_json(result)
+    except Exception as exc:  # the campaign goes on; the error is stored with the trial
+        result = {"outcome": "error", "error": f"{type(exc).__name__}: {exc}",
+                  "traceback": traceback.format_exc()}
+    return result, time.perf_counter() - t0
+
+
+def _qualname(fn: Callable) -> str:
+    return f"{getattr(fn, '__module__', '?')}:{getattr(fn, '__qualname__', repr(fn))}"
+
+
+def _pool_context() -> multiprocessing.context.BaseContext:
+    methods = multiprocessing.get_all_start_methods()
+    return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+
+
+# ---- engines: each yields (spec, result, wall_s) as trials finish ----------------------------------
+def _in_process(trial_fn: TrialFn, todo: Sequence[TrialSpec]) -> Iterator[tuple[TrialSpec, dict, float]]:
+    for spec in todo:
+        yield (spec, *_run_one(trial_fn, spec))
+
+
+def _process_pool(trial_fn: TrialFn, todo: Sequence[TrialSpec],
+                  workers: int) -> Iterator[tuple[TrialSpec, dict, float]]:
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=_pool_context())
+    try:
+        futures = {pool.submit(_run_one, trial_fn, spec): spec for spec in todo}
+        for fut in as_completed(futures):
+            try:
+                result, wall_s = fut.result()
+            except BrokenProcessPool as exc:
+                # A worker died (a segfault in native code, the OOM killer). Which trial killed it
+                # is unknown, so nothing more is recorded; the finished trials are committed.
+                raise ArqError("a campaign worker process died (a crash in the trial code or out of "
+                               "memory); the finished trials are stored, run the campaign again to "
+                               "resume") from exc
+            yield futures[fut], result, wall_s
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _dask_client(scheduler: str, connect_timeout_s: float):
+    try:
+        from dask.distributed import Client
+    except ImportError as exc:
+        raise ArqError(CLUSTER_EXTRA_MESSAGE) from exc
+    try:
+        return Client(scheduler, timeout=connect_timeout_s, set_as_default=False)
+    except (OSError, TimeoutError) as exc:
+        raise ArqError(f"cannot reach the Dask scheduler at {scheduler} within {connect_timeout_s:g} s "
+                       f"({type(exc).__name__}); is it running and is the address right?") from None
+
+
+def _dask(trial_fn: TrialFn, todo: Sequence[TrialSpec], scheduler: str,
+          connect_timeout_s: float) -> Iterator[tuple[TrialSpec, dict, float]]:
+    from dask.distributed import as_completed as dask_as_completed
+
+    client = _dask_client(scheduler, connect_timeout_s)
+    try:
+        # pure=False: never let Dask hand back a cached result in place of running the trial.
+        run = uuid.uuid4().hex[:8]
+        futures = {client.submit(_run_one, trial_fn, spec, pure=False, key=f"arq-trial-{spec.key}-{run}"): spec
+                   for spec in todo}
+        for fut in dask_as_completed(list(futures)):
+            result, wall_s = fut.result()
+            yield futures[fut], result, wall_s
+            fut.release()
+    finally:
+        client.close()
+
+
+def _check_scheduler(scheduler: str) -> None:
+    if "://" not in scheduler or not scheduler.split("://", 1)[1]:
+        raise ArqError(f"--scheduler {scheduler!r}: expected an address like tcp://HOST:PORT")
+
+
+# ---- the campaign ----------------------------------------------------------------------------------
+def run_campaign(name: str, trials: Iterable[TrialSpec], trial_fn: TrialFn, store: ResultStore,
+                 workers: int | None = None, scheduler: str | None = None,
+                 progress: bool | Literal["force"] = True, config: dict[str, Any] | None = None,
+                 connect_timeout_s: float = CONNECT_TIMEOUT_S) -> CampaignSummary:
+    """Run the trials of campaign ``name`` not yet in ``store``, committing each as it finishes.
+
+    Parameters
+    ----------
+    name
+        The campaign; running the same name again resumes it.
+    trials
+        The campaign's trials; keys must be unique.
+    trial_fn
+        A module-level (picklable) function ``trial_fn(spec) -> dict`` whose dict is
+        JSON-serializable and holds ``"outcome"`` (str). A trial that raises is stored with
+        outcome ``"error"`` and the exception text; it is not retried.
+    store
+        Where results go; only this process writes to it.
+    workers
+        Local processes; default ``os.cpu_count()``. ``1`` runs in this process, without a pool.
+    scheduler
+        ``"tcp://host:port"`` of a Dask distributed scheduler: run there instead of locally.
+    progress
+        A progress bar on stderr (trials done / total, rate, time left) when stderr is a
+        terminal; ``"force"`` shows it anyway, ``False`` never.
+    config
+        What defines the campaign beyond its trials (rig file, spec hash, ...); stored with it,
+        and a resume under a different config is refused.
+    connect_timeout_s
+        How long to try reaching ``scheduler``.
+
+    Returns
+    -------
+    CampaignSummary
+        Counts per outcome over the whole campaign, trials run now and skipped, wall time.
+
+    Raises
+    ------
+    ArqError
+        Duplicate keys, params that are not JSON, a stored trial whose seed or params differ
+        from its spec, an unreachable scheduler, Dask missing, or a worker process that died.
+    """
+    t0 = time.perf_counter()
+    trials = list(trials)
+    _check_trials(trials)
+    if scheduler is not None:
+        _check_scheduler(scheduler)
+    store.open_campaign(name, {"trial_fn": _qualname(trial_fn), **(config or {})})
+    _check_stored_match(name, trials, store)
+    done = store.done_keys(name)
+    todo = [t for t in trials if t.key not in done]
+
+    if workers is None:
+        workers = os.cpu_count() or 1
+    if workers < 1:
+        raise ArqError(f"workers={workers}: need at least 1")
+    if scheduler is not None:
+        engine = f"dask {scheduler}"
+        finished = _dask(trial_fn, todo, scheduler, connect_timeout_s) if todo else iter(())
+    elif workers == 1 or len(todo) <= 1:
+        engine = "in-process"
+        finished = _in_process(trial_fn, todo)
+    else:
+        workers = min(workers, len(todo))
+        engine = f"process pool ({workers} workers)"
+        finished = _process_pool(trial_fn, todo, workers)
+
+    bar = _progress_bar(name, len(trials), len(trials) - len(todo), progress)
+    ran = 0
+    try:
+        for spec, result, wall_s in finished:
+            store.add_result(name, spec.key, spec.seed, spec.params, result, wall_s)
+            ran += 1
+            bar.update(1)
+    finally:
+        close = getattr(finished, "close", None)
+        if close is not None:
+            close()  # shuts the pool / client down even when a commit or Ctrl-C interrupted us
+        bar.close()
+    return CampaignSummary(name, len(trials), len(trials) - len(todo), ran, store.outcome_counts(name),
+                           time.perf_counter() - t0, engine)
+
+
+def _check_trials(trials: Sequence[TrialSpec]) -> None:
+    seen: set[str] = set()
+    for t in trials:
+        if t.key in seen:
+            raise ArqError(f"trial key '{t.key}' appears twice in the campaign; keys must be unique")
+        seen.add(t.key)
+        if not 0 <= int(t.seed) < 2**63:
+            raise ArqError(f"trial '{t.key}': seed {t.seed} is outside 0 .. 2**63-1")
+        try:
+            to_json(t.params)
+        except (TypeError, ValueError) as exc:
+            raise ArqError(f"trial '{t.key}': params are not JSON-serializable ({exc})") from None
+
+
+def _check_stored_match(name: str, trials: Sequence[TrialSpec], store: ResultStore) -> None:
+    """A resume must describe the same trials: a stored key with another seed or params is refused."""
+    import json
+
+    stored = {r["key"]: r for r in store.results(name)}
+    for t in trials:
+        row = stored.get(t.key)
+        if row is not None and (row["seed"] != t.seed or row["params"] != json.loads(to_json(t.params))):
+            raise ArqError(f"campaign '{name}': stored trial '{t.key}' has a different seed or params "
+                           f"than now; use a new campaign name")
+
+
+class _NoBar:
+    def update(self, n: int) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+def _progress_bar(name: str, total: int, initial: int, progress: bool | Literal["force"]):
+    if progress is False:
+        return _NoBar()
+    from tqdm import tqdm
+
+    # disable=None: tqdm turns itself off when stderr is not a terminal.
+    return tqdm(total=total, initial=initial, desc=name, unit="trial", file=sys.stderr,
+                disable=False if progress == "force" else None, smoothing=0.1)

@@ -1,0 +1,190 @@
+"""The results database of campaigns: one embedded SQLite file, one row per finished trial.
+
+Durability comes from committing each trial in its own transaction the moment it finishes: a
+process killed at any point leaves every committed trial intact (SQLite's guarantee), and a
+trial is either fully there or not there at all. The database runs in WAL mode so that a reader
+(a report, a progress probe, a test) can look at it while a campaign is writing.
+
+Only one process writes: the campaign's parent. Workers return results; they never open the
+database. A trial key inserted twice is a bug in the caller (a resume that repeated work), so
+the insert fails loudly instead of replacing the row.
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+from collections.abc import Iterator
+from contextlib import contextmanager
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+from ..errors import ArqError
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS campaigns (
+    id      INTEGER PRIMARY KEY,
+    name    TEXT NOT NULL UNIQUE,
+    created TEXT NOT NULL,
+    config  TEXT NOT NULL
+);
+CREATE TABLE IF NOT EXISTS trials (
+    campaign INTEGER NOT NULL REFERENCES campaigns(id),
+    key      TEXT NOT NULL,
+    seed     INTEGER NOT NULL,
+    params   TEXT NOT NULL,
+    result   TEXT NOT NULL,
+    outcome  TEXT NOT NULL,
+    wall_s   REAL NOT NULL,
+    finished TEXT NOT NULL,
+    PRIMARY KEY (campaign, key)
+);
+"""
+
+
+class DuplicateTrialError(ArqError):
+    """A trial key was stored twice in one campaign: the caller repeated a finished trial."""
+
+
+def to_json(value: Any) -> str:
+    """JSON text of ``value``, numpy scalars and arrays turned into plain numbers and lists.
+
+    Keys are sorted so that equal dicts give equal text (the resume check compares text).
+    """
+    return json.dumps(value, sort_keys=True, default=_numpy_default)
+
+
+def _numpy_default(obj: Any) -> Any:
+    # numpy is optional here: only objects that quack like numpy values are converted.
+    if hasattr(obj, "tolist") and hasattr(obj, "dtype"):
+        return obj.tolist()
+    raise TypeError(f"{type(obj).__name__} is not JSON-serializable")
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="milliseconds")
+
+
+class ResultStore:
+    """Campaign results in the SQLite file at ``path`` (created with its parent folder if missing).
+
+    Parameters
+    ----------
+    path
+        The database file. ``":memory:"`` works for tests that need no durability.
+
+    Examples
+    --------
+    >>> store = ResultStore(":memory:")
+    >>> store.open_campaign("demo", {"rig": "pole"})
+    >>> store.add_result("demo", "0000", 7, {"speed_m_s": 2.0}, {"outcome": "recovered"}, 0.5)
+    >>> sorted(store.done_keys("demo"))
+    ['0000']
+    """
+
+    def __init__(self, path: str | Path):
+        self.path = path if str(path) == ":memory:" else Path(path)
+        if isinstance(self.path, Path):
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            # isolation_level=None: no implicit transactions; each write below is one explicit one.
+            self._db = sqlite3.connect(str(self.path), isolation_level=None, timeout=30.0)
+            self._db.execute("PRAGMA journal_mode=WAL")
+            self._db.executescript(_SCHEMA)
+        except sqlite3.DatabaseError as exc:
+            raise ArqError(f"{self.path}: not a usable results database ({exc})") from exc
+
+    # ---- campaigns ---------------------------------------------------------------------------
+    def open_campaign(self, name: str, config: dict[str, Any]) -> None:
+        """Create campaign ``name`` with ``config``, or check that an existing one has the same config.
+
+        Resuming under a different configuration would mix trials of two experiments in one
+        table, so a mismatch is an error naming the campaign and the differing fields.
+        """
+        text = to_json(config)
+        row = self._db.execute("SELECT config FROM campaigns WHERE name = ?", (name,)).fetchone()
+        if row is None:
+            self._db.execute("INSERT INTO campaigns (name, created, config) VALUES (?, ?, ?)",
+                             (name, _now(), text))
+            return
+        if row[0] != text:
+            old, new = json.loads(row[0]), json.loads(text)
+            fields = sorted(k for k in old.keys() | new.keys() if old.get(k) != new.get(k))
+            raise ArqError(f"campaign '{name}' in {self.path} was started with a different config "
+                           f"(fields {', '.join(fields)}); use a new campaign name or the same config")
+
+    def campaigns(self) -> list[dict[str, Any]]:
+        """Every campaign in the database: name, created (ISO time, UTC) and config."""
+        rows = self._db.execute("SELECT name, created, config FROM campaigns ORDER BY id").fetchall()
+        return [{"name": n, "created": c, "config": json.loads(cfg)} for n, c, cfg in rows]
+
+    def _campaign_id(self, name: str) -> int:
+        row = self._db.execute("SELECT id FROM campaigns WHERE name = ?", (name,)).fetchone()
+        if row is None:
+            raise ArqError(f"no campaign '{name}' in {self.path}")
+        return row[0]
+
+    # ---- trials ------------------------------------------------------------------------------
+    def add_result(self, campaign: str, key: str, seed: int, params: dict[str, Any],
+                   result: dict[str, Any], wall_s: float) -> None:
+        """Commit one finished trial now, in its own transaction. ``result["outcome"]`` is its outcome.
+
+        Raises
+        ------
+        DuplicateTrialError
+            If ``key`` is already stored for ``campaign``.
+        """
+        cid = self._campaign_id(campaign)
+        row = (cid, key, int(seed), to_json(params), to_json(result), str(result["outcome"]),
+               float(wall_s), _now())
+        try:
+            with self._transaction():
+                self._db.execute("INSERT INTO trials VALUES (?, ?, ?, ?, ?, ?, ?, ?)", row)
+        except sqlite3.IntegrityError as exc:
+            raise DuplicateTrialError(f"trial '{key}' of campaign '{campaign}' is already in "
+                                      f"{self.path}; a finished trial was run again") from exc
+
+    @contextmanager
+    def _transaction(self) -> Iterator[None]:
+        self._db.execute("BEGIN IMMEDIATE")
+        try:
+            yield
+        except BaseException:
+            self._db.execute("ROLLBACK")
+            raise
+        self._db.execute("COMMIT")
+
+    def done_keys(self, campaign: str) -> set[str]:
+        """Keys of the trials of ``campaign`` already stored (empty if the campaign is new)."""
+        rows = self._db.execute(
+            "SELECT t.key FROM trials t JOIN campaigns c ON t.campaign = c.id WHERE c.name = ?",
+            (campaign,)).fetchall()
+        return {r[0] for r in rows}
+
+    def results(self, campaign: str) -> list[dict[str, Any]]:
+        """Stored trials of ``campaign``, ordered by key: key, seed, params, result, outcome,
+        wall_s, finished (ISO time, UTC)."""
+        cid = self._campaign_id(campaign)
+        rows = self._db.execute(
+            "SELECT key, seed, params, result, outcome, wall_s, finished FROM trials "
+            "WHERE campaign = ? ORDER BY key", (cid,)).fetchall()
+        return [{"key": k, "seed": s, "params": json.loads(p), "result": json.loads(r), "outcome": o,
+                 "wall_s": w, "finished": f} for k, s, p, r, o, w, f in rows]
+
+    def outcome_counts(self, campaign: str) -> dict[str, int]:
+        """Number of stored trials of ``campaign`` per outcome."""
+        cid = self._campaign_id(campaign)
+        rows = self._db.execute("SELECT outcome, COUNT(*) FROM trials WHERE campaign = ? "
+                                "GROUP BY outcome ORDER BY outcome", (cid,)).fetchall()
+        return dict(rows)
+
+    # ---- lifetime ----------------------------------------------------------------------------
+    def close(self) -> None:
+        self._db.close()
+
+    def __enter__(self) -> ResultStore:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
