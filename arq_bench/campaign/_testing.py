@@ -27,11 +27,11 @@ RUN_LABEL_ENV = "ARQ_CAMPAIGN_RUN_LABEL"
 def sleepy_trial(spec: TrialSpec) -> dict[str, Any]:
     """Sleeps ``params["sleep_s"]`` (default 0.03 s) and returns a deterministic function of the seed.
 
-    ``params["fail"]`` true makes it raise. Executions are logged (see :data:`EXECUTION_LOG_ENV`)
-    so a test can count how often each trial really ran.
+    ``params["fail"]`` true makes it raise. Executions are logged to ``params["log"]`` or the file
+    named by :data:`EXECUTION_LOG_ENV`, so a test can count how often each trial really ran.
     """
     time.sleep(float(spec.params.get("sleep_s", 0.03)))
-    log = os.environ.get(EXECUTION_LOG_ENV)
+    log = spec.params.get("log") or os.environ.get(EXECUTION_LOG_ENV)
     if log:
         # One short O_APPEND write per line: lines from concurrent workers do not interleave.
         fd = os.open(log, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)

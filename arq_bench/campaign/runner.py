@@ -24,7 +24,6 @@ import sys
 import time
 import traceback
 import uuid
-from collections import Counter
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
@@ -199,16 +198,26 @@ def _dask_client(scheduler: str, connect_timeout_s: float):
 
 def _dask(trial_fn: TrialFn, todo: Sequence[TrialSpec], scheduler: str,
           connect_timeout_s: float) -> Iterator[tuple[TrialSpec, dict, float]]:
+    client = _dask_client(scheduler, connect_timeout_s)
     from dask.distributed import as_completed as dask_as_completed
 
-    client = _dask_client(scheduler, connect_timeout_s)
     try:
         # pure=False: never let Dask hand back a cached result in place of running the trial.
         run = uuid.uuid4().hex[:8]
         futures = {client.submit(_run_one, trial_fn, spec, pure=False, key=f"arq-trial-{spec.key}-{run}"): spec
                    for spec in todo}
-        for fut in dask_as_completed(list(futures)):
-            result, wall_s = fut.result()
+        # loop=: the client is not the process-wide default, so as_completed must be told its loop.
+        for fut in dask_as_completed(list(futures), loop=client.loop):
+            try:
+                result, wall_s = fut.result()
+            except Exception as exc:
+                # _run_one catches what the trial raises, so this is the cluster's own verdict:
+                # KilledWorker (the trial took its worker down on every allowed try) is the
+                # trial's fault and is stored; a lost scheduler stops the campaign.
+                if type(exc).__name__ != "KilledWorker":
+                    raise ArqError(f"the Dask cluster at {scheduler} failed: {type(exc).__name__}: {exc}; "
+                                   f"the finished trials are stored, run the campaign again to resume") from exc
+                result, wall_s = {"outcome": "error", "error": f"KilledWorker: {exc}"}, float("nan")
             yield futures[fut], result, wall_s
             fut.release()
     finally:

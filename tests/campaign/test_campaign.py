@@ -1,0 +1,206 @@
+"""Campaigns: each trial stored exactly once, whatever the engine; a killed campaign resumes without repeats."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import sqlite3
+import subprocess
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import pytest
+
+from arq_bench.campaign import DuplicateTrialError, ResultStore, TrialSpec, run_campaign, seeded_trials
+from arq_bench.campaign._testing import EXECUTION_LOG_ENV, RUN_LABEL_ENV, sleepy_trial, wall_variation
+from arq_bench.errors import ArqError
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _env(**extra: str) -> dict[str, str]:
+    # The worktree's arq_bench first, ahead of any installed copy.
+    return {**os.environ, "PYTHONPATH": str(REPO), **extra}
+
+
+def _trials(n: int, sleep_s: float = 0.02, **more) -> list[TrialSpec]:
+    return seeded_trials(3, n, lambda i, rng: {**wall_variation(i, rng), "sleep_s": sleep_s, **more})
+
+
+def _comparable(rows: list[dict]) -> list[tuple]:
+    return [(r["key"], r["seed"], r["params"], r["result"]) for r in rows]
+
+
+def _row_counts(db: Path, name: str) -> tuple[int, int]:
+    with sqlite3.connect(db) as con:
+        return con.execute("SELECT COUNT(*), COUNT(DISTINCT t.key) FROM trials t JOIN campaigns c "
+                           "ON t.campaign = c.id WHERE c.name = ?", (name,)).fetchone()
+
+
+def test_each_trial_is_stored_once_and_results_do_not_depend_on_the_worker_count(tmp_path):
+    log = tmp_path / "executions.txt"
+    trials = _trials(12, log=str(log))
+    rows = {}
+    for workers in (1, 2):
+        db = tmp_path / f"w{workers}.sqlite"
+        with ResultStore(db) as store:
+            summary = run_campaign("wall", trials, sleepy_trial, store, workers=workers, progress=False)
+            rows[workers] = store.results("wall")
+        assert (summary.ran, summary.resumed, sum(summary.outcomes.values())) == (12, 0, 12)
+        assert _row_counts(db, "wall") == (12, 12)
+    assert _comparable(rows[1]) == _comparable(rows[2])
+    executions = Counter(line.split()[1] for line in log.read_text().splitlines())
+    assert executions == {t.key: 2 for t in trials}  # once per campaign, two campaigns
+
+
+def test_seeded_trials_are_the_same_for_any_campaign_size():
+    short, long = seeded_trials(5, 3, wall_variation), seeded_trials(5, 10, wall_variation)
+    assert short == long[:3]
+    assert len({t.seed for t in long}) == 10
+
+
+def test_a_killed_campaign_resumes_without_losing_or_repeating_a_trial(tmp_path):
+    db, log, n = tmp_path / "runs.sqlite", tmp_path / "executions.txt", 40
+    cmd = [sys.executable, "-m", "arq_bench.campaign._testing", "--db", str(db), "--name", "wall",
+           "--n", str(n), "--seed", "3", "--sleep", "0.05", "--workers", "2"]
+    first = subprocess.Popen(cmd, env=_env(**{EXECUTION_LOG_ENV: str(log), RUN_LABEL_ENV: "first"}),
+                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 30
+        while not (db.exists() and _committed(db) >= 8):
+            assert first.poll() is None, first.stderr.read().decode()
+            assert time.monotonic() < deadline, "the campaign committed no trials in 30 s"
+            time.sleep(0.02)
+    finally:
+        os.killpg(first.pid, signal.SIGKILL)  # the campaign, its forkserver and its workers
+        first.wait()
+    assert first.returncode == -signal.SIGKILL
+    with ResultStore(db) as store:
+        before_kill = store.done_keys("wall")
+    assert 8 <= len(before_kill) < n
+
+    second = subprocess.run(cmd, env=_env(**{EXECUTION_LOG_ENV: str(log), RUN_LABEL_ENV: "second"}),
+                            capture_output=True, text=True, timeout=60)
+    assert second.returncode == 0, second.stderr
+    assert f"{n - len(before_kill)} trials run, {len(before_kill)} already stored" in second.stdout
+
+    assert _row_counts(db, "wall") == (n, n)
+    runs = [line.split() for line in log.read_text().splitlines()]
+    rerun = Counter(key for label, key, _ in runs if label == "second")
+    assert not set(rerun) & before_kill, "a trial committed before the kill was run again"
+    assert set(rerun) == {t.key for t in _trials(n)} - before_kill and set(rerun.values()) == {1}
+
+    # And the resumed campaign holds what an uninterrupted one would.
+    with ResultStore(db) as store, ResultStore(tmp_path / "straight.sqlite") as straight:
+        trials = seeded_trials(3, n, lambda i, rng: {**wall_variation(i, rng), "sleep_s": 0.0})
+        run_campaign("wall", trials, sleepy_trial, straight, workers=1, progress=False)
+        assert [r["result"] for r in store.results("wall")] == [r["result"] for r in straight.results("wall")]
+
+
+def _committed(db: Path) -> int:
+    try:
+        with sqlite3.connect(db, timeout=1) as con:
+            return con.execute("SELECT COUNT(*) FROM trials").fetchone()[0]
+    except sqlite3.OperationalError:  # the schema is not there yet
+        return 0
+
+
+def test_a_trial_that_raises_is_stored_as_an_error_and_the_others_complete(tmp_path):
+    trials = [TrialSpec(t.key, t.seed, {**t.params, "fail": t.key == "0003"}) for t in _trials(6)]
+    with ResultStore(tmp_path / "r.sqlite") as store:
+        summary = run_campaign("wall", trials, sleepy_trial, store, workers=2, progress=False)
+        rows = {r["key"]: r for r in store.results("wall")}
+    assert summary.outcomes.get("error") == 1 and sum(summary.outcomes.values()) == 6
+    assert rows["0003"]["outcome"] == "error"
+    assert rows["0003"]["result"]["error"] == "RuntimeError: trial 0003 failed on purpose"
+    assert all(r["outcome"] != "error" for k, r in rows.items() if k != "0003")
+
+
+def test_a_trial_stored_twice_is_refused(tmp_path):
+    with ResultStore(tmp_path / "r.sqlite") as store:
+        store.open_campaign("wall", {})
+        store.add_result("wall", "0000", 1, {}, {"outcome": "recovered"}, 0.1)
+        with pytest.raises(DuplicateTrialError, match="'0000'"):
+            store.add_result("wall", "0000", 1, {}, {"outcome": "recovered"}, 0.1)
+
+
+def test_resuming_with_other_trials_or_config_is_refused(tmp_path):
+    with ResultStore(tmp_path / "r.sqlite") as store:
+        run_campaign("wall", _trials(2, 0.0), sleepy_trial, store, workers=1, progress=False, config={"rig": "a"})
+        with pytest.raises(ArqError, match="different config .*rig"):
+            run_campaign("wall", _trials(2, 0.0), sleepy_trial, store, workers=1, progress=False,
+                         config={"rig": "b"})
+        with pytest.raises(ArqError, match="'0000' has a different seed or params"):
+            run_campaign("wall", _trials(2, 0.01), sleepy_trial, store, workers=1, progress=False,
+                         config={"rig": "a"})
+
+
+def test_an_unreachable_scheduler_is_one_clear_line_and_fast(tmp_path):
+    pytest.importorskip("distributed", reason="dask[distributed] (the 'cluster' extra) is not installed")
+    with socket.socket() as s:  # a port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    t0 = time.monotonic()
+    with ResultStore(tmp_path / "r.sqlite") as store, pytest.raises(ArqError) as err:
+        run_campaign("wall", _trials(2), sleepy_trial, store, scheduler=f"tcp://127.0.0.1:{port}",
+                     progress=False, connect_timeout_s=3)
+    assert time.monotonic() - t0 < 10
+    message = str(err.value)
+    assert "\n" not in message and f"tcp://127.0.0.1:{port}" in message and "cannot reach" in message
+
+
+def test_without_dask_the_cluster_engine_names_the_extra(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "dask.distributed", None)  # import fails as if not installed
+    with ResultStore(tmp_path / "r.sqlite") as store, pytest.raises(ArqError, match=r"arq-bench\[cluster\]"):
+        run_campaign("wall", _trials(2), sleepy_trial, store, scheduler="tcp://127.0.0.1:1", progress=False)
+
+
+@pytest.fixture
+def dask_cluster(tmp_path):
+    """A real scheduler and two single-thread workers on 127.0.0.1, in their own processes."""
+    pytest.importorskip("distributed", reason="dask[distributed] (the 'cluster' extra) is not installed")
+    from distributed import Client
+
+    sched_file = tmp_path / "scheduler.json"
+    common = {"env": _env(), "cwd": tmp_path, "stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL,
+              "start_new_session": True}
+    procs = [subprocess.Popen([sys.executable, "-m", "dask", "scheduler", "--host", "127.0.0.1", "--port", "0",
+                               "--no-dashboard", "--scheduler-file", str(sched_file)], **common)]
+    try:
+        deadline = time.monotonic() + 30
+        while not sched_file.exists():
+            assert time.monotonic() < deadline and procs[0].poll() is None, "the dask scheduler did not start"
+            time.sleep(0.05)
+        time.sleep(0.1)  # the file is written in one go, but give the writer a moment to close it
+        address = json.loads(sched_file.read_text())["address"]
+        procs.append(subprocess.Popen([sys.executable, "-m", "dask", "worker", address, "--nworkers", "2",
+                                       "--nthreads", "1", "--no-dashboard", "--host", "127.0.0.1"], **common))
+        with Client(address, timeout=10) as client:
+            client.wait_for_workers(2, timeout=30)
+        yield address
+    finally:
+        for p in reversed(procs):
+            os.killpg(p.pid, signal.SIGTERM)
+        for p in reversed(procs):
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait()
+
+
+def test_a_dask_cluster_gives_the_same_results_as_the_local_pool(tmp_path, dask_cluster):
+    assert dask_cluster.startswith("tcp://127.0.0.1:")
+    trials = _trials(8)
+    with ResultStore(tmp_path / "dask.sqlite") as on_dask, ResultStore(tmp_path / "local.sqlite") as local:
+        summary = run_campaign("wall", trials, sleepy_trial, on_dask, scheduler=dask_cluster, progress=False)
+        run_campaign("wall", trials, sleepy_trial, local, workers=2, progress=False)
+        assert summary.engine == f"dask {dask_cluster}" and summary.ran == 8
+        assert _comparable(on_dask.results("wall")) == _comparable(local.results("wall"))
+        # Resuming on the cluster runs nothing more.
+        assert run_campaign("wall", trials, sleepy_trial, on_dask, scheduler=dask_cluster, progress=False).ran == 0
+    assert _row_counts(tmp_path / "dask.sqlite", "wall") == (8, 8)
