@@ -217,7 +217,7 @@ def _dask(trial_fn: TrialFn, todo: Sequence[TrialSpec], scheduler: str,
                 if type(exc).__name__ != "KilledWorker":
                     raise ArqError(f"the Dask cluster at {scheduler} failed: {type(exc).__name__}: {exc}; "
                                    f"the finished trials are stored, run the campaign again to resume") from exc
-                result, wall_s = {"outcome": "error", "error": f"KilledWorker: {exc}"}, float("nan")
+                result, wall_s = {"outcome": "error", "error": f"KilledWorker: {exc}"}, 0.0
             yield futures[fut], result, wall_s
             fut.release()
     finally:

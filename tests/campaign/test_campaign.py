@@ -204,3 +204,11 @@ def test_a_dask_cluster_gives_the_same_results_as_the_local_pool(tmp_path, dask_
         # Resuming on the cluster runs nothing more.
         assert run_campaign("wall", trials, sleepy_trial, on_dask, scheduler=dask_cluster, progress=False).ran == 0
     assert _row_counts(tmp_path / "dask.sqlite", "wall") == (8, 8)
+
+
+def test_a_forced_progress_bar_shows_trials_done_of_total_on_stderr(tmp_path, capsys):
+    with ResultStore(tmp_path / "r.sqlite") as store:
+        run_campaign("wall", _trials(3, 0.0), sleepy_trial, store, workers=1, progress="force")
+        run_campaign("quiet", _trials(3, 0.0), sleepy_trial, store, workers=1, progress=False)
+    out, err = capsys.readouterr()
+    assert out == "" and "wall" in err and "3/3" in err and "trial/s" in err and "quiet" not in err
