@@ -154,6 +154,28 @@ def _qualname(fn: Callable) -> str:
     return f"{getattr(fn, '__module__', '?')}:{getattr(fn, '__qualname__', repr(fn))}"
 
 
+def _exit_with_campaign(campaign_pid: int, period_s: float = 1.0) -> None:
+    """Pool-worker initializer: exit when the campaign process is gone.
+
+    A campaign killed with SIGKILL cannot shut its pool down, and an idle worker would wait on
+    its queue forever; this daemon thread ends it within ``period_s``. (Workers never write the
+    database, so an orphan could do no harm to the results, only waste a core.)
+    """
+    import threading
+
+    def watch() -> None:
+        while True:
+            time.sleep(period_s)
+            try:
+                os.kill(campaign_pid, 0)
+            except ProcessLookupError:
+                os._exit(1)
+            except PermissionError:  # the pid was reused by another user's process: ours is gone
+                os._exit(1)
+
+    threading.Thread(target=watch, name="arq-campaign-watchdog", daemon=True).start()
+
+
 def _pool_context() -> multiprocessing.context.BaseContext:
     methods = multiprocessing.get_all_start_methods()
     return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
@@ -167,7 +189,8 @@ def _in_process(trial_fn: TrialFn, todo: Sequence[TrialSpec]) -> Iterator[tuple[
 
 def _process_pool(trial_fn: TrialFn, todo: Sequence[TrialSpec],
                   workers: int) -> Iterator[tuple[TrialSpec, dict, float]]:
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=_pool_context())
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=_pool_context(),
+                               initializer=_exit_with_campaign, initargs=(os.getpid(),))
     try:
         futures = {pool.submit(_run_one, trial_fn, spec): spec for spec in todo}
         for fut in as_completed(futures):

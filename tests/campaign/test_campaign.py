@@ -75,10 +75,12 @@ def test_a_killed_campaign_resumes_without_losing_or_repeating_a_trial(tmp_path)
             assert first.poll() is None, first.stderr.read().decode()
             assert time.monotonic() < deadline, "the campaign committed no trials in 30 s"
             time.sleep(0.02)
-    finally:
-        os.killpg(first.pid, signal.SIGKILL)  # the campaign, its forkserver and its workers
+        first.kill()  # SIGKILL to the campaign process alone: no chance to clean up
         first.wait()
-    assert first.returncode == -signal.SIGKILL
+        assert first.returncode == -signal.SIGKILL
+        assert _group_ends(first.pid, within_s=5), "the pool workers outlived the killed campaign"
+    finally:
+        _kill_group(first.pid)
     with ResultStore(db) as store:
         before_kill = store.done_keys("wall")
     assert 8 <= len(before_kill) < n
@@ -99,6 +101,24 @@ def test_a_killed_campaign_resumes_without_losing_or_repeating_a_trial(tmp_path)
         trials = seeded_trials(3, n, lambda i, rng: {**wall_variation(i, rng), "sleep_s": 0.0})
         run_campaign("wall", trials, sleepy_trial, straight, workers=1, progress=False)
         assert [r["result"] for r in store.results("wall")] == [r["result"] for r in straight.results("wall")]
+
+
+def _group_ends(pgid: int, within_s: float) -> bool:
+    deadline = time.monotonic() + within_s
+    while time.monotonic() < deadline:
+        try:
+            os.killpg(pgid, 0)
+        except ProcessLookupError:
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def _kill_group(pgid: int) -> None:
+    try:
+        os.killpg(pgid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
 
 
 def _committed(db: Path) -> int:
