@@ -36,8 +36,9 @@ def _cmd_urdf_build(args) -> int:
     ref = spec.reference
     for path, total in report.totals_kg.items():
         target = {"": ref.total_mass_kg, "_no_battery": ref.mass_without_battery_kg,
-                  "_rigid": ref.total_mass_kg + spec.rigid.jig_mass_kg}
-        suffix = next((k for k in ("_no_battery", "_rigid") if path.endswith(f"{k}.urdf")), "")
+                  "_rigid": ref.total_mass_kg + spec.rigid.jig_mass_kg,
+                  "_rigid_no_battery": ref.mass_without_battery_kg + spec.rigid.jig_mass_kg}
+        suffix = next((k for k in ("_rigid_no_battery", "_no_battery", "_rigid") if path.endswith(f"{k}.urdf")), "")
         print(f"{_rel(path)}: total mass {total * 1e3:.1f} g (paper: {target[suffix] * 1e3:.1f} g)")
     if args.check:
         if report.stale:

@@ -5,7 +5,8 @@ Three variants come from one spec:
 * ``compliant``  the base plus four sliding arm links on prismatic joints along the arm axes
   (compression positive, limits [0, stroke]); the motor, propeller and cage ride on the slider;
 * ``rigid``      the same links with the joints fixed, plus the jigs that lock them;
-* ``no_battery`` the compliant robot without its battery (the paper's drop test).
+* ``no_battery`` the compliant robot without its battery (the paper's drop test);
+* ``rigid_no_battery`` the locked robot without its battery (the drop test's comparison).
 
 Mass properties come from the part meshes and densities plus the lumped components, combined
 per link with the parallel-axis theorem; nothing here is typed in.
@@ -31,7 +32,7 @@ from ..cad.meshes import ResolvedPart, resolve_parts
 from ..cad.parts import OUTER_ARM_START_M, arm_layout
 from ..spec import PrototypeSpec
 
-VARIANTS = ("compliant", "rigid", "no_battery")
+VARIANTS = ("compliant", "rigid", "no_battery", "rigid_no_battery")
 CAGE_SEGMENTS = 13
 JIG_SIZE_M = (0.020, 0.016, 0.012)
 FRAME_MASS_KG = 1e-6
@@ -157,7 +158,7 @@ def build_assembly(spec: PrototypeSpec, variant: str = "compliant",
             arm_visuals.append(Visual(name, (-j, 0.0, 0.0), 0.0, COLOURS[name], mesh_part=name))
 
     for cname, comp in spec.components.items():
-        if comp.battery and variant == "no_battery":
+        if comp.battery and variant.endswith("no_battery"):
             continue
         colour = COLOURS["battery" if comp.battery else "component"]
         if not comp.per_arm:
@@ -173,7 +174,8 @@ def build_assembly(spec: PrototypeSpec, variant: str = "compliant",
                 base_bodies.append(_box_body(comp.mass_kg, comp.size_m, comp.position_m).moved(
                     rotation_z(yaw), (0, 0, 0)))
                 base_visuals.append(Visual(f"{cname}_{i + 1}", xyz, yaw, colour, box=comp.size_m))
-    if variant == "rigid":
+    rigid = variant.startswith("rigid")
+    if rigid:
         jig_mass = spec.rigid.jig_mass_kg / len(yaws)
         for i, yaw in enumerate(yaws):
             xyz = _rot(yaw, (j, 0.0, 0.0))
@@ -185,7 +187,7 @@ def build_assembly(spec: PrototypeSpec, variant: str = "compliant",
                   (*d.body_plate_size_m, d.body_plate_gap_m + 2 * d.body_plate_thickness_m), (0, 0, 0)),
     ]
     for cname, comp in spec.components.items():
-        if comp.battery and variant != "no_battery":
+        if comp.battery and not variant.endswith("no_battery"):
             base_collisions.append(Collision(cname, "box", comp.size_m, comp.position_m))
     arm_collisions = _arm_collisions(spec)
 
@@ -197,7 +199,7 @@ def build_assembly(spec: PrototypeSpec, variant: str = "compliant",
         n = i + 1
         links.append(Link(f"arm_{n}", arm_mass, tuple(arm_visuals), arm_collisions))
         joints.append(Joint(
-            f"arm_joint_{n}", "fixed" if variant == "rigid" else "prismatic", "base", f"arm_{n}",
+            f"arm_joint_{n}", "fixed" if rigid else "prismatic", "base", f"arm_{n}",
             _rot(yaw, (j, 0.0, 0.0)), yaw, axis=(-1.0, 0.0, 0.0), lower=0.0, upper=stroke,
             effort=spec.springs.hard_stop_load_limit_n, velocity=20.0,
         ))

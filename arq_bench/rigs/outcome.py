@@ -49,6 +49,7 @@ class TrialSummary:
     peak_spring_force_n: float = 0.0
     peak_stop_force_n: float = 0.0
     peak_cage_force_n: float = 0.0
+    peak_body_force_n: float = 0.0  # contacts on the centre body (reported; no limit is known)
     peak_deceleration_m_s2: float = 0.0
     vehicle_speed_after_hit_m_s: float | None = None
     overload: str = ""

@@ -76,7 +76,7 @@ class Conditions:
 
 @dataclass(frozen=True)
 class Vehicle:
-    variant: Literal["compliant", "rigid", "no_battery"] = "compliant"
+    variant: Literal["compliant", "rigid", "no_battery", "rigid_no_battery"] = "compliant"
     recovery: bool = True
     detector: Literal["hall", "imu"] = "hall"
 

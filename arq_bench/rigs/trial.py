@@ -10,6 +10,7 @@ summary figures, the outcome from the one criterion, and a time series for the p
 from __future__ import annotations
 
 import math
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -22,7 +23,7 @@ from ..onboard.supervisor import HoverReference
 from ..physics.client import pb
 from ..physics.hall import bench_calibration
 from ..physics.sim import Simulation
-from ..physics.world import REPO_URDF_DIR, GRAVITY, Obstacle, World
+from ..physics.world import REPO_URDF_DIR, Obstacle, World
 from ..spec import PrototypeSpec, load_spec
 from .flight import OnboardFlight
 from .mission import CRUISE_M, Approach
@@ -53,13 +54,20 @@ class _Varied:
     lateral: float
 
 
-def _vary(scenario: Scenario, seed: int) -> _Varied:
-    rng = np.random.default_rng([seed, 7])
+def draw_variation(scenario: Scenario, rng: np.random.Generator) -> dict:
+    """One trial's varied conditions: uniform within the scenario's half-widths."""
     v = scenario.variation
     c = scenario.conditions
     u = rng.uniform(-1.0, 1.0, 3).tolist()
-    return _Varied(c.speed_m_s * (1 + v.speed_rel * u[0]), math.radians(c.yaw_deg + v.yaw_deg * u[1]),
-                   c.lateral_offset_m + v.lateral_m * u[2])
+    return {"speed_m_s": c.speed_m_s * (1 + v.speed_rel * u[0]), "yaw_deg": c.yaw_deg + v.yaw_deg * u[1],
+            "lateral_m": c.lateral_offset_m + v.lateral_m * u[2]}
+
+
+def _vary(scenario: Scenario, seed: int, variation: dict | None) -> _Varied:
+    if variation is None:
+        variation = draw_variation(scenario, np.random.default_rng([seed, 7]))
+    return _Varied(float(variation["speed_m_s"]), math.radians(float(variation["yaw_deg"])),
+                   float(variation["lateral_m"]))
 
 
 def _cage_reach(spec: PrototypeSpec, yaw: float, direction: float) -> float:
@@ -79,10 +87,10 @@ def _obstacle_dir(tmp: Path) -> Path:
     return tmp
 
 
-def build_rig(scenario: Scenario, seed: int, spec: PrototypeSpec, workdir: Path):
+def build_rig(scenario: Scenario, seed: int, spec: PrototypeSpec, workdir: Path, variation: dict | None = None):
     """The world, the mission and what the measurement needs to know about the rig."""
     c = scenario.conditions
-    var = _vary(scenario, seed)
+    var = _vary(scenario, seed, variation)
     height = c.height_m
     obstacles: list[Obstacle] = []
     rig = scenario.rig
@@ -132,26 +140,31 @@ def build_rig(scenario: Scenario, seed: int, spec: PrototypeSpec, workdir: Path)
         info.update(hitter_start=p0, hit_direction=(-d[0], -d[1], 0.0), direction=(-d[0], -d[1], 0.0))
     elif rig == "drop":
         mission = HoverReference(start, yaw)
+        info.update(direction=(0.0, 0.0, -1.0))
     return obstacles, start, yaw, mission, info
 
 
 def run_trial(scenario: Scenario, seed: int, spec: PrototypeSpec | None = None,
-              workdir: str | Path | None = None, record: bool = True) -> TrialResult:
-    """Run one trial of a scenario with a seed; deterministic for a given (scenario, seed)."""
+              workdir: str | Path | None = None, record: bool = True, variation: dict | None = None,
+              on_step=None) -> TrialResult:
+    """Run one trial of a scenario with a seed; deterministic for a given (scenario, seed).
+
+    ``variation`` (speed_m_s, yaw_deg, lateral_m) is drawn from the seed when not given.
+    ``on_step(world)`` (optional) is called after every physics step (snapshots)."""
     spec = spec or load_spec()
-    workdir = Path(workdir) if workdir else Path.cwd() / ".arq_bench_tmp"
-    obstacles, start, yaw, mission, info = build_rig(scenario, seed, spec, workdir)
+    workdir = Path(workdir) if workdir else Path(tempfile.gettempdir()) / "arq_bench_obstacles"
+    obstacles, start, yaw, mission, info = build_rig(scenario, seed, spec, workdir, variation)
     c = scenario.conditions
     variant = scenario.vehicle.variant
     world = World(spec, variant=variant, obstacles=tuple(obstacles), start_position=start, start_yaw=yaw,
                   hover_start=scenario.rig != "drop")
     try:
-        return _run(scenario, seed, spec, world, mission, info, record)
+        return _run(scenario, seed, spec, world, mission, info, record, on_step)
     finally:
         world.close()
 
 
-def _run(scenario, seed, spec, world, mission, info, record) -> TrialResult:
+def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialResult:
     c, b = world.client, world.body
     cond = scenario.conditions
     rig = scenario.rig
@@ -171,15 +184,16 @@ def _run(scenario, seed, spec, world, mission, info, record) -> TrialResult:
     if rig == "hit":
         h = world.obstacles[0]
         p0 = info["hitter_start"]
+        _, h_orn = pb.getBasePositionAndOrientation(h, physicsClientId=c)
         hitter_cid = pb.createConstraint(h, -1, -1, -1, pb.JOINT_FIXED, (0, 0, 0), (0, 0, 0), p0,
-                                         childFrameOrientation=pb.getQuaternionFromEuler((0, 0, 0)),
-                                         physicsClientId=c)
+                                         childFrameOrientation=h_orn, physicsClientId=c)
     s = TrialSummary(rig=rig, seed=seed, speed_m_s=info["speed"])
     n_arms = spec.arm_count
     s.max_compression_m = [0.0] * n_arms
     s.max_d = [0.0] * n_arms
-    obstacle_ids = world.obstacles
-    floor = world.floor
+    # The drop's obstacle is the floor itself; elsewhere touching the floor is a fall.
+    obstacle_ids = [world.floor] if rig == "drop" else world.obstacles
+    floor = None if rig == "drop" else world.floor
     series = {k: [] for k in ("t", "x", "y", "z", "vx", "vy", "vz", "x_d", "y_d", "z_d", "vx_d", "vy_d",
                               "d1", "d2", "d3", "d4", "c_b", "mode", "q1", "q2", "q3", "q4", "tilt_deg")}
     direction = info.get("direction")
@@ -251,6 +265,8 @@ def _run(scenario, seed, spec, world, mission, info, record) -> TrialResult:
                     hover_since = None
         if record and n % LOG_PERIOD_STEPS == 0:
             _log(series, world, flight, state or world.state(), mission)
+        if on_step is not None:
+            on_step(world)
     sup = flight.supervisor
     if sup.events:
         ev = sup.events[0]
@@ -267,7 +283,7 @@ def _run(scenario, seed, spec, world, mission, info, record) -> TrialResult:
     s.outcome = classify(s, limits)
     if rig == "drop":
         s.max_d = list(s.max_d)
-    conditions = {"speed_m_s": info["speed"], "yaw_deg": math.degrees(info["yaw"])}
+    conditions = {"speed_m_s": info["speed"], "yaw_deg": math.degrees(info["yaw"]), "seed": seed}
     return TrialResult(s, series if record else {}, conditions)
 
 
@@ -278,9 +294,15 @@ def _lowest_offset(world: World) -> float:
     return pb.getBasePositionAndOrientation(b, physicsClientId=c)[0][2] - lo
 
 
+CAGE_MIN_RADIUS_M = 0.15
+"""A contact farther than this from the body's vertical axis is on a cage (both variants)."""
+
+
 def _contacts(s: TrialSummary, world: World, contacts, obstacle_ids, floor, direction) -> None:
     per_link: dict[int, float] = {}
+    body = 0.0
     touching = None
+    centre = None
     for p in contacts:
         other = p[2]
         if other == floor:
@@ -288,12 +310,19 @@ def _contacts(s: TrialSummary, world: World, contacts, obstacle_ids, floor, dire
                 s.touched_floor = True
             continue
         if other in obstacle_ids:
-            per_link[p[3]] = per_link.get(p[3], 0.0) + p[9]
+            if centre is None:
+                centre = pb.getBasePositionAndOrientation(world.body, physicsClientId=world.client)[0]
+            if math.hypot(p[5][0] - centre[0], p[5][1] - centre[1]) > CAGE_MIN_RADIUS_M:
+                per_link[p[3]] = per_link.get(p[3], 0.0) + p[9]
+            else:
+                body += p[9]
             touching = p
     if per_link:
         peak = max(per_link.values())
         if peak > s.peak_cage_force_n:
             s.peak_cage_force_n = peak
+    if body > s.peak_body_force_n:
+        s.peak_body_force_n = body
     if touching is not None and s.contact_time_s is None:
         s.contact_time_s = world.t
         state = world.state()
@@ -332,4 +361,3 @@ def _log(series, world, flight, state, mission) -> None:
     series["tilt_deg"].append(math.degrees(math.acos(max(-1.0, min(1.0, state.rotation_rows[2][2])))))
 
 
-__all__ = ["GRAVITY", "TrialResult", "build_rig", "run_trial"]

@@ -1,0 +1,75 @@
+"""Calibrate the two impact parameters of the default ARQ against the paper's one-arm wall test.
+
+The paper gives, for the single-arm wall collision at 2.58 m/s: a full stop 32 ms after
+contact and a collision intensity of 0.97. Two parameters of the model are unknown and set
+what those two figures come out as: the shock absorber's stiffness (how far the arm goes in
+under the impact force: the intensity) and the cage's contact stiffness (how soft the whole
+impact is: the stop time). Everything else is fixed beforehand.
+
+Procedure (run once; the result is written into cad/arq.toml by hand, with this module named
+in the provenance):
+
+1. a series-spring estimate to start from: the body (1.419 kg) stopped in a quarter period
+   of 32 ms needs an effective stiffness k = m (pi / (2 t))^2 = 3.4 kN/m and a peak force
+   v sqrt(k m) = 180 N; the absorber reaching 0.97 of its 12 mm stroke under that force
+   (with its 4 N preload) needs k_s = 15.1 kN/m; in series with it the cage is 4.4 kN/m;
+2. a grid of (k_s, per-point contact stiffness) around it, each point one nominal trial of
+   testbench/wall_one_arm.toml (no variation, no sensor noise), measuring the full stop and
+   the intensity the detector reports;
+3. the point closest to (32 ms, 0.97) in relative terms.
+
+    python -m arq_bench.rigs.calibration
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+from ..spec import load_spec
+from .scenario import load_scenario
+from .trial import run_trial
+
+STIFFNESS_GRID_N_M = (12000.0, 13500.0, 15100.0)
+CONTACT_GRID_N_M = (200.0, 300.0, 450.0)
+
+
+def series_estimate(mass_kg: float, speed: float, stop_s: float, intensity: float, stroke_m: float,
+                    preload_n: float) -> dict:
+    """The linear series-spring starting point (step 1 of the module docstring)."""
+    k_eff = mass_kg * (math.pi / (2 * stop_s)) ** 2
+    force = speed * math.sqrt(k_eff * mass_kg)
+    k_s = (force - preload_n) / (intensity * stroke_m)
+    k_c = 1.0 / (1.0 / k_eff - 1.0 / k_s)
+    return {"k_eff": k_eff, "peak_force": force, "k_spring": k_s, "k_cage": k_c}
+
+
+def calibrate() -> list[dict]:
+    scenario = load_scenario("wall_one_arm", {"variation.speed_rel": 0.0, "variation.yaw_deg": 0.0,
+                                              "variation.lateral_m": 0.0, "variation.sensor_noise": False})
+    paper = scenario.paper
+    rows = []
+    for k_s, k_c in itertools.product(STIFFNESS_GRID_N_M, CONTACT_GRID_N_M):
+        spec = load_spec(overrides={"springs.stiffness_n_m": k_s, "contact.stiffness_n_m": k_c})
+        s = run_trial(scenario, 0, spec=spec, record=False).summary
+        stop, intensity = s.full_stop_after_contact_s, s.intensity
+        err = math.hypot(stop / paper.full_stop_s - 1, intensity / paper.intensity - 1)
+        rows.append({"k_spring": k_s, "k_contact": k_c, "full_stop_s": stop, "intensity": intensity,
+                     "error": err, "outcome": s.outcome})
+    return sorted(rows, key=lambda r: r["error"])
+
+
+def main() -> None:
+    spec = load_spec()
+    sc = load_scenario("wall_one_arm")
+    est = series_estimate(spec.reference.total_mass_kg, sc.paper.speed_m_s, sc.paper.full_stop_s,
+                          sc.paper.intensity, spec.geometry.stroke_m, spec.springs.preload_n)
+    print("series estimate: " + ", ".join(f"{k} {v:.1f}" for k, v in est.items()))
+    print("k_spring N/m  k_contact N/m  full stop ms  intensity  error")
+    for r in calibrate():
+        print(f"{r['k_spring']:11.0f}  {r['k_contact']:13.0f}  {r['full_stop_s'] * 1e3:12.1f}  "
+              f"{r['intensity']:9.3f}  {r['error']:.3f}  {r['outcome']}")
+
+
+if __name__ == "__main__":
+    main()
