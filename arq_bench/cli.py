@@ -91,6 +91,58 @@ def _cmd_urdf_show(args) -> int:
     return 0
 
 
+def _cmd_validate(args) -> int:
+    from .report.validate import run_validation
+
+    out = Path(args.out)
+    if args.fresh and (out / "results.sqlite").exists():
+        for suffix in ("", "-wal", "-shm"):
+            p = out / f"results.sqlite{suffix}"
+            if p.exists():
+                p.unlink()
+    results = run_validation(out, quick=args.quick, workers=args.workers, scheduler=args.scheduler,
+                             progress=not args.no_progress)
+    rows = results["rows"]
+    from .report.compare import compare_rows
+
+    verdicts = compare_rows(results)
+    for name, r in rows.items():
+        print(f"{r['title']:45s} {r['successes']}/{r['trials']}  {verdicts[name]['verdict']}")
+    print(f"wrote {_rel(out / 'report.md')}, {_rel(out / 'results.json')} and figures "
+          f"({results['wall_s']:.0f} s)")
+    return 0
+
+
+def _cmd_rig_run(args) -> int:
+    from .campaign import ResultStore
+    from .rigs.run import run_scenario_campaign
+    from .rigs.scenario import load_scenario, parse_override
+
+    overrides = dict(parse_override(o) for o in args.set or [])
+    scenario = load_scenario(args.scenario, overrides)
+    name = args.name or scenario.name
+    db = Path(args.db)
+    db.parent.mkdir(parents=True, exist_ok=True)
+    with ResultStore(db) as store:
+        summary = run_scenario_campaign(name, scenario, overrides, store, count=args.trials,
+                                        workers=args.workers, scheduler=args.scheduler,
+                                        progress=not args.no_progress)
+        print(summary)
+        for rec in store.results(name):
+            s = rec["result"].get("summary", {})
+            if rec["outcome"] == "error":
+                print(f"  trial {rec['key']}: error: {rec['result'].get('error')}")
+                continue
+            def f(v, scale=1.0, fmt=".2f"):
+                return "-" if v is None else format(v * scale, fmt)
+            print(f"  trial {rec['key']}: {rec['outcome']:10s} speed {f(s.get('contact_speed_m_s'))} m/s, "
+                  f"C_B {f(s.get('intensity'))}, Psi_B {f(s.get('direction_deg'), fmt='.0f')} deg "
+                  f"(true {f(s.get('true_direction_deg'), fmt='.0f')}), stop {f(s.get('full_stop_after_contact_s'), 1e3, '.0f')} ms, "
+                  f"hover again {f(s.get('hover_again_s'))} s, max tilt {f(s.get('max_tilt_deg'), fmt='.0f')} deg")
+    print(f"results in {_rel(db)} (campaign {name!r})")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .spec import DEFAULT_SPEC
 
@@ -116,6 +168,29 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--width", type=int, default=900)
     s.add_argument("--height", type=int, default=700)
     s.set_defaults(func=_cmd_urdf_show)
+
+    v = sub.add_parser("validate", help="run the paper's experiments and write the validation report")
+    v.add_argument("--quick", action="store_true", help="2 trials per row: a first look")
+    v.add_argument("--out", default="report", help="report directory (default: report/)")
+    v.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    v.add_argument("--scheduler", help="tcp://HOST:PORT of a Dask distributed scheduler")
+    v.add_argument("--fresh", action="store_true", help="discard stored trials and start again")
+    v.add_argument("--no-progress", action="store_true", help="no progress bar")
+    v.set_defaults(func=_cmd_validate)
+
+    rig = sub.add_parser("rig", help="run the virtual test rigs")
+    rsub = rig.add_subparsers(dest="rig_command", required=True, parser_class=_Parser)
+    r = rsub.add_parser("run", help="run a campaign of one scenario (testbench name or file)")
+    r.add_argument("scenario", help="e.g. wall_one_arm, pole, passive_hit, or a path to a .toml")
+    r.add_argument("--trials", type=int, help="number of trials (default: the scenario's)")
+    r.add_argument("--set", action="append", metavar="SECTION.FIELD=VALUE",
+                   help="override a scenario field, e.g. conditions.speed_m_s=2.0 (repeatable)")
+    r.add_argument("--db", default="results/rigs.sqlite", help="results database (default: results/rigs.sqlite)")
+    r.add_argument("--name", help="campaign name in the database (default: the scenario's)")
+    r.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    r.add_argument("--scheduler", help="tcp://HOST:PORT of a Dask distributed scheduler")
+    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.set_defaults(func=_cmd_rig_run)
     return parser
 
 

@@ -29,6 +29,7 @@ def trial_task(spec: TrialSpec) -> dict:
     result = run_trial(scenario, spec.seed, record=bool(p.get("record")), variation=p.get("variation"))
     out = result.as_dict()
     out["outcome"] = result.summary.outcome
+    out["variation"] = p.get("variation")
     if p.get("record"):
         out["series"] = result.series
     return out

@@ -1,0 +1,1 @@
+"""The validation report: the paper's table reproduced, compared, written out."""

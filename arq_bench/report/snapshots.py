@@ -1,0 +1,52 @@
+"""Rendered snapshots of a collision: the featured trial run again (it is deterministic) with a
+camera looking on at chosen moments after first contact."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ..physics.render import camera_image
+from ..rigs.scenario import load_scenario
+from ..rigs.trial import run_trial
+
+MOMENTS_S = (0.0, 0.016, 0.032, 0.5, 1.5, 3.0)
+WIDTH, HEIGHT = 360, 270
+
+
+def collision_snapshots(scenario_name: str, featured: dict, path: Path) -> Path:
+    """A strip of frames at :data:`MOMENTS_S` after the featured trial's first contact."""
+    summary = featured["summary"]
+    t_contact = summary.get("contact_time_s")
+    if t_contact is None:
+        return path
+    scenario = load_scenario(scenario_name)
+    seed = featured["conditions"]["seed"]
+    wanted = [round((t_contact + m) * 1000) for m in MOMENTS_S]
+    frames: list[np.ndarray] = []
+
+    def capture(world):
+        if world.steps in wanted:
+            pos = world.state().position
+            frames.append(camera_image(world.client, pos, 1.6, 60, -20, WIDTH, HEIGHT))
+
+    run_trial(scenario, seed, record=False, on_step=capture, variation=featured.get("variation"))
+    if not frames:
+        return path
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(frames), figsize=(3 * len(frames), 2.6))
+    for ax, img, m in zip(np.atleast_1d(axes), frames, MOMENTS_S):
+        ax.imshow(img)
+        ax.set_title(f"t = {m * 1000:.0f} ms" if m < 0.1 else f"t = {m:.1f} s", fontsize=9)
+        ax.axis("off")
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=100, bbox_inches="tight")
+    plt.close(fig)
+    os.replace(tmp, path)
+    return path

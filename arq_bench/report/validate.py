@@ -1,0 +1,146 @@
+"""``arq-bench validate``: the paper's table, reproduced in simulation, side by side.
+
+Every row of the paper's table (SPEC.md §3) is a campaign of seeded trials of a testbench
+scenario, in one SQLite database in the report directory (a killed validation resumes where it
+stopped). The rows are aggregated (success rates with 95 % Wilson intervals, intensities, stop
+and hover-again times, loads), compared with the paper's figures, and written as report.md,
+results.json and the figures a reader of the paper would look for.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import statistics
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .. import __version__
+from ..campaign import ResultStore
+from ..errors import ArqError
+from ..rigs.outcome import succeeded
+from ..rigs.run import run_scenario_campaign, spec_digest
+from ..rigs.scenario import load_scenario
+
+
+@dataclass(frozen=True)
+class Row:
+    """One row of the validation: a scenario, a configuration, how many trials."""
+
+    name: str
+    title: str
+    scenario: str
+    overrides: dict = field(default_factory=dict)
+    trials: int | None = None  # default: the scenario's count
+    group: str = ""
+
+
+ROWS = (
+    Row("passive_hit", "Passive hit (Hall detector)", "passive_hit", group="detectors"),
+    Row("passive_hit_imu", "Passive hit (IMU detector)", "passive_hit", {"vehicle.detector": "imu"},
+        group="detectors"),
+    Row("wall_one_arm", "Wall, one arm", "wall_one_arm"),
+    Row("wall_two_arms", "Wall, two arms", "wall_two_arms"),
+    Row("pole", "Pole, 300 mm", "pole"),
+    Row("unstructured", "Unstructured surface (step ladder)", "unstructured"),
+    Row("drop", "Free fall 1.8 m, compliant, no battery", "drop", group="drop"),
+    Row("drop_rigid", "Free fall 1.8 m, rigid, no battery", "drop", {"vehicle.variant": "rigid_no_battery"},
+        group="drop"),
+    Row("ablation_a", "Ablation (a): compliant + recovery", "ablation", group="ablation"),
+    Row("ablation_b", "Ablation (b): compliant, no recovery", "ablation", {"vehicle.recovery": False},
+        group="ablation"),
+    Row("ablation_c", "Ablation (c): rigid (+25 g), no recovery", "ablation",
+        {"vehicle.recovery": False, "vehicle.variant": "rigid"}, group="ablation"),
+)
+QUICK_TRIALS = 2
+
+
+def wilson_interval(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """95 % Wilson score interval of a success rate k/n."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    denom = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def _stats(values) -> dict | None:
+    vals = [v for v in values if v is not None and math.isfinite(v)]
+    if not vals:
+        return None
+    return {"mean": statistics.fmean(vals), "sd": statistics.pstdev(vals) if len(vals) > 1 else 0.0,
+            "min": min(vals), "max": max(vals), "n": len(vals)}
+
+
+def aggregate(row: Row, records: list[dict]) -> dict:
+    """The figures of one row from its stored trials."""
+    summaries = [r["result"]["summary"] for r in records if r["outcome"] != "error"]
+    errors = [r["result"].get("error", "") for r in records if r["outcome"] == "error"]
+    outcomes: dict[str, int] = {}
+    for r in records:
+        outcomes[r["outcome"]] = outcomes.get(r["outcome"], 0) + 1
+    k = sum(succeeded(r["outcome"]) for r in records)
+    n = len(records)
+    lo, hi = wilson_interval(k, n)
+    field_stats = {
+        f: _stats(s.get(f) for s in summaries)
+        for f in ("intensity", "full_stop_after_contact_s", "hover_again_s", "detection_delay_s",
+                  "contact_speed_m_s", "max_tilt_deg", "min_altitude_m", "peak_spring_force_n",
+                  "peak_stop_force_n", "peak_cage_force_n", "peak_body_force_n", "peak_deceleration_m_s2",
+                  "vehicle_speed_after_hit_m_s")
+    }
+    dir_err = [abs(math.remainder(math.radians(s["direction_deg"] - s["true_direction_deg"]), 2 * math.pi))
+               for s in summaries if s.get("direction_deg") is not None and s.get("true_direction_deg") is not None]
+    field_stats["direction_error_deg"] = _stats(math.degrees(e) for e in dir_err)
+    detected = sum(1 for s in summaries if s.get("detection_time_s") is not None)
+    contacted = sum(1 for s in summaries if s.get("contact_time_s") is not None)
+    return {"name": row.name, "title": row.title, "scenario": row.scenario, "overrides": row.overrides,
+            "trials": n, "successes": k, "success_rate": k / n if n else None, "ci95": [lo, hi],
+            "outcomes": outcomes, "detected": detected, "contacted": contacted, "stats": field_stats,
+            "errors": errors}
+
+
+def run_validation(out_dir: Path, quick: bool = False, workers: int | None = None,
+                   scheduler: str | None = None, progress=True, rows=ROWS) -> dict:
+    """Run (or resume) every row, aggregate, write the report directory; return the results."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    db = out_dir / "results.sqlite"
+    t0 = time.perf_counter()
+    results: dict = {"generator": f"arq-bench {__version__}", "spec": spec_digest(), "quick": quick,
+                     "rows": {}, "paper": {}}
+    with ResultStore(db) as store:
+        for row in rows:
+            scenario = load_scenario(row.scenario, row.overrides)
+            n = QUICK_TRIALS if quick else (row.trials or scenario.trials.count)
+            name = f"{row.name}{'_quick' if quick else ''}"
+            summary = run_scenario_campaign(name, scenario, row.overrides, store, count=n, workers=workers,
+                                            scheduler=scheduler, progress=progress)
+            print(summary, flush=True)
+            records = store.results(name)
+            agg = aggregate(row, records)
+            agg["featured"] = next((r["result"] for r in records if "series" in r["result"]), None)
+            results["rows"][row.name] = agg
+            results["paper"][row.name] = _paper(scenario)
+    results["wall_s"] = time.perf_counter() - t0
+    from .write import write_report
+
+    write_report(out_dir, results)
+    return results
+
+
+def _paper(scenario) -> dict:
+    p = scenario.paper
+    return {k: getattr(p, k) for k in ("speed_m_s", "successes", "trials", "intensity", "full_stop_s",
+                                       "hover_again_s", "height_m", "impact_speed_m_s", "result")}
+
+
+def load_results(out_dir: Path) -> dict:
+    path = Path(out_dir) / "results.json"
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ArqError(f"{path}: no validation results here; run `arq-bench validate`") from None

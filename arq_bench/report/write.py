@@ -1,0 +1,252 @@
+"""Write the validation report: report.md, results.json and the figures, into one directory.
+
+Files are written to temporary names and renamed into place at the end, so an interrupted
+report leaves no half-written file.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+
+from .compare import compare_rows
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path: Path) -> None:
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=110, bbox_inches="tight")
+    _plt().close(fig)
+    os.replace(tmp, path)
+
+
+def _trigger_and_contact(featured: dict) -> tuple[float | None, float]:
+    s = featured["summary"]
+    t0 = s.get("contact_time_s") or 0.0
+    trig = s.get("detection_time_s")
+    return (trig - t0 if trig is not None else None), t0
+
+
+def tracking_figure(featured: dict, title: str, path: Path) -> None:
+    """x and y position and velocity, actual against desired, trigger marked (as the paper)."""
+    plt = _plt()
+    ser = featured["series"]
+    trig, t0 = _trigger_and_contact(featured)
+    t = [x - t0 for x in ser["t"]]
+    fig, axes = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+    for ax, (a, b, ad, bd, label) in zip(axes, (("x", "y", "x_d", "y_d", "position (m)"),
+                                                 ("vx", "vy", "vx_d", "vy_d", "velocity (m/s)"))):
+        ax.plot(t, ser[a], color="tab:red", label=f"{a} actual")
+        ax.plot(t, ser[b], color="tab:blue", label=f"{b} actual")
+        ax.plot(t, ser[ad], "k--", linewidth=1, label="desired")
+        ax.plot(t, ser[bd], "k--", linewidth=1)
+        if trig is not None:
+            ax.axvline(trig, color="k", linestyle=":", label="recovery triggered")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="best", fontsize=8)
+    axes[1].set_xlabel("time from first contact (s)")
+    axes[0].set_title(title)
+    _save(fig, path)
+
+
+def hall_figure(featured: dict, title: str, threshold: float, path: Path) -> None:
+    plt = _plt()
+    ser = featured["series"]
+    trig, t0 = _trigger_and_contact(featured)
+    t = [x - t0 for x in ser["t"]]
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    for i in range(1, 5):
+        ax.plot(t, ser[f"d{i}"], linewidth=1, label=f"d{i} (arm {i})")
+    ax.plot(t, ser["c_b"], "k", linewidth=1.5, label="C_B (detector)")
+    ax.axhline(threshold, color="grey", linestyle="--", linewidth=1, label=f"threshold {threshold}")
+    if trig is not None:
+        ax.axvline(trig, color="k", linestyle=":", label="flag raised")
+    ax.set_xlim(-0.2, 0.6)
+    ax.set_xlabel("time from first contact (s)")
+    ax.set_ylabel("d, C_B")
+    ax.set_title(title)
+    ax.legend(fontsize=8, ncol=2)
+    ax.grid(alpha=0.3)
+    _save(fig, path)
+
+
+def ablation_figure(rows: dict, path: Path) -> None:
+    plt = _plt()
+    names = [n for n in ("ablation_a", "ablation_b", "ablation_c") if n in rows]
+    outcomes = sorted({o for n in names for o in rows[n]["outcomes"]})
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 3.8))
+    bottom = [0] * len(names)
+    labels = ["(a) compliant\n+ recovery", "(b) compliant\nno recovery", "(c) rigid\nno recovery"][:len(names)]
+    for o in outcomes:
+        vals = [rows[n]["outcomes"].get(o, 0) for n in names]
+        ax.bar(labels, vals, bottom=bottom, label=o)
+        bottom = [b + v for b, v in zip(bottom, vals)]
+    ax.set_ylabel("trials")
+    ax.set_title("Ablation at 2.3 m/s: outcomes")
+    ax.legend(fontsize=8)
+    for key, lab in (("peak_cage_force_n", "cage"), ("peak_stop_force_n", "hard stop"),
+                     ("peak_spring_force_n", "spring")):
+        vals = [(rows[n]["stats"][key] or {}).get("max", 0.0) for n in names]
+        ax2.plot(labels, vals, "o-", label=lab)
+    ax2.set_ylabel("peak load (N), worst trial")
+    ax2.set_title("Ablation: structural loads")
+    ax2.legend(fontsize=8)
+    ax2.grid(alpha=0.3)
+    _save(fig, path)
+
+
+def drop_figure(rows: dict, path: Path) -> None:
+    plt = _plt()
+    keys = (("peak_body_force_n", "body contact (N)"), ("peak_cage_force_n", "cage contact (N)"),
+            ("peak_deceleration_m_s2", "deceleration (m/s²)"))
+    fig, axes = plt.subplots(1, len(keys), figsize=(10, 3.2))
+    for ax, (k, lab) in zip(axes, keys):
+        vals = [(rows[n]["stats"][k] or {}).get("mean", 0.0) for n in ("drop", "drop_rigid") if n in rows]
+        ax.bar(["compliant", "rigid"][:len(vals)], vals, color=["tab:green", "tab:grey"][:len(vals)])
+        ax.set_title(lab, fontsize=9)
+    fig.suptitle("Free fall from 1.8 m without battery: loads at impact (mean of trials)")
+    _save(fig, path)
+
+
+def detector_figure(rows: dict, path: Path) -> None:
+    plt = _plt()
+    names = [n for n in ("passive_hit", "passive_hit_imu") if n in rows]
+    fig, ax = plt.subplots(figsize=(5.5, 3.2))
+    rates = [rows[n]["detected"] / max(rows[n]["trials"], 1) for n in names]
+    ax.bar(["Hall", "IMU"][:len(names)], rates, color=["tab:blue", "tab:orange"][:len(names)])
+    for i, n in enumerate(names):
+        d = rows[n]["stats"]["detection_delay_s"]
+        ax.text(i, rates[i] + 0.02, f"delay {d['mean'] * 1e3:.0f} ms" if d else "never", ha="center")
+    ax.set_ylim(0, 1.2)
+    ax.set_ylabel("collisions detected")
+    ax.set_title("Passive hit: Hall against IMU detection")
+    _save(fig, path)
+
+
+def write_report(out_dir: Path, results: dict, snapshots: bool = True) -> None:
+    rows = results["rows"]
+    figures = []
+    spec_threshold = 0.1
+    from ..spec import load_spec
+
+    spec_threshold = load_spec().detection.threshold
+    for name in ("wall_one_arm", "wall_two_arms", "passive_hit", "pole", "unstructured"):
+        feat = rows.get(name, {}).get("featured")
+        if feat and feat.get("series"):
+            path = out_dir / f"tracking_{name}.png"
+            tracking_figure(feat, f"{rows[name]['title']}: state tracking", path)
+            figures.append((f"State tracking, {rows[name]['title'].lower()}", path.name))
+    feat = rows.get("wall_one_arm", {}).get("featured")
+    if feat and feat.get("series"):
+        hall_figure(feat, "Wall, one arm: Hall channels and collision intensity", spec_threshold,
+                    out_dir / "hall_wall_one_arm.png")
+        figures.append(("Hall channels and C_B, one-arm wall", "hall_wall_one_arm.png"))
+    if "ablation_a" in rows:
+        ablation_figure(rows, out_dir / "ablation.png")
+        figures.append(("Ablation outcomes and loads", "ablation.png"))
+    if "drop" in rows:
+        drop_figure(rows, out_dir / "drop_loads.png")
+        figures.append(("Drop test loads, compliant against rigid", "drop_loads.png"))
+    if "passive_hit" in rows:
+        detector_figure(rows, out_dir / "detectors.png")
+        figures.append(("Hall against IMU detection on the passive hit", "detectors.png"))
+    if snapshots and feat:
+        from .snapshots import collision_snapshots
+
+        collision_snapshots("wall_one_arm", feat, out_dir / "snapshots_wall_one_arm.png")
+        figures.append(("Snapshots of a one-arm wall collision", "snapshots_wall_one_arm.png"))
+    comparisons = compare_rows(results)
+    public = {k: v for k, v in results.items() if k != "rows"}
+    public["rows"] = {n: {k: v for k, v in r.items() if k != "featured"} for n, r in rows.items()}
+    public["comparison"] = comparisons
+    _write_text(out_dir / "results.json", json.dumps(public, indent=2, default=_json_default))
+    _write_text(out_dir / "report.md", render_markdown(results, comparisons, figures))
+
+
+def _json_default(o):
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    raise TypeError(type(o))
+
+
+def _write_text(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def _fmt(stat: dict | None, scale: float = 1.0, unit: str = "", digits: int = 2) -> str:
+    if not stat:
+        return "—"
+    if stat["n"] == 1 or stat["sd"] == 0:
+        return f"{stat['mean'] * scale:.{digits}f}{unit}"
+    return f"{stat['mean'] * scale:.{digits}f} ± {stat['sd'] * scale:.{digits}f}{unit}"
+
+
+def render_markdown(results: dict, comparisons: dict, figures) -> str:
+    rows = results["rows"]
+    paper = results["paper"]
+    lines = [
+        "# arq-bench validation: the paper's experiments in simulation",
+        "",
+        f"Generated by {results['generator']} from the default prototype spec (values hash "
+        f"`{results['spec']}`){' in quick mode (2 trials per row: a first look, not a result)' if results['quick'] else ''}; "
+        f"{sum(r['trials'] for r in rows.values())} trials in {results['wall_s']:.0f} s. "
+        "Reproduce with `arq-bench validate`; the trials are in `results.sqlite`, every figure of "
+        "the table in `results.json`.",
+        "",
+        "Success is one criterion for every rig (arq_bench/rigs/outcome.py): the robot survives (spring, "
+        "hard-stop and cage loads under the spec's limits) and sustains flight (hovering again within "
+        "0.25 m of its recovery target, under 0.15 m/s, for 1 s, within 6 s of contact, never touching "
+        "the floor, never tilted past 70°). The drop has no flight to sustain: surviving is success. "
+        "Intervals are 95 % Wilson score intervals.",
+        "",
+        "| experiment | paper | simulation: success (95 % CI) | outcomes | intensity C_B (paper) | "
+        "full stop (paper) | hovering again (paper) | verdict |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for name, r in rows.items():
+        p = paper[name]
+        c = comparisons[name]
+        lo, hi = r["ci95"]
+        outcomes = ", ".join(f"{k} {v}" for k, v in sorted(r["outcomes"].items()))
+        paper_rate = f"{p['successes']}/{p['trials']}" if p.get("successes") is not None else (p.get("result") or "")
+        intensity = _fmt(r["stats"]["intensity"]) + (f" ({p['intensity']})" if p.get("intensity") else "")
+        stop = _fmt(r["stats"]["full_stop_after_contact_s"], 1e3, " ms", 0) + (
+            f" ({p['full_stop_s'] * 1e3:.0f} ms)" if p.get("full_stop_s") else "")
+        hover = _fmt(r["stats"]["hover_again_s"], 1.0, " s", 2) + (
+            f" ({p['hover_again_s']:.3f} s)" if p.get("hover_again_s") else "")
+        lines.append(f"| {r['title']} | {paper_rate} | {r['successes']}/{r['trials']} ({lo:.2f}–{hi:.2f}) | "
+                     f"{outcomes} | {intensity} | {stop} | {hover} | {c['verdict']} |")
+    lines += ["", "## Row by row: where the simulation agrees with the paper, and where not, and why", ""]
+    for name, r in rows.items():
+        c = comparisons[name]
+        lines.append(f"**{r['title']}.** " + " ".join(c["notes"]))
+        lines.append("")
+    lines += ["## Figures", ""]
+    for caption, file in figures:
+        lines += [f"### {caption}", "", f"![{caption}]({file})", ""]
+    lines += [
+        "## How the model was calibrated",
+        "",
+        "Two physical parameters were calibrated once, on one row, and every other row follows from "
+        "them: the shock absorber's stiffness and the cage's contact stiffness, fitted to the paper's "
+        "one-arm wall test (full stop 32 ms after contact, intensity 0.97 at 2.58 m/s; "
+        "`python -m arq_bench.rigs.calibration`). The one-arm wall's stop time and intensity therefore "
+        "agree by construction; its success rate and hovering time, and every other row, are predictions. "
+        "The total mass is matched to the paper's 1.419 kg by one calibrated lumped component. Everything "
+        "else is from the paper, a datasheet or an assumption, each stated in cad/arq.toml.",
+        "",
+    ]
+    return "\n".join(lines)
