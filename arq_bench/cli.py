@@ -113,6 +113,10 @@ def _cmd_validate(args) -> int:
     return 0
 
 
+def _num(v, scale: float = 1.0, fmt: str = ".2f") -> str:
+    return "-" if v is None else format(v * scale, fmt)
+
+
 def _cmd_rig_run(args) -> int:
     from .campaign import ResultStore
     from .rigs.run import run_scenario_campaign
@@ -133,12 +137,12 @@ def _cmd_rig_run(args) -> int:
             if rec["outcome"] == "error":
                 print(f"  trial {rec['key']}: error: {rec['result'].get('error')}")
                 continue
-            def f(v, scale=1.0, fmt=".2f"):
-                return "-" if v is None else format(v * scale, fmt)
-            print(f"  trial {rec['key']}: {rec['outcome']:10s} speed {f(s.get('contact_speed_m_s'))} m/s, "
-                  f"C_B {f(s.get('intensity'))}, Psi_B {f(s.get('direction_deg'), fmt='.0f')} deg "
-                  f"(true {f(s.get('true_direction_deg'), fmt='.0f')}), stop {f(s.get('full_stop_after_contact_s'), 1e3, '.0f')} ms, "
-                  f"hover again {f(s.get('hover_again_s'))} s, max tilt {f(s.get('max_tilt_deg'), fmt='.0f')} deg")
+            print(f"  trial {rec['key']}: {rec['outcome']:10s} speed {_num(s.get('contact_speed_m_s'))} m/s, "
+                  f"C_B {_num(s.get('intensity'))}, Psi_B {_num(s.get('direction_deg'), fmt='.0f')} deg "
+                  f"(true {_num(s.get('true_direction_deg'), fmt='.0f')}), "
+                  f"stop {_num(s.get('full_stop_after_contact_s'), 1e3, '.0f')} ms, "
+                  f"hover again {_num(s.get('hover_again_s'))} s, "
+                  f"max tilt {_num(s.get('max_tilt_deg'), fmt='.0f')} deg")
     print(f"results in {_rel(db)} (campaign {name!r})")
     return 0
 

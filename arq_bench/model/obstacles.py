@@ -66,7 +66,19 @@ def pole_urdf(diameter_m: float = DEFAULT_POLE_DIAMETER_M, height_m: float = 3.0
     return _urdf("pole", link)
 
 
-def ladder_urdf(seed: int = 0, steps: int = 5, lean_deg: float = 15.0) -> str:
+LADDER_HEIGHT_M = 2.0
+LADDER_LEAN_DEG = 15.0
+LADDER_MAX_PROTRUSION_M = 0.16
+"""How far in front of its rails' line a tread can stand out (offset, jitter and depth)."""
+
+
+def ladder_front_x(z: float, lean_deg: float = LADDER_LEAN_DEG, height: float = LADDER_HEIGHT_M) -> float:
+    """The farthest the ladder can reach towards -x at height ``z``, in its own frame."""
+    foot_x = -height * np.tan(np.radians(lean_deg))
+    return float(foot_x * (1 - z / height) - LADDER_MAX_PROTRUSION_M)
+
+
+def ladder_urdf(seed: int = 0, steps: int = 5, lean_deg: float = LADDER_LEAN_DEG) -> str:
     """A metal step ladder leaning against a wall: rails and treads with seeded irregularity.
 
     The ladder stands in front of the plane x = 0 (where the wall behind it would be) and
@@ -74,7 +86,7 @@ def ladder_urdf(seed: int = 0, steps: int = 5, lean_deg: float = 15.0) -> str:
     seed is a different unstructured surface.
     """
     rng = np.random.default_rng(seed)
-    height = 2.0
+    height = LADDER_HEIGHT_M
     lean = np.radians(lean_deg)
     foot_x = -height * np.tan(lean)  # the foot stands out from the wall
     links = []

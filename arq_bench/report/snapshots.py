@@ -30,7 +30,8 @@ def collision_snapshots(scenario_name: str, featured: dict, path: Path) -> Path:
     def capture(world):
         if world.steps in wanted:
             pos = world.state().position
-            frames.append(camera_image(world.client, pos, 1.6, 60, -20, WIDTH, HEIGHT))
+            # From the side, level with the robot: the wall is seen edge-on, the arm going in.
+            frames.append(camera_image(world.client, pos, 1.3, 0, -15, WIDTH, HEIGHT))
 
     run_trial(scenario, seed, record=False, on_step=capture, variation=featured.get("variation"))
     if not frames:

@@ -10,6 +10,7 @@ summary figures, the outcome from the one criterion, and a time series for the p
 from __future__ import annotations
 
 import math
+import os
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model.assembly import vehicle_mass_properties
-from ..model.obstacles import hitter_urdf, ladder_urdf, pole_urdf
+from ..model.obstacles import hitter_urdf, ladder_front_x, ladder_urdf, pole_urdf
 from ..onboard import from_spec
 from ..onboard.supervisor import HoverReference
 from ..physics.client import pb
@@ -82,9 +83,15 @@ def _cage_reach(spec: PrototypeSpec, yaw: float, direction: float) -> float:
     return best
 
 
-def _obstacle_dir(tmp: Path) -> Path:
-    tmp.mkdir(parents=True, exist_ok=True)
-    return tmp
+def _obstacle_file(workdir: Path, name: str, text: str) -> str:
+    """Write a generated obstacle URDF (atomically: parallel trials may write the same one)."""
+    workdir.mkdir(parents=True, exist_ok=True)
+    path = workdir / name
+    fd, tmp = tempfile.mkstemp(dir=workdir, prefix=f".{name}.", suffix=".tmp")
+    with os.fdopen(fd, "w") as fh:
+        fh.write(text)
+    os.replace(tmp, path)
+    return str(path)
 
 
 def build_rig(scenario: Scenario, seed: int, spec: PrototypeSpec, workdir: Path, variation: dict | None = None):
@@ -105,18 +112,18 @@ def build_rig(scenario: Scenario, seed: int, spec: PrototypeSpec, workdir: Path,
             base_yaw = -math.radians(spec.geometry.arm_angles_deg[0]) if c.contact == "one_arm" else 0.0
             yaw = base_yaw + var.yaw
             obstacles.append(Obstacle(str(REPO_URDF_DIR / "obstacles" / "wall.urdf"), (WALL_X_M, 0.0, 0.0)))
-            surface_x = WALL_X_M
         elif rig == "pole":
-            path = _obstacle_dir(workdir) / f"pole_{c.pole_diameter_m:.4f}.urdf"
-            path.write_text(pole_urdf(c.pole_diameter_m))
-            obstacles.append(Obstacle(str(path), (WALL_X_M + c.pole_diameter_m / 2, c.lateral_offset_m, 0.0)))
-            surface_x = WALL_X_M
+            # The pole stands on the centre line; the flight path is offset from it (start y).
+            path = _obstacle_file(workdir, f"pole_{c.pole_diameter_m:.4f}.urdf", pole_urdf(c.pole_diameter_m))
+            obstacles.append(Obstacle(path, (WALL_X_M + c.pole_diameter_m / 2, 0.0, 0.0)))
         else:
-            path = _obstacle_dir(workdir) / f"ladder_{c.ladder_seed + seed}.urdf"
-            path.write_text(ladder_urdf(c.ladder_seed + seed))
-            obstacles.append(Obstacle(str(path), (WALL_X_M + 0.55, 0.0, 0.0)))
-            obstacles.append(Obstacle(str(REPO_URDF_DIR / "obstacles" / "wall.urdf"), (WALL_X_M + 0.55, 0.0, 0.0)))
-            surface_x = WALL_X_M
+            # A new ladder per trial; placed so that its front at flight height is at WALL_X_M.
+            ladder_seed = c.ladder_seed + seed % 100_000
+            path = _obstacle_file(workdir, f"ladder_{ladder_seed}.urdf", ladder_urdf(ladder_seed))
+            x = WALL_X_M - ladder_front_x(height)
+            obstacles.append(Obstacle(path, (x, 0.0, 0.0)))
+            obstacles.append(Obstacle(str(REPO_URDF_DIR / "obstacles" / "wall.urdf"), (x, 0.0, 0.0)))
+        surface_x = WALL_X_M
         direction = (math.cos(approach), math.sin(approach), 0.0)
         reach = _cage_reach(spec, yaw, approach)
         run = (surface_x - start[0] - reach - CONTACT_MARGIN_M) / max(direction[0], 1e-6)
@@ -128,15 +135,14 @@ def build_rig(scenario: Scenario, seed: int, spec: PrototypeSpec, workdir: Path,
         info.update(direction=direction, t_contact_planned=mission.t_contact_planned)
     elif rig == "hit":
         mission = HoverReference(start, yaw)
-        path = _obstacle_dir(workdir) / "hitter.urdf"
-        path.write_text(hitter_urdf())
+        path = _obstacle_file(workdir, "hitter.urdf", hitter_urdf())
         # The hitter comes along the chosen body direction (default: along arm 1).
         hit_dir_body = math.radians(spec.geometry.arm_angles_deg[0] + c.hit_angle_deg)
         a = yaw + hit_dir_body
         d = (math.cos(a), math.sin(a), 0.0)
         gap = _cage_reach(spec, yaw, a) + 0.05 + 0.05  # hitter half depth + a little air
         p0 = tuple(s + gap * k for s, k in zip(start, d))
-        obstacles.append(Obstacle(str(path), p0, yaw=a, fixed=False))
+        obstacles.append(Obstacle(path, p0, yaw=a, fixed=False))
         info.update(hitter_start=p0, hit_direction=(-d[0], -d[1], 0.0), direction=(-d[0], -d[1], 0.0))
     elif rig == "drop":
         mission = HoverReference(start, yaw)
@@ -154,7 +160,6 @@ def run_trial(scenario: Scenario, seed: int, spec: PrototypeSpec | None = None,
     spec = spec or load_spec()
     workdir = Path(workdir) if workdir else Path(tempfile.gettempdir()) / "arq_bench_obstacles"
     obstacles, start, yaw, mission, info = build_rig(scenario, seed, spec, workdir, variation)
-    c = scenario.conditions
     variant = scenario.vehicle.variant
     world = World(spec, variant=variant, obstacles=tuple(obstacles), start_position=start, start_yaw=yaw,
                   hover_start=scenario.rig != "drop")
@@ -175,9 +180,12 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
     sim = Simulation(world, flight, seed=seed, noise=scenario.variation.sensor_noise)
     dt = world.dt
     if rig == "drop":
-        lo = min(pb.getAABB(b, link, physicsClientId=c)[0][2] for link in range(-1, pb.getNumJoints(b, physicsClientId=c)))
-        pos, orn = pb.getBasePositionAndOrientation(b, physicsClientId=c)
-        orn = pb.getQuaternionFromEuler((math.radians(cond.drop_roll_deg), math.radians(cond.drop_pitch_deg), 0.0))
+        # Tilt as asked, then lift the robot until its lowest point is at the drop height.
+        pos, _ = pb.getBasePositionAndOrientation(b, physicsClientId=c)
+        orn = pb.getQuaternionFromEuler((math.radians(cond.drop_roll_deg), math.radians(cond.drop_pitch_deg),
+                                         world_yaw(world)))
+        pb.resetBasePositionAndOrientation(b, pos, orn, physicsClientId=c)
+        lo = _lowest_point(world)
         pb.resetBasePositionAndOrientation(b, (pos[0], pos[1], pos[2] - lo + cond.drop_height_m), orn,
                                            physicsClientId=c)
     hitter_cid = None
@@ -228,7 +236,7 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
                 s.max_d[i] = d
         contacts = pb.getContactPoints(b, physicsClientId=c)
         if contacts:
-            _contacts(s, world, contacts, obstacle_ids, floor, direction)
+            _contacts(s, world, contacts, obstacle_ids, floor, direction, prev_v)
         if state is not None:
             v = state.velocity
             if prev_v is not None:
@@ -287,18 +295,29 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
     return TrialResult(s, series if record else {}, conditions)
 
 
+def _lowest_point(world: World) -> float:
+    c, b = world.client, world.body
+    links = range(-1, pb.getNumJoints(b, physicsClientId=c))
+    return min(pb.getAABB(b, link, physicsClientId=c)[0][2] for link in links)
+
+
 def _lowest_offset(world: World) -> float:
     """Height of the centre of mass above the robot's lowest point, at the start."""
-    c, b = world.client, world.body
-    lo = min(pb.getAABB(b, link, physicsClientId=c)[0][2] for link in range(-1, pb.getNumJoints(b, physicsClientId=c)))
-    return pb.getBasePositionAndOrientation(b, physicsClientId=c)[0][2] - lo
+    return pb.getBasePositionAndOrientation(world.body, physicsClientId=world.client)[0][2] - _lowest_point(world)
+
+
+def world_yaw(world: World) -> float:
+    r = world.state().rotation_rows
+    return math.atan2(r[1][0], r[0][0])
 
 
 CAGE_MIN_RADIUS_M = 0.15
 """A contact farther than this from the body's vertical axis is on a cage (both variants)."""
 
 
-def _contacts(s: TrialSummary, world: World, contacts, obstacle_ids, floor, direction) -> None:
+def _contacts(s: TrialSummary, world: World, contacts, obstacle_ids, floor, direction, before) -> None:
+    """Loads and the first contact from this step's contact points; ``before`` is the last
+    velocity read before this step (the speed the robot arrived with)."""
     per_link: dict[int, float] = {}
     body = 0.0
     touching = None
@@ -326,7 +345,7 @@ def _contacts(s: TrialSummary, world: World, contacts, obstacle_ids, floor, dire
     if touching is not None and s.contact_time_s is None:
         s.contact_time_s = world.t
         state = world.state()
-        v = state.velocity
+        v = before or state.velocity
         if direction is not None:
             s.contact_speed_m_s = abs(sum(a * k for a, k in zip(v, direction)))
         # The contact normal points from the obstacle to the robot: the collision lies along
