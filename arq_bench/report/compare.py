@@ -96,20 +96,34 @@ def _reasons(name: str, r: dict, p: dict, results: dict) -> list[str]:
         why.append("A level drop lands on the centre body: the impact is across the arm axes, so the compliant arms "
                    "cannot act, and the loads of the compliant and rigid robots are nearly the same. The paper "
                    "does not give the orientation at impact.")
+    if name in ("ablation_b", "ablation_c"):
+        aloft = _stats_of(results, name, lambda x: (x["floor_time_s"] - x["contact_time_s"])
+                          if x.get("floor_time_s") is not None and x.get("contact_time_s") is not None else None)
+        if aloft:
+            why.append(f"It reaches the floor {aloft:.1f} s after the first contact on average.")
     if name == "ablation_b":
-        why.append("Without recovery the mission trajectory keeps pulling the robot into the wall; the paper's "
-                   "robot stuck to the wall for seconds and then fell.")
+        why.append("Without recovery the mission trajectory keeps pulling the robot into the wall: the controller "
+                   "tilts into it at its tilt limit, the contact's moment tips it over and it falls. The paper's "
+                   "robot stuck to the wall for several seconds before falling; the simulation does not reproduce "
+                   "that wait, which would need a wall contact that holds the tilted robot (friction and a "
+                   "softer push) better than this model's.")
     if name == "ablation_c":
-        cage = s["peak_cage_force_n"]
-        a = results["rows"].get("ablation_a", {}).get("stats", {}).get("peak_cage_force_n")
+        cage = s["first_impact_cage_force_n"]
+        a = results["rows"].get("ablation_b", {}).get("stats", {}).get("first_impact_cage_force_n")
         if cage and a:
-            why.append(f"Peak cage load {cage['mean']:.0f} N against {a['mean']:.0f} N for the compliant robot "
-                       "(the paper: a worse impact). PyBullet's implicit contact loses energy at 1 kHz for the "
-                       "rigid robot (rebound 30 % low, docs/physics.md), which makes its impact gentler than it "
-                       "would be.")
+            why.append(f"Cage load at the first impact {cage['mean']:.0f} N against {a['mean']:.0f} N for the "
+                       "compliant robot: the worse impact the paper saw. PyBullet's implicit contact loses energy "
+                       "at 1 kHz for the rigid robot (rebound 30 % low, docs/physics.md), so if anything the rigid "
+                       "impact is gentler here than it would be.")
     if r.get("errors"):
         why.append(f"{len(r['errors'])} trial(s) failed with an error: {r['errors'][0]}")
     return why
+
+
+def _stats_of(results: dict, name: str, fn) -> float | None:
+    """Mean of fn(summary) over the row's stored summaries (kept in the aggregate)."""
+    vals = [v for v in (fn(s) for s in results["rows"][name].get("summaries", [])) if v is not None]
+    return sum(vals) / len(vals) if vals else None
 
 
 def _dmax(results: dict, name: str) -> str:

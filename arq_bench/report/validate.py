@@ -90,7 +90,7 @@ def aggregate(row: Row, records: list[dict]) -> dict:
         for f in ("intensity", "full_stop_after_contact_s", "hover_again_s", "detection_delay_s",
                   "contact_speed_m_s", "max_tilt_deg", "min_altitude_m", "peak_spring_force_n",
                   "peak_stop_force_n", "peak_cage_force_n", "peak_body_force_n", "peak_deceleration_m_s2",
-                  "vehicle_speed_after_hit_m_s")
+                  "vehicle_speed_after_hit_m_s", "first_impact_cage_force_n")
     }
     dir_err = [abs(math.remainder(math.radians(s["direction_deg"] - s["true_direction_deg"]), 2 * math.pi))
                for s in summaries if s.get("direction_deg") is not None and s.get("true_direction_deg") is not None]
@@ -100,7 +100,7 @@ def aggregate(row: Row, records: list[dict]) -> dict:
     return {"name": row.name, "title": row.title, "scenario": row.scenario, "overrides": row.overrides,
             "trials": n, "successes": k, "success_rate": k / n if n else None, "ci95": [lo, hi],
             "outcomes": outcomes, "detected": detected, "contacted": contacted, "stats": field_stats,
-            "errors": errors}
+            "errors": errors, "summaries": summaries}
 
 
 def run_validation(out_dir: Path, quick: bool = False, workers: int | None = None,

@@ -97,8 +97,8 @@ def ablation_figure(rows: dict, path: Path) -> None:
     ax.set_ylabel("trials")
     ax.set_title("Ablation at 2.3 m/s: outcomes")
     ax.legend(fontsize=8)
-    for key, lab in (("peak_cage_force_n", "cage"), ("peak_stop_force_n", "hard stop"),
-                     ("peak_spring_force_n", "spring")):
+    for key, lab in (("first_impact_cage_force_n", "cage, first impact"), ("peak_cage_force_n", "cage, whole trial"),
+                     ("peak_stop_force_n", "hard stop")):
         vals = [(rows[n]["stats"][key] or {}).get("max", 0.0) for n in names]
         ax2.plot(labels, vals, "o-", label=lab)
     ax2.set_ylabel("peak load (N), worst trial")
@@ -170,7 +170,7 @@ def write_report(out_dir: Path, results: dict, snapshots: bool = True) -> None:
         figures.append(("Snapshots of a one-arm wall collision", "snapshots_wall_one_arm.png"))
     comparisons = compare_rows(results)
     public = {k: v for k, v in results.items() if k != "rows"}
-    public["rows"] = {n: {k: v for k, v in r.items() if k != "featured"} for n, r in rows.items()}
+    public["rows"] = {n: {k: v for k, v in r.items() if k not in ("featured", "summaries")} for n, r in rows.items()}
     public["comparison"] = comparisons
     _write_text(out_dir / "results.json", json.dumps(public, indent=2, default=_json_default))
     _write_text(out_dir / "report.md", render_markdown(results, comparisons, figures))

@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 
 SUCCESS = ("recovered", "survived")
+FIRST_IMPACT_S = 0.1
 OUTCOMES = ("overload", "fell", "no_contact", "undetected", "stuck", "recovered", "survived")
 
 
@@ -50,6 +51,8 @@ class TrialSummary:
     peak_stop_force_n: float = 0.0
     peak_cage_force_n: float = 0.0
     peak_body_force_n: float = 0.0  # contacts on the centre body (reported; no limit is known)
+    first_impact_cage_force_n: float = 0.0  # peak cage load within FIRST_IMPACT_S of first contact
+    floor_time_s: float | None = None  # first touch of the floor (a fall), from the start
     peak_deceleration_m_s2: float = 0.0
     vehicle_speed_after_hit_m_s: float | None = None
     overload: str = ""

@@ -28,7 +28,7 @@ from ..physics.world import REPO_URDF_DIR, Obstacle, World
 from ..spec import PrototypeSpec, load_spec
 from .flight import OnboardFlight
 from .mission import CRUISE_M, Approach
-from .outcome import Limits, TrialSummary, classify
+from .outcome import FIRST_IMPACT_S, Limits, TrialSummary, classify
 from .scenario import Scenario
 
 LOG_PERIOD_STEPS = 5
@@ -325,8 +325,9 @@ def _contacts(s: TrialSummary, world: World, contacts, obstacle_ids, floor, dire
     for p in contacts:
         other = p[2]
         if other == floor:
-            if world.t > 0.05:
+            if world.t > 0.05 and not s.touched_floor:
                 s.touched_floor = True
+                s.floor_time_s = world.t
             continue
         if other in obstacle_ids:
             if centre is None:
@@ -340,6 +341,9 @@ def _contacts(s: TrialSummary, world: World, contacts, obstacle_ids, floor, dire
         peak = max(per_link.values())
         if peak > s.peak_cage_force_n:
             s.peak_cage_force_n = peak
+        first = s.contact_time_s
+        if (first is None or world.t - first <= FIRST_IMPACT_S) and peak > s.first_impact_cage_force_n:
+            s.first_impact_cage_force_n = peak
     if body > s.peak_body_force_n:
         s.peak_body_force_n = body
     if touching is not None and s.contact_time_s is None:

@@ -1,0 +1,29 @@
+"""The validation report, end to end on a reduced table (two rows, two trials each)."""
+
+from __future__ import annotations
+
+import json
+
+from arq_bench.report.validate import ROWS, run_validation, wilson_interval
+
+
+def test_wilson_interval_against_hand_values():
+    lo, hi = wilson_interval(8, 10)
+    assert round(lo, 3) == 0.490 and round(hi, 3) == 0.943
+    assert wilson_interval(0, 5)[0] == 0.0 and wilson_interval(5, 5)[1] == 1.0
+
+
+def test_a_reduced_validation_writes_the_report_and_resumes(tmp_path):
+    rows = tuple(r for r in ROWS if r.name in ("wall_one_arm", "passive_hit"))
+    results = run_validation(tmp_path, quick=True, workers=1, progress=False, rows=rows)
+    assert set(results["rows"]) == {"wall_one_arm", "passive_hit"}
+    report = (tmp_path / "report.md").read_text()
+    assert "| Wall, one arm | 8/10 |" in report
+    data = json.loads((tmp_path / "results.json").read_text())
+    assert data["rows"]["wall_one_arm"]["trials"] == 2
+    assert data["comparison"]["wall_one_arm"]["verdict"] in ("agrees", "differs")
+    for figure in ("tracking_wall_one_arm.png", "hall_wall_one_arm.png", "snapshots_wall_one_arm.png"):
+        assert (tmp_path / figure).stat().st_size > 10_000
+    # Run again: every trial is already stored, nothing is run twice.
+    again = run_validation(tmp_path, quick=True, workers=1, progress=False, rows=rows)
+    assert again["rows"]["wall_one_arm"]["trials"] == 2
