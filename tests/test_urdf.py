@@ -110,7 +110,10 @@ def test_a_second_build_leaves_fresh_files_alone(built, capsys):
     spec = built / "cad" / "arq.toml"
     before = {p: p.stat().st_mtime_ns for p in (built / "urdf").glob("*.urdf")}
     assert main(["urdf", "build", "--spec", str(spec)]) == 0
-    assert "up to date, left alone: 8 files" in capsys.readouterr().out
+    from arq_bench.model.assembly import VARIANTS
+    from arq_bench.model.obstacles import obstacle_files
+
+    assert f"up to date, left alone: {len(VARIANTS) + len(obstacle_files())} files" in capsys.readouterr().out
     assert before == {p: p.stat().st_mtime_ns for p in (built / "urdf").glob("*.urdf")}
 
 
@@ -120,6 +123,7 @@ def test_replacing_a_part_mesh_changes_mass_and_inertia_as_trimesh_says(tmp_path
     shutil.copy(built / "cad" / "arq.toml", spec_path)
     assert main(["urdf", "build", "--spec", str(spec_path)]) == 0
     old = inspect_urdf(tmp_path / "urdf" / "arq.urdf")
+    old_cage_g = read_metadata(tmp_path / "urdf" / "arq.urdf")["parts_kg"]["cage"] * 1e3
     capsys.readouterr()
 
     # The user's own cage: a full ring instead of the arc, exported in metres.
@@ -134,7 +138,7 @@ def test_replacing_a_part_mesh_changes_mass_and_inertia_as_trimesh_says(tmp_path
     assert "stale: " in capsys.readouterr().out
     assert main(["urdf", "build", "--spec", str(spec_path)]) == 0
     out = capsys.readouterr().out
-    assert "cage mass 43.6 g -> " in out
+    assert f"cage mass {old_cage_g:.1f} g -> " in out
     assert main(["urdf", "build", "--spec", str(spec_path), "--check"]) == 0
     new = inspect_urdf(tmp_path / "urdf" / "arq.urdf")
 

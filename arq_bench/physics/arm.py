@@ -120,6 +120,7 @@ class CompliantArms:
         self._acc = False  # forces of this world step are being summed
         self._s = None  # states read by substeps(), for the next before_step()
         self._awake = 0  # world steps still to sub-step whatever the arms do (wake())
+        self._held = False  # the arms are held on their outer stops by PyBullet's joint motors
         if n == 0:
             self.m_eff: tuple[float, ...] = ()
             self.n_sub = 1
@@ -203,6 +204,29 @@ class CompliantArms:
         return 1
 
     @staticmethod
+    def _still(s) -> bool:
+        """Every arm within Q_HELD of its outer stop and slower than V_HELD."""
+        for x in s:
+            if x[0] > Q_HELD or x[0] < -Q_HELD or x[1] > V_HELD or x[1] < -V_HELD:
+                return False
+        return True
+
+    def _hold(self) -> None:
+        """Let PyBullet's joint motors hold the arms on their outer stops: a velocity motor with
+        target 0 and a force limit of F0 resists any push below the preload, in the solver,
+        at no Python cost per step; a push above it moves the arm, and the model takes over."""
+        n = len(self.joints)
+        pb.setJointMotorControlArray(self.body, self.joints, pb.VELOCITY_CONTROL, targetVelocities=[0.0] * n,
+                                     forces=[self.f0] * n, physicsClientId=self.client)
+        self._held = True
+
+    def _release(self) -> None:
+        n = len(self.joints)
+        pb.setJointMotorControlArray(self.body, self.joints, pb.VELOCITY_CONTROL, forces=[0.0] * n,
+                                     physicsClientId=self.client)
+        self._held = False
+
+    @staticmethod
     def _resting(s) -> bool:
         for x in s:
             if x[0] > Q_REST or x[0] < -Q_REST or x[1] > V_REST or x[1] < -V_REST:
@@ -217,7 +241,7 @@ class CompliantArms:
         cid = self.client
         if self.all_rest and self.joints and not self._awake:  # the fast path: one read
             s = pb.getJointStates(self.body, self.joints, physicsClientId=cid)
-            if s == self._zero or self._resting(s):
+            if s == self._zero or (self._held and self._still(s)) or self._resting(s):
                 if self._h_set != self.dt:
                     pb.setTimeStep(self.dt, physicsClientId=cid)
                     self._h_set = self.dt
@@ -234,6 +258,8 @@ class CompliantArms:
             n = self._moving(s)
         else:
             n = self.substeps()
+        if self._held:  # something pushes harder than the preload: the model takes over
+            self._release()
         h = self.dt / n
         if h != self._h_set:
             pb.setTimeStep(h, physicsClientId=cid)
@@ -290,6 +316,7 @@ class CompliantArms:
         f_sum, j_sum = self._f_sum, self._j_sum
         comp = []
         all_rest = True
+        held = True
         for i, x in enumerate(s):
             q, v = x[0], x[1]
             m = self.m_eff[i]
@@ -337,7 +364,15 @@ class CompliantArms:
                     and -F_REST <= push <= F_REST and q_pred <= 0.0)
             self._rest[i] = rest
             all_rest = all_rest and rest
+            held = held and q_pred <= 0.0 and -Q_HELD <= q <= Q_HELD and -V_HELD <= v <= V_HELD and -f0 < push < f0
         self.compression = tuple(comp)
+        if held and not all_rest:
+            # Every arm is held on its outer stop by a push the preload resists: hand the holding
+            # to the joint motors (the fast path) until something pushes harder.
+            self._hold()
+            self._rest = [True] * len(joints)
+            self.all_rest = True
+            return
         pb.setJointMotorControlArray(self.body, joints, pb.TORQUE_CONTROL, forces=forces,
                                      physicsClientId=cid)
         if all_rest:

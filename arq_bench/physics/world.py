@@ -114,6 +114,7 @@ class World:
         self.arms = CompliantArms(c, self.body, self.arm_joints, spec.springs, spec.geometry.stroke_m, dt=self.dt)
         self.compression = (0.0,) * spec.arm_count
         self.compression_active = False
+        self.arm_angles_rad = tuple(math.radians(a) for a in spec.geometry.arm_angles_deg)
 
     # -- set-up ---------------------------------------------------------------------------
     def _configure_contact(self) -> None:

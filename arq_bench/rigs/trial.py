@@ -318,7 +318,7 @@ CAGE_MIN_RADIUS_M = 0.15
 def _contacts(s: TrialSummary, world: World, contacts, obstacle_ids, floor, direction, before) -> None:
     """Loads and the first contact from this step's contact points; ``before`` is the last
     velocity read before this step (the speed the robot arrived with)."""
-    per_link: dict[int, float] = {}
+    per_cage: dict[int, float] = {}
     body = 0.0
     touching = None
     centre = None
@@ -331,14 +331,20 @@ def _contacts(s: TrialSummary, world: World, contacts, obstacle_ids, floor, dire
             continue
         if other in obstacle_ids:
             if centre is None:
-                centre = pb.getBasePositionAndOrientation(world.body, physicsClientId=world.client)[0]
-            if math.hypot(p[5][0] - centre[0], p[5][1] - centre[1]) > CAGE_MIN_RADIUS_M:
-                per_link[p[3]] = per_link.get(p[3], 0.0) + p[9]
+                centre, orn = pb.getBasePositionAndOrientation(world.body, physicsClientId=world.client)
+                yaw = pb.getEulerFromQuaternion(orn)[2]
+            dx, dy = p[5][0] - centre[0], p[5][1] - centre[1]
+            if math.hypot(dx, dy) > CAGE_MIN_RADIUS_M:
+                # Whose cage: the arm nearest in bearing (the rigid robot's cages share one link).
+                bearing = math.atan2(dy, dx) - yaw
+                arm = min(range(len(world.arm_angles_rad)),
+                          key=lambda i: abs(math.remainder(bearing - world.arm_angles_rad[i], 2 * math.pi)))
+                per_cage[arm] = per_cage.get(arm, 0.0) + p[9]
             else:
                 body += p[9]
             touching = p
-    if per_link:
-        peak = max(per_link.values())
+    if per_cage:
+        peak = max(per_cage.values())
         if peak > s.peak_cage_force_n:
             s.peak_cage_force_n = peak
         first = s.contact_time_s

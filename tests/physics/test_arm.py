@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from arq_bench.physics.arm import CompliantArms
+from arq_bench.physics.arm import Q_REST, CompliantArms
 from arq_bench.physics.client import connect, load_urdf, pb
 from arq_bench.spec import load_spec
 from arq_bench.spec.schema import Springs
@@ -98,7 +98,8 @@ def simulate_hit(k: float, c: float, m: float, f0: float, v0: float = V0, stroke
     peak = max(q[0] for _, q, _ in trace)
     t_back = None
     for (t, q, v), (_, q1, _) in zip(trace, trace[1:]):
-        if q[0] > 0.0 and q1[0] <= 0.0 and v[0] < 0.0:
+        # On the stop is |q| <= Q_REST (the landing can leave q at +1e-20 m, not exactly 0).
+        if q[0] > Q_REST and q1[0] <= Q_REST and v[0] < 0.0:
             t_back = t + q[0] / -v[0]  # the free motion crosses q = 0 within this sub-step
             break
     return peak, t_back, q_end, v_end, rest, outputs
@@ -280,17 +281,20 @@ def test_rigid_vehicle_has_no_arms_and_just_steps():
 
 
 def test_substeps_are_fixed_by_the_spring_and_the_mass():
-    """n = ceil(dt · max(ω_n, c/m) / 0.1): 2 for the spec's arm, 16 for 50 kN/m on 20 g."""
+    """n = ceil(dt · max(ω_n, c/m) / 0.1) for the spec's arm, and 16 for 50 kN/m on 20 g."""
+    springs = load_spec().springs
     with connect() as cid:
         _, _, arms = free_vehicle(cid)
         n_spec = arms.n_sub
+        m = min(arms.m_eff)
+        expected = math.ceil(DT * max(math.sqrt(springs.stiffness_n_m / m), springs.damping_n_s_m / m) / 0.1)
     with connect() as cid:
         body = load_urdf(URDF, cid, useFixedBase=True)
         joints = prismatic(body, cid)
         pb.changeDynamics(body, joints[0], mass=0.02, physicsClientId=cid)
         stiff = CompliantArms(cid, body, joints, Springs(50000.0, 0.0, 4.0, 400.0), 0.012, DT)
         n_stiff = stiff.n_sub
-    assert (n_spec, n_stiff) == (2, 16)
+    assert (n_spec, n_stiff) == (expected, 16)
 
 
 def test_world_forces_are_applied_once_per_substep():

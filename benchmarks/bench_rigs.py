@@ -1,0 +1,77 @@
+"""Rig speed: a closed-loop wall trial against the bare engine, and campaign throughput.
+
+Prints, in one run:
+  * wall time per simulated second of the one-arm wall trial (onboard stack in the loop,
+    sensors, contacts, logging off) against bare ``pb.stepSimulation`` of the same world
+    (target: the trial under 30 ms per simulated second on one core);
+  * trials per second of a campaign of short wall trials with 1 and 2 workers, and the ratio
+    (target: 2 workers at least 1.8 times 1).
+
+    python benchmarks/bench_rigs.py [--trials 6]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import tempfile
+import time
+from pathlib import Path
+
+from arq_bench.campaign import ResultStore
+from arq_bench.physics.client import pb
+from arq_bench.physics.world import REPO_URDF_DIR, Obstacle, World
+from arq_bench.rigs.run import run_scenario_campaign
+from arq_bench.rigs.scenario import load_scenario
+from arq_bench.rigs.trial import run_trial
+from arq_bench.spec import load_spec
+
+NOMINAL = {"variation.speed_rel": 0.0, "variation.yaw_deg": 0.0, "variation.lateral_m": 0.0}
+
+
+def trial_cost() -> tuple[float, float]:
+    scenario = load_scenario("wall_one_arm", NOMINAL)
+    best = math.inf
+    for _ in range(3):
+        t0 = time.perf_counter()
+        run_trial(scenario, 0, record=False)
+        best = min(best, time.perf_counter() - t0)
+    duration = scenario.trials.duration_s
+    spec = load_spec()
+    with World(spec, obstacles=(Obstacle(str(REPO_URDF_DIR / "obstacles" / "wall.urdf"), (3.0, 0.0, 0.0)),),
+               start_position=(0, 0, 1.0)) as world:
+        steps = int(duration / world.dt)
+        bare = math.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            for _ in range(steps):
+                pb.stepSimulation(physicsClientId=world.client)
+            bare = min(bare, time.perf_counter() - t0)
+    return best / duration * 1e3, bare / duration * 1e3
+
+
+def throughput(workers: int, n: int) -> float:
+    scenario = load_scenario("wall_one_arm", {"trials.duration_s": 3.0})
+    with tempfile.TemporaryDirectory() as tmp:
+        with ResultStore(Path(tmp) / "bench.sqlite") as store:
+            t0 = time.perf_counter()
+            run_scenario_campaign("bench", scenario, {"trials.duration_s": 3.0}, store, count=n, workers=workers,
+                                  progress=False)
+            return n / (time.perf_counter() - t0)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--trials", type=int, default=6, help="trials per throughput measurement")
+    args = ap.parse_args()
+    trial_ms, bare_ms = trial_cost()
+    print(f"one-arm wall trial, closed loop: {trial_ms:.1f} ms per simulated second (target < 30); "
+          f"bare engine, same world: {bare_ms:.1f} ms ({trial_ms / bare_ms:.1f} x)")
+    one = throughput(1, args.trials)
+    two = throughput(2, args.trials)
+    print(f"campaign of {args.trials} trials of 3 s: 1 worker {one:.2f} trials/s, 2 workers {two:.2f} trials/s, "
+          f"ratio {two / one:.2f} (target >= 1.8)")
+
+
+if __name__ == "__main__":
+    main()
