@@ -32,6 +32,8 @@ from .world import VehicleState, World
 class FlightSoftware(Protocol):
     """What the step loop calls; the onboard stack's adapter implements it."""
 
+    uses_imu: bool  # optional; False: the IMU is not sampled
+
     def on_imu(self, sample: ImuSample) -> None: ...
 
     def on_hall(self, reading: HallReading) -> None: ...
@@ -61,6 +63,10 @@ class Simulation:
         self._imu_dt = self.schedule.dt_s * self.schedule.periods["imu"]
         p = self.schedule.periods
         self._p_imu, self._p_hall, self._p_mocap = p["imu"], p["hall"], p["mocap"]
+        # The IMU is sampled only for software that reads it (the IMU detector): PX4's own
+        # attitude estimate is modelled directly, and the Hall pipeline never sees the IMU.
+        if not getattr(software, "uses_imu", True):
+            self._p_imu = 1 << 62
         self._p_setpoint, self._p_inner = p["setpoint"], p["inner_loop"]
         self.calls = collections.Counter()
 

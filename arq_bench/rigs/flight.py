@@ -56,6 +56,8 @@ class OnboardFlight:
         det = (HallCollisionDetector.from_params(params) if detector == "hall"
                else ImuCollisionDetector.from_params(params, imu_rate_hz))
         self.detector_kind = detector
+        self.uses_imu = detector == "imu"
+        self.hall_samples = 0
         self.supervisor = RecoverySupervisor(params, mission, det, recovery_enabled=recovery)
         self.motors = motors
         self._cap = params.vehicle.thrust_cap_per_rotor_n
@@ -75,6 +77,7 @@ class OnboardFlight:
         d = tuple(math.nan if c is None else to_d(c) for c in reading.counts)
         valid = tuple(c is not None for c in reading.counts)
         self.last_d = d
+        self.hall_samples += 1
         if self.detector_kind == "hall":
             self.supervisor.on_sensor(HallSample(reading.t_arrival_s, d, valid))
 

@@ -199,6 +199,8 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
     n_arms = spec.arm_count
     s.max_compression_m = [0.0] * n_arms
     s.max_d = [0.0] * n_arms
+    s.peak_spring_force_n = s.peak_stop_force_n = spec.springs.preload_n if world.arm_joints else 0.0
+    hall_seen = 0
     # The drop's obstacle is the floor itself; elsewhere touching the floor is a fall.
     obstacle_ids = [world.floor] if rig == "drop" else world.obstacles
     floor = None if rig == "drop" else world.floor
@@ -221,7 +223,7 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
             pb.changeConstraint(hitter_cid, p, maxForce=2000.0, physicsClientId=c)
         state = sim.step()
         arms = world.arms
-        if world.arm_joints:
+        if world.arm_joints and not arms.all_rest:  # at rest: no compression, the preload
             for i, q in enumerate(arms.compression):
                 if q > s.max_compression_m[i]:
                     s.max_compression_m[i] = q
@@ -229,11 +231,13 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
             if fmax > s.peak_spring_force_n:
                 s.peak_spring_force_n = fmax
             smax = max(arms.stop_impulse) / dt
-            if smax > s.peak_stop_force_n and not arms.all_rest:
+            if smax > s.peak_stop_force_n:
                 s.peak_stop_force_n = smax
-        for i, d in enumerate(flight.last_d):
-            if d > s.max_d[i]:
-                s.max_d[i] = d
+        if flight.hall_samples != hall_seen:
+            hall_seen = flight.hall_samples
+            for i, d in enumerate(flight.last_d):
+                if d > s.max_d[i]:
+                    s.max_d[i] = d
         contacts = pb.getContactPoints(b, physicsClientId=c)
         if contacts:
             _contacts(s, world, contacts, obstacle_ids, floor, direction, prev_v)
