@@ -4,10 +4,11 @@ Prints, in one run:
   * wall time per simulated second of the one-arm wall trial (onboard stack in the loop,
     sensors, contacts, logging off) against bare ``pb.stepSimulation`` of the same world
     (target: the trial under 30 ms per simulated second on one core);
-  * trials per second of a campaign of short wall trials with 1 and 2 workers, and the ratio
-    (target: 2 workers at least 1.8 times 1).
+  * trials per second of a campaign of one-arm wall trials (7 simulated seconds each) with 1
+    and 2 workers, and the ratio (target: 2 workers at least 1.8 times 1); the times include
+    starting the worker processes.
 
-    python benchmarks/bench_rigs.py [--trials 6]
+    python benchmarks/bench_rigs.py [--trials 12]
 """
 
 from __future__ import annotations
@@ -51,25 +52,24 @@ def trial_cost() -> tuple[float, float]:
 
 
 def throughput(workers: int, n: int) -> float:
-    scenario = load_scenario("wall_one_arm", {"trials.duration_s": 3.0})
+    scenario = load_scenario("wall_one_arm")
     with tempfile.TemporaryDirectory() as tmp:
         with ResultStore(Path(tmp) / "bench.sqlite") as store:
             t0 = time.perf_counter()
-            run_scenario_campaign("bench", scenario, {"trials.duration_s": 3.0}, store, count=n, workers=workers,
-                                  progress=False)
+            run_scenario_campaign("bench", scenario, {}, store, count=n, workers=workers, progress=False)
             return n / (time.perf_counter() - t0)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--trials", type=int, default=6, help="trials per throughput measurement")
+    ap.add_argument("--trials", type=int, default=12, help="trials per throughput measurement")
     args = ap.parse_args()
     trial_ms, bare_ms = trial_cost()
     print(f"one-arm wall trial, closed loop: {trial_ms:.1f} ms per simulated second (target < 30); "
           f"bare engine, same world: {bare_ms:.1f} ms ({trial_ms / bare_ms:.1f} x)")
     one = throughput(1, args.trials)
     two = throughput(2, args.trials)
-    print(f"campaign of {args.trials} trials of 3 s: 1 worker {one:.2f} trials/s, 2 workers {two:.2f} trials/s, "
+    print(f"campaign of {args.trials} one-arm wall trials: 1 worker {one:.2f} trials/s, 2 workers {two:.2f} trials/s, "
           f"ratio {two / one:.2f} (target >= 1.8)")
 
 

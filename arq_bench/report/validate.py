@@ -17,10 +17,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import __version__
-from ..campaign import ResultStore
+from ..campaign import ResultStore, TrialSpec, run_campaign
 from ..errors import ArqError
 from ..rigs.outcome import succeeded
-from ..rigs.run import run_scenario_campaign, spec_digest
+from ..rigs.run import campaign_trials, spec_digest, trial_task
 from ..rigs.scenario import load_scenario
 
 
@@ -105,26 +105,36 @@ def aggregate(row: Row, records: list[dict]) -> dict:
 
 def run_validation(out_dir: Path, quick: bool = False, workers: int | None = None,
                    scheduler: str | None = None, progress=True, rows=ROWS) -> dict:
-    """Run (or resume) every row, aggregate, write the report directory; return the results."""
+    """Run (or resume) every row, aggregate, write the report directory; return the results.
+
+    All rows go to the campaign engine as one campaign (keys ``row/0000``), so one pool of
+    workers serves the whole table and a killed validation resumes trial by trial.
+    """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    db = out_dir / "results.sqlite"
     t0 = time.perf_counter()
     results: dict = {"generator": f"arq-bench {__version__}", "spec": spec_digest(), "quick": quick,
                      "rows": {}, "paper": {}}
-    with ResultStore(db) as store:
-        for row in rows:
-            scenario = load_scenario(row.scenario, row.overrides)
-            n = QUICK_TRIALS if quick else (row.trials or scenario.trials.count)
-            name = f"{row.name}{'_quick' if quick else ''}"
-            summary = run_scenario_campaign(name, scenario, row.overrides, store, count=n, workers=workers,
-                                            scheduler=scheduler, progress=progress)
-            print(summary, flush=True)
-            records = store.results(name)
-            agg = aggregate(row, records)
-            agg["featured"] = next((r["result"] for r in records if "series" in r["result"]), None)
-            results["rows"][row.name] = agg
-            results["paper"][row.name] = _paper(scenario)
+    trials, config, scenarios = [], {"spec": results["spec"], "rows": {}}, {}
+    for row in rows:
+        scenario = load_scenario(row.scenario, row.overrides)
+        n = QUICK_TRIALS if quick else (row.trials or scenario.trials.count)
+        scenarios[row.name] = scenario
+        config["rows"][row.name] = {"scenario": row.scenario, "overrides": row.overrides, "trials": n}
+        for t in campaign_trials(scenario, row.overrides, n):
+            trials.append(TrialSpec(f"{row.name}/{t.key}", t.seed, t.params))
+    name = "validate_quick" if quick else "validate"
+    with ResultStore(out_dir / "results.sqlite") as store:
+        summary = run_campaign(name, trials, trial_task, store, workers=workers, scheduler=scheduler,
+                               progress=progress, config=config)
+        print(summary, flush=True)
+        records = store.results(name)
+    for row in rows:
+        mine = [r for r in records if r["key"].split("/", 1)[0] == row.name]
+        agg = aggregate(row, mine)
+        agg["featured"] = next((r["result"] for r in mine if "series" in r["result"]), None)
+        results["rows"][row.name] = agg
+        results["paper"][row.name] = _paper(scenarios[row.name])
     results["wall_s"] = time.perf_counter() - t0
     from .write import write_report
 

@@ -173,9 +173,9 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
     c, b = world.client, world.body
     cond = scenario.conditions
     rig = scenario.rig
-    body = vehicle_mass_properties(spec, scenario.vehicle.variant)
+    body, calibration = _model_of(spec, scenario.vehicle.variant)
     params = from_spec(spec, body.mass, body.inertia_matrix)
-    flight = OnboardFlight(params, mission, bench_calibration(spec), scenario.vehicle.detector,
+    flight = OnboardFlight(params, mission, calibration, scenario.vehicle.detector,
                            scenario.vehicle.recovery, spec.imu.rate_hz, motors=rig != "drop")
     sim = Simulation(world, flight, seed=seed, noise=scenario.variation.sensor_noise)
     dt = world.dt
@@ -297,6 +297,18 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
         s.max_d = list(s.max_d)
     conditions = {"speed_m_s": info["speed"], "yaw_deg": math.degrees(info["yaw"]), "seed": seed}
     return TrialResult(s, series if record else {}, conditions)
+
+
+_MODEL_CACHE: dict = {}
+
+
+def _model_of(spec: PrototypeSpec, variant: str):
+    """Mass properties and Hall calibration of a spec's variant, computed once per process
+    (building the parts' meshes is the slow part of setting up a trial)."""
+    key = (spec.canonical_json, spec.source_path, variant)
+    if key not in _MODEL_CACHE:
+        _MODEL_CACHE[key] = (vehicle_mass_properties(spec, variant), bench_calibration(spec))
+    return _MODEL_CACHE[key]
 
 
 def _lowest_point(world: World) -> float:
