@@ -95,16 +95,21 @@ class World:
                       baseOrientation=pb.getQuaternionFromEuler((0, 0, o.yaw)), useFixedBase=o.fixed)
             for o in obstacles
         ]
-        # Fixed frame links (rotor, Hall, magnet; the arms of the rigid robot) are merged into
+        # The fixed frame links (rotor, Hall, magnet) of the compliant robot are merged into
         # their parents: 12 links fewer to step; their poses are read from the file instead.
+        # The rigid robot is loaded unmerged: merging would put its cages into the centre
+        # body's link, and contact parameters are per link (the cage's would soften the body).
         self.urdf = urdf
         self.frames = fixed_frames(urdf)
+        rigid = variant.startswith("rigid")
         self.body = load_urdf(str(urdf), c, basePosition=start_position,
                               baseOrientation=pb.getQuaternionFromEuler((0, 0, start_yaw)),
-                              flags=pb.URDF_MERGE_FIXED_LINKS)
+                              flags=0 if rigid else pb.URDF_MERGE_FIXED_LINKS)
         self._links = {pb.getJointInfo(self.body, j, physicsClientId=c)[12].decode(): j
                        for j in range(pb.getNumJoints(self.body, physicsClientId=c))}
-        self.arm_joints = [self._links[f"arm_{i + 1}"] for i in range(spec.arm_count) if f"arm_{i + 1}" in self._links]
+        self.arm_joints = [self._links[f"arm_{i + 1}"] for i in range(spec.arm_count)
+                           if f"arm_{i + 1}" in self._links and pb.getJointInfo(
+                               self.body, self._links[f"arm_{i + 1}"], physicsClientId=c)[2] == pb.JOINT_PRISMATIC]
         self._configure_contact()
         self._measure_geometry()
         self.rotors = Rotors(RotorModel.from_spec(spec), self.dt,
@@ -120,8 +125,8 @@ class World:
     def _configure_contact(self) -> None:
         c, b = self.client, self.body
         contact = self.spec.contact
-        # The cage rides on the arm links; on the rigid robot they are merged into the base.
-        cage_links = [self._links[n] for n in self._links if n.startswith("arm_")] or [-1]
+        # The cage rides on the arm links (sliding, or fixed on the rigid robot).
+        cage_links = [self._links[n] for n in self._links if n.startswith("arm_")]
         for link in cage_links:
             pb.changeDynamics(b, link, lateralFriction=contact.friction, restitution=contact.restitution,
                                   contactStiffness=contact.stiffness_n_m, contactDamping=contact.damping_n_s_m,

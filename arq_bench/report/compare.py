@@ -68,8 +68,10 @@ def _reasons(name: str, r: dict, p: dict, results: dict) -> list[str]:
     s = r["stats"]
     why = []
     if name == "wall_one_arm":
-        why.append("Stop time and intensity are the calibration targets of this row, so their agreement is by "
-                   "construction (see the calibration section).")
+        why.append("Stop time and intensity were calibrated on this row's nominal trial (no variation), so their "
+                   "agreement there is by construction (see the calibration section); the spread over the trials "
+                   "comes from the seeded variation of speed, yaw and lateral offset, which turns the contact off "
+                   "the arm's axis and lengthens the stop.")
         tilt = s["max_tilt_deg"]
         if tilt:
             why.append(f"The largest tilt after the hit is {tilt['mean']:.0f}° on average (worst {tilt['max']:.0f}°): "

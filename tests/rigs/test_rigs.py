@@ -55,8 +55,9 @@ def test_the_ablation_orders_the_three_configurations_as_the_paper():
     a, b, c = runs["a"], runs["b"], runs["c"]
     assert a.outcome == "recovered"
     assert b.outcome != "recovered" and c.outcome != "recovered"  # no recovery, no sustained flight
-    # Compliance softens the impact; the rigid robot's first impact is the worse one.
-    assert c.first_impact_cage_force_n > 1.3 * b.first_impact_cage_force_n
+    # Compliance softens the impact; the rigid robot's first impact is the worse one (the paper
+    # says no more than "worse"; the cage's own compliance takes much of it in both).
+    assert c.first_impact_cage_force_n > 1.1 * b.first_impact_cage_force_n
     assert b.first_impact_cage_force_n == pytest.approx(a.first_impact_cage_force_n, rel=0.05)
     # Neither lasts: the rigid robot falls (the paper: at once). The paper's compliant robot stuck
     # to the wall for seconds first; the simulated one falls about as soon (the report says so).
