@@ -19,6 +19,7 @@ forces on four links (tests/physics/test_world.py checks the equivalence).
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
@@ -66,6 +67,29 @@ def _quat_rows(x, y, z, w):
             (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)))
 
 
+def _load_without_frames(urdf: Path, frames: set[str], client: int, position, yaw: float) -> int:
+    """Load a URDF without the given fixed frame links (written to a private temporary copy,
+    with mesh paths made absolute)."""
+    import tempfile
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(str(urdf)).getroot()
+    for link in [e for e in root.findall("link") if e.get("name") in frames]:
+        root.remove(link)
+    for joint in [e for e in root.findall("joint") if e.find("child").get("link") in frames]:
+        root.remove(joint)
+    for mesh in root.iter("mesh"):
+        mesh.set("filename", str((urdf.parent / mesh.get("filename")).resolve()))
+    fd, tmp = tempfile.mkstemp(prefix=f"{urdf.stem}_", suffix=".urdf")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(ET.tostring(root, encoding="unicode"))
+        return load_urdf(tmp, client, basePosition=position,
+                         baseOrientation=pb.getQuaternionFromEuler((0, 0, yaw)))
+    finally:
+        os.unlink(tmp)
+
+
 class World:
     """One client, one vehicle, its obstacles; ``step()`` advances one physics step."""
 
@@ -95,16 +119,13 @@ class World:
                       baseOrientation=pb.getQuaternionFromEuler((0, 0, o.yaw)), useFixedBase=o.fixed)
             for o in obstacles
         ]
-        # The fixed frame links (rotor, Hall, magnet) of the compliant robot are merged into
-        # their parents: 12 links fewer to step; their poses are read from the file instead.
-        # The rigid robot is loaded unmerged: merging would put its cages into the centre
-        # body's link, and contact parameters are per link (the cage's would soften the body).
+        # The fixed frame links (rotor, Hall, magnet: massless markers) are left out of what
+        # PyBullet steps: 12 links fewer; their poses are read from the file instead. (Not
+        # URDF_MERGE_FIXED_LINKS: PyBullet 3.2.7 then drops the merged links' inertial offsets,
+        # putting each arm's mass at its joint.)
         self.urdf = urdf
         self.frames = fixed_frames(urdf)
-        rigid = variant.startswith("rigid")
-        self.body = load_urdf(str(urdf), c, basePosition=start_position,
-                              baseOrientation=pb.getQuaternionFromEuler((0, 0, start_yaw)),
-                              flags=0 if rigid else pb.URDF_MERGE_FIXED_LINKS)
+        self.body = _load_without_frames(urdf, set(self.frames), c, start_position, start_yaw)
         self._links = {pb.getJointInfo(self.body, j, physicsClientId=c)[12].decode(): j
                        for j in range(pb.getNumJoints(self.body, physicsClientId=c))}
         self.arm_joints = [self._links[f"arm_{i + 1}"] for i in range(spec.arm_count)
@@ -125,7 +146,8 @@ class World:
     def _configure_contact(self) -> None:
         c, b = self.client, self.body
         contact = self.spec.contact
-        # The cage rides on the arm links (sliding, or fixed on the rigid robot).
+        # The cage rides on the arm links (sliding, or fixed on the rigid robot); contact
+        # parameters are per link, so the centre body keeps PyBullet's stiff default.
         cage_links = [self._links[n] for n in self._links if n.startswith("arm_")]
         for link in cage_links:
             pb.changeDynamics(b, link, lateralFriction=contact.friction, restitution=contact.restitution,
@@ -157,6 +179,27 @@ class World:
             self._arm_axis_xy.append(ax)
         r = self._inertial_rows
         self._z_in_inertial = (r[2][0], r[2][1], r[2][2])
+
+    def mass_properties(self):
+        """Mass (kg) and inertia about the centre of mass in the body frame (3x3, kg m²) of the
+        vehicle as loaded, arms at full length: what the onboard controller is given."""
+        import numpy as np
+
+        c, b = self.client, self.body
+        com_pos, com_orn = pb.getBasePositionAndOrientation(b, physicsClientId=c)
+        r_body = np.array(pb.getMatrixFromQuaternion(com_orn)).reshape(3, 3) @ np.array(self._inertial_rows).T
+        links = [(pb.getDynamicsInfo(b, -1, physicsClientId=c), com_pos, com_orn)]
+        for j in range(pb.getNumJoints(b, physicsClientId=c)):
+            ls = pb.getLinkState(b, j, computeForwardKinematics=True, physicsClientId=c)
+            links.append((pb.getDynamicsInfo(b, j, physicsClientId=c), ls[0], ls[1]))
+        mass = sum(d[0] for d, _, _ in links)
+        com = sum(d[0] * np.array(p) for d, p, _ in links) / mass
+        inertia = np.zeros((3, 3))
+        for d, p, o in links:
+            r = np.array(pb.getMatrixFromQuaternion(o)).reshape(3, 3)
+            off = np.array(p) - com
+            inertia += r @ np.diag(d[2]) @ r.T + d[0] * (off @ off * np.eye(3) - np.outer(off, off))
+        return mass, r_body.T @ inertia @ r_body
 
     # -- stepping -------------------------------------------------------------------------
     def command(self, u) -> None:

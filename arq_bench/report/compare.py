@@ -114,9 +114,7 @@ def _reasons(name: str, r: dict, p: dict, results: dict) -> list[str]:
         a = results["rows"].get("ablation_b", {}).get("stats", {}).get("first_impact_cage_force_n")
         if cage and a:
             why.append(f"Cage load at the first impact {cage['mean']:.0f} N against {a['mean']:.0f} N for the "
-                       "compliant robot: the worse impact the paper saw. PyBullet's implicit contact loses energy "
-                       "at 1 kHz for the rigid robot (rebound 30 % low, docs/physics.md), so if anything the rigid "
-                       "impact is gentler here than it would be.")
+                       "compliant robot: the worse impact the paper saw.")
     if r.get("errors"):
         why.append(f"{len(r['errors'])} trial(s) failed with an error: {r['errors'][0]}")
     return why

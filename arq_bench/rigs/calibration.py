@@ -30,8 +30,8 @@ from ..spec import load_spec
 from .scenario import load_scenario
 from .trial import run_trial
 
-STIFFNESS_GRID_N_M = (12000.0, 13500.0, 15100.0)
-CONTACT_GRID_N_M = (200.0, 300.0, 450.0)
+STIFFNESS_GRID_N_M = (7500.0, 9000.0, 10500.0)
+CONTACT_GRID_N_M = (1200.0, 1600.0, 2400.0)
 
 
 def series_estimate(mass_kg: float, speed: float, stop_s: float, intensity: float, stroke_m: float,

@@ -17,7 +17,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.assembly import vehicle_mass_properties
 from ..model.obstacles import hitter_urdf, ladder_front_x, ladder_urdf, pole_urdf
 from ..onboard import from_spec
 from ..onboard.supervisor import HoverReference
@@ -173,8 +172,9 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
     c, b = world.client, world.body
     cond = scenario.conditions
     rig = scenario.rig
-    body, calibration = _model_of(spec, scenario.vehicle.variant)
-    params = from_spec(spec, body.mass, body.inertia_matrix)
+    mass, inertia = world.mass_properties()
+    params = from_spec(spec, mass, inertia)
+    calibration = _calibration_of(spec)
     flight = OnboardFlight(params, mission, calibration, scenario.vehicle.detector,
                            scenario.vehicle.recovery, spec.imu.rate_hz, motors=rig != "drop")
     sim = Simulation(world, flight, seed=seed, noise=scenario.variation.sensor_noise)
@@ -299,16 +299,15 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
     return TrialResult(s, series if record else {}, conditions)
 
 
-_MODEL_CACHE: dict = {}
+_CALIBRATIONS: dict = {}
 
 
-def _model_of(spec: PrototypeSpec, variant: str):
-    """Mass properties and Hall calibration of a spec's variant, computed once per process
-    (building the parts' meshes is the slow part of setting up a trial)."""
-    key = (spec.canonical_json, spec.source_path, variant)
-    if key not in _MODEL_CACHE:
-        _MODEL_CACHE[key] = (vehicle_mass_properties(spec, variant), bench_calibration(spec))
-    return _MODEL_CACHE[key]
+def _calibration_of(spec: PrototypeSpec):
+    """The bench calibration of a spec's Hall chain, once per process."""
+    key = spec.canonical_json
+    if key not in _CALIBRATIONS:
+        _CALIBRATIONS[key] = bench_calibration(spec)
+    return _CALIBRATIONS[key]
 
 
 def _lowest_point(world: World) -> float:

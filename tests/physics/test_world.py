@@ -177,3 +177,18 @@ def test_flying_into_an_obstacle_compresses_an_arm(spec, obstacle, position):
     # The speculative inner stop can be overrun for one sub-step by a sudden contact (the push
     # it predicts with is one sub-step old): measured 0.6 mm at 2 m/s, see docs/physics.md.
     assert worst <= spec.geometry.stroke_m + 0.0007
+
+
+def test_mass_properties_as_loaded_match_the_model(spec):
+    """What the controller is given (from the loaded URDF) equals the CAD model's numbers."""
+    import numpy as np
+
+    from arq_bench.model.assembly import FRAME_MASS_KG, vehicle_mass_properties
+
+    for variant in ("compliant", "rigid"):
+        model = vehicle_mass_properties(spec, variant)
+        with World(spec, variant=variant, start_yaw=0.7) as world:
+            mass, inertia = world.mass_properties()
+        # The world steps the robot without its 12 massless frame markers (1e-6 kg each).
+        assert mass == pytest.approx(model.mass - 12 * FRAME_MASS_KG, abs=1e-7)  # URDF keeps 9 digits
+        np.testing.assert_allclose(inertia, model.inertia_matrix, rtol=1e-4, atol=1e-8)
