@@ -16,12 +16,14 @@ import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .. import __version__
-from ..cad.meshes import resolve_parts
 from ..spec import PrototypeSpec
-from .assembly import VARIANTS, Assembly, build_assembly
 from .obstacles import obstacle_files
+
+if TYPE_CHECKING:
+    from .assembly import Assembly
 
 _METADATA = re.compile(r"<!-- arq-bench metadata (\{.*?\}) -->", re.DOTALL)
 _GENERATOR_SOURCES = ("cad/mass.py", "cad/parts.py", "cad/meshes.py", "model/assembly.py",
@@ -46,22 +48,45 @@ def _generator_digest() -> str:
     return h.hexdigest()
 
 
-MODEL_SECTIONS = ("name", "geometry", "dimensions", "materials", "parts", "components", "springs", "rigid")
-"""The spec sections a URDF is made from; a change elsewhere (gains, sensors) leaves it fresh."""
+MODEL_SECTIONS = ("name", "geometry", "dimensions", "materials", "parts", "components", "rigid")
+"""The spec sections a URDF is made from; a change elsewhere (gains, sensors, the spring's
+stiffness, which the physics reads from the spec) leaves it fresh."""
 
 
 def input_digest(spec: PrototypeSpec, parts, variant: str) -> str:
+    """SHA-256 of what a URDF variant is made from (``parts``: name -> user mesh digest)."""
     h = hashlib.sha256()
     values = json.loads(spec.canonical_json)
-    h.update(json.dumps({k: values.get(k) for k in MODEL_SECTIONS}, sort_keys=True).encode())
+    model = {k: values.get(k) for k in MODEL_SECTIONS}
+    model["joint_effort_n"] = spec.springs.hard_stop_load_limit_n  # the URDF's joint limit
+    h.update(json.dumps(model, sort_keys=True).encode())
     h.update(variant.encode())
     for name in sorted(parts):
-        h.update(f"{name}:{parts[name].digest}".encode())
+        digest = parts[name] if isinstance(parts[name], str) else parts[name].digest
+        h.update(f"{name}:{digest}".encode())
     h.update(_generator_digest().encode())
     return h.hexdigest()
 
 
-def metadata_of(assembly: Assembly, digest: str) -> dict:
+def expected_digest(spec: PrototypeSpec, variant: str) -> str:
+    """The digest a fresh URDF of this spec would record, without building any mesh."""
+    import dataclasses
+
+    digests = {}
+    for f in dataclasses.fields(spec.parts):
+        part = getattr(spec.parts, f.name)
+        if part.mesh:
+            path = (Path(spec.source_path).parent / part.mesh).resolve()
+            try:
+                digests[f.name] = hashlib.sha256(path.read_bytes()).hexdigest()
+            except OSError:
+                digests[f.name] = "missing"
+        else:
+            digests[f.name] = ""
+    return input_digest(spec, digests, variant)
+
+
+def metadata_of(assembly: Assembly, digest: str) -> dict:  # noqa: F821 (typing only)
     return {
         "generator": f"arq-bench {__version__}",
         "inputs_sha256": digest,
@@ -215,6 +240,11 @@ def build(spec: PrototypeSpec, out_dir: Path | None = None, mesh_dir: Path | Non
     out_dir = Path(out_dir or default_out)
     mesh_dir = Path(mesh_dir or default_mesh)
     stem = Path(spec.source_path).stem
+    # The CAD (trimesh) is imported here, not at the top: the physics reads this module for
+    # the staleness check, and a worker process should not pay for trimesh to run a trial.
+    from ..cad.meshes import resolve_parts
+    from .assembly import VARIANTS, build_assembly
+
     parts = resolve_parts(spec)
     mesh_paths = {name: mesh_dir / f"{stem}_{name}.stl" for name in parts}
     rel = {name: os.path.relpath(p, out_dir) for name, p in mesh_paths.items()}

@@ -299,6 +299,14 @@ class CompliantArms:
             self.trace.append((self.t, tuple(x[0] for x in s), tuple(x[1] for x in s)))
         self.t += h
         h_prev, self._h_prev = self._h_prev, h
+        if self._held:
+            if self._still(s):  # held by the motors: nothing to apply
+                if self._acc:
+                    for i in range(len(joints)):
+                        self._f_sum[i] += self.f0
+                        self._j_sum[i] += self.f0 * h
+                return
+            self._release()  # pushed harder than the preload: the model takes over from here
         if self.all_rest:
             if self._resting(s):  # the fast path: every arm on its stop, nothing pushing
                 if self._acc:  # the rest of a world step in which an arm came to rest

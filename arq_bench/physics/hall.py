@@ -28,6 +28,7 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from ..errors import ArqError
 from ..spec import PrototypeSpec
 from .sensors import NormalStream
 
@@ -68,7 +69,7 @@ def disc_magnet_field_t(distance_m: float, remanence_t: float, radius_m: float, 
 class HallChain:
     """The four Hall channels of one vehicle, with their noise, interference and faults."""
 
-    def __init__(self, spec: PrototypeSpec, seed: int = 0, faults: tuple[HallFault, ...] = ()):
+    def __init__(self, spec: PrototypeSpec, seed: int = 0, faults: tuple[HallFault, ...] = (), noise: bool = True):
         h, g, d = spec.hall, spec.geometry, spec.dimensions
         self._br, self._r, self._l = h.magnet_remanence_t, d.magnet_radius_m, d.magnet_thickness_m
         self._gap_min, self._stroke = g.hall_gap_at_full_stroke_m, g.stroke_m
@@ -76,7 +77,7 @@ class HallChain:
         self._v_quiescent = h.quiescent_fraction * h.supply_v
         self._sensitivity = h.sensitivity_v_per_t * scale
         self._v_min, self._v_max = h.output_min_v * scale, h.output_max_v * scale
-        self._noise = h.noise_rms_v
+        self._noise = h.noise_rms_v if noise else 0.0
         self._interference = h.motor_interference_fraction
         self._levels = 2 ** h.adc_bits
         self._per_count = h.adc_reference_v / self._levels
@@ -189,6 +190,7 @@ def bench_calibration(spec: PrototypeSpec, points: int = 400) -> HallCalibration
             counts.append(float(c))
             ds.append(q / stroke)
     if len(counts) < 2:
-        raise ValueError("the Hall sensor does not see the arm move: counts are constant over the stroke")
+        raise ArqError("hall: the sensor does not see the arm move (the count is constant over the stroke): "
+                       "check geometry.hall_gap_at_full_stroke_m and the magnet")
     ds[-1] = 1.0
     return HallCalibration(tuple(counts), tuple(ds))

@@ -54,7 +54,7 @@ class Simulation:
         self.world = world
         self.software = software
         self.schedule = world.schedule
-        self.hall = HallChain(spec, seed=seed, faults=hall_faults)
+        self.hall = HallChain(spec, seed=seed, faults=hall_faults, noise=noise)
         self.mocap = Mocap(spec, seed=seed, noise=noise)
         self.imu = Imu(spec, seed=seed, noise=noise)
         self.attitude = AttitudeEstimate(spec, seed=seed, noise=noise)

@@ -26,7 +26,7 @@ from typing import NamedTuple
 
 from ..errors import ArqError
 from ..model.frames import fixed_frames
-from ..model.urdf import variant_filename
+from ..model.urdf import expected_digest, read_metadata, variant_filename
 from ..spec import PrototypeSpec
 from .arm import CompliantArms
 from .client import connect, load_urdf, pb
@@ -107,6 +107,10 @@ class World:
         urdf = urdf_dir / variant_filename(stem, variant)
         if not urdf.is_file():
             raise ArqError(f"{urdf}: not found; run `arq-bench urdf build`")
+        meta = read_metadata(urdf)
+        if meta is None or meta.get("inputs_sha256") != expected_digest(spec, variant):
+            raise ArqError(f"{urdf}: stale for {Path(spec.source_path).name} (the spec or a part mesh changed "
+                           "since it was built); run `arq-bench urdf build`")
         self._ctx = connect(gui)
         self.client = c = self._ctx.__enter__()
         pb.setPhysicsEngineParameter(fixedTimeStep=self.dt, deterministicOverlappingPairs=1,

@@ -20,7 +20,7 @@ from .. import __version__
 from ..campaign import ResultStore, TrialSpec, run_campaign
 from ..errors import ArqError
 from ..rigs.outcome import succeeded
-from ..rigs.run import campaign_trials, spec_digest, trial_task
+from ..rigs.run import campaign_config, campaign_trials, spec_digest, trial_task
 from ..rigs.scenario import load_scenario
 
 
@@ -115,12 +115,12 @@ def run_validation(out_dir: Path, quick: bool = False, workers: int | None = Non
     t0 = time.perf_counter()
     results: dict = {"generator": f"arq-bench {__version__}", "spec": spec_digest(), "quick": quick,
                      "rows": {}, "paper": {}}
-    trials, config, scenarios = [], {"spec": results["spec"], "rows": {}}, {}
+    trials, config, scenarios = [], {"rows": {}}, {}
     for row in rows:
         scenario = load_scenario(row.scenario, row.overrides)
         n = QUICK_TRIALS if quick else (row.trials or scenario.trials.count)
         scenarios[row.name] = scenario
-        config["rows"][row.name] = {"scenario": row.scenario, "overrides": row.overrides, "trials": n}
+        config["rows"][row.name] = campaign_config(scenario, row.overrides, n)
         for t in campaign_trials(scenario, row.overrides, n):
             trials.append(TrialSpec(f"{row.name}/{t.key}", t.seed, t.params))
     name = "validate_quick" if quick else "validate"

@@ -9,10 +9,11 @@ outcome and, for the first trial of each campaign, the time series the report pl
 from __future__ import annotations
 
 import hashlib
+import json
 from pathlib import Path
 
 from ..campaign import ResultStore, TrialSpec, run_campaign, seeded_trials
-from .scenario import TESTBENCH, Scenario, load_scenario
+from .scenario import TESTBENCH, Scenario, load_scenario, to_raw
 from .trial import draw_variation, run_trial
 
 
@@ -50,12 +51,32 @@ def spec_digest() -> str:
     return hashlib.sha256(load_spec().canonical_json.encode()).hexdigest()[:16]
 
 
+def scenario_digest(scenario: Scenario) -> str:
+    """A short hash of a loaded scenario (conditions, vehicle, trials, criterion...)."""
+    return hashlib.sha256(json.dumps(to_raw(scenario), sort_keys=True).encode()).hexdigest()[:16]
+
+
+def code_digest() -> str:
+    """A short hash of the package's source: stored trials are only reused by the same code."""
+    h = hashlib.sha256()
+    root = Path(__file__).resolve().parents[1]
+    for path in sorted(root.rglob("*.py")):
+        h.update(path.relative_to(root).as_posix().encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def campaign_config(scenario: Scenario, overrides: dict, n: int) -> dict:
+    """What a stored trial must have been run with to be reused on resume."""
+    return {"scenario": scenario_ref(scenario), "overrides": overrides, "scenario_sha": scenario_digest(scenario),
+            "spec": spec_digest(), "code": code_digest(), "trials": n}
+
+
 def run_scenario_campaign(name: str, scenario: Scenario, overrides: dict, store: ResultStore,
                           count: int | None = None, workers: int | None = None,
                           scheduler: str | None = None, progress=True):
     """Run (or resume) the campaign of one scenario; returns the campaign summary."""
     trials = campaign_trials(scenario, overrides, count)
-    config = {"scenario": scenario_ref(scenario), "overrides": overrides, "spec": spec_digest(),
-              "trials": len(trials)}
+    config = campaign_config(scenario, overrides, len(trials))
     return run_campaign(name, trials, trial_task, store, workers=workers, scheduler=scheduler,
                         progress=progress, config=config)

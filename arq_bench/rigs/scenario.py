@@ -122,9 +122,6 @@ class Scenario:
     criterion: Criterion = field(default_factory=Criterion)
     source_path: str = field(default="", metadata={"internal": True})
 
-    def with_overrides(self, overrides: dict[str, Any]) -> Scenario:
-        return _apply(self, overrides)
-
 
 def load_scenario(path_or_name: str | Path, overrides: dict[str, Any] | None = None) -> Scenario:
     """A scenario from a file, or by name from testbench/ (``wall_one_arm``)."""
@@ -169,23 +166,9 @@ def parse_override(text: str) -> tuple[str, Any]:
     return key.strip(), parsed
 
 
-def _apply(scenario: Scenario, overrides: dict[str, Any]) -> Scenario:
-    raw = _to_raw(scenario)
-    for dotted, value in overrides.items():
-        *parents, leaf = dotted.split(".")
-        node = raw
-        for key in parents:
-            node = node[key]
-        node[leaf] = value
-    try:
-        values = build_dataclass(Scenario, raw)
-    except FieldError as exc:
-        raise ScenarioError(f"{scenario.source_path}: {exc.where}: {exc.reason}") from None
-    return Scenario(**values, source_path=scenario.source_path)
-
-
-def _to_raw(obj: Any) -> Any:
+def to_raw(obj: Any) -> Any:
+    """A scenario (or any of its sections) back as plain TOML-like data."""
     if dataclasses.is_dataclass(obj):
-        return {f.name: _to_raw(getattr(obj, f.name)) for f in dataclasses.fields(obj)
+        return {f.name: to_raw(getattr(obj, f.name)) for f in dataclasses.fields(obj)
                 if not f.metadata.get("internal") and getattr(obj, f.name) is not None}
     return obj
