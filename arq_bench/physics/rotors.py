@@ -24,8 +24,6 @@ from dataclasses import dataclass
 
 from ..spec import PrototypeSpec
 
-G = 9.81
-
 
 @dataclass(frozen=True)
 class RotorModel:

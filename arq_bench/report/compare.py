@@ -33,10 +33,22 @@ def compare_rows(results: dict) -> dict:
             notes.append(f"Success {k}/{n} against the paper's {p['successes']}/{p['trials']}: "
                          f"{'inside' if ok else 'outside'} the simulation's interval ({lo:.2f}–{hi:.2f}).")
         elif name in ("ablation_b", "ablation_c"):
-            ok = k == 0
+            # The paper: neither sustains flight, both end on the floor; (b) after seconds, (c) at once.
+            fell = r["outcomes"].get("fell", 0) + r["outcomes"].get("overload", 0)
+            ok = k == 0 and fell > 0
             agree.append(ok)
-            notes.append(f"The paper's robot did not sustain flight in this configuration; the simulation "
-                         f"sustained it in {k}/{n} ({', '.join(f'{o} {c}' for o, c in r['outcomes'].items())}).")
+            outcomes = ", ".join(f"{o} {c}" for o, c in sorted(r["outcomes"].items()))
+            notes.append("The paper's robot did not sustain flight in this configuration and fell; the simulated "
+                         f"one sustained it in {k}/{n} ({outcomes}).")
+            if name == "ablation_b":
+                b_aloft = _aloft(results, "ablation_b")
+                c_aloft = _aloft(results, "ablation_c")
+                if b_aloft is not None and c_aloft is not None:
+                    ok = b_aloft > c_aloft + 1.0
+                    agree.append(ok)
+                    tail = "" if ok else ": the paper saw seconds against at once, the simulation does not"
+                    notes.append(f"It stays up {b_aloft:.1f} s after the first contact against {c_aloft:.1f} s for "
+                                 f"the rigid robot{tail}.")
         else:
             ok = n > 0 and k / n >= 0.8
             agree.append(ok)
@@ -64,60 +76,71 @@ def compare_rows(results: dict) -> dict:
 
 
 def _reasons(name: str, r: dict, p: dict, results: dict) -> list[str]:
-    """What the model itself says about this row (from its figures, not from hope)."""
+    """What the model itself says about this row: each sentence follows from the row's figures."""
     s = r["stats"]
     why = []
     if name == "wall_one_arm":
         why.append("Stop time and intensity were calibrated on this row's nominal trial (no variation), so their "
-                   "agreement there is by construction (see the calibration section); the spread over the trials "
-                   "comes from the seeded variation of speed, yaw and lateral offset, which turns the contact off "
-                   "the arm's axis and lengthens the stop.")
+                   "agreement there is by construction (see the calibration section); over the trials the seeded "
+                   "variation of speed, yaw and lateral offset spreads them.")
         tilt = s["max_tilt_deg"]
+        fell = r["outcomes"].get("fell", 0)
         if tilt:
-            why.append(f"The largest tilt after the hit is {tilt['mean']:.0f}° on average (worst {tilt['max']:.0f}°): "
-                       "the paper's one failure was a large inclination after detection.")
+            why.append(f"The largest tilt after the hit is {tilt['mean']:.0f}° on average (worst {tilt['max']:.0f}°)"
+                       + (f"; the {fell} failure(s) fell after a large inclination, the failure the paper reports."
+                          if fell else "."))
     if name == "wall_two_arms":
-        det = r["detected"]
-        why.append(f"Detected in {det}/{r['trials']} trials; the paper's one failure was a collision that was not "
-                   "detected. In the simulation the two arms share the impact and each is pushed in by about "
-                   f"{_dmax(results, name)} of its stroke, which sums well above the threshold of 0.1: the Hall "
-                   "channels are noise-free enough here that a miss would need a far softer hit.")
+        det, n = r["detected"], r["trials"]
+        why.append(f"Detected in {det}/{n} trials (the paper's one failure was an undetected collision); each arm is "
+                   f"pushed in by up to {_dmax(results, name)} of its stroke in the featured trial"
+                   + (", well above the threshold: a miss would need a softer hit." if det == n else "."))
     if name == "pole":
-        why.append("The pole's small intensity comes from the geometry, as in the paper: it meets the cages between "
-                   "two arms and at an angle, so each arm is pushed in only a little.")
+        wall = results["rows"].get("wall_one_arm", {}).get("stats", {}).get("intensity")
+        if s["intensity"] and wall:
+            smaller = s["intensity"]["mean"] < 0.6 * wall["mean"]
+            why.append(f"Intensity {s['intensity']['mean']:.2f} against {wall['mean']:.2f} on the wall"
+                       + (": much smaller, as in the paper, since the pole meets the cages between two arms and at "
+                          "an angle." if smaller else ": not much smaller than the wall's, unlike the paper."))
     if name.startswith("passive_hit"):
         v = s["vehicle_speed_after_hit_m_s"]
         if v:
-            why.append(f"Vehicle speed after the hit {v['mean']:.2f} m/s (paper 1.3 m/s; the board's speed was chosen "
-                       "to give it).")
+            why.append(f"Peak vehicle speed after the hit {v['mean']:.2f} m/s (paper 1.3 m/s; the board's speed was "
+                       "chosen to give it).")
         if name == "passive_hit_imu":
-            why.append(f"The IMU baseline detected {r['detected']}/{r['trials']} of the hits the Hall detector saw "
-                       "(same trials): the paper argues IMU-based detection misses passive collisions; here the hit "
-                       "is hard enough for an acceleration jump to show.")
+            hall = results["rows"].get("passive_hit", {})
+            why.append(f"The IMU baseline detected {r['detected']}/{r['trials']} hits, the Hall detector "
+                       f"{hall.get('detected', 0)}/{hall.get('trials', 0)} (the same trials)"
+                       + (": the paper argues IMU detection misses passive collisions; here the hit is hard enough "
+                          "for the acceleration jump to show." if r["detected"] == r["trials"] else "."))
     if name.startswith("drop"):
-        why.append("A level drop lands on the centre body: the impact is across the arm axes, so the compliant arms "
-                   "cannot act, and the loads of the compliant and rigid robots are nearly the same. The paper "
-                   "does not give the orientation at impact.")
-    if name in ("ablation_b", "ablation_c"):
-        aloft = _stats_of(results, name, lambda x: (x["floor_time_s"] - x["contact_time_s"])
-                          if x.get("floor_time_s") is not None and x.get("contact_time_s") is not None else None)
-        if aloft:
-            why.append(f"It reaches the floor {aloft:.1f} s after the first contact on average.")
+        other = "drop_rigid" if name == "drop" else "drop"
+        mine, theirs = s["peak_body_force_n"], results["rows"].get(other, {}).get("stats", {}).get("peak_body_force_n")
+        if mine and theirs:
+            close = abs(mine["mean"] / theirs["mean"] - 1) < 0.15
+            why.append(f"Body contact load {mine['mean']:.0f} N against {theirs['mean']:.0f} N for the "
+                       f"{'rigid' if name == 'drop' else 'compliant'} robot"
+                       + (": a level drop lands on the centre body, across the arm axes, so the compliant arms "
+                          "cannot act. The paper does not give the orientation at impact." if close else "."))
     if name == "ablation_b":
         why.append("Without recovery the mission trajectory keeps pulling the robot into the wall: the controller "
-                   "tilts into it at its tilt limit, the contact's moment tips it over and it falls. The paper's "
-                   "robot stuck to the wall for several seconds before falling; the simulation does not reproduce "
-                   "that wait, which would need a wall contact that holds the tilted robot (friction and a "
-                   "softer push) better than this model's.")
+                   "tilts into it at its tilt limit and the contact tips it over.")
     if name == "ablation_c":
         cage = s["first_impact_cage_force_n"]
-        a = results["rows"].get("ablation_b", {}).get("stats", {}).get("first_impact_cage_force_n")
-        if cage and a:
-            why.append(f"Cage load at the first impact {cage['mean']:.0f} N against {a['mean']:.0f} N for the "
-                       "compliant robot: the worse impact the paper saw.")
+        b = results["rows"].get("ablation_b", {}).get("stats", {}).get("first_impact_cage_force_n")
+        if cage and b:
+            worse = cage["mean"] > b["mean"]
+            tail = ": the worse impact the paper saw." if worse else ": not worse, unlike the paper."
+            why.append(f"Cage load at the first impact {cage['mean']:.0f} N against {b['mean']:.0f} N for the "
+                       f"compliant robot{tail}")
     if r.get("errors"):
         why.append(f"{len(r['errors'])} trial(s) failed with an error: {r['errors'][0]}")
     return why
+
+
+def _aloft(results: dict, name: str) -> float | None:
+    """Mean time from the first contact to the floor (trials that never reached it: to the end)."""
+    return _stats_of(results, name, lambda x: (x["floor_time_s"] - x["contact_time_s"])
+                     if x.get("floor_time_s") is not None and x.get("contact_time_s") is not None else None)
 
 
 def _stats_of(results: dict, name: str, fn) -> float | None:

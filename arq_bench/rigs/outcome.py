@@ -1,12 +1,12 @@
 """The one success criterion (SPEC.md §3), for every rig, and the figures it is judged on.
 
-A trial **succeeds** when the robot *survives* (no structural overload: spring, hard-stop and
-cage loads under the spec's limits) and *sustains flight* (it is hovering again near its
-recovery target within the time limit, held for ``hover_hold_s``, never touched the floor and
-never tilted beyond ``max_tilt_deg``). The drop test has no flight to sustain: surviving is
-its success. The outcome names the first thing that went wrong, in this order:
+A trial **succeeds** when the robot *survives* (no structural overload: hard-stop and cage
+loads under the spec's limits; the spring's force is reported, no limit for it is known) and
+*sustains flight* (it is hovering again near its recovery target within the time limit, held
+for ``hover_hold_s``, never touched the floor and never tilted beyond ``max_tilt_deg``). The
+drop test has no flight to sustain: surviving is its success. The outcome names the first thing that went wrong, in this order:
 
-    overload    a spring, hard-stop or cage load above its limit
+    overload    a hard-stop or cage load above its limit
     fell        touched the floor, or tilted beyond the limit
     no_contact  the trial never reached the obstacle (a rig problem, not a robot failure)
     undetected  in contact, but no collision was detected
@@ -66,7 +66,6 @@ class TrialSummary:
 class Limits:
     """Structural limits (from the spec) and the criterion's thresholds (from the scenario)."""
 
-    spring_n: float
     stop_n: float
     cage_n: float
     max_tilt_deg: float
@@ -75,8 +74,6 @@ class Limits:
 def classify(s: TrialSummary, limits: Limits) -> str:
     """The outcome of a trial (see the module docstring); also sets ``s.overload``."""
     over = []
-    if s.peak_spring_force_n > limits.spring_n:
-        over.append(f"spring {s.peak_spring_force_n:.0f} N > {limits.spring_n:.0f} N")
     if s.peak_stop_force_n > limits.stop_n:
         over.append(f"hard stop {s.peak_stop_force_n:.0f} N > {limits.stop_n:.0f} N")
     if s.peak_cage_force_n > limits.cage_n:

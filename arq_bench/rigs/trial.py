@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.obstacles import hitter_urdf, ladder_front_x, ladder_urdf, pole_urdf
+from ..model.obstacles import HITTER_SIZE_M, hitter_urdf, ladder_front_x, ladder_urdf, pole_urdf
 from ..onboard import from_spec
 from ..onboard.supervisor import HoverReference
 from ..physics.client import pb
@@ -35,6 +35,10 @@ LOG_PERIOD_STEPS = 5
 WALL_X_M = 3.0
 CONTACT_MARGIN_M = 0.05
 """The approach reaches full speed this far short of where the cage would touch."""
+HIT_START_S = 0.5
+"""When the board of the passive-hit rig starts moving (the robot hovers until then)."""
+HIT_WINDOW_S = 0.6
+"""The vehicle's speed after a hit is its peak within this time of the first contact."""
 
 
 @dataclass
@@ -139,7 +143,7 @@ def build_rig(scenario: Scenario, seed: int, spec: PrototypeSpec, workdir: Path,
         hit_dir_body = math.radians(spec.geometry.arm_angles_deg[0] + c.hit_angle_deg)
         a = yaw + hit_dir_body
         d = (math.cos(a), math.sin(a), 0.0)
-        gap = _cage_reach(spec, yaw, a) + 0.05 + 0.05  # hitter half depth + a little air
+        gap = _cage_reach(spec, yaw, a) + HITTER_SIZE_M[0] / 2 + 0.05  # the board's half depth + 5 cm of air
         p0 = tuple(s + gap * k for s, k in zip(start, d))
         obstacles.append(Obstacle(path, p0, yaw=a, fixed=False))
         info.update(hitter_start=p0, hit_direction=(-d[0], -d[1], 0.0), direction=(-d[0], -d[1], 0.0))
@@ -154,7 +158,9 @@ def run_trial(scenario: Scenario, seed: int, spec: PrototypeSpec | None = None,
               on_step=None) -> TrialResult:
     """Run one trial of a scenario with a seed; deterministic for a given (scenario, seed).
 
-    ``variation`` (speed_m_s, yaw_deg, lateral_m) is drawn from the seed when not given.
+    ``variation`` (speed_m_s, yaw_deg, lateral_m) is drawn from the seed when not given (a
+    campaign draws it from its own seed sequence and passes it in, so campaign trial k and
+    ``run_trial(scenario, seed_k)`` fly the same only when the variation is passed).
     ``on_step(world)`` (optional) is called after every physics step (snapshots)."""
     spec = spec or load_spec()
     workdir = Path(workdir) if workdir else Path(tempfile.gettempdir()) / "arq_bench_obstacles"
@@ -208,11 +214,11 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
                               "d1", "d2", "d3", "d4", "c_b", "mode", "q1", "q2", "q3", "q4", "tilt_deg")}
     direction = info.get("direction")
     stop_found = False
-    hit_t0 = 0.5
-    hover_since = None
+    hit_t0 = HIT_START_S
+    hover_since = hover_target = None
     lowest = _lowest_offset(world)
     steps = int(round(scenario.trials.duration_s / dt))
-    prev_v = None
+    prev_v, prev_t = None, 0.0
     for n in range(steps):
         t = world.t
         if hitter_cid is not None:
@@ -244,27 +250,27 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
         if state is not None:
             v = state.velocity
             if prev_v is not None:
-                acc = math.dist(v, prev_v) / (2 * dt)
+                acc = math.dist(v, prev_v) / (state.t_s - prev_t)
                 if s.contact_time_s is not None and acc > s.peak_deceleration_m_s2:
                     s.peak_deceleration_m_s2 = acc
-            prev_v = v
+            prev_v, prev_t = v, state.t_s
             r = state.rotation_rows
             tilt = math.degrees(math.acos(max(-1.0, min(1.0, r[2][2]))))
             s.max_tilt_deg = max(s.max_tilt_deg, tilt)
             alt = state.position[2] - lowest
             s.min_altitude_m = min(s.min_altitude_m, alt)
-            if s.contact_time_s is not None and direction is not None and not stop_found:
-                toward = sum(a * k for a, k in zip(v, direction))
-                if rig == "hit":
-                    toward = -toward
-                if toward <= 0.0 and rig != "hit":
+            if s.contact_time_s is not None and direction is not None and not stop_found and rig != "hit":
+                if sum(a * k for a, k in zip(v, direction)) <= 0.0:  # no longer moving towards it
                     s.full_stop_after_contact_s = t - s.contact_time_s
                     stop_found = True
-            if rig == "hit" and s.contact_time_s is not None and s.vehicle_speed_after_hit_m_s is None:
-                if t - s.contact_time_s > 0.1:
-                    s.vehicle_speed_after_hit_m_s = math.hypot(v[0], v[1])
+            if rig == "hit" and s.contact_time_s is not None and t - s.contact_time_s <= HIT_WINDOW_S:
+                # The paper: the norm of the vehicle's velocity after the collision; its peak.
+                speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+                s.vehicle_speed_after_hit_m_s = max(s.vehicle_speed_after_hit_m_s or 0.0, speed)
             sup = flight.supervisor
             target = sup.target
+            if target is not hover_target:  # a new recovery plan: start counting again
+                hover_target, hover_since = target, None
             if target is not None and s.hover_again_s is None:
                 near = math.dist(state.position, target) < scenario.criterion.hover_radius_m
                 slow = math.hypot(*v) < scenario.criterion.hover_speed_m_s
@@ -274,7 +280,7 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
                         if hover_since - s.contact_time_s <= scenario.criterion.time_limit_s:
                             s.hover_again_s = hover_since - s.contact_time_s
                 else:
-                    hover_since = None
+                    hover_since = hover_target = None
         if record and n % LOG_PERIOD_STEPS == 0:
             _log(series, world, flight, state or world.state(), mission)
         if on_step is not None:
@@ -290,11 +296,9 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
     if sup.target is not None:
         s.target = list(sup.target)
     s.in_contact_at_end = any(pb.getContactPoints(b, o, physicsClientId=c) for o in obstacle_ids)
-    limits = Limits(spec.springs.hard_stop_load_limit_n, spec.springs.hard_stop_load_limit_n,
-                    spec.contact.cage_load_limit_n, scenario.criterion.max_tilt_deg)
+    limits = Limits(spec.springs.hard_stop_load_limit_n, spec.contact.cage_load_limit_n,
+                    scenario.criterion.max_tilt_deg)
     s.outcome = classify(s, limits)
-    if rig == "drop":
-        s.max_d = list(s.max_d)
     conditions = {"speed_m_s": info["speed"], "yaw_deg": math.degrees(info["yaw"]), "seed": seed}
     return TrialResult(s, series if record else {}, conditions)
 

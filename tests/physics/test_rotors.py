@@ -6,10 +6,11 @@ import math
 
 import pytest
 
-from arq_bench.physics.rotors import G, RotorModel, Rotors
+from arq_bench.physics.rotors import RotorModel, Rotors
 from arq_bench.spec import load_spec
 
 PAPER_MASS_KG = 1.419
+G = 9.81
 PAPER_MAX_THRUST_TO_WEIGHT = 4.58
 PAPER_CAP_THRUST_TO_WEIGHT = 2.0
 

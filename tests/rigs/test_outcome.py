@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from arq_bench.rigs.outcome import Limits, TrialSummary, classify, succeeded
 
-LIMITS = Limits(spring_n=400.0, stop_n=400.0, cage_n=300.0, max_tilt_deg=70.0)
+LIMITS = Limits(stop_n=400.0, cage_n=300.0, max_tilt_deg=70.0)
 
 
 def flown(**kw) -> TrialSummary:
