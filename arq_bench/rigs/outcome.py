@@ -4,7 +4,8 @@ A trial **succeeds** when the robot *survives* (no structural overload: hard-sto
 loads under the spec's limits; the spring's force is reported, no limit for it is known) and
 *sustains flight* (it is hovering again near its recovery target within the time limit, held
 for ``hover_hold_s``, never touched the floor and never tilted beyond ``max_tilt_deg``). The
-drop test has no flight to sustain: surviving is its success. The outcome names the first thing that went wrong, in this order:
+drop test has no flight to sustain: surviving is its success. The outcome names the first
+thing that went wrong, in this order:
 
     overload    a hard-stop or cage load above its limit
     fell        touched the floor, or tilted beyond the limit
