@@ -104,8 +104,8 @@ def _reasons(name: str, r: dict, p: dict, results: dict) -> list[str]:
     if name.startswith("passive_hit"):
         v = s["vehicle_speed_after_hit_m_s"]
         if v:
-            why.append(f"Peak vehicle speed after the hit {v['mean']:.2f} m/s (paper 1.3 m/s; the board's speed was "
-                       "chosen to give it).")
+            why.append(f"Peak vehicle speed after the hit {v['mean']:.2f} m/s (paper {p.get('impact_speed_m_s')} m/s; "
+                       "the board's speed was chosen to give it).")
         if name == "passive_hit_imu":
             hall = results["rows"].get("passive_hit", {})
             why.append(f"The IMU baseline detected {r['detected']}/{r['trials']} hits, the Hall detector "

@@ -24,10 +24,12 @@ def collision_snapshots(scenario_name: str, featured: dict, path: Path) -> Path:
         return path
     scenario = load_scenario(scenario_name)
     seed = featured["conditions"]["seed"]
-    wanted = [round((t_contact + m) * 1000) for m in MOMENTS_S]
+    wanted: list[int] = []  # physics steps, set once the world (and its step) is known
     frames: list[np.ndarray] = []
 
     def capture(world):
+        if not wanted:
+            wanted.extend(round((t_contact + m) / world.dt) for m in MOMENTS_S)
         if world.steps in wanted:
             pos = world.state().position
             # From the side, level with the robot: the wall is seen edge-on, the arm going in.

@@ -9,6 +9,7 @@ results.json and the figures a reader of the paper would look for.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import statistics
@@ -135,6 +136,7 @@ def run_validation(out_dir: Path, quick: bool = False, workers: int | None = Non
         agg["featured"] = next((r["result"] for r in mine if "series" in r["result"]), None)
         results["rows"][row.name] = agg
         results["paper"][row.name] = _paper(scenarios[row.name])
+        results.setdefault("criteria", {})[row.name] = dataclasses.asdict(scenarios[row.name].criterion)
     results["wall_s"] = time.perf_counter() - t0
     from .write import write_report
 

@@ -26,12 +26,13 @@ from __future__ import annotations
 import itertools
 import math
 
+from ..errors import ArqError
 from ..spec import load_spec
 from .scenario import load_scenario
 from .trial import run_trial
 
-STIFFNESS_GRID_N_M = (7500.0, 9000.0, 10500.0)
-CONTACT_GRID_N_M = (1200.0, 1600.0, 2400.0)
+STIFFNESS_GRID_N_M = (9000.0, 10500.0, 12000.0)
+CONTACT_GRID_N_M = (800.0, 1200.0, 1600.0)
 
 
 def series_estimate(mass_kg: float, speed: float, stop_s: float, intensity: float, stroke_m: float,
@@ -47,13 +48,18 @@ def series_estimate(mass_kg: float, speed: float, stop_s: float, intensity: floa
 def calibrate() -> list[dict]:
     scenario = load_scenario("wall_one_arm", {"variation.speed_rel": 0.0, "variation.yaw_deg": 0.0,
                                               "variation.lateral_m": 0.0, "variation.sensor_noise": False})
+    if scenario.paper.full_stop_s is None or scenario.paper.intensity is None:
+        raise ArqError(f"{scenario.source_path}: [paper] needs full_stop_s and intensity to calibrate against")
     paper = scenario.paper
     rows = []
     for k_s, k_c in itertools.product(STIFFNESS_GRID_N_M, CONTACT_GRID_N_M):
         spec = load_spec(overrides={"springs.stiffness_n_m": k_s, "contact.stiffness_n_m": k_c})
         s = run_trial(scenario, 0, spec=spec, record=False).summary
         stop, intensity = s.full_stop_after_contact_s, s.intensity
-        err = math.hypot(stop / paper.full_stop_s - 1, intensity / paper.intensity - 1)
+        if stop is None or intensity is None:  # never stopped, or never detected: no fit here
+            err = math.inf
+        else:
+            err = math.hypot(stop / paper.full_stop_s - 1, intensity / paper.intensity - 1)
         rows.append({"k_spring": k_s, "k_contact": k_c, "full_stop_s": stop, "intensity": intensity,
                      "error": err, "outcome": s.outcome})
     return sorted(rows, key=lambda r: r["error"])
@@ -67,8 +73,10 @@ def main() -> None:
     print("series estimate: " + ", ".join(f"{k} {v:.1f}" for k, v in est.items()))
     print("k_spring N/m  k_contact N/m  full stop ms  intensity  error")
     for r in calibrate():
-        print(f"{r['k_spring']:11.0f}  {r['k_contact']:13.0f}  {r['full_stop_s'] * 1e3:12.1f}  "
-              f"{r['intensity']:9.3f}  {r['error']:.3f}  {r['outcome']}")
+        stop = "-" if r["full_stop_s"] is None else f"{r['full_stop_s'] * 1e3:.1f}"
+        intensity = "-" if r["intensity"] is None else f"{r['intensity']:.3f}"
+        print(f"{r['k_spring']:11.0f}  {r['k_contact']:13.0f}  {stop:>12s}  {intensity:>9s}  {r['error']:.3f}  "
+              f"{r['outcome']}")
 
 
 if __name__ == "__main__":

@@ -45,7 +45,8 @@ def load_spec(path: str | Path = DEFAULT_SPEC, overrides: dict[str, Any] | None 
         The TOML file (default: the ARQ of the paper, ``cad/arq.toml``).
     overrides
         Dotted field paths to replace values in the file before validation, e.g.
-        ``{"springs.stiffness_n_m": 5000.0}``. The provenance of an override is ``override``.
+        ``{"springs.stiffness_n_m": 5000.0}``. An overridden number's provenance becomes
+        ``assumed`` with the note "command-line override".
 
     Returns
     -------

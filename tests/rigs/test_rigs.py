@@ -46,7 +46,7 @@ def test_the_pole_gives_a_much_smaller_intensity_than_the_wall(one_arm):
 
 
 def test_the_ablation_orders_the_three_configurations_as_the_paper():
-    """(a) recovers; (b) and (c) do not sustain flight; (c) has the worse impact."""
+    """(a) recovers; (b) and (c) fall; (c) has the worse impact."""
     runs = {}
     for label, overrides in (("a", {}), ("b", {"vehicle.recovery": False}),
                              ("c", {"vehicle.recovery": False, "vehicle.variant": "rigid"})):
@@ -54,14 +54,14 @@ def test_the_ablation_orders_the_three_configurations_as_the_paper():
         runs[label] = run_trial(scenario, seed=0, record=False).summary
     a, b, c = runs["a"], runs["b"], runs["c"]
     assert a.outcome == "recovered"
-    assert b.outcome != "recovered" and c.outcome != "recovered"  # no recovery, no sustained flight
     # Compliance softens the impact; the rigid robot's first impact is the worse one (the paper
     # says no more than "worse"; the cage's own compliance takes much of it in both).
     assert c.first_impact_cage_force_n > 1.1 * b.first_impact_cage_force_n
     assert b.first_impact_cage_force_n == pytest.approx(a.first_impact_cage_force_n, rel=0.05)
-    # Neither lasts: the rigid robot falls (the paper: at once). The paper's compliant robot stuck
-    # to the wall for seconds first; the simulated one falls about as soon (the report says so).
-    assert c.floor_time_s is not None
+    # Without recovery both end on the floor, as in the paper. (The paper's compliant robot stuck
+    # to the wall for seconds first; the simulated one falls about as soon: the report says so.)
+    assert b.floor_time_s is not None and c.floor_time_s is not None
+    assert a.floor_time_s is None
 
 
 def test_same_seed_same_trial():
