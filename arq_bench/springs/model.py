@@ -1,0 +1,435 @@
+"""The impact of a compliant arm on an obstacle: a piecewise-linear model built with python-control.
+
+The chain, along the impact direction (positive towards the obstacle, origin where the cage
+first touches)::
+
+    body M_b --[absorber: preload F0, stiffness k, damping c, travel 0..stroke]-- sliding part m_a --[cage k_c]-- obstacle
+
+``x_b`` is the body's displacement, ``x_a`` the sliding part's (the cage's deflection while it
+touches), ``q = x_b - x_a`` the absorber's compression. The absorber is piecewise: a preloaded
+spring holds the arm on its outer stop until the push exceeds the preload, and the travel ends
+on the inner (hard) stop. Each piece is a linear time-invariant system (``control.ss``):
+
+* ``locked`` (arm on a stop, ``q`` = 0 or ``stroke``): the whole vehicle ``M = M_b + m_a`` on
+  the cage, ``M x_a'' = -k_c x_a``. The arm leaves the outer stop when the force needed to hold
+  it, ``k_c x_a M_b / M``, exceeds ``F0``; it leaves the inner stop when that force falls
+  below ``F0 + k stroke``.
+* ``contact`` (arm sliding, cage touching): four states ``[x_b, v_b, x_a, v_a]``,
+  ``M_b x_b'' = -(F0 + k q + c q')``, ``m_a x_a'' = F0 + k q + c q' - k_c x_a``; the preload is
+  the system's constant input.
+* ``free`` (arm sliding, cage off the obstacle): the same without the cage; the arm returns.
+
+A stop is inelastic (the relative velocity is lost, momentum kept), the cage cannot pull (it
+leaves the obstacle when its deflection returns to zero). Each piece is run with
+``control.forced_response`` on a fine grid (``|lambda| dt = 0.08`` for its fastest mode) and the
+switching times are found between grid points by linear interpolation. Time to full stop is
+the first time ``v_b <= 0``, contact duration the last time the cage touches, rebound the
+vehicle's centre-of-mass speed once it is free, the return time the last time the compression
+is above ``RETURN_TOLERANCE`` of the stroke.
+
+For the ideal absorber (``m_a -> 0``, ``k_c -> oo``, ``F0 = 0``) this is the mass-spring-damper
+``M x'' + c x' + k x = 0`` hit at ``v`` that leaves the obstacle when its contact force
+``k x + c x'`` returns to zero; :func:`msd_closed_form` gives it in closed form (the tests
+compare the two).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import control
+import numpy as np
+
+RETURN_TOLERANCE = 0.02
+"""The arm is back at nominal length once its compression stays below this share of the stroke."""
+OMEGA_DT = 0.08
+"""Grid step of each piece: |lambda_max| dt (the fastest mode sampled about 80 times a period)."""
+SEGMENT_STEPS = 400
+MAX_TIME_S = 5.0
+MAX_SWITCHES = 200
+
+
+@dataclass(frozen=True)
+class ImpactChain:
+    """The one-dimensional chain of the module docstring (SI units).
+
+    Parameters
+    ----------
+    body_mass_kg : mass that does not slide, ``M_b``
+    sliding_mass_kg : the sliding part(s) in contact, ``m_a`` (> 0)
+    stiffness_n_m, damping_n_s_m, preload_n : the absorber, along the impact direction
+    cage_stiffness_n_m : the cage's own compliance in series, ``k_c``
+    stroke_m : travel of the absorber along the impact direction
+    """
+
+    body_mass_kg: float
+    sliding_mass_kg: float
+    stiffness_n_m: float
+    damping_n_s_m: float
+    preload_n: float
+    cage_stiffness_n_m: float
+    stroke_m: float
+
+    @property
+    def total_mass_kg(self) -> float:
+        return self.body_mass_kg + self.sliding_mass_kg
+
+
+@dataclass
+class ImpactResponse:
+    """What one impact does (SI units; times from first contact).
+
+    ``t``, ``q``, ``v_b``, ``deflection`` (cage), ``force`` (absorber) and ``deceleration`` (body)
+    are the whole response on the concatenated grids of the pieces.
+    """
+
+    speed_m_s: float
+    peak_compression_m: float
+    peak_absorber_force_n: float
+    peak_cage_force_n: float
+    peak_deceleration_m_s2: float
+    full_stop_s: float | None
+    contact_duration_s: float | None
+    rebound_speed_m_s: float | None
+    restitution: float | None
+    return_time_s: float | None
+    hard_stop_reached: bool
+    t: np.ndarray = field(repr=False)
+    q: np.ndarray = field(repr=False)
+    v_b: np.ndarray = field(repr=False)
+    deflection: np.ndarray = field(repr=False)
+    force: np.ndarray = field(repr=False)
+    deceleration: np.ndarray = field(repr=False)
+    pieces: list[str] = field(default_factory=list, repr=False)
+
+
+def contact_system(chain: ImpactChain, cage: bool = True) -> control.StateSpace:
+    """The sliding piece as a state-space system.
+
+    States ``[x_b, v_b, x_a, v_a]``, input the preload ``F0`` (N), outputs ``[q, absorber force,
+    cage force, body deceleration]``. ``cage=False`` gives the ``free`` piece.
+    """
+    mb, ma, k, c = chain.body_mass_kg, chain.sliding_mass_kg, chain.stiffness_n_m, chain.damping_n_s_m
+    kc = chain.cage_stiffness_n_m if cage else 0.0
+    a = np.array([[0, 1, 0, 0],
+                  [-k / mb, -c / mb, k / mb, c / mb],
+                  [0, 0, 0, 1],
+                  [k / ma, c / ma, -(k + kc) / ma, -c / ma]], dtype=float)
+    b = np.array([[0], [-1 / mb], [0], [1 / ma]], dtype=float)
+    cm = np.array([[1, 0, -1, 0], [k, c, -k, -c], [0, 0, kc, 0], [k / mb, c / mb, -k / mb, -c / mb]], dtype=float)
+    d = np.array([[0], [1], [0], [1 / mb]], dtype=float)
+    return control.ss(a, b, cm, d, states=["x_b", "v_b", "x_a", "v_a"], inputs=["F0"],
+                      outputs=["q", "F_abs", "F_cage", "a_body"])
+
+
+def locked_system(chain: ImpactChain) -> control.StateSpace:
+    """The ``locked`` piece: the whole vehicle on the cage. States ``[x_a, v]``, outputs ``[cage force, deceleration]``."""
+    m, kc = chain.total_mass_kg, chain.cage_stiffness_n_m
+    return control.ss([[0, 1], [-kc / m, 0]], [[0], [0]], [[kc, 0], [kc / m, 0]], [[0], [0]],
+                      states=["x_a", "v"], inputs=["F0"], outputs=["F_cage", "a_body"])
+
+
+def absorber_return_tf(chain: ImpactChain) -> control.TransferFunction:
+    """Force on the free arm to its compression: ``1 / (mu s^2 + c s + k)``, ``mu = m_a M_b / M``."""
+    mu = chain.sliding_mass_kg * chain.body_mass_kg / chain.total_mass_kg
+    return control.tf([1.0], [mu, chain.damping_n_s_m, chain.stiffness_n_m])
+
+
+def modes(chain: ImpactChain) -> dict:
+    """Natural frequencies and damping ratios (``control.damp``) of the contact and free pieces.
+
+    Returns a dict with ``contact`` and ``free``: lists of ``(wn rad/s, zeta)`` per mode,
+    slowest first (one entry per complex pair), and ``absorber``: ``(wn, zeta)`` of the free
+    arm's return and its ``control.step_info`` (settling time, overshoot)."""
+    out = {}
+    for name, sys in (("contact", contact_system(chain, True)), ("free", contact_system(chain, False))):
+        wn, zeta, poles = control.damp(sys, doprint=False)
+        seen = []
+        for w, z, p in sorted(zip(wn, zeta, poles), key=lambda r: r[0]):
+            if w < 1e-9 or (p.imag < 0):
+                continue
+            seen.append((float(w), float(z)))
+        out[name] = seen
+    tf = absorber_return_tf(chain)
+    wn, zeta, _ = control.damp(tf, doprint=False)
+    info = control.step_info(tf, SettlingTimeThreshold=RETURN_TOLERANCE)
+    out["absorber"] = {"wn_rad_s": float(wn[0]), "zeta": float(zeta[0]),
+                       "settling_time_s": float(info["SettlingTime"]), "overshoot_pct": float(info["Overshoot"])}
+    return out
+
+
+def _grid_dt(sys: control.StateSpace) -> float:
+    lam = np.abs(np.linalg.eigvals(sys.A))
+    return OMEGA_DT / max(float(lam.max()), 1e-6)
+
+
+_PHI_CACHE: dict = {}
+
+
+def _transition_stack(sys: control.StateSpace, dt: float) -> np.ndarray:
+    """``Phi[i]`` maps ``[x(0); u]`` to ``[x(i dt); u]`` for a held input (``SEGMENT_STEPS + 1`` of them).
+
+    The system is augmented with its input as a constant state and discretised exactly with
+    ``control.sample_system`` (zero-order hold), so ``Phi[i] = Ad^i``: the same grid response
+    as ``control.forced_response`` with a constant input (the tests check it), but evaluated
+    for the whole segment at once instead of one step at a time."""
+    key = (sys.A.tobytes(), sys.B.tobytes(), dt)
+    phi = _PHI_CACHE.get(key)
+    if phi is None:
+        n, m = sys.A.shape[0], sys.B.shape[1]
+        aug = control.ss(np.block([[sys.A, sys.B], [np.zeros((m, n + m))]]), np.zeros((n + m, 1)),
+                         np.eye(n + m), np.zeros((n + m, 1)))
+        ad = control.sample_system(aug, dt, method="zoh").A
+        phi = np.empty((SEGMENT_STEPS + 1, n + m, n + m))
+        phi[0] = np.eye(n + m)
+        for i in range(1, SEGMENT_STEPS + 1):
+            phi[i] = ad @ phi[i - 1]
+        if len(_PHI_CACHE) > 256:
+            _PHI_CACHE.clear()
+        _PHI_CACHE[key] = phi
+    return phi
+
+
+def _run_piece(sys, x0, f0, dt, t0, fns, outputs):
+    """Run one piece from ``x0`` until one of the event functions ``fns`` first falls to zero.
+
+    Each ``fn(states, outputs)`` is positive before its event. Hands the samples before the
+    event to ``outputs`` and returns ``(t_event, state at the event, index of the event)``, or
+    ``(None, last state, None)`` at ``MAX_TIME_S``."""
+    x = np.asarray(x0, dtype=float)
+    t = t0
+    tgrid = np.arange(SEGMENT_STEPS + 1) * dt
+    phi = _transition_stack(sys, dt)
+    while t < MAX_TIME_S:
+        z = phi @ np.append(x, f0)  # (steps, states + 1): the grid response, input held
+        xs = z[:, :-1].T
+        ys = sys.C @ xs + sys.D @ np.full((1, xs.shape[1]), f0)
+        g = np.array([f(xs, ys) for f in fns])
+        fired = g <= 0.0
+        fired[:, 0] = False
+        hit = np.flatnonzero(fired.any(axis=0))
+        n = int(hit[0]) if hit.size else len(tgrid)
+        outputs(t + tgrid[:n], xs[:, :n], ys[:, :n])
+        if hit.size:
+            best, frac = None, 2.0
+            for j in np.flatnonzero(fired[:, n]):
+                a, b = g[j, n - 1], g[j, n]
+                fj = float(np.clip(a / (a - b), 0.0, 1.0)) if a > b else 0.0
+                if fj < frac:
+                    best, frac = int(j), fj
+            xe = xs[:, n - 1] + frac * (xs[:, n] - xs[:, n - 1])
+            return t + tgrid[n - 1] + frac * dt, xe, best
+        x = xs[:, -1]
+        t += tgrid[-1]
+    return None, x, None
+
+
+class _BackOnStop:
+    """Event value for the arm's return to its outer stop: armed once the arm has moved ``q_min``.
+
+    Right after the arm leaves the stop its compression may dip by rounding below zero; that
+    is not a return."""
+
+    def __init__(self, q_min: float, q_back: float = 0.0):
+        self.q_min = max(q_min, 2.0 * q_back)
+        self.q_back = q_back  # without a preload the return is asymptotic: this close counts
+        self.armed = False
+
+    def __call__(self, xs, ys):
+        q = xs[0] - xs[2]
+        moved = self.armed | (np.maximum.accumulate(q) > self.q_min)
+        self.armed = bool(moved[-1])
+        return np.where(moved, q - self.q_back, 1.0)
+
+
+def impact_response(chain: ImpactChain, speed_m_s: float) -> ImpactResponse:
+    """Run the piecewise-linear impact of the chain hitting the obstacle at ``speed_m_s``.
+
+    Parameters
+    ----------
+    chain : ImpactChain
+    speed_m_s : approach speed of the whole vehicle at first contact (> 0)
+
+    Returns
+    -------
+    ImpactResponse
+
+    Examples
+    --------
+    >>> r = impact_response(ImpactChain(1.32, 0.098, 12000.0, 15.0, 4.0, 4400.0, 0.012), 2.58)
+    >>> round(r.peak_compression_m * 1e3, 1) > 0
+    True
+    """
+    mb, ma = chain.body_mass_kg, chain.sliding_mass_kg
+    m = mb + ma
+    k, c, f0, kc, stroke = (chain.stiffness_n_m, chain.damping_n_s_m, chain.preload_n,
+                            chain.cage_stiffness_n_m, chain.stroke_m)
+    sys_c, sys_f, sys_l = contact_system(chain, True), contact_system(chain, False), locked_system(chain)
+    dts = {"contact": _grid_dt(sys_c), "free": _grid_dt(sys_f), "locked": _grid_dt(sys_l)}
+    rec = {"t": [], "q": [], "v_b": [], "defl": [], "force": [], "decel": []}
+
+    def put(t, q, vb, defl, force, decel):
+        rec["t"].append(t)
+        rec["q"].append(q)
+        rec["v_b"].append(vb)
+        rec["defl"].append(defl)
+        rec["force"].append(force)
+        rec["decel"].append(decel)
+
+    hard_stop = False
+    pieces: list[str] = []
+    t = 0.0
+    mode, q_lock = "locked", 0.0
+    state = np.array([0.0, speed_m_s])  # locked: [x_a, v]
+    rebound = None
+    for _ in range(MAX_SWITCHES):
+        pieces.append(mode if mode != "locked" else f"locked@{'stroke' if q_lock else 'rest'}")
+        if mode == "locked":
+            hold = f0 if q_lock == 0.0 else f0 + k * stroke
+            sign = 1.0 if q_lock == 0.0 else -1.0  # outer stop: leave once the push exceeds the hold
+            fns = [lambda xs, ys: xs[0],  # the cage leaves the obstacle
+                   lambda xs, ys: sign * (hold - kc * xs[0] * mb / m)]
+            if hold == 0.0 and state[0] <= 0.0:
+                te, xe, ev_kind = t, state, "leave"  # no preload: the arm moves at once
+            else:
+                te, xe, which = _run_piece(sys_l, state, 0.0, dts["locked"], t, fns,
+                                    lambda tt, xs, ys: put(tt, np.full(tt.shape, q_lock), xs[1], xs[0],
+                                                           ys[0] * mb / m, ys[1]))
+                if te is None:
+                    break
+                ev_kind = "separate" if which == 0 else "leave"
+            t = te
+            if ev_kind == "separate":
+                rebound = -xe[1]
+                mode = "done"
+                break
+            mode = "contact"
+            state = np.array([xe[0] + q_lock, xe[1], xe[0], xe[1]])
+            continue
+        cage = mode == "contact"
+        sys = sys_c if cage else sys_f
+
+        def q_of(xs):
+            return xs[0] - xs[2]
+
+        back = _BackOnStop(1e-9 * max(stroke, 1e-6), 0.0 if f0 > 0 else 1e-3 * RETURN_TOLERANCE * stroke)
+        fns = [back, lambda xs, ys: stroke - q_of(xs)]  # back on the outer stop; on the hard stop
+        if cage:
+            fns.append(lambda xs, ys: xs[2])  # cage leaves the obstacle
+        else:
+            fns.append(lambda xs, ys: -xs[2])  # cage touches again
+        te, xe, which = _run_piece(sys, state, f0, dts[mode], t, fns,
+                            lambda tt, xs, ys: put(tt, ys[0], xs[1], np.maximum(xs[2], 0.0) if cage else np.zeros(tt.shape),
+                                                   ys[1], ys[3]))
+        if te is None:
+            break
+        t = te
+        vcom = (mb * xe[1] + ma * xe[3]) / m
+        if which == 1:
+            hard_stop = True
+            if cage:
+                mode, q_lock = "locked", stroke
+                state = np.array([xe[2], vcom])
+            else:  # bottomed while free (not reachable from a push): lose the relative velocity
+                state = np.array([xe[0], vcom, xe[2], vcom])
+            continue
+        if which == 0:
+            if cage:
+                mode, q_lock = "locked", 0.0
+                state = np.array([xe[2], vcom])
+                continue
+            rebound = -vcom
+            mode = "done"
+            break
+        if cage:
+            mode = "free"
+        else:
+            mode = "contact"
+        state = xe
+    tt = np.concatenate(rec["t"]) if rec["t"] else np.zeros(1)
+    q = np.concatenate(rec["q"]) if rec["q"] else np.zeros(1)
+    vb = np.concatenate(rec["v_b"]) if rec["v_b"] else np.full(1, speed_m_s)
+    defl = np.concatenate(rec["defl"]) if rec["defl"] else np.zeros(1)
+    force = np.concatenate(rec["force"]) if rec["force"] else np.zeros(1)
+    decel = np.concatenate(rec["decel"]) if rec["decel"] else np.zeros(1)
+    # The sample at the final switch closes the record.
+    if mode == "done":
+        tt, q = np.append(tt, t), np.append(q, 0.0)
+        vb, defl = np.append(vb, -rebound), np.append(defl, 0.0)
+        force, decel = np.append(force, 0.0), np.append(decel, 0.0)
+    stop = _first_crossing(tt, vb, 0.0)
+    touching = np.flatnonzero(defl > 0.0)
+    contact_end = _last_above(tt, defl, 0.0) if touching.size else 0.0
+    ret = None
+    if mode == "done":
+        ret = _last_above(tt, q, RETURN_TOLERANCE * stroke) if np.any(q > RETURN_TOLERANCE * stroke) else 0.0
+    peak_q = float(q.max())
+    return ImpactResponse(
+        speed_m_s=speed_m_s, peak_compression_m=peak_q,
+        peak_absorber_force_n=float(max(force.max(), f0)), peak_cage_force_n=float(kc * defl.max()),
+        peak_deceleration_m_s2=float(np.abs(decel).max()), full_stop_s=stop,
+        contact_duration_s=contact_end if mode == "done" else None,
+        rebound_speed_m_s=rebound, restitution=None if rebound is None else rebound / speed_m_s,
+        return_time_s=ret, hard_stop_reached=hard_stop or peak_q >= stroke * (1 - 1e-9),
+        t=tt, q=q, v_b=vb, deflection=defl, force=force, deceleration=decel, pieces=pieces)
+
+
+def _first_crossing(t, y, level):
+    """First time ``y`` falls to ``level`` (linear interpolation), or None."""
+    idx = np.flatnonzero(y <= level)
+    if not idx.size:
+        return None
+    i = idx[0]
+    if i == 0:
+        return float(t[0])
+    f = (y[i - 1] - level) / (y[i - 1] - y[i])
+    return float(t[i - 1] + f * (t[i] - t[i - 1]))
+
+
+def _last_above(t, y, level):
+    """Last time ``y`` is above ``level`` (linear interpolation to the next sample)."""
+    idx = np.flatnonzero(y > level)
+    i = idx[-1]
+    if i + 1 >= len(t):
+        return float(t[i])
+    f = (y[i] - level) / (y[i] - y[i + 1]) if y[i] != y[i + 1] else 0.0
+    return float(t[i] + f * (t[i + 1] - t[i]))
+
+
+def msd_closed_form(mass_kg: float, stiffness_n_m: float, damping_n_s_m: float, speed_m_s: float) -> dict:
+    """The ideal absorber against a rigid obstacle, in closed form.
+
+    ``m x'' + c x' + k x = 0``, ``x(0) = 0``, ``x'(0) = v``; contact ends when the contact force
+    ``k x + c x'`` returns to zero, i.e. when ``x'' = 0``, which is at twice the time of the peak
+    in every case. With ``wn = sqrt(k/m)``, ``zeta = c / (2 sqrt(k m))``:
+
+    * ``zeta < 1``: ``t_p = acos(zeta) / wd``, ``x_p = v/wn exp(-zeta/sqrt(1-zeta^2) atan(sqrt(1-zeta^2)/zeta))``,
+      rebound ``e = exp(-zeta (pi - 2 asin zeta) / sqrt(1 - zeta^2))``;
+    * ``zeta = 1``: ``t_p = 1/wn``, ``x_p = v / (e wn)``, ``e = exp(-2)``;
+    * ``zeta > 1``: ``s1,2 = -wn (zeta -+ sqrt(zeta^2-1))``, ``t_p = ln(s2/s1)/(s1-s2)``,
+      ``x(t) = v (e^{s1 t} - e^{s2 t}) / (s1 - s2)``, ``e = -x'(2 t_p) / v``.
+
+    Returns ``{"peak_m", "peak_time_s", "contact_duration_s", "restitution"}``.
+    """
+    k, c, m, v = stiffness_n_m, damping_n_s_m, mass_kg, speed_m_s
+    wn = math.sqrt(k / m)
+    z = c / (2 * math.sqrt(k * m))
+    if z < 1 - 1e-9:
+        s = math.sqrt(1 - z * z)
+        wd = wn * s
+        tp = math.acos(z) / wd
+        xp = v / wn * math.exp(-z / s * math.atan2(s, z))
+        e = math.exp(-z * (math.pi - 2 * math.asin(z)) / s)
+    elif z <= 1 + 1e-9:
+        tp = 1 / wn
+        xp = v / (math.e * wn)
+        e = math.exp(-2.0)
+    else:
+        r = math.sqrt(z * z - 1)
+        s1, s2 = -wn * (z - r), -wn * (z + r)
+        tp = math.log(s2 / s1) / (s1 - s2)
+        xp = v * (math.exp(s1 * tp) - math.exp(s2 * tp)) / (s1 - s2)
+        ts = 2 * tp
+        e = -(s1 * math.exp(s1 * ts) - s2 * math.exp(s2 * ts)) / (s1 - s2)
+    return {"peak_m": xp, "peak_time_s": tp, "contact_duration_s": 2 * tp, "restitution": e}
