@@ -1,0 +1,401 @@
+"""Sizing the shock absorbers of a prototype: the request, its constraints and the recommendation.
+
+A :class:`SizingRequest` holds what the sizing needs (masses, stroke, target speed, single- or
+two-arm contact, the cage's compliance, the limits); :func:`request_from_spec` fills it from a
+prototype spec. :func:`evaluate` runs the impact model for one spring ``(k, c, F0)`` and
+checks every constraint; :func:`recommend` searches the springs that meet them all and picks
+the one with the lowest peak deceleration of the body, naming the constraints that bind.
+
+Two-arm contact (a wall square ahead, two arms each at ``alpha`` = half the angle between
+arms to the impact): both cages slide along the obstacle as the arms compress, so a body
+displacement ``x`` compresses each arm by ``x / cos(alpha)``. Along the impact the two
+absorbers are then ``2 k / cos^2(alpha)`` (damping alike), the preload ``2 F0 / cos(alpha)``,
+the cages ``2 k_c``, the sliding masses ``2 m_a`` (their sideways motion is neglected) and
+the stroke ``stroke cos(alpha)``; compressions and forces are reported per arm.
+
+Free-flight load on the sliding part (what the preload must hold): in free flight thrust acts
+along body z on body and rotors alike and gravity acts on every part, so a translation at the
+thrust cap puts no axial load on an arm that lies in the body plane (its axial component is
+``T_cap sin(cant)``, zero for motors parallel to body z). What remains is centrifugal:
+``m_a |w_perp|^2 r`` with ``r`` the radius of the sliding part's centre of mass and
+``|w_perp|^2 = w_yaw^2 + (w_roll sin a + w_pitch cos a)^2`` the largest rate perpendicular
+to the arm (every axis at its rate limit at once).
+
+Damping-ratio band: ``zeta`` of the free arm's return (``mu s^2 + c s + k``, the absorber
+with its reduced mass) in [0.2, 0.8] by default: below it the arm rings on its stop (several
+Hall peaks), above it the damper force ``c v`` makes the first deceleration spike and the
+return slow.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, replace
+
+import numpy as np
+
+from ..errors import ArqError
+from .model import ImpactChain, ImpactResponse, impact_response, modes
+
+ZETA_GRID = 5
+PRELOAD_FRACTIONS = (0.0, 0.1, 0.25, 0.5)
+"""Preload searched as shares of ``max_preload_share x k x stroke`` (the spring's pre-compression)."""
+K_RANGE_N_M = (10.0, 5e6)
+BISECTION_STEPS = 16
+BINDING_REL = 0.03
+"""A constraint within 3 % of its limit at the recommended spring binds."""
+
+
+@dataclass(frozen=True)
+class SizingRequest:
+    """What the sizing needs, SI units (one arm's absorber; ``contact`` says how many meet the obstacle)."""
+
+    vehicle_mass_kg: float
+    sliding_mass_kg: float
+    stroke_m: float
+    speed_m_s: float
+    contact: str = "one_arm"
+    contact_angle_deg: float = 45.0
+    cage_stiffness_n_m: float = 4400.0
+    hard_stop_load_limit_n: float = 400.0
+    cage_load_limit_n: float = 300.0
+    sliding_com_radius_m: float = 0.16
+    max_rate_rad_s: tuple[float, float, float] = (3.84, 3.84, 3.49)
+    arm_angle_deg: float = -45.0
+    thrust_cap_n: float = 6.96
+    motor_cant_deg: float = 0.0
+    stroke_margin: float = 0.1
+    return_limit_s: float = 1.0
+    zeta_band: tuple[float, float] = (0.2, 0.8)
+    preload_safety: float = 2.0
+    detection_threshold: float = 0.1
+    detection_safety: float = 2.0
+    max_preload_share: float = 0.5
+    """Largest pre-compression of the spring as a share of the stroke (F0 <= share k stroke)."""
+
+    def __post_init__(self):
+        checks = [("vehicle_mass_kg", self.vehicle_mass_kg > 0, "must be positive"),
+                  ("sliding_mass_kg", self.sliding_mass_kg > 0, "must be positive"),
+                  ("stroke_m", self.stroke_m > 0, "must be positive"),
+                  ("speed_m_s", self.speed_m_s > 0, "must be positive"),
+                  ("cage_stiffness_n_m", self.cage_stiffness_n_m > 0, "must be positive"),
+                  ("contact", self.contact in ("one_arm", "two_arms"), "must be one_arm or two_arms"),
+                  ("contact_angle_deg", 0 <= self.contact_angle_deg < 89, "must be in [0, 89) deg"),
+                  ("hard_stop_load_limit_n", self.hard_stop_load_limit_n > 0, "must be positive"),
+                  ("cage_load_limit_n", self.cage_load_limit_n > 0, "must be positive"),
+                  ("stroke_margin", 0 <= self.stroke_margin < 1, "must be in [0, 1)"),
+                  ("return_limit_s", self.return_limit_s > 0, "must be positive"),
+                  ("zeta_band", 0 < self.zeta_band[0] <= self.zeta_band[1], "must be 0 < low <= high"),
+                  ("preload_safety", self.preload_safety >= 1, "must be at least 1"),
+                  ("max_preload_share", 0 <= self.max_preload_share <= 1, "must be in [0, 1]")]
+        for name, ok, why in checks:
+            if not ok:
+                raise ArqError(f"springs: {name} = {getattr(self, name)!r}: {why}")
+        n = self.arms_in_contact
+        if n * self.sliding_mass_kg >= self.vehicle_mass_kg:
+            raise ArqError(f"springs: sliding_mass_kg = {self.sliding_mass_kg!r}: the sliding part(s) in contact "
+                           f"({n} x {self.sliding_mass_kg:g} kg) must weigh less than the vehicle "
+                           f"({self.vehicle_mass_kg:g} kg)")
+
+    @property
+    def arms_in_contact(self) -> int:
+        return 2 if self.contact == "two_arms" else 1
+
+    @property
+    def cos_alpha(self) -> float:
+        return math.cos(math.radians(self.contact_angle_deg)) if self.contact == "two_arms" else 1.0
+
+
+@dataclass(frozen=True)
+class Spring:
+    """One absorber: stiffness (N/m), damping (N s/m), preload (N)."""
+
+    stiffness_n_m: float
+    damping_n_s_m: float
+    preload_n: float
+
+
+@dataclass
+class Constraint:
+    """One requirement at one spring: ``value`` against ``limit`` (``sense`` '<=' or '>=')."""
+
+    name: str
+    value: float
+    limit: float
+    sense: str
+    unit: str
+    what: str
+
+    @property
+    def ok(self) -> bool:
+        return self.value <= self.limit * (1 + 1e-9) if self.sense == "<=" else self.value >= self.limit * (1 - 1e-9)
+
+    @property
+    def margin(self) -> float:
+        """Relative margin: positive when met, negative (the shortfall) when not."""
+        if self.sense == "<=":
+            return (self.limit - self.value) / abs(self.limit) if self.limit else -self.value
+        return (self.value - self.limit) / abs(self.limit) if self.limit else self.value
+
+    def as_dict(self) -> dict:
+        return {"name": self.name, "value": self.value, "limit": self.limit, "sense": self.sense, "unit": self.unit,
+                "ok": self.ok, "margin": self.margin, "what": self.what}
+
+
+@dataclass
+class Design:
+    """A spring, what the model predicts for it and the constraints checked against it."""
+
+    spring: Spring
+    response: ImpactResponse
+    per_arm: dict
+    modes: dict
+    constraints: list[Constraint] = field(default_factory=list)
+
+    @property
+    def feasible(self) -> bool:
+        return all(c.ok for c in self.constraints)
+
+    @property
+    def violated(self) -> list[Constraint]:
+        return [c for c in self.constraints if not c.ok]
+
+    @property
+    def binding(self) -> list[Constraint]:
+        return [c for c in self.constraints if c.ok and c.margin < BINDING_REL]
+
+    def as_dict(self) -> dict:
+        r = self.response
+        return {"spring": asdict(self.spring), "feasible": self.feasible,
+                "prediction": {"natural_frequencies": self.modes, **self.per_arm,
+                               "peak_deceleration_m_s2": r.peak_deceleration_m_s2,
+                               "contact_duration_s": r.contact_duration_s, "full_stop_s": r.full_stop_s,
+                               "rebound_speed_m_s": r.rebound_speed_m_s, "restitution": r.restitution,
+                               "return_time_s": r.return_time_s, "hard_stop_reached": r.hard_stop_reached,
+                               "pieces": r.pieces},
+                "constraints": [c.as_dict() for c in self.constraints],
+                "binding": [c.name for c in self.binding], "violated": [c.name for c in self.violated]}
+
+
+def request_from_spec(spec, **overrides) -> SizingRequest:
+    """The sizing request of a prototype spec, with any field overridden (``None`` keeps the spec's).
+
+    Vehicle mass and sliding mass come from the model (``vehicle_mass_properties``, the
+    ``arm_1`` link), the stroke, limits, body rates, thrust cap and detection threshold
+    from the spec, the cage stiffness from :func:`default_cage_stiffness`."""
+    from ..model.assembly import build_assembly, vehicle_mass_properties
+
+    assembly = build_assembly(spec)
+    arm = assembly.link("arm_1")
+    joint = next(j for j in assembly.joints if j.child == "arm_1")
+    angles = spec.geometry.arm_angles_deg
+    base = dict(
+        vehicle_mass_kg=vehicle_mass_properties(spec).mass, sliding_mass_kg=arm.mass.mass,
+        stroke_m=spec.geometry.stroke_m, speed_m_s=2.58,
+        contact_angle_deg=abs(angles[1] - angles[0]) / 2,
+        cage_stiffness_n_m=default_cage_stiffness(),
+        hard_stop_load_limit_n=spec.springs.hard_stop_load_limit_n, cage_load_limit_n=spec.contact.cage_load_limit_n,
+        sliding_com_radius_m=math.hypot(joint.xyz[0], joint.xyz[1]) + arm.mass.com[0],
+        max_rate_rad_s=tuple(spec.control.max_rate_rad_s), arm_angle_deg=angles[0],
+        thrust_cap_n=spec.rotor_thrust_limits_n[1], detection_threshold=spec.detection.threshold)
+    base.update({k: v for k, v in overrides.items() if v is not None})
+    return SizingRequest(**base)
+
+
+def default_cage_stiffness() -> float:
+    """The whole-hoop cage stiffness of the default ARQ: the series estimate from the paper's one-arm wall test."""
+    from .identify import identify_from_figures
+
+    return identify_from_figures().series["k_cage"]
+
+
+def free_flight_load(req: SizingRequest) -> dict:
+    """The largest axial load on one sliding part in free flight (N), by cause (module docstring)."""
+    wr, wp, wy = req.max_rate_rad_s
+    a = math.radians(req.arm_angle_deg)
+    w_perp2 = wy ** 2 + (abs(wr * math.sin(a)) + abs(wp * math.cos(a))) ** 2
+    centrifugal = req.sliding_mass_kg * w_perp2 * req.sliding_com_radius_m
+    thrust = req.thrust_cap_n * math.sin(math.radians(req.motor_cant_deg))
+    return {"centrifugal_n": centrifugal, "thrust_cap_axial_n": thrust, "total_n": centrifugal + thrust,
+            "rate_perp_rad_s": math.sqrt(w_perp2)}
+
+
+def chain_of(req: SizingRequest, spring: Spring) -> ImpactChain:
+    """The one-dimensional impact chain of a request and one spring (two-arm contact projected)."""
+    n, ca = req.arms_in_contact, req.cos_alpha
+    return ImpactChain(body_mass_kg=req.vehicle_mass_kg - n * req.sliding_mass_kg,
+                       sliding_mass_kg=n * req.sliding_mass_kg,
+                       stiffness_n_m=n * spring.stiffness_n_m / ca ** 2,
+                       damping_n_s_m=n * spring.damping_n_s_m / ca ** 2,
+                       preload_n=n * spring.preload_n / ca, cage_stiffness_n_m=n * req.cage_stiffness_n_m,
+                       stroke_m=req.stroke_m * ca)
+
+
+def reduced_mass(req: SizingRequest) -> float:
+    """The free arm's reduced mass ``m_a (M - m_a) / M`` (kg)."""
+    return req.sliding_mass_kg * (req.vehicle_mass_kg - req.sliding_mass_kg) / req.vehicle_mass_kg
+
+
+def damping_for(req: SizingRequest, stiffness_n_m: float, zeta: float) -> float:
+    """Damping (N s/m) that gives the free arm's return the damping ratio ``zeta``."""
+    return 2 * zeta * math.sqrt(stiffness_n_m * reduced_mass(req))
+
+
+def evaluate(req: SizingRequest, spring: Spring, speed_m_s: float | None = None) -> Design:
+    """Predict the impact with one spring and check every constraint.
+
+    Parameters
+    ----------
+    req : SizingRequest
+    spring : Spring
+    speed_m_s : impact speed (default: the request's)
+
+    Returns
+    -------
+    Design
+    """
+    chain = chain_of(req, spring)
+    r = impact_response(chain, speed_m_s or req.speed_m_s)
+    n, ca = req.arms_in_contact, req.cos_alpha
+    per_arm = {"peak_compression_m": r.peak_compression_m / ca,
+               "stroke_m": req.stroke_m,
+               "stroke_margin_m": req.stroke_m - r.peak_compression_m / ca,
+               "peak_absorber_force_n": r.peak_absorber_force_n * ca / n,
+               "peak_cage_force_n": r.peak_cage_force_n / n}
+    m = modes(chain)
+    zeta = math.nan
+    mu = reduced_mass(req)
+    wn = math.sqrt(spring.stiffness_n_m / mu)
+    zeta = spring.damping_n_s_m / (2 * math.sqrt(spring.stiffness_n_m * mu))
+    m["arm_return"] = {"wn_rad_s": wn, "zeta": zeta, **{k: v for k, v in m.pop("absorber").items()
+                                                        if k in ("settling_time_s", "overshoot_pct")}}
+    m["contact"] = [{"wn_rad_s": w, "zeta": z} for w, z in m["contact"]]
+    m["free"] = [{"wn_rad_s": w, "zeta": z} for w, z in m["free"]]
+    load = free_flight_load(req)
+    ret = r.return_time_s if r.return_time_s is not None else math.inf
+    cons = [
+        Constraint("stroke", per_arm["peak_compression_m"], (1 - req.stroke_margin) * req.stroke_m, "<=", "m",
+                   f"peak compression within {(1 - req.stroke_margin) * 100:.0f} % of the stroke (hard stop not reached)"),
+        Constraint("hard-stop load", per_arm["peak_absorber_force_n"], req.hard_stop_load_limit_n, "<=", "N",
+                   "peak absorber force on the arm"),
+        Constraint("cage load", per_arm["peak_cage_force_n"], req.cage_load_limit_n, "<=", "N",
+                   "peak force on one cage"),
+        Constraint("return time", ret, req.return_limit_s, "<=", "s",
+                   "arm back at nominal length (the nominal model holds again)"),
+        Constraint("damping ratio low", zeta, req.zeta_band[0], ">=", "", "free arm's return not ringing"),
+        Constraint("damping ratio high", zeta, req.zeta_band[1], "<=", "", "free arm's return not sluggish"),
+        Constraint("free-flight preload", spring.preload_n, req.preload_safety * load["total_n"], ">=", "N",
+                   f"preload >= {req.preload_safety:g} x the largest free-flight axial load ({load['total_n']:.3f} N)"),
+        Constraint("preload share", spring.preload_n / (spring.stiffness_n_m * req.stroke_m), req.max_preload_share,
+                   "<=", "", "pre-compression of the spring as a share of the stroke"),
+        Constraint("detection", per_arm["peak_compression_m"] / req.stroke_m,
+                   req.detection_safety * req.detection_threshold, ">=", "",
+                   "peak d well above the detector's threshold"),
+    ]
+    return Design(spring, r, per_arm, m, cons)
+
+
+@dataclass
+class Recommendation:
+    """The outcome of :func:`recommend`: the best design (feasible or, failing that, the least bad)."""
+
+    request: SizingRequest
+    design: Design
+    feasible: bool
+    free_flight: dict
+    candidates: int
+    suggestions: dict = field(default_factory=dict)
+
+    def as_dict(self) -> dict:
+        return {"request": asdict(self.request), "feasible": self.feasible, "free_flight_load": self.free_flight,
+                "candidates": self.candidates, **self.design.as_dict(), "suggestions": self.suggestions}
+
+
+def _violation(d: Design) -> float:
+    return sum(-c.margin for c in d.violated if math.isfinite(c.margin)) + sum(10.0 for c in d.violated
+                                                                                 if not math.isfinite(c.margin))
+
+
+def _stroke_limited(req: SizingRequest, zeta: float, frac: float, f0_min: float) -> Design:
+    """The softest spring with damping ratio ``zeta`` and preload share ``frac`` that keeps to the stroke margin."""
+    target = (1 - req.stroke_margin) * req.stroke_m
+
+    def design(k):
+        f0 = max(f0_min, frac * k * req.stroke_m)
+        return evaluate(req, Spring(k, damping_for(req, k, zeta), f0))
+
+    lo, hi = math.log(K_RANGE_N_M[0]), math.log(K_RANGE_N_M[1])
+    d_hi = design(math.exp(hi))
+    if d_hi.per_arm["peak_compression_m"] > target:
+        return d_hi
+    for _ in range(BISECTION_STEPS):
+        mid = 0.5 * (lo + hi)
+        d = design(math.exp(mid))
+        if d.per_arm["peak_compression_m"] > target:
+            lo = mid
+        else:
+            hi, d_hi = mid, d
+    return d_hi
+
+
+def _families(req: SizingRequest):
+    lo, hi = req.zeta_band
+    zetas = np.linspace(lo, hi, ZETA_GRID) if hi > lo else np.array([lo])
+    return [(float(z), f * req.max_preload_share / max(PRELOAD_FRACTIONS)) for z in zetas for f in PRELOAD_FRACTIONS]
+
+
+def recommend(req: SizingRequest, suggest: bool = True) -> Recommendation:
+    """Recommend stiffness, damping and preload for a request.
+
+    For each damping ratio in the band and each preload share, the softest spring that keeps
+    the peak compression within the stroke margin (bisection on ``log k``); among those that
+    meet every constraint, the lowest peak deceleration of the body. When none does, the
+    least-violating one is returned with ``feasible = False`` and, with ``suggest``, the
+    stroke and the speed that would make a spring feasible (:func:`suggestions`).
+
+    Returns
+    -------
+    Recommendation
+    """
+    f0_min = req.preload_safety * free_flight_load(req)["total_n"]
+    designs = [_stroke_limited(req, z, f, f0_min) for z, f in _families(req)]
+    ok = [d for d in designs if d.feasible]
+    if ok:
+        best = min(ok, key=lambda d: d.response.peak_deceleration_m_s2)
+        return Recommendation(req, best, True, free_flight_load(req), len(designs))
+    best = min(designs, key=_violation)
+    rec = Recommendation(req, best, False, free_flight_load(req), len(designs))
+    if suggest:
+        rec.suggestions = suggestions(req)
+    return rec
+
+
+def _any_feasible(req: SizingRequest) -> bool:
+    f0_min = req.preload_safety * free_flight_load(req)["total_n"]
+    zetas = sorted({req.zeta_band[0], 0.5 * sum(req.zeta_band), req.zeta_band[1]})
+    return any(_stroke_limited(req, z, f, f0_min).feasible for z in zetas for f in (0.0, 0.25, 0.5))
+
+
+def suggestions(req: SizingRequest) -> dict:
+    """What would make an infeasible request feasible: the shortest stroke, the highest speed.
+
+    Bisection (8 steps each) on a reduced search (three damping ratios, three preload
+    shares); ``None`` when even 10 x the stroke (or 5 % of the speed) is not enough."""
+    out: dict = {}
+    lo, hi = req.stroke_m, 10 * req.stroke_m
+    if _any_feasible(replace(req, stroke_m=hi)):
+        for _ in range(8):
+            mid = math.sqrt(lo * hi)
+            lo, hi = (lo, mid) if _any_feasible(replace(req, stroke_m=mid)) else (mid, hi)
+        out["stroke_m"] = hi
+    else:
+        out["stroke_m"] = None
+    lo, hi = 0.05 * req.speed_m_s, req.speed_m_s
+    if _any_feasible(replace(req, speed_m_s=lo)):
+        for _ in range(8):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if _any_feasible(replace(req, speed_m_s=mid)) else (lo, mid)
+        out["speed_m_s"] = lo
+    else:
+        out["speed_m_s"] = None
+    return out
