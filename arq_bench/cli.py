@@ -195,6 +195,10 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--scheduler", help="tcp://HOST:PORT of a Dask distributed scheduler")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.set_defaults(func=_cmd_rig_run)
+
+    from .springs.cli import add_parser as add_springs_parser
+
+    add_springs_parser(sub, _Parser)
     return parser
 
 

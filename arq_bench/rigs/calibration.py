@@ -27,21 +27,13 @@ import itertools
 import math
 
 from ..spec import load_spec
+from ..springs.identify import series_estimate  # the one implementation (re-exported here)
 from .scenario import load_scenario
 from .trial import run_trial
 
 STIFFNESS_GRID_N_M = (12000.0, 13500.0, 15100.0)
 CONTACT_GRID_N_M = (200.0, 300.0, 450.0)
-
-
-def series_estimate(mass_kg: float, speed: float, stop_s: float, intensity: float, stroke_m: float,
-                    preload_n: float) -> dict:
-    """The linear series-spring starting point (step 1 of the module docstring)."""
-    k_eff = mass_kg * (math.pi / (2 * stop_s)) ** 2
-    force = speed * math.sqrt(k_eff * mass_kg)
-    k_s = (force - preload_n) / (intensity * stroke_m)
-    k_c = 1.0 / (1.0 / k_eff - 1.0 / k_s)
-    return {"k_eff": k_eff, "peak_force": force, "k_spring": k_s, "k_cage": k_c}
+__all__ = ["calibrate", "series_estimate"]
 
 
 def calibrate() -> list[dict]:

@@ -358,43 +358,46 @@ def recommend(req: SizingRequest, suggest: bool = True) -> Recommendation:
     Recommendation
     """
     f0_min = req.preload_safety * free_flight_load(req)["total_n"]
-    designs = [_stroke_limited(req, z, f, f0_min) for z, f in _families(req)]
+    families = _families(req)
+    designs = [_stroke_limited(req, z, f, f0_min) for z, f in families]
     ok = [d for d in designs if d.feasible]
     if ok:
         best = min(ok, key=lambda d: d.response.peak_deceleration_m_s2)
         return Recommendation(req, best, True, free_flight_load(req), len(designs))
-    best = min(designs, key=_violation)
-    rec = Recommendation(req, best, False, free_flight_load(req), len(designs))
+    i = min(range(len(designs)), key=lambda j: _violation(designs[j]))
+    rec = Recommendation(req, designs[i], False, free_flight_load(req), len(designs))
     if suggest:
-        rec.suggestions = suggestions(req)
+        rec.suggestions = suggestions(req, *families[i])
     return rec
 
 
-def _any_feasible(req: SizingRequest) -> bool:
+def _family_feasible(req: SizingRequest, zeta: float, frac: float) -> bool:
     f0_min = req.preload_safety * free_flight_load(req)["total_n"]
-    zetas = sorted({req.zeta_band[0], 0.5 * sum(req.zeta_band), req.zeta_band[1]})
-    return any(_stroke_limited(req, z, f, f0_min).feasible for z in zetas for f in (0.0, 0.25, 0.5))
+    return _stroke_limited(req, zeta, frac, f0_min).feasible
 
 
-def suggestions(req: SizingRequest) -> dict:
+def suggestions(req: SizingRequest, zeta: float | None = None, frac: float | None = None) -> dict:
     """What would make an infeasible request feasible: the shortest stroke, the highest speed.
 
-    Bisection (8 steps each) on a reduced search (three damping ratios, three preload
-    shares); ``None`` when even 10 x the stroke (or 5 % of the speed) is not enough."""
+    Bisection (7 steps each) within the least-violating family of springs (its damping ratio
+    and preload share, default the band's middle and half the largest share); ``None`` when
+    even 10 x the stroke (or 5 % of the speed) is not enough."""
+    zeta = 0.5 * sum(req.zeta_band) if zeta is None else zeta
+    frac = 0.5 * req.max_preload_share if frac is None else frac
     out: dict = {}
     lo, hi = req.stroke_m, 10 * req.stroke_m
-    if _any_feasible(replace(req, stroke_m=hi)):
-        for _ in range(8):
+    if _family_feasible(replace(req, stroke_m=hi), zeta, frac):
+        for _ in range(7):
             mid = math.sqrt(lo * hi)
-            lo, hi = (lo, mid) if _any_feasible(replace(req, stroke_m=mid)) else (mid, hi)
+            lo, hi = (lo, mid) if _family_feasible(replace(req, stroke_m=mid), zeta, frac) else (mid, hi)
         out["stroke_m"] = hi
     else:
         out["stroke_m"] = None
     lo, hi = 0.05 * req.speed_m_s, req.speed_m_s
-    if _any_feasible(replace(req, speed_m_s=lo)):
-        for _ in range(8):
+    if _family_feasible(replace(req, speed_m_s=lo), zeta, frac):
+        for _ in range(7):
             mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if _any_feasible(replace(req, speed_m_s=mid)) else (lo, mid)
+            lo, hi = (mid, hi) if _family_feasible(replace(req, speed_m_s=mid), zeta, frac) else (lo, mid)
         out["speed_m_s"] = lo
     else:
         out["speed_m_s"] = None

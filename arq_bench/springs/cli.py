@@ -1,0 +1,333 @@
+"""The ``arq-bench springs`` commands: size, chart, identify, verify.
+
+Text tables by default, ``--json`` for machines. Bad input: one line naming the field, exit 2
+(``ArqError``); no spring that meets every constraint (``size``) or a rig that disagrees
+with the prediction beyond the tolerance where the hard stop is not reached (``verify``):
+exit 1.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shlex
+import sys
+from pathlib import Path
+
+from ..errors import ArqError
+
+
+def _rel(path) -> str:
+    try:
+        return os.path.relpath(path)
+    except ValueError:
+        return str(path)
+
+
+def _json(obj) -> str:
+    def default(o):
+        if hasattr(o, "tolist"):
+            return o.tolist()
+        if hasattr(o, "item"):
+            return o.item()
+        return str(o)
+
+    def clean(o):
+        if isinstance(o, float) and not math.isfinite(o):
+            return None
+        if isinstance(o, dict):
+            return {k: clean(v) for k, v in o.items()}
+        if isinstance(o, (list, tuple)):
+            return [clean(v) for v in o]
+        return o
+
+    return json.dumps(clean(json.loads(json.dumps(obj, default=default))), indent=2)
+
+
+def add_request_args(p) -> None:
+    """The sizing request's options (each overrides what the spec gives)."""
+    from ..spec import DEFAULT_SPEC
+
+    p.add_argument("--spec", default=str(DEFAULT_SPEC), help="prototype spec (TOML; default cad/arq.toml)")
+    p.add_argument("--speed", type=float, help="target collision speed, m/s (default 2.58, the paper's wall test)")
+    p.add_argument("--mass", type=float, help="vehicle mass, kg (default: the spec's model)")
+    p.add_argument("--sliding-mass", type=float, help="sliding part of one arm, kg (default: the spec's arm link)")
+    p.add_argument("--stroke", type=float, help="absorber travel, m (default: the spec's)")
+    p.add_argument("--contact", choices=("one_arm", "two_arms"), help="arms in contact (default one_arm)")
+    p.add_argument("--cage-stiffness", type=float,
+                   help="the cage's own stiffness in series, N/m (default: the series estimate, 4.4 kN/m)")
+    p.add_argument("--stroke-margin", type=float, help="share of the stroke kept free (default 0.1)")
+    p.add_argument("--zeta", type=float, nargs=2, metavar=("LOW", "HIGH"), help="damping-ratio band (default 0.2 0.8)")
+    p.add_argument("--preload-safety", type=float, help="preload / largest free-flight axial load (default 2)")
+    p.add_argument("--return-limit", type=float, help="arm return time limit, s (default 1)")
+
+
+def request_of(args):
+    from ..spec import load_spec
+    from .design import request_from_spec
+
+    spec = load_spec(args.spec)
+    for name in ("speed", "mass", "sliding_mass", "stroke", "cage_stiffness"):
+        v = getattr(args, name, None)
+        if v is not None and not v > 0:
+            raise ArqError(f"springs: --{name.replace('_', '-')} = {v!r}: must be positive")
+    req = request_from_spec(spec, speed_m_s=args.speed, vehicle_mass_kg=args.mass, sliding_mass_kg=args.sliding_mass,
+                            stroke_m=args.stroke, contact=args.contact, cage_stiffness_n_m=args.cage_stiffness,
+                            stroke_margin=args.stroke_margin, zeta_band=tuple(args.zeta) if args.zeta else None,
+                            preload_safety=args.preload_safety, return_limit_s=args.return_limit)
+    return spec, req
+
+
+def _fmt(v, scale=1.0, f=".1f"):
+    return "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v * scale, f)
+
+
+def _print_design(rec) -> None:
+    d, r, req = rec.design, rec.design.response, rec.request
+    sp, pa, m = d.spring, d.per_arm, d.modes
+    print(f"request: {req.vehicle_mass_kg:.3f} kg vehicle, {req.sliding_mass_kg * 1e3:.1f} g sliding per arm, "
+          f"stroke {req.stroke_m * 1e3:.1f} mm, {req.speed_m_s:.2f} m/s, {req.contact.replace('_', ' ')}, "
+          f"cage {req.cage_stiffness_n_m / 1e3:.2f} kN/m in series")
+    head = "recommended spring" if rec.feasible else "no spring meets every constraint; least bad"
+    print(f"{head}: stiffness {sp.stiffness_n_m:.0f} N/m, damping {sp.damping_n_s_m:.1f} N s/m, "
+          f"preload {sp.preload_n:.2f} N")
+    ar = m["arm_return"]
+    print(f"  arm return mode        wn {ar['wn_rad_s']:.0f} rad/s ({ar['wn_rad_s'] / 2 / math.pi:.1f} Hz), "
+          f"zeta {ar['zeta']:.2f}, 2 % settling {ar['settling_time_s'] * 1e3:.1f} ms (control.step_info)")
+    cm = ", ".join(f"{x['wn_rad_s']:.0f} rad/s zeta {x['zeta']:.2f}" for x in m["contact"])
+    print(f"  contact modes          {cm} (control.damp)")
+    print(f"  peak compression       {pa['peak_compression_m'] * 1e3:.2f} mm of {req.stroke_m * 1e3:.1f} mm "
+          f"(margin {pa['stroke_margin_m'] * 1e3:.2f} mm){'  HARD STOP REACHED' if r.hard_stop_reached else ''}")
+    print(f"  peak absorber force    {pa['peak_absorber_force_n']:.1f} N;  peak cage force {pa['peak_cage_force_n']:.1f} N")
+    print(f"  peak body deceleration {r.peak_deceleration_m_s2:.1f} m/s2 ({r.peak_deceleration_m_s2 / 9.81:.1f} g)")
+    print(f"  time to full stop      {_fmt(r.full_stop_s, 1e3)} ms;  contact duration {_fmt(r.contact_duration_s, 1e3)} ms")
+    print(f"  rebound                {_fmt(r.rebound_speed_m_s, 1, '.2f')} m/s (restitution {_fmt(r.restitution, 1, '.2f')}; "
+          "the model's cage is lossless)")
+    print(f"  arm back at nominal    {_fmt(r.return_time_s, 1e3)} ms after contact")
+    ff = rec.free_flight
+    print(f"  free-flight axial load {ff['total_n']:.3f} N (centrifugal at {ff['rate_perp_rad_s']:.2f} rad/s; "
+          f"thrust-cap axial {ff['thrust_cap_axial_n']:.2f} N): preload margin x{sp.preload_n / max(ff['total_n'], 1e-12):.1f}")
+    print("constraints:")
+    for c in d.constraints:
+        mark = "ok  " if c.ok else "FAIL"
+        tag = "  <- binds" if c in d.binding else ""
+        print(f"  {mark} {c.name:20s} {c.value:10.4g} {c.sense} {c.limit:<10.4g} {c.unit:2s} "
+              f"({c.margin * 100:+.1f} %) {c.what}{tag}")
+    if rec.feasible:
+        names = ", ".join(c.name for c in d.binding) or "none within 3 %"
+        print(f"binding: {names}")
+
+
+def _options_of(args) -> list[str]:
+    """The request options given on the command line, for the provenance note."""
+    out = []
+    for name in ("speed", "mass", "sliding_mass", "stroke", "contact", "cage_stiffness", "stroke_margin",
+                 "preload_safety", "return_limit"):
+        v = getattr(args, name, None)
+        if v is not None:
+            out += [f"--{name.replace('_', '-')}", shlex.quote(str(v))]
+    if getattr(args, "zeta", None):
+        out += ["--zeta", *map(str, args.zeta)]
+    return out
+
+
+def cmd_size(args) -> int:
+    from ..model.urdf import build
+    from .chart import design_grid, plot_chart
+    from .design import recommend
+    from .specfile import write_springs
+
+    spec, req = request_of(args)
+    rec = recommend(req)
+    out = rec.as_dict()
+    if args.chart:
+        grid = design_grid(rec)
+        path = plot_chart(rec, grid, args.chart)
+        out["chart"] = str(path)
+    if not args.json:
+        _print_design(rec)
+    if not rec.feasible:
+        worst = min(rec.design.violated, key=lambda c: c.margin)
+        s = rec.suggestions
+        fix = []
+        if s.get("stroke_m"):
+            fix.append(f"a stroke of {s['stroke_m'] * 1e3:.1f} mm (now {req.stroke_m * 1e3:.1f})")
+        if s.get("speed_m_s"):
+            fix.append(f"a speed of at most {s['speed_m_s']:.2f} m/s (now {req.speed_m_s:.2f})")
+        msg = (f"infeasible: {', '.join(c.name for c in rec.design.violated)} violated; worst: {worst.name} "
+               f"{worst.value:.4g} {worst.unit} against {worst.sense} {worst.limit:.4g} ({worst.margin * 100:+.0f} %)")
+        msg += ("; would work: " + " or ".join(fix)) if fix else "; neither 10x the stroke nor 5 % of the speed helps"
+        out["message"] = msg
+        if args.json:
+            print(_json(out))
+        else:
+            print(msg, file=sys.stderr)
+        if args.write:
+            print("not written: no feasible spring", file=sys.stderr)
+        return 1
+    if args.write:
+        sp = rec.design.spring
+        cmd = "arq-bench springs size " + " ".join(_options_of(args))
+        note = (f"{cmd}: {req.speed_m_s:g} m/s {req.contact}, {req.vehicle_mass_kg:.3f} kg; binding: "
+                f"{', '.join(c.name for c in rec.design.binding) or 'none'}")
+        new = write_springs(args.spec, {"stiffness_n_m": round(sp.stiffness_n_m, 1),
+                                        "damping_n_s_m": round(sp.damping_n_s_m, 2),
+                                        "preload_n": round(sp.preload_n, 2)}, "derived", note)
+        report = build(new)
+        out["written"] = {"spec": str(args.spec), "urdf": list(report.written)}
+        if not args.json:
+            print(f"wrote springs into {_rel(args.spec)} (source = \"derived\")")
+            for path in report.written:
+                print(f"wrote {_rel(path)}")
+    if args.json:
+        print(_json(out))
+    elif args.chart:
+        print(f"wrote {_rel(out['chart'])}")
+    return 0
+
+
+def cmd_chart(args) -> int:
+    from .chart import design_grid, plot_chart
+    from .design import recommend
+
+    _, req = request_of(args)
+    rec = recommend(req, suggest=False)
+    grid = design_grid(rec, n=args.n)
+    path = plot_chart(rec, grid, args.output)
+    if args.json:
+        print(_json({"chart": str(path), "recommended": rec.design.as_dict()["spring"], "grid": grid.as_dict()}))
+    else:
+        print(f"{int(grid.feasible.sum())}/{grid.feasible.size} grid points feasible at preload {grid.preload_n:.2f} N")
+        print(f"wrote {_rel(path)}")
+    return 0
+
+
+def _read_trace(path: str):
+    import numpy as np
+
+    try:
+        data = np.genfromtxt(path, delimiter=",", names=True)
+    except OSError:
+        raise ArqError(f"{path}: file not found") from None
+    except ValueError as exc:
+        raise ArqError(f"{path}: not a CSV of numbers ({exc})") from None
+    names = data.dtype.names or ()
+    if "t_s" not in names or "q_m" not in names:
+        raise ArqError(f"{path}: needs columns t_s and q_m (time from contact, compression)")
+    return data["t_s"], data["q_m"]
+
+
+def cmd_identify(args) -> int:
+    from ..spec import load_spec
+    from .identify import fit_trace, identify_from_figures
+
+    spec = load_spec(args.spec)
+    if args.trace:
+        from .design import Spring, chain_of, request_from_spec
+
+        if args.speed is None:
+            raise ArqError("springs identify: --trace needs --speed (the impact speed)")
+        t, q = _read_trace(args.trace)
+        req = request_from_spec(spec, speed_m_s=args.speed, cage_stiffness_n_m=args.cage_stiffness)
+        chain = chain_of(req, Spring(spec.springs.stiffness_n_m, spec.springs.damping_n_s_m, spec.springs.preload_n))
+        fit = fit_trace(t, q, args.speed, chain)
+        if args.json:
+            print(_json({"trace": args.trace, **fit.as_dict()}))
+        else:
+            print(f"{_rel(args.trace)}: {fit.samples} samples at {args.speed:g} m/s")
+            print(f"  stiffness {fit.stiffness_n_m:.0f} N/m, damping {fit.damping_n_s_m:.2f} N s/m "
+                  f"(rms residual {fit.rms_residual_m * 1e3:.3f} mm)")
+        return 0
+    idf = identify_from_figures(args.speed, args.stop_time, args.intensity, spec=spec)
+    if args.json:
+        print(_json(idf.as_dict()))
+        return 0
+    f, s, m, sv = idf.figures, idf.series, idf.model, idf.spec_value
+    print(f"figures: {f['speed_m_s']:g} m/s, full stop {f['full_stop_s'] * 1e3:g} ms, intensity {f['intensity']:g} "
+          f"({f['vehicle_mass_kg']:.3f} kg, stroke {f['stroke_m'] * 1e3:g} mm, preload {f['preload_n']:g} N)")
+    print(f"series estimate: k_eff {s['k_eff']:.0f} N/m, peak force {s['peak_force']:.0f} N, "
+          f"absorber {s['k_spring'] / 1e3:.1f} kN/m, cage {s['k_cage'] / 1e3:.2f} kN/m in series")
+    if m:
+        print(f"model fit (sliding mass, preload phase): absorber {m['k_spring'] / 1e3:.1f} kN/m, cage "
+              f"{m['k_cage'] / 1e3:.2f} kN/m -> full stop {m['full_stop_s'] * 1e3:.1f} ms, intensity {m['intensity']:.3f}")
+    print("damping: not identifiable from a stop time and an intensity; the spec's "
+          f"{f['damping_n_s_m']:g} N s/m is used")
+    print(f"spec {_rel(sv['path'])}: springs.stiffness_n_m = {sv['stiffness_n_m']:g} ({sv['source']}: {sv['note']})")
+    if "series estimate" in sv["note"]:
+        print(f"  the spec's provenance names this series estimate; its value is the rig calibration started "
+              f"from it (with contact.stiffness_n_m = {sv['cage_contact_stiffness_per_point_n_m']:g} N/m per point)")
+    return 0
+
+
+def cmd_verify(args) -> int:
+    from .design import Spring
+    from .verify import verify
+
+    spec, req = request_of(args)
+    sp = Spring(args.stiffness if args.stiffness is not None else spec.springs.stiffness_n_m,
+                args.damping if args.damping is not None else spec.springs.damping_n_s_m,
+                args.preload if args.preload is not None else spec.springs.preload_n)
+    for name, v in (("stiffness", sp.stiffness_n_m), ("damping", sp.damping_n_s_m), ("preload", sp.preload_n)):
+        if v < 0 or (name == "stiffness" and v == 0):
+            raise ArqError(f"springs verify: --{name} = {v!r}: must be {'positive' if name == 'stiffness' else 'non-negative'}")
+    if args.recommended:
+        from .design import recommend
+
+        rec = recommend(req, suggest=False)
+        sp = rec.design.spring
+    v = verify(req, sp, spec_path=args.spec)
+    if args.json:
+        print(_json(v.as_dict()))
+    else:
+        print(f"wall rig ({req.contact.replace('_', ' ')}), nominal trial at {req.speed_m_s:.2f} m/s "
+              f"(contact at {v.contact_speed_m_s:.2f} m/s), spring {sp.stiffness_n_m:.0f} N/m, "
+              f"{sp.damping_n_s_m:.1f} N s/m, {sp.preload_n:.2f} N; outcome {v.outcome}")
+        print(f"  {'quantity':18s} {'predicted':>10s} {'simulated':>10s} {'diff':>7s}")
+        for r in v.rows:
+            scale, unit = (1e3, "mm") if r["unit"] == "m" else (1e3, "ms")
+            d = "-" if r["diff"] is None else f"{r['diff'] * 100:+.0f} %"
+            print(f"  {r['quantity']:18s} {_fmt(r['predicted'], scale, '.2f'):>10s} {_fmt(r['simulated'], scale, '.2f'):>10s} "
+                  f"{d:>7s} {unit}{'' if r['within'] else '  (> 10 %)'}")
+        for e in v.explanations:
+            print(f"  - {e}")
+    if not (v.hard_stop_sim or v.hard_stop_model) and not v.agrees:
+        return 1
+    return 0
+
+
+def add_parser(sub, parser_class) -> None:
+    """Add ``springs`` and its sub-commands to the top-level sub-parsers."""
+    springs = sub.add_parser("springs", help="size, chart, identify and verify the arms' shock absorbers")
+    ssub = springs.add_subparsers(dest="springs_command", required=True, parser_class=parser_class)
+    s = ssub.add_parser("size", help="recommend stiffness, damping and preload for a prototype and a speed")
+    add_request_args(s)
+    s.add_argument("--write", action="store_true", help="put the spring into --spec and regenerate its URDFs")
+    s.add_argument("--chart", metavar="PNG", help="also draw the design chart")
+    s.add_argument("--json", action="store_true", help="machine-readable output")
+    s.set_defaults(func=cmd_size)
+    c = ssub.add_parser("chart", help="feasible region of stiffness and damping, as a picture")
+    add_request_args(c)
+    c.add_argument("-o", "--output", default="springs_chart.png", help="PNG to write (default springs_chart.png)")
+    c.add_argument("--n", type=int, default=18, help="grid points per axis (default 18)")
+    c.add_argument("--json", action="store_true", help="machine-readable output")
+    c.set_defaults(func=cmd_chart)
+    i = ssub.add_parser("identify", help="absorber (and cage) stiffness from a measured contact")
+    from ..spec import DEFAULT_SPEC
+
+    i.add_argument("--spec", default=str(DEFAULT_SPEC), help="prototype spec (masses, stroke, preload)")
+    i.add_argument("--speed", type=float, help="impact speed, m/s (default: the paper's one-arm wall test)")
+    i.add_argument("--stop-time", type=float, help="time from contact to full stop, s (default: the paper's)")
+    i.add_argument("--intensity", type=float, help="peak intensity C_B (default: the paper's)")
+    i.add_argument("--trace", help="CSV with columns t_s, q_m (compression from first contact): fit k and c")
+    i.add_argument("--cage-stiffness", type=float, help="cage stiffness for --trace, N/m")
+    i.add_argument("--json", action="store_true", help="machine-readable output")
+    i.set_defaults(func=cmd_identify)
+    v = ssub.add_parser("verify", help="run the wall rig with a spring and compare with the prediction")
+    add_request_args(v)
+    v.add_argument("--stiffness", type=float, help="N/m (default: the spec's)")
+    v.add_argument("--damping", type=float, help="N s/m (default: the spec's)")
+    v.add_argument("--preload", type=float, help="N (default: the spec's)")
+    v.add_argument("--recommended", action="store_true", help="verify what `springs size` recommends instead")
+    v.add_argument("--json", action="store_true", help="machine-readable output")
+    v.set_defaults(func=cmd_verify)

@@ -1,0 +1,140 @@
+"""Closing the sizing against the rig: the wall test with a chosen spring, prediction beside simulation.
+
+:func:`verify` runs one nominal trial of the wall rig (``testbench/wall_one_arm`` or
+``wall_two_arms``: no variation, no sensor noise, the target speed) with the spring put into
+the spec as an override, predicts the same impact with the linear model at the speed the
+rig's vehicle actually had at contact, and compares peak compression, time to full stop and
+the arm's return time. Differences above the tolerance (10 %) come with the reasons the two
+models differ: the hard stop reached (the linear prediction is not valid beyond the stroke),
+the cage (PyBullet's soft contact on the cage's collision spheres against the model's one
+whole-hoop spring), the rotation of the body (the rig's body pitches and yaws, the model's
+moves in a line), and the rig's 200 Hz log (5 ms resolution on the return time).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .design import SizingRequest, Spring, evaluate
+from .model import RETURN_TOLERANCE
+
+TOLERANCE = 0.10
+NOMINAL = {"variation.speed_rel": 0.0, "variation.yaw_deg": 0.0, "variation.lateral_m": 0.0,
+           "variation.sensor_noise": False}
+
+
+@dataclass
+class Verification:
+    """Prediction and simulation side by side (``rows``: quantity, predicted, simulated, relative difference)."""
+
+    spring: Spring
+    speed_m_s: float
+    contact_speed_m_s: float
+    rows: list[dict]
+    hard_stop_sim: bool
+    hard_stop_model: bool
+    max_tilt_deg: float
+    outcome: str
+    explanations: list[str] = field(default_factory=list)
+
+    @property
+    def agrees(self) -> bool:
+        return all(r["within"] for r in self.rows if r["diff"] is not None)
+
+    def as_dict(self) -> dict:
+        return {"spring": self.spring.__dict__, "speed_m_s": self.speed_m_s,
+                "contact_speed_m_s": self.contact_speed_m_s, "rows": self.rows, "agrees": self.agrees,
+                "tolerance": TOLERANCE, "hard_stop_reached_sim": self.hard_stop_sim,
+                "hard_stop_reached_model": self.hard_stop_model, "max_tilt_deg": self.max_tilt_deg,
+                "outcome": self.outcome, "explanations": self.explanations}
+
+
+def _return_time(t, q, t_contact, stroke):
+    """Last time after contact the compression is above the return tolerance (from the 200 Hz log)."""
+    t, q = np.asarray(t), np.asarray(q)
+    after = t >= t_contact
+    above = np.flatnonzero(after & (q > RETURN_TOLERANCE * stroke))
+    if not above.size:
+        return 0.0
+    i = above[-1]
+    if i + 1 >= len(t):
+        return None
+    return float(t[i + 1] - t_contact)
+
+
+def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float = 2.5) -> Verification:
+    """Run the wall rig with ``spring`` at the request's speed and compare with the linear model.
+
+    Parameters
+    ----------
+    req : SizingRequest (its speed, contact, stroke; its cage stiffness for the prediction)
+    spring : the absorber to put into the spec
+    spec_path : the prototype spec (default ``cad/arq.toml``)
+    duration_s : simulated time (the impact and the arm's return are over within it)
+
+    Returns
+    -------
+    Verification
+    """
+    from ..rigs.scenario import load_scenario
+    from ..rigs.trial import run_trial
+    from ..spec import DEFAULT_SPEC, load_spec
+
+    spec = load_spec(spec_path or DEFAULT_SPEC, {"springs.stiffness_n_m": spring.stiffness_n_m,
+                                                 "springs.damping_n_s_m": spring.damping_n_s_m,
+                                                 "springs.preload_n": spring.preload_n})
+    name = "wall_two_arms" if req.contact == "two_arms" else "wall_one_arm"
+    scenario = load_scenario(name, {**NOMINAL, "conditions.speed_m_s": req.speed_m_s,
+                                    "trials.duration_s": duration_s})
+    res = run_trial(scenario, 0, spec=spec, record=True)
+    s = res.summary
+    stroke = spec.geometry.stroke_m
+    arms = [0, 1] if req.contact == "two_arms" else [0]
+    q_sim = max(s.max_compression_m[i] for i in arms)
+    v_contact = s.contact_speed_m_s or req.speed_m_s
+    # The model compares at the speed the rig's vehicle had when the cage touched.
+    d = evaluate(req, spring, speed_m_s=v_contact)
+    r = d.response
+    ret_sim = None
+    if s.contact_time_s is not None:
+        q_log = np.max([res.series[f"q{i + 1}"] for i in arms], axis=0)
+        ret_sim = _return_time(res.series["t"], q_log, s.contact_time_s, stroke)
+
+    def row(name, pred, sim, unit):
+        diff = None if pred is None or sim is None or sim == 0 else (pred - sim) / sim
+        return {"quantity": name, "predicted": pred, "simulated": sim, "unit": unit, "diff": diff,
+                "within": diff is not None and abs(diff) <= TOLERANCE}
+
+    rows = [row("peak compression", d.per_arm["peak_compression_m"], q_sim, "m"),
+            row("time to full stop", r.full_stop_s, s.full_stop_after_contact_s, "s"),
+            row("return time", r.return_time_s, ret_sim, "s")]
+    hard_sim = q_sim >= stroke * 0.999
+    hard_model = r.hard_stop_reached
+    v = Verification(spring, req.speed_m_s, v_contact, rows, hard_sim, hard_model, s.max_tilt_deg, s.outcome)
+    ex = v.explanations
+    if hard_sim or hard_model:
+        who = " and ".join(w for w, f in (("the rig", hard_sim), ("the model", hard_model)) if f)
+        ex.append(f"hard stop reached in {who}: beyond the stroke the absorber is a rigid link, the linear "
+                  "prediction of compression and timing no longer applies")
+    else:
+        ex.append("hard stop not reached in the rig or the model: the 10 % tolerance applies")
+    if abs(v_contact - req.speed_m_s) > 0.01 * req.speed_m_s:
+        ex.append(f"the rig's vehicle touched at {v_contact:.2f} m/s (target {req.speed_m_s:.2f}): the approach "
+                  "controller overshoots; the prediction uses the contact speed")
+    if s.max_tilt_deg > 5.0:
+        ex.append(f"the body rotated (tilt up to {s.max_tilt_deg:.0f} deg): part of the energy goes into rotation "
+                  "and the arm's axis turns away from the wall normal; the model moves in a line")
+    ex.append(f"cage: the model's whole-hoop spring {req.cage_stiffness_n_m / 1e3:.1f} kN/m (series estimate) "
+              f"against PyBullet's soft contact ({spec.contact.stiffness_n_m:g} N/m per contact point, "
+              f"damping {spec.contact.damping_n_s_m:g} N s/m) on the cage's collision boxes; the model's cage "
+              "is lossless, so its rebound is an upper bound")
+    ex.append("the rig logs compression at 200 Hz: return times are resolved to 5 ms")
+    for rw in rows:
+        if rw["diff"] is not None and not rw["within"]:
+            ex.append(f"{rw['quantity']} differs by {rw['diff'] * 100:+.0f} % (more than {TOLERANCE * 100:.0f} %)")
+    if not math.isfinite(q_sim):
+        ex.append("the rig reported no compression")
+    return v
