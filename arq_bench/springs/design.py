@@ -206,7 +206,7 @@ def default_cage_stiffness() -> float:
     """The whole-hoop cage stiffness of the default ARQ: the series estimate from the paper's one-arm wall test."""
     from .identify import identify_from_figures
 
-    return identify_from_figures().series["k_cage"]
+    return identify_from_figures(refine=False).series["k_cage"]
 
 
 def free_flight_load(req: SizingRequest) -> dict:
@@ -241,7 +241,7 @@ def damping_for(req: SizingRequest, stiffness_n_m: float, zeta: float) -> float:
     return 2 * zeta * math.sqrt(stiffness_n_m * reduced_mass(req))
 
 
-def evaluate(req: SizingRequest, spring: Spring, speed_m_s: float | None = None) -> Design:
+def evaluate(req: SizingRequest, spring: Spring, speed_m_s: float | None = None, analyse: bool = True) -> Design:
     """Predict the impact with one spring and check every constraint.
 
     Parameters
@@ -249,6 +249,8 @@ def evaluate(req: SizingRequest, spring: Spring, speed_m_s: float | None = None)
     req : SizingRequest
     spring : Spring
     speed_m_s : impact speed (default: the request's)
+    analyse : also report the modes (``control.damp``, ``control.step_info``); the search
+        leaves them out and analyses only the spring it picks
 
     Returns
     -------
@@ -262,15 +264,15 @@ def evaluate(req: SizingRequest, spring: Spring, speed_m_s: float | None = None)
                "stroke_margin_m": req.stroke_m - r.peak_compression_m / ca,
                "peak_absorber_force_n": r.peak_absorber_force_n * ca / n,
                "peak_cage_force_n": r.peak_cage_force_n / n}
-    m = modes(chain)
-    zeta = math.nan
     mu = reduced_mass(req)
     wn = math.sqrt(spring.stiffness_n_m / mu)
     zeta = spring.damping_n_s_m / (2 * math.sqrt(spring.stiffness_n_m * mu))
-    m["arm_return"] = {"wn_rad_s": wn, "zeta": zeta, **{k: v for k, v in m.pop("absorber").items()
-                                                        if k in ("settling_time_s", "overshoot_pct")}}
-    m["contact"] = [{"wn_rad_s": w, "zeta": z} for w, z in m["contact"]]
-    m["free"] = [{"wn_rad_s": w, "zeta": z} for w, z in m["free"]]
+    m: dict = {"arm_return": {"wn_rad_s": wn, "zeta": zeta}}
+    if analyse:
+        full = modes(chain)
+        m["arm_return"].update({k: v for k, v in full["absorber"].items() if k in ("settling_time_s", "overshoot_pct")})
+        m["contact"] = [{"wn_rad_s": w, "zeta": z} for w, z in full["contact"]]
+        m["free"] = [{"wn_rad_s": w, "zeta": z} for w, z in full["free"]]
     load = free_flight_load(req)
     ret = r.return_time_s if r.return_time_s is not None else math.inf
     cons = [
@@ -322,7 +324,7 @@ def _stroke_limited(req: SizingRequest, zeta: float, frac: float, f0_min: float)
 
     def design(k):
         f0 = max(f0_min, frac * k * req.stroke_m)
-        return evaluate(req, Spring(k, damping_for(req, k, zeta), f0))
+        return evaluate(req, Spring(k, damping_for(req, k, zeta), f0), analyse=False)
 
     lo, hi = math.log(K_RANGE_N_M[0]), math.log(K_RANGE_N_M[1])
     d_hi = design(math.exp(hi))
@@ -363,9 +365,9 @@ def recommend(req: SizingRequest, suggest: bool = True) -> Recommendation:
     ok = [d for d in designs if d.feasible]
     if ok:
         best = min(ok, key=lambda d: d.response.peak_deceleration_m_s2)
-        return Recommendation(req, best, True, free_flight_load(req), len(designs))
+        return Recommendation(req, evaluate(req, best.spring), True, free_flight_load(req), len(designs))
     i = min(range(len(designs)), key=lambda j: _violation(designs[j]))
-    rec = Recommendation(req, designs[i], False, free_flight_load(req), len(designs))
+    rec = Recommendation(req, evaluate(req, designs[i].spring), False, free_flight_load(req), len(designs))
     if suggest:
         rec.suggestions = suggestions(req, *families[i])
     return rec
@@ -379,7 +381,7 @@ def _family_feasible(req: SizingRequest, zeta: float, frac: float) -> bool:
 def suggestions(req: SizingRequest, zeta: float | None = None, frac: float | None = None) -> dict:
     """What would make an infeasible request feasible: the shortest stroke, the highest speed.
 
-    Bisection (7 steps each) within the least-violating family of springs (its damping ratio
+    Bisection (7 steps; for the speed after a scan down) within the least-violating family of springs (its damping ratio
     and preload share, default the band's middle and half the largest share); ``None`` when
     even 10 x the stroke (or 5 % of the speed) is not enough."""
     zeta = 0.5 * sum(req.zeta_band) if zeta is None else zeta
@@ -393,12 +395,15 @@ def suggestions(req: SizingRequest, zeta: float | None = None, frac: float | Non
         out["stroke_m"] = hi
     else:
         out["stroke_m"] = None
-    lo, hi = 0.05 * req.speed_m_s, req.speed_m_s
-    if _family_feasible(replace(req, speed_m_s=lo), zeta, frac):
-        for _ in range(7):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if _family_feasible(replace(req, speed_m_s=mid), zeta, frac) else (lo, mid)
-        out["speed_m_s"] = lo
-    else:
-        out["speed_m_s"] = None
+    out["speed_m_s"] = None
+    hi = req.speed_m_s
+    for f in (0.9, 0.75, 0.6, 0.45, 0.3, 0.15, 0.05):  # feasibility need not be monotonic at low speed
+        lo = f * req.speed_m_s
+        if _family_feasible(replace(req, speed_m_s=lo), zeta, frac):
+            for _ in range(6):
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if _family_feasible(replace(req, speed_m_s=mid), zeta, frac) else (lo, mid)
+            out["speed_m_s"] = lo
+            break
+        hi = lo
     return out
