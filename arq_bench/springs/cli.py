@@ -57,6 +57,8 @@ def add_request_args(p) -> None:
     p.add_argument("--contact", choices=("one_arm", "two_arms"), help="arms in contact (default one_arm)")
     p.add_argument("--cage-stiffness", type=float,
                    help="the cage's own stiffness in series, N/m (default: the series estimate, 4.4 kN/m)")
+    p.add_argument("--cage-damping", type=float,
+                   help="the cage's damping in parallel, N s/m (default 0: a lossless cage)")
     p.add_argument("--stroke-margin", type=float, help="share of the stroke kept free (default 0.1)")
     p.add_argument("--zeta", type=float, nargs=2, metavar=("LOW", "HIGH"), help="damping-ratio band (default 0.2 0.8)")
     p.add_argument("--preload-safety", type=float, help="preload / largest free-flight axial load (default 2)")
@@ -74,6 +76,7 @@ def request_of(args):
             raise ArqError(f"springs: --{name.replace('_', '-')} = {v!r}: must be positive")
     req = request_from_spec(spec, speed_m_s=args.speed, vehicle_mass_kg=args.mass, sliding_mass_kg=args.sliding_mass,
                             stroke_m=args.stroke, contact=args.contact, cage_stiffness_n_m=args.cage_stiffness,
+                            cage_damping_n_s_m=args.cage_damping,
                             stroke_margin=args.stroke_margin, zeta_band=tuple(args.zeta) if args.zeta else None,
                             preload_safety=args.preload_safety, return_limit_s=args.return_limit)
     return spec, req
@@ -88,7 +91,7 @@ def _print_design(rec) -> None:
     sp, pa, m = d.spring, d.per_arm, d.modes
     print(f"request: {req.vehicle_mass_kg:.3f} kg vehicle, {req.sliding_mass_kg * 1e3:.1f} g sliding per arm, "
           f"stroke {req.stroke_m * 1e3:.1f} mm, {req.speed_m_s:.2f} m/s, {req.contact.replace('_', ' ')}, "
-          f"cage {req.cage_stiffness_n_m / 1e3:.2f} kN/m in series")
+          f"cage {req.cage_stiffness_n_m / 1e3:.2f} kN/m, {req.cage_damping_n_s_m:g} N s/m in series")
     head = "recommended spring" if rec.feasible else "no spring meets every constraint; least bad"
     print(f"{head}: stiffness {sp.stiffness_n_m:.0f} N/m, damping {sp.damping_n_s_m:.1f} N s/m, "
           f"preload {sp.preload_n:.2f} N")
@@ -103,7 +106,7 @@ def _print_design(rec) -> None:
     print(f"  peak body deceleration {r.peak_deceleration_m_s2:.1f} m/s2 ({r.peak_deceleration_m_s2 / 9.81:.1f} g)")
     print(f"  time to full stop      {_fmt(r.full_stop_s, 1e3)} ms;  contact duration {_fmt(r.contact_duration_s, 1e3)} ms")
     print(f"  rebound                {_fmt(r.rebound_speed_m_s, 1, '.2f')} m/s (restitution {_fmt(r.restitution, 1, '.2f')}; "
-          "the model's cage is lossless)")
+          "a lossless cage is an upper bound)")
     print(f"  arm back at nominal    {_fmt(r.return_time_s, 1e3)} ms after contact")
     ff = rec.free_flight
     print(f"  free-flight axial load {ff['total_n']:.3f} N (centrifugal at {ff['rate_perp_rad_s']:.2f} rad/s; "
@@ -122,7 +125,7 @@ def _print_design(rec) -> None:
 def _options_of(args) -> list[str]:
     """The request options given on the command line, for the provenance note."""
     out = []
-    for name in ("speed", "mass", "sliding_mass", "stroke", "contact", "cage_stiffness", "stroke_margin",
+    for name in ("speed", "mass", "sliding_mass", "stroke", "contact", "cage_stiffness", "cage_damping", "stroke_margin",
                  "preload_safety", "return_limit"):
         v = getattr(args, name, None)
         if v is not None:
@@ -285,7 +288,7 @@ def cmd_verify(args) -> int:
               f"{sp.damping_n_s_m:.1f} N s/m, {sp.preload_n:.2f} N; outcome {v.outcome}")
         print(f"  {'quantity':18s} {'predicted':>10s} {'simulated':>10s} {'diff':>7s}")
         for r in v.rows:
-            scale, unit = (1e3, "mm") if r["unit"] == "m" else (1e3, "ms")
+            scale, unit = {"m": (1e3, "mm"), "s": (1e3, "ms")}.get(r["unit"], (1.0, ""))
             d = "-" if r["diff"] is None else f"{r['diff'] * 100:+.0f} %"
             print(f"  {r['quantity']:18s} {_fmt(r['predicted'], scale, '.2f'):>10s} {_fmt(r['simulated'], scale, '.2f'):>10s} "
                   f"{d:>7s} {unit}{'' if r['within'] else '  (> 10 %)'}")

@@ -57,6 +57,8 @@ class SizingRequest:
     contact: str = "one_arm"
     contact_angle_deg: float = 45.0
     cage_stiffness_n_m: float = 4400.0
+    cage_damping_n_s_m: float = 0.0
+    """The cage's damping: 0, a lossless cage, as the series estimate assumes (an upper bound on rebound)."""
     hard_stop_load_limit_n: float = 400.0
     cage_load_limit_n: float = 300.0
     sliding_com_radius_m: float = 0.16
@@ -79,6 +81,7 @@ class SizingRequest:
                   ("stroke_m", self.stroke_m > 0, "must be positive"),
                   ("speed_m_s", self.speed_m_s > 0, "must be positive"),
                   ("cage_stiffness_n_m", self.cage_stiffness_n_m > 0, "must be positive"),
+                  ("cage_damping_n_s_m", self.cage_damping_n_s_m >= 0, "must be non-negative"),
                   ("contact", self.contact in ("one_arm", "two_arms"), "must be one_arm or two_arms"),
                   ("contact_angle_deg", 0 <= self.contact_angle_deg < 89, "must be in [0, 89) deg"),
                   ("hard_stop_load_limit_n", self.hard_stop_load_limit_n > 0, "must be positive"),
@@ -228,7 +231,7 @@ def chain_of(req: SizingRequest, spring: Spring) -> ImpactChain:
                        stiffness_n_m=n * spring.stiffness_n_m / ca ** 2,
                        damping_n_s_m=n * spring.damping_n_s_m / ca ** 2,
                        preload_n=n * spring.preload_n / ca, cage_stiffness_n_m=n * req.cage_stiffness_n_m,
-                       stroke_m=req.stroke_m * ca)
+                       stroke_m=req.stroke_m * ca, cage_damping_n_s_m=n * req.cage_damping_n_s_m)
 
 
 def reduced_mass(req: SizingRequest) -> float:

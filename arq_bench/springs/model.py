@@ -11,9 +11,9 @@ spring holds the arm on its outer stop until the push exceeds the preload, and t
 on the inner (hard) stop. Each piece is a linear time-invariant system (``control.ss``):
 
 * ``locked`` (arm on a stop, ``q`` = 0 or ``stroke``): the whole vehicle ``M = M_b + m_a`` on
-  the cage, ``M x_a'' = -k_c x_a``. The arm leaves the outer stop when the force needed to hold
-  it, ``k_c x_a M_b / M``, exceeds ``F0``; it leaves the inner stop when that force falls
-  below ``F0 + k stroke``.
+  the cage, ``M x_a'' = -k_c x_a - c_c x_a'``. The arm leaves the outer stop when the force
+  needed to hold it, ``(k_c x_a + c_c x_a') M_b / M``, exceeds ``F0``; it leaves the inner
+  stop when that force falls below ``F0 + k stroke``.
 * ``contact`` (arm sliding, cage touching): four states ``[x_b, v_b, x_a, v_a]``,
   ``M_b x_b'' = -(F0 + k q + c q')``, ``m_a x_a'' = F0 + k q + c q' - k_c x_a``; the preload is
   the system's constant input.
@@ -61,6 +61,8 @@ class ImpactChain:
     stiffness_n_m, damping_n_s_m, preload_n : the absorber, along the impact direction
     cage_stiffness_n_m : the cage's own compliance in series, ``k_c``
     stroke_m : travel of the absorber along the impact direction
+    cage_damping_n_s_m : the cage's damping in parallel with ``k_c`` (a Kelvin-Voigt contact
+        that cannot pull: it leaves the obstacle when ``k_c x_a + c_c x_a'`` returns to zero)
     """
 
     body_mass_kg: float
@@ -70,6 +72,7 @@ class ImpactChain:
     preload_n: float
     cage_stiffness_n_m: float
     stroke_m: float
+    cage_damping_n_s_m: float = 0.0
 
     @property
     def total_mass_kg(self) -> float:
@@ -80,7 +83,7 @@ class ImpactChain:
 class ImpactResponse:
     """What one impact does (SI units; times from first contact).
 
-    ``t``, ``q``, ``v_b``, ``deflection`` (cage), ``force`` (absorber) and ``deceleration`` (body)
+    ``t``, ``q``, ``v_b``, ``deflection`` (the cage's force, N), ``force`` (absorber) and ``deceleration`` (body)
     are the whole response on the concatenated grids of the pieces.
     """
 
@@ -112,12 +115,13 @@ def contact_system(chain: ImpactChain, cage: bool = True) -> control.StateSpace:
     """
     mb, ma, k, c = chain.body_mass_kg, chain.sliding_mass_kg, chain.stiffness_n_m, chain.damping_n_s_m
     kc = chain.cage_stiffness_n_m if cage else 0.0
+    cc = chain.cage_damping_n_s_m if cage else 0.0
     a = np.array([[0, 1, 0, 0],
                   [-k / mb, -c / mb, k / mb, c / mb],
                   [0, 0, 0, 1],
-                  [k / ma, c / ma, -(k + kc) / ma, -c / ma]], dtype=float)
+                  [k / ma, c / ma, -(k + kc) / ma, -(c + cc) / ma]], dtype=float)
     b = np.array([[0], [-1 / mb], [0], [1 / ma]], dtype=float)
-    cm = np.array([[1, 0, -1, 0], [k, c, -k, -c], [0, 0, kc, 0], [k / mb, c / mb, -k / mb, -c / mb]], dtype=float)
+    cm = np.array([[1, 0, -1, 0], [k, c, -k, -c], [0, 0, kc, cc], [k / mb, c / mb, -k / mb, -c / mb]], dtype=float)
     d = np.array([[0], [1], [0], [1 / mb]], dtype=float)
     return control.ss(a, b, cm, d, states=["x_b", "v_b", "x_a", "v_a"], inputs=["F0"],
                       outputs=["q", "F_abs", "F_cage", "a_body"])
@@ -125,8 +129,8 @@ def contact_system(chain: ImpactChain, cage: bool = True) -> control.StateSpace:
 
 def locked_system(chain: ImpactChain) -> control.StateSpace:
     """The ``locked`` piece: the whole vehicle on the cage. States ``[x_a, v]``, outputs ``[cage force, deceleration]``."""
-    m, kc = chain.total_mass_kg, chain.cage_stiffness_n_m
-    return control.ss([[0, 1], [-kc / m, 0]], [[0], [0]], [[kc, 0], [kc / m, 0]], [[0], [0]],
+    m, kc, cc = chain.total_mass_kg, chain.cage_stiffness_n_m, chain.cage_damping_n_s_m
+    return control.ss([[0, 1], [-kc / m, -cc / m]], [[0], [0]], [[kc, cc], [kc / m, cc / m]], [[0], [0]],
                       states=["x_a", "v"], inputs=["F0"], outputs=["F_cage", "a_body"])
 
 
@@ -265,6 +269,7 @@ def impact_response(chain: ImpactChain, speed_m_s: float) -> ImpactResponse:
     m = mb + ma
     k, c, f0, kc, stroke = (chain.stiffness_n_m, chain.damping_n_s_m, chain.preload_n,
                             chain.cage_stiffness_n_m, chain.stroke_m)
+    cc = chain.cage_damping_n_s_m
     sys_c, sys_f, sys_l = contact_system(chain, True), contact_system(chain, False), locked_system(chain)
     dts = {"contact": _grid_dt(sys_c), "free": _grid_dt(sys_f), "locked": _grid_dt(sys_l)}
     rec = {"t": [], "q": [], "v_b": [], "defl": [], "force": [], "decel": []}
@@ -288,14 +293,14 @@ def impact_response(chain: ImpactChain, speed_m_s: float) -> ImpactResponse:
         if mode == "locked":
             hold = f0 if q_lock == 0.0 else f0 + k * stroke
             sign = 1.0 if q_lock == 0.0 else -1.0  # outer stop: leave once the push exceeds the hold
-            fns = [lambda xs, ys: xs[0],  # the cage leaves the obstacle
-                   lambda xs, ys: sign * (hold - kc * xs[0] * mb / m)]
-            if hold == 0.0 and state[0] <= 0.0:
-                te, xe, ev_kind = t, state, "leave"  # no preload: the arm moves at once
+            fns = [lambda xs, ys: kc * xs[0] + cc * xs[1],  # the cage leaves the obstacle
+                   lambda xs, ys: sign * (hold - (kc * xs[0] + cc * xs[1]) * mb / m)]
+            if q_lock == 0.0 and fns[1](state[:, None], None)[0] <= 0.0:
+                te, xe, ev_kind = t, state, "leave"  # the push beats the preload at once
             else:
                 te, xe, which = _run_piece(sys_l, state, 0.0, dts["locked"], t, fns,
-                                    lambda tt, xs, ys: put(tt, np.full(tt.shape, q_lock), xs[1], xs[0],
-                                                           ys[0] * mb / m, ys[1]))
+                                    lambda tt, xs, ys: put(tt, np.full(tt.shape, q_lock), xs[1],
+                                                           np.maximum(ys[0], 0.0), ys[0] * mb / m, ys[1]))
                 if te is None:
                     break
                 ev_kind = "separate" if which == 0 else "leave"
@@ -316,11 +321,11 @@ def impact_response(chain: ImpactChain, speed_m_s: float) -> ImpactResponse:
         back = _BackOnStop(1e-9 * max(stroke, 1e-6), 0.0 if f0 > 0 else 1e-3 * RETURN_TOLERANCE * stroke)
         fns = [back, lambda xs, ys: stroke - q_of(xs)]  # back on the outer stop; on the hard stop
         if cage:
-            fns.append(lambda xs, ys: xs[2])  # cage leaves the obstacle
+            fns.append(lambda xs, ys: kc * xs[2] + cc * xs[3])  # cage leaves the obstacle (cannot pull)
         else:
-            fns.append(lambda xs, ys: -xs[2])  # cage touches again
+            fns.append(lambda xs, ys: -np.minimum(xs[2], kc * xs[2] + cc * xs[3]))  # cage touches and pushes again
         te, xe, which = _run_piece(sys, state, f0, dts[mode], t, fns,
-                            lambda tt, xs, ys: put(tt, ys[0], xs[1], np.maximum(xs[2], 0.0) if cage else np.zeros(tt.shape),
+                            lambda tt, xs, ys: put(tt, ys[0], xs[1], np.maximum(ys[2], 0.0) if cage else np.zeros(tt.shape),
                                                    ys[1], ys[3]))
         if te is None:
             break
@@ -367,7 +372,7 @@ def impact_response(chain: ImpactChain, speed_m_s: float) -> ImpactResponse:
     peak_q = float(q.max())
     return ImpactResponse(
         speed_m_s=speed_m_s, peak_compression_m=peak_q,
-        peak_absorber_force_n=float(max(force.max(), f0)), peak_cage_force_n=float(kc * defl.max()),
+        peak_absorber_force_n=float(max(force.max(), f0)), peak_cage_force_n=float(defl.max()),
         peak_deceleration_m_s2=float(np.abs(decel).max()), full_stop_s=stop,
         contact_duration_s=contact_end if mode == "done" else None,
         rebound_speed_m_s=rebound, restitution=None if rebound is None else rebound / speed_m_s,

@@ -111,9 +111,18 @@ def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float
     rows = [row("peak compression", d.per_arm["peak_compression_m"], q_sim, "m"),
             row("time to full stop", r.full_stop_s, s.full_stop_after_contact_s, "s"),
             row("return time", r.return_time_s, ret_sim, "s")]
+    rebound_sim = None
+    if s.contact_time_s is not None:
+        a = math.radians(scenario.conditions.approach_angle_deg)
+        t = np.asarray(res.series["t"])
+        toward = np.cos(a) * np.asarray(res.series["vx"]) + np.sin(a) * np.asarray(res.series["vy"])
+        win = (t >= s.contact_time_s) & (t <= s.contact_time_s + 0.1)
+        rebound_sim = float(max(0.0, -toward[win].min())) / v_contact if win.any() else None
+    info = row("restitution", r.restitution, rebound_sim, "")
+    info["diff"], info["within"], info["informative"] = None, True, True
     hard_sim = q_sim >= stroke * 0.999
     hard_model = r.hard_stop_reached
-    v = Verification(spring, req.speed_m_s, v_contact, rows, hard_sim, hard_model, s.max_tilt_deg, s.outcome)
+    v = Verification(spring, req.speed_m_s, v_contact, rows + [info], hard_sim, hard_model, s.max_tilt_deg, s.outcome)
     ex = v.explanations
     if hard_sim or hard_model:
         who = " and ".join(w for w, f in (("the rig", hard_sim), ("the model", hard_model)) if f)
@@ -127,10 +136,13 @@ def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float
     if s.max_tilt_deg > 5.0:
         ex.append(f"the body rotated (tilt up to {s.max_tilt_deg:.0f} deg): part of the energy goes into rotation "
                   "and the arm's axis turns away from the wall normal; the model moves in a line")
-    ex.append(f"cage: the model's whole-hoop spring {req.cage_stiffness_n_m / 1e3:.1f} kN/m (series estimate) "
-              f"against PyBullet's soft contact ({spec.contact.stiffness_n_m:g} N/m per contact point, "
-              f"damping {spec.contact.damping_n_s_m:g} N s/m) on the cage's collision boxes; the model's cage "
-              "is lossless, so its rebound is an upper bound")
+    ex.append(f"cage: the model's whole-hoop spring {req.cage_stiffness_n_m / 1e3:.1f} kN/m (series estimate) with "
+              f"{req.cage_damping_n_s_m:g} N s/m against PyBullet's soft contact ({spec.contact.stiffness_n_m:g} N/m "
+              f"per contact point, damping {spec.contact.damping_n_s_m:g} N s/m) on the cage's collision boxes")
+    if info["predicted"] is not None and info["simulated"] is not None and info["predicted"] > info["simulated"] + 0.2:
+        ex.append(f"the rig's contact dissipates (restitution {info['simulated']:.2f} against the model's "
+                  f"{info['predicted']:.2f}): the model pushes the vehicle back out over a longer, symmetric "
+                  "rebound, so its arm comes back later; a damped cage (--cage-damping) shortens both")
     ex.append("the rig logs compression at 200 Hz: return times are resolved to 5 ms")
     for rw in rows:
         if rw["diff"] is not None and not rw["within"]:
