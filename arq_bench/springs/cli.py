@@ -13,7 +13,6 @@ import math
 import os
 import shlex
 import sys
-from pathlib import Path
 
 from ..errors import ArqError
 
@@ -102,15 +101,19 @@ def _print_design(rec) -> None:
     print(f"  contact modes          {cm} (control.damp)")
     print(f"  peak compression       {pa['peak_compression_m'] * 1e3:.2f} mm of {req.stroke_m * 1e3:.1f} mm "
           f"(margin {pa['stroke_margin_m'] * 1e3:.2f} mm){'  HARD STOP REACHED' if r.hard_stop_reached else ''}")
-    print(f"  peak absorber force    {pa['peak_absorber_force_n']:.1f} N;  peak cage force {pa['peak_cage_force_n']:.1f} N")
+    print(f"  peak absorber force    {pa['peak_absorber_force_n']:.1f} N;  "
+          f"peak cage force {pa['peak_cage_force_n']:.1f} N")
     print(f"  peak body deceleration {r.peak_deceleration_m_s2:.1f} m/s2 ({r.peak_deceleration_m_s2 / 9.81:.1f} g)")
-    print(f"  time to full stop      {_fmt(r.full_stop_s, 1e3)} ms;  contact duration {_fmt(r.contact_duration_s, 1e3)} ms")
-    print(f"  rebound                {_fmt(r.rebound_speed_m_s, 1, '.2f')} m/s (restitution {_fmt(r.restitution, 1, '.2f')}; "
+    print(f"  time to full stop      {_fmt(r.full_stop_s, 1e3)} ms;  "
+          f"contact duration {_fmt(r.contact_duration_s, 1e3)} ms")
+    print(f"  rebound                {_fmt(r.rebound_speed_m_s, 1, '.2f')} m/s "
+          f"(restitution {_fmt(r.restitution, 1, '.2f')}; "
           "a lossless cage is an upper bound)")
     print(f"  arm back at nominal    {_fmt(r.return_time_s, 1e3)} ms after contact")
     ff = rec.free_flight
     print(f"  free-flight axial load {ff['total_n']:.3f} N (centrifugal at {ff['rate_perp_rad_s']:.2f} rad/s; "
-          f"thrust-cap axial {ff['thrust_cap_axial_n']:.2f} N): preload margin x{sp.preload_n / max(ff['total_n'], 1e-12):.1f}")
+          f"thrust-cap axial {ff['thrust_cap_axial_n']:.2f} N): "
+          f"preload margin x{sp.preload_n / max(ff['total_n'], 1e-12):.1f}")
     print("constraints:")
     for c in d.constraints:
         mark = "ok  " if c.ok else "FAIL"
@@ -125,8 +128,8 @@ def _print_design(rec) -> None:
 def _options_of(args) -> list[str]:
     """The request options given on the command line, for the provenance note."""
     out = []
-    for name in ("speed", "mass", "sliding_mass", "stroke", "contact", "cage_stiffness", "cage_damping", "stroke_margin",
-                 "preload_safety", "return_limit"):
+    for name in ("speed", "mass", "sliding_mass", "stroke", "contact", "cage_stiffness", "cage_damping",
+                 "stroke_margin", "preload_safety", "return_limit"):
         v = getattr(args, name, None)
         if v is not None:
             out += [f"--{name.replace('_', '-')}", shlex.quote(str(v))]
@@ -253,7 +256,8 @@ def cmd_identify(args) -> int:
           f"absorber {s['k_spring'] / 1e3:.1f} kN/m, cage {s['k_cage'] / 1e3:.2f} kN/m in series")
     if m:
         print(f"model fit (sliding mass, preload phase): absorber {m['k_spring'] / 1e3:.1f} kN/m, cage "
-              f"{m['k_cage'] / 1e3:.2f} kN/m -> full stop {m['full_stop_s'] * 1e3:.1f} ms, intensity {m['intensity']:.3f}")
+              f"{m['k_cage'] / 1e3:.2f} kN/m -> full stop {m['full_stop_s'] * 1e3:.1f} ms, "
+              f"intensity {m['intensity']:.3f}")
     print("damping: not identifiable from a stop time and an intensity; the spec's "
           f"{f['damping_n_s_m']:g} N s/m is used")
     print(f"spec {_rel(sv['path'])}: springs.stiffness_n_m = {sv['stiffness_n_m']:g} ({sv['source']}: {sv['note']})")
@@ -273,7 +277,8 @@ def cmd_verify(args) -> int:
                 args.preload if args.preload is not None else spec.springs.preload_n)
     for name, v in (("stiffness", sp.stiffness_n_m), ("damping", sp.damping_n_s_m), ("preload", sp.preload_n)):
         if v < 0 or (name == "stiffness" and v == 0):
-            raise ArqError(f"springs verify: --{name} = {v!r}: must be {'positive' if name == 'stiffness' else 'non-negative'}")
+            need = "positive" if name == "stiffness" else "non-negative"
+            raise ArqError(f"springs verify: --{name} = {v!r}: must be {need}")
     if args.recommended:
         from .design import recommend
 
@@ -290,8 +295,8 @@ def cmd_verify(args) -> int:
         for r in v.rows:
             scale, unit = {"m": (1e3, "mm"), "s": (1e3, "ms")}.get(r["unit"], (1.0, ""))
             d = "-" if r["diff"] is None else f"{r['diff'] * 100:+.0f} %"
-            print(f"  {r['quantity']:18s} {_fmt(r['predicted'], scale, '.2f'):>10s} {_fmt(r['simulated'], scale, '.2f'):>10s} "
-                  f"{d:>7s} {unit}{'' if r['within'] else '  (> 10 %)'}")
+            pred, sim = _fmt(r["predicted"], scale, ".2f"), _fmt(r["simulated"], scale, ".2f")
+            print(f"  {r['quantity']:18s} {pred:>10s} {sim:>10s} {d:>7s} {unit}{'' if r['within'] else '  (> 10 %)'}")
         for e in v.explanations:
             print(f"  - {e}")
     if not (v.hard_stop_sim or v.hard_stop_model) and not v.agrees:

@@ -280,7 +280,8 @@ def evaluate(req: SizingRequest, spring: Spring, speed_m_s: float | None = None,
     ret = r.return_time_s if r.return_time_s is not None else math.inf
     cons = [
         Constraint("stroke", per_arm["peak_compression_m"], (1 - req.stroke_margin) * req.stroke_m, "<=", "m",
-                   f"peak compression within {(1 - req.stroke_margin) * 100:.0f} % of the stroke (hard stop not reached)"),
+                   f"peak compression within {(1 - req.stroke_margin) * 100:.0f} % of the stroke "
+                   "(hard stop not reached)"),
         Constraint("hard-stop load", per_arm["peak_absorber_force_n"], req.hard_stop_load_limit_n, "<=", "N",
                    "peak absorber force on the arm"),
         Constraint("cage load", per_arm["peak_cage_force_n"], req.cage_load_limit_n, "<=", "N",

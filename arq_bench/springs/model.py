@@ -3,7 +3,7 @@
 The chain, along the impact direction (positive towards the obstacle, origin where the cage
 first touches)::
 
-    body M_b --[absorber: preload F0, stiffness k, damping c, travel 0..stroke]-- sliding part m_a --[cage k_c]-- obstacle
+    body M_b --[absorber: F0, k, c, travel 0..stroke]-- sliding part m_a --[cage k_c]-- obstacle
 
 ``x_b`` is the body's displacement, ``x_a`` the sliding part's (the cage's deflection while it
 touches), ``q = x_b - x_a`` the absorber's compression. The absorber is piecewise: a preloaded
@@ -128,7 +128,9 @@ def contact_system(chain: ImpactChain, cage: bool = True) -> control.StateSpace:
 
 
 def locked_system(chain: ImpactChain) -> control.StateSpace:
-    """The ``locked`` piece: the whole vehicle on the cage. States ``[x_a, v]``, outputs ``[cage force, deceleration]``."""
+    """The ``locked`` piece: the whole vehicle on the cage.
+
+    States ``[x_a, v]``, outputs ``[cage force, deceleration]``."""
     m, kc, cc = chain.total_mass_kg, chain.cage_stiffness_n_m, chain.cage_damping_n_s_m
     return control.ss([[0, 1], [-kc / m, -cc / m]], [[0], [0]], [[kc, cc], [kc / m, cc / m]], [[0], [0]],
                       states=["x_a", "v"], inputs=["F0"], outputs=["F_cage", "a_body"])
@@ -267,8 +269,7 @@ def impact_response(chain: ImpactChain, speed_m_s: float) -> ImpactResponse:
     """
     mb, ma = chain.body_mass_kg, chain.sliding_mass_kg
     m = mb + ma
-    k, c, f0, kc, stroke = (chain.stiffness_n_m, chain.damping_n_s_m, chain.preload_n,
-                            chain.cage_stiffness_n_m, chain.stroke_m)
+    k, f0, kc, stroke = chain.stiffness_n_m, chain.preload_n, chain.cage_stiffness_n_m, chain.stroke_m
     cc = chain.cage_damping_n_s_m
     sys_c, sys_f, sys_l = contact_system(chain, True), contact_system(chain, False), locked_system(chain)
     dts = {"contact": _grid_dt(sys_c), "free": _grid_dt(sys_f), "locked": _grid_dt(sys_l)}
@@ -294,12 +295,12 @@ def impact_response(chain: ImpactChain, speed_m_s: float) -> ImpactResponse:
             hold = f0 if q_lock == 0.0 else f0 + k * stroke
             sign = 1.0 if q_lock == 0.0 else -1.0  # outer stop: leave once the push exceeds the hold
             fns = [lambda xs, ys: kc * xs[0] + cc * xs[1],  # the cage leaves the obstacle
-                   lambda xs, ys: sign * (hold - (kc * xs[0] + cc * xs[1]) * mb / m)]
+                   lambda xs, ys, sign=sign, hold=hold: sign * (hold - (kc * xs[0] + cc * xs[1]) * mb / m)]
             if q_lock == 0.0 and fns[1](state[:, None], None)[0] <= 0.0:
                 te, xe, ev_kind = t, state, "leave"  # the push beats the preload at once
             else:
                 te, xe, which = _run_piece(sys_l, state, 0.0, dts["locked"], t, fns,
-                                    lambda tt, xs, ys: put(tt, np.full(tt.shape, q_lock), xs[1],
+                                    lambda tt, xs, ys, q_lock=q_lock: put(tt, np.full(tt.shape, q_lock), xs[1],
                                                            np.maximum(ys[0], 0.0), ys[0] * mb / m, ys[1]))
                 if te is None:
                     break
@@ -324,9 +325,10 @@ def impact_response(chain: ImpactChain, speed_m_s: float) -> ImpactResponse:
             fns.append(lambda xs, ys: kc * xs[2] + cc * xs[3])  # cage leaves the obstacle (cannot pull)
         else:
             fns.append(lambda xs, ys: -np.minimum(xs[2], kc * xs[2] + cc * xs[3]))  # cage touches and pushes again
-        te, xe, which = _run_piece(sys, state, f0, dts[mode], t, fns,
-                            lambda tt, xs, ys: put(tt, ys[0], xs[1], np.maximum(ys[2], 0.0) if cage else np.zeros(tt.shape),
-                                                   ys[1], ys[3]))
+        def record(tt, xs, ys, cage=cage):
+            put(tt, ys[0], xs[1], np.maximum(ys[2], 0.0) if cage else np.zeros(tt.shape), ys[1], ys[3])
+
+        te, xe, which = _run_piece(sys, state, f0, dts[mode], t, fns, record)
         if te is None:
             break
         t = te
