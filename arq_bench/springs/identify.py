@@ -125,56 +125,70 @@ def identify_from_figures(speed_m_s: float | None = None, full_stop_s: float | N
     return Identification(figures, series, model, spec_value)
 
 
+FIELDS = {"k": "stiffness_n_m", "c": "damping_n_s_m", "k_c": "cage_stiffness_n_m", "c_c": "cage_damping_n_s_m"}
+
+
 @dataclass
 class TraceFit:
-    """Stiffness and damping fitted to a compression trace."""
+    """Parameters of the chain fitted to a compression trace (``values``: chain field -> value)."""
 
-    stiffness_n_m: float
-    damping_n_s_m: float
+    values: dict
     rms_residual_m: float
     samples: int
     cost: float
 
+    @property
+    def stiffness_n_m(self) -> float:
+        return self.values["stiffness_n_m"]
+
+    @property
+    def damping_n_s_m(self) -> float:
+        return self.values["damping_n_s_m"]
+
     def as_dict(self) -> dict:
-        return dict(self.__dict__)
+        return {**self.values, "rms_residual_m": self.rms_residual_m, "samples": self.samples, "cost": self.cost}
 
 
-def fit_trace(t_s, q_m, speed_m_s: float, chain: ImpactChain, guess: tuple[float, float] | None = None) -> TraceFit:
-    """Fit absorber stiffness and damping to a compression trace from first contact.
+def fit_trace(t_s, q_m, speed_m_s: float, chain: ImpactChain, params: tuple[str, ...] = ("k", "c"),
+              guess: dict | None = None) -> TraceFit:
+    """Fit chain parameters (default the absorber's stiffness and damping) to a compression trace.
 
     Parameters
     ----------
     t_s, q_m : times from first contact (s) and compressions (m) of the arm
     speed_m_s : impact speed
-    chain : the impact chain with everything but ``k`` and ``c`` known (theirs are the guess
-        unless ``guess`` is given)
+    chain : the impact chain; what is not fitted is taken as known, what is fitted starts
+        from its value here (or from ``guess``)
+    params : which of ``k``, ``c`` (absorber), ``k_c``, ``c_c`` (cage) to fit
 
     Returns
     -------
     TraceFit
 
     The residual is the model's compression (``impact_response``, linearly interpolated to
-    the trace's times) minus the trace, fitted in ``(log k, log c)`` with
+    the trace's times) minus the trace, fitted in log parameters with
     ``scipy.optimize.least_squares`` (soft-L1 loss against outliers).
     """
+    from dataclasses import replace
+
     t = np.asarray(t_s, dtype=float)
     q = np.asarray(q_m, dtype=float)
     if t.shape != q.shape or t.size < 5:
         raise ArqError("springs identify: trace: need at least 5 samples of t and q of the same length")
     if not speed_m_s > 0:
         raise ArqError(f"springs identify: speed_m_s = {speed_m_s!r}: must be positive")
-    k0, c0 = guess or (chain.stiffness_n_m, max(chain.damping_n_s_m, 1e-3))
+    names = [FIELDS[p] for p in params]
+    x0 = [max((guess or {}).get(n, getattr(chain, n)), 1e-3) for n in names]
 
     def model_q(p):
-        k, c = np.exp(p)
-        ch = ImpactChain(chain.body_mass_kg, chain.sliding_mass_kg, k, c, chain.preload_n,
-                         chain.cage_stiffness_n_m, chain.stroke_m)
+        ch = replace(chain, **dict(zip(names, np.exp(p))))
         r = impact_response(ch, speed_m_s)
         return np.interp(t, r.t, r.q, right=0.0)
 
     scale = max(float(np.max(np.abs(q))), 1e-9)
-    sol = least_squares(lambda p: (model_q(p) - q) / scale, np.log([k0, c0]), loss="soft_l1", f_scale=0.05,
+    sol = least_squares(lambda p: (model_q(p) - q) / scale, np.log(x0), loss="soft_l1", f_scale=0.05,
                         diff_step=1e-3)
-    k, c = np.exp(sol.x)
+    values = {n: float(getattr(chain, n)) for n in FIELDS.values()}
+    values.update({n: float(v) for n, v in zip(names, np.exp(sol.x))})
     res = model_q(sol.x) - q
-    return TraceFit(float(k), float(c), float(np.sqrt(np.mean(res ** 2))), int(t.size), float(sol.cost))
+    return TraceFit(values, float(np.sqrt(np.mean(res ** 2))), int(t.size), float(sol.cost))

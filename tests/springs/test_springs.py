@@ -157,11 +157,15 @@ def test_verify_compares_within_tolerance_or_explains(req, rec):
 
     v = verify(req, rec.design.spring, duration_s=2.3)
     assert not v.hard_stop_sim and not v.hard_stop_model
+    assert any("hard stop not reached" in e for e in v.explanations)
     stop = next(r for r in v.rows if r["quantity"] == "time to full stop")
     assert abs(stop["diff"]) <= TOLERANCE
+    peak = next(r for r in v.rows if r["quantity"] == "peak compression")
+    assert abs(peak["diff_rig_cage"]) <= TOLERANCE  # with the cage fitted to a reference trial
     for r in v.rows:
         if r["diff"] is not None and not r["within"]:
             assert any(r["quantity"] in e for e in v.explanations)
+    assert any("cage" in e for e in v.explanations) and any("rotated" in e for e in v.explanations)
 
 
 def test_write_puts_the_spring_into_a_copy_and_regenerates_the_urdf(tmp_path, capsys):
