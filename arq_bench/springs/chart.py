@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import ArqError
 from .design import Recommendation, Spring, evaluate
 
 
@@ -34,8 +35,12 @@ class DesignGrid:
                 "feasible": self.feasible.tolist(), "violated": self.violated}
 
 
-def design_grid(rec: Recommendation, n: int = 18, span: float = 4.0) -> DesignGrid:
-    """Evaluate a ``n x n`` grid around the recommended spring (``1/span`` to ``span`` times each of k and c)."""
+def design_grid(rec: Recommendation, n: int = 19, span: float = 4.0) -> DesignGrid:
+    """Evaluate a ``n x n`` grid around the recommended spring (``1/span`` to ``span`` times each of k and c).
+
+    With ``n`` odd the recommended spring is the centre point of the grid."""
+    if n < 3:
+        raise ArqError(f"springs chart: --n = {n}: need at least 3 points per axis")
     req, sp = rec.request, rec.design.spring
     ks = np.geomspace(sp.stiffness_n_m / span, sp.stiffness_n_m * span, n)
     cs = np.geomspace(max(sp.damping_n_s_m, 1e-3) / span, max(sp.damping_n_s_m, 1e-3) * span, n)
@@ -46,7 +51,7 @@ def design_grid(rec: Recommendation, n: int = 18, span: float = 4.0) -> DesignGr
     for i, c in enumerate(cs):
         row = []
         for j, k in enumerate(ks):
-            d = evaluate(req, Spring(float(k), float(c), sp.preload_n))
+            d = evaluate(req, Spring(float(k), float(c), sp.preload_n), analyse=False)
             acc[i, j] = d.response.peak_deceleration_m_s2
             ret[i, j] = d.response.return_time_s if d.response.return_time_s is not None else np.inf
             feas[i, j] = d.feasible

@@ -49,7 +49,7 @@ def add_request_args(p) -> None:
     from ..spec import DEFAULT_SPEC
 
     p.add_argument("--spec", default=str(DEFAULT_SPEC), help="prototype spec (TOML; default cad/arq.toml)")
-    p.add_argument("--speed", type=float, help="target collision speed, m/s (default 2.58, the paper's wall test)")
+    p.add_argument("--speed", type=float, help="target collision speed, m/s (default: the paper's wall test, 2.58 one arm, 1.92 two)")
     p.add_argument("--mass", type=float, help="vehicle mass, kg (default: the spec's model)")
     p.add_argument("--sliding-mass", type=float, help="sliding part of one arm, kg (default: the spec's arm link)")
     p.add_argument("--stroke", type=float, help="absorber travel, m (default: the spec's)")
@@ -319,7 +319,8 @@ def add_parser(sub, parser_class) -> None:
     c = ssub.add_parser("chart", help="feasible region of stiffness and damping, as a picture")
     add_request_args(c)
     c.add_argument("-o", "--output", default="springs_chart.png", help="PNG to write (default springs_chart.png)")
-    c.add_argument("--n", type=int, default=18, help="grid points per axis (default 18)")
+    c.add_argument("--n", type=int, default=19, help="grid points per axis (default 19; odd: the recommended "
+                   "spring is the centre point)")
     c.add_argument("--json", action="store_true", help="machine-readable output")
     c.set_defaults(func=cmd_chart)
     i = ssub.add_parser("identify", help="absorber (and cage) stiffness from a measured contact")

@@ -185,7 +185,8 @@ def request_from_spec(spec, **overrides) -> SizingRequest:
 
     Vehicle mass and sliding mass come from the model (``vehicle_mass_properties``, the
     ``arm_1`` link), the stroke, limits, body rates, thrust cap and detection threshold
-    from the spec, the cage stiffness from :func:`default_cage_stiffness`."""
+    from the spec, the cage stiffness from :func:`default_cage_stiffness`, the speed from
+    the paper's wall test for the contact (:func:`paper_speed`)."""
     from ..model.assembly import build_assembly, vehicle_mass_properties
 
     assembly = build_assembly(spec)
@@ -194,7 +195,7 @@ def request_from_spec(spec, **overrides) -> SizingRequest:
     angles = spec.geometry.arm_angles_deg
     base = dict(
         vehicle_mass_kg=vehicle_mass_properties(spec).mass, sliding_mass_kg=arm.mass.mass,
-        stroke_m=spec.geometry.stroke_m, speed_m_s=2.58,
+        stroke_m=spec.geometry.stroke_m, speed_m_s=paper_speed(overrides.get("contact") or "one_arm"),
         contact_angle_deg=abs(angles[1] - angles[0]) / 2,
         cage_stiffness_n_m=default_cage_stiffness(),
         hard_stop_load_limit_n=spec.springs.hard_stop_load_limit_n, cage_load_limit_n=spec.contact.cage_load_limit_n,
@@ -203,6 +204,13 @@ def request_from_spec(spec, **overrides) -> SizingRequest:
         thrust_cap_n=spec.rotor_thrust_limits_n[1], detection_threshold=spec.detection.threshold)
     base.update({k: v for k, v in overrides.items() if v is not None})
     return SizingRequest(**base)
+
+
+def paper_speed(contact: str) -> float:
+    """The paper's wall-test speed for a contact (from ``testbench/wall_one_arm`` or ``wall_two_arms`` ``[paper]``)."""
+    from ..rigs.scenario import load_scenario
+
+    return load_scenario("wall_two_arms" if contact == "two_arms" else "wall_one_arm").paper.speed_m_s
 
 
 def default_cage_stiffness() -> float:

@@ -201,7 +201,7 @@ def test_bad_input_gets_one_line_and_exit_2(argv, field, capsys):
 def test_every_subcommand_has_json(tmp_path, capsys):
     assert main(["springs", "identify", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["series_estimate"]["k_cage"] > 0
-    assert main(["springs", "chart", "--n", "6", "-o", str(tmp_path / "c.png"), "--json"]) == 0
+    assert main(["springs", "chart", "--n", "5", "-o", str(tmp_path / "c.png"), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert (tmp_path / "c.png").exists() and any(any(row) for row in out["grid"]["feasible"])
     assert main(["springs", "size", "--json"]) == 0
