@@ -49,7 +49,8 @@ def add_request_args(p) -> None:
     from ..spec import DEFAULT_SPEC
 
     p.add_argument("--spec", default=str(DEFAULT_SPEC), help="prototype spec (TOML; default cad/arq.toml)")
-    p.add_argument("--speed", type=float, help="target collision speed, m/s (default: the paper's wall test, 2.58 one arm, 1.92 two)")
+    p.add_argument("--speed", type=float,
+                   help="target collision speed, m/s (default: the paper's wall test, 2.58 one arm, 1.92 two)")
     p.add_argument("--mass", type=float, help="vehicle mass, kg (default: the spec's model)")
     p.add_argument("--sliding-mass", type=float, help="sliding part of one arm, kg (default: the spec's arm link)")
     p.add_argument("--stroke", type=float, help="absorber travel, m (default: the spec's)")
