@@ -79,7 +79,11 @@ def _trace_after_contact(res, arms, window_s=0.15):
     return t[m], q[m]
 
 
-def rig_cage(req: SizingRequest, spec_path=None, duration_s: float = 2.3) -> dict:
+DURATION_S = 3.5
+"""Simulated time of a verify trial: the two-arm approach touches at about 2.5 s, the one-arm at 1.9 s."""
+
+
+def rig_cage(req: SizingRequest, spec_path=None, duration_s: float = DURATION_S) -> dict:
     """The rig's cage as the linear model sees it: ``(k_c, c_c)`` fitted to a reference trial.
 
     The reference is one nominal wall trial at the request's speed with the spec's own
@@ -100,7 +104,7 @@ def rig_cage(req: SizingRequest, spec_path=None, duration_s: float = 2.3) -> dic
     res = run_trial(scenario, 0, spec=spec, record=True)
     s = res.summary
     if s.contact_time_s is None:
-        raise ArqError(f"springs verify: the reference trial of {name} never touched the wall")
+        raise ArqError(f"springs verify: the reference trial of {name} never touched the wall within {duration_s:g} s")
     sp = Spring(spec.springs.stiffness_n_m, spec.springs.damping_n_s_m, spec.springs.preload_n)
     t, q = _trace_after_contact(res, [0, 1] if req.contact == "two_arms" else [0])
     from dataclasses import replace
@@ -117,7 +121,7 @@ def rig_cage(req: SizingRequest, spec_path=None, duration_s: float = 2.3) -> dic
     return out
 
 
-def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float = 2.5) -> Verification:
+def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float = DURATION_S) -> Verification:
     """Run the wall rig with ``spring`` at the request's speed and compare with the linear model.
 
     Parameters
@@ -143,6 +147,8 @@ def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float
                                     "trials.duration_s": duration_s})
     res = run_trial(scenario, 0, spec=spec, record=True)
     s = res.summary
+    if s.contact_time_s is None:
+        raise ArqError(f"springs verify: the {name} trial never touched the wall within {duration_s:g} s")
     stroke = spec.geometry.stroke_m
     arms = [0, 1] if req.contact == "two_arms" else [0]
     q_sim = max(s.max_compression_m[i] for i in arms)
@@ -152,7 +158,7 @@ def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float
     r = d.response
     from dataclasses import replace
 
-    cage = rig_cage(req, spec_path)
+    cage = rig_cage(req, spec_path, duration_s)
     d2 = evaluate(replace(req, cage_stiffness_n_m=cage["cage_stiffness_n_m"],
                           cage_damping_n_s_m=cage["cage_damping_n_s_m"]), spring, speed_m_s=v_contact, analyse=False)
     r2 = d2.response
@@ -209,6 +215,11 @@ def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float
         ex.append(f"the rig's contact dissipates (restitution {info['simulated']:.2f} against the model's "
                   f"{info['predicted']:.2f}): the model pushes the vehicle back out over a longer, symmetric "
                   "rebound, so its arm comes back later; a damped cage (--cage-damping) shortens both")
+    if req.contact == "two_arms":
+        ex.append(f"two arms: the model lets both cages slide freely along the wall (each absorber k / cos^2 "
+                  f"{req.contact_angle_deg:g} deg along the impact, each arm compressed x / cos "
+                  f"{req.contact_angle_deg:g} deg); the rig's cages have friction {spec.contact.friction:g} and "
+                  "partly stick, so its arms go in less")
     ex.append("the rig logs compression at 200 Hz: return times are resolved to 5 ms")
     for rw in rows:
         if rw["diff"] is not None and not rw["within"]:
