@@ -11,9 +11,8 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from ..spec.schema import Control, Detection, PrototypeSpec, Rates, Recovery
+from ..spec.schema import GRAVITY_M_S2, Control, Detection, PrototypeSpec, Rates, Recovery
 
-GRAVITY_M_S2 = 9.81
 """Standard gravity used by the onboard stack (PX4 uses CONSTANTS_ONE_G = 9.80665; the 0.03 %
 difference is absorbed by the position loop)."""
 

@@ -21,8 +21,9 @@ from typing import NamedTuple
 import numpy as np
 
 from ..spec import PrototypeSpec
+from ..spec.schema import GRAVITY_M_S2
 
-G = 9.81
+G = GRAVITY_M_S2
 
 
 class MocapSample(NamedTuple):

@@ -28,13 +28,14 @@ from ..errors import ArqError
 from ..model.frames import fixed_frames
 from ..model.urdf import expected_digest, read_metadata, variant_filename
 from ..spec import PrototypeSpec
+from ..spec.schema import GRAVITY_M_S2
 from .arm import CompliantArms
 from .client import connect, load_urdf, pb
 from .rotors import RotorModel, Rotors
 from .schedule import Schedule
 
 REPO_URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
-GRAVITY = 9.81
+GRAVITY = GRAVITY_M_S2
 
 
 @dataclass(frozen=True)
@@ -171,17 +172,18 @@ class World:
         self._inertial_is_body = max(abs(v) for v in dyn[4][:3]) < 1e-12
         # Rotor positions and arm axes in the base's inertial frame (where forces are applied).
         inv_pos, inv_orn = pb.invertTransform(dyn[3], dyn[4])
-        self._rotor_xy = []
-        self._arm_axis_xy = []
+        self._rotor_p = []  # 3-D, in the inertial frame
+        self._arm_axis = []
+        r = self._inertial_rows  # R: inertial -> body; body -> inertial is R^T
         for i in range(self.spec.arm_count):
             in_body = self.frames[f"rotor_{i + 1}"].position_in_base
             p, _ = pb.multiplyTransforms(inv_pos, inv_orn, in_body, (0, 0, 0, 1))
-            self._rotor_xy.append((p[0], p[1]))
+            self._rotor_p.append(tuple(p))
             a = math.radians(self.spec.geometry.arm_angles_deg[i])
-            r = self._inertial_rows  # body -> inertial is R^T
-            ax = (r[0][0] * math.cos(a) + r[1][0] * math.sin(a), r[0][1] * math.cos(a) + r[1][1] * math.sin(a))
-            self._arm_axis_xy.append(ax)
-        r = self._inertial_rows
+            ca, sa = math.cos(a), math.sin(a)
+            self._arm_axis.append(tuple(r[0][k] * ca + r[1][k] * sa for k in range(3)))
+        self._rotor_xy = [(p[0], p[1]) for p in self._rotor_p]
+        self._arm_axis_xy = [(a[0], a[1]) for a in self._arm_axis]
         self._z_in_inertial = (r[2][0], r[2][1], r[2][2])
 
     def mass_properties(self):
@@ -236,9 +238,18 @@ class World:
             if yaw != 0.0:
                 pb.applyExternalTorque(b, -1, (0.0, 0.0, yaw), pb.LINK_FRAME, physicsClientId=c)
             return
+        # General case (PyBullet turned the base's inertial frame to principal axes): the full
+        # moment of each thrust t z about the centre of mass, from 3-D rotor positions.
+        tx = ty = tz = 0.0
+        for t, p, a, q in zip(thrusts, self._rotor_p, self._arm_axis, self.compression):
+            px, py, pz = p[0] - q * a[0], p[1] - q * a[1], p[2] - q * a[2]
+            tx += t * (py * zz - pz * zy)
+            ty += t * (pz * zx - px * zz)
+            tz += t * (px * zy - py * zx)
         pb.applyExternalForce(b, -1, (zx * total, zy * total, zz * total), (0.0, 0.0, 0.0), pb.LINK_FRAME,
                               physicsClientId=c)
-        pb.applyExternalTorque(b, -1, (mx + zx * yaw, my + zy * yaw, zz * yaw), pb.LINK_FRAME, physicsClientId=c)
+        pb.applyExternalTorque(b, -1, (tx + zx * yaw, ty + zy * yaw, tz + zz * yaw), pb.LINK_FRAME,
+                               physicsClientId=c)
 
     def step(self) -> None:
         """One physics step (sub-stepped by the arm model while an arm moves)."""

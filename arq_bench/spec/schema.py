@@ -19,6 +19,9 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Literal
 
+GRAVITY_M_S2 = 9.81
+"""Standard gravity, the one value every part of the bench uses."""
+
 SOURCES = ("paper", "datasheet", "assumed", "calibrated", "derived")
 """Where a number comes from. ``derived``: computed by hand from other numbers (the note says how)."""
 
@@ -324,7 +327,7 @@ class PrototypeSpec:
         The paper states both as thrust-to-weight ratios of its 1.419 kg robot (4.58 and 2);
         they are properties of the motors and of the PWM setting, so they stay the same when a
         variant carries more or less (the jigs, no battery)."""
-        weight = self.reference.total_mass_kg * 9.81
+        weight = self.reference.total_mass_kg * GRAVITY_M_S2
         n = self.arm_count
         return (self.rotors.max_thrust_to_weight * weight / n, self.rotors.thrust_cap_to_weight * weight / n)
 

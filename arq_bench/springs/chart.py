@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ArqError
+from ..spec.schema import GRAVITY_M_S2
 from .design import Recommendation, Spring, evaluate
 
 
@@ -71,7 +72,7 @@ def plot_chart(rec: Recommendation, grid: DesignGrid, out: str | Path) -> Path:
     k, c = np.meshgrid(grid.stiffness_n_m / 1e3, grid.damping_n_s_m)
     fig, axes = plt.subplots(1, 2, figsize=(12, 5), constrained_layout=True)
     sp = rec.design.spring
-    for ax, field, label in ((axes[0], grid.peak_deceleration_m_s2 / 9.81, "peak body deceleration (g)"),
+    for ax, field, label in ((axes[0], grid.peak_deceleration_m_s2 / GRAVITY_M_S2, "peak body deceleration (g)"),
                              (axes[1], np.where(np.isfinite(grid.return_time_s), grid.return_time_s * 1e3, np.nan),
                               "arm return time (ms)")):
         ax.contourf(k, c, grid.feasible.astype(float), levels=[0.5, 1.5], colors=["#cfe8cf"])

@@ -15,6 +15,7 @@ import shlex
 import sys
 
 from ..errors import ArqError
+from ..spec.schema import GRAVITY_M_S2
 
 
 def _rel(path) -> str:
@@ -104,7 +105,8 @@ def _print_design(rec) -> None:
           f"(margin {pa['stroke_margin_m'] * 1e3:.2f} mm){'  HARD STOP REACHED' if r.hard_stop_reached else ''}")
     print(f"  peak absorber force    {pa['peak_absorber_force_n']:.1f} N;  "
           f"peak cage force {pa['peak_cage_force_n']:.1f} N")
-    print(f"  peak body deceleration {r.peak_deceleration_m_s2:.1f} m/s2 ({r.peak_deceleration_m_s2 / 9.81:.1f} g)")
+    g = r.peak_deceleration_m_s2 / GRAVITY_M_S2
+    print(f"  peak body deceleration {r.peak_deceleration_m_s2:.1f} m/s2 ({g:.1f} g)")
     print(f"  time to full stop      {_fmt(r.full_stop_s, 1e3)} ms;  "
           f"contact duration {_fmt(r.contact_duration_s, 1e3)} ms")
     print(f"  rebound                {_fmt(r.rebound_speed_m_s, 1, '.2f')} m/s "

@@ -192,3 +192,21 @@ def test_mass_properties_as_loaded_match_the_model(spec):
         # The world steps the robot without its 12 massless frame markers (1e-6 kg each).
         assert mass == pytest.approx(model.mass - 12 * FRAME_MASS_KG, abs=1e-7)  # URDF keeps 9 digits
         np.testing.assert_allclose(inertia, model.inertia_matrix, rtol=1e-4, atol=1e-8)
+
+
+def test_the_general_rotor_wrench_equals_the_aligned_one(spec):
+    """The branch for a base whose inertial frame PyBullet turned away from the body frame,
+    run on the aligned robot, must give the same motion as the aligned branch."""
+    runs = []
+    for general in (False, True):
+        with World(spec, start_position=(0, 0, 2.0)) as world:
+            world._inertial_is_body = not general
+            hover = hover_command(world)[0]
+            world.command([hover * 1.15, hover * 0.95, hover * 1.05, hover * 0.9])
+            for _ in range(300):
+                world.step()
+            s = world.state()
+            runs.append((s.position, s.quaternion_wxyz))
+    (p0, q0), (p1, q1) = runs
+    assert max(abs(a - b) for a, b in zip(p0, p1)) < 1e-6
+    assert max(abs(a - b) for a, b in zip(q0, q1)) < 1e-6
