@@ -121,6 +121,7 @@ class CompliantArms:
         self._s = None  # states read by substeps(), for the next before_step()
         self._awake = 0  # world steps still to sub-step whatever the arms do (wake())
         self._held = False  # the arms are held on their outer stops by PyBullet's joint motors
+        self._peeked = None  # joint states read by peek() for the next step
         if n == 0:
             self.m_eff: tuple[float, ...] = ()
             self.n_sub = 1
@@ -170,6 +171,13 @@ class CompliantArms:
         inv = np.linalg.inv(mass)
         return tuple(1.0 / float(inv[offset + movable.index(j), offset + movable.index(j)])
                      for j in self.joints)
+
+    def peek(self) -> tuple:
+        """The arms' joint states now (one batched read), kept for the next :meth:`step`, which
+        then does not read them again: a sensor sampling the arms just before the step shares
+        the read."""
+        self._peeked = pb.getJointStates(self.body, self.joints, physicsClientId=self.client)
+        return self._peeked
 
     def wake(self, steps: int) -> None:
         """Sub-step the next ``steps`` world steps even while the arms rest.
@@ -240,7 +248,9 @@ class CompliantArms:
         world's one-step forces (rotor thrust, drag) must be applied again at each sub-step."""
         cid = self.client
         if self.all_rest and self.joints and not self._awake:  # the fast path: one read
-            s = pb.getJointStates(self.body, self.joints, physicsClientId=cid)
+            s, self._peeked = self._peeked, None
+            if s is None:
+                s = pb.getJointStates(self.body, self.joints, physicsClientId=cid)
             if s == self._zero or (self._held and self._still(s)) or self._resting(s):
                 if self._h_set != self.dt:
                     pb.setTimeStep(self.dt, physicsClientId=cid)
@@ -257,6 +267,7 @@ class CompliantArms:
             self._s = s
             n = self._moving(s)
         else:
+            self._peeked = None
             n = self.substeps()
         if self._held:  # something pushes harder than the preload: the model takes over
             self._release()

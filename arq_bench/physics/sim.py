@@ -23,7 +23,6 @@ import collections
 from typing import Protocol
 
 from ..spec import PrototypeSpec
-from .client import pb
 from .hall import HallChain, HallFault, HallReading
 from .sensors import AttitudeEstimate, Imu, ImuSample, Mocap, MocapSample
 from .world import VehicleState, World
@@ -74,8 +73,7 @@ class Simulation:
         w = self.world
         if not w.arm_joints:
             return [0.0] * w.spec.arm_count
-        states = pb.getJointStates(w.body, w.arm_joints, physicsClientId=w.client)
-        return [s[0] for s in states]
+        return [s[0] for s in w.arms.peek()]  # the arm model reuses this read in the step
 
     def step(self) -> VehicleState | None:
         """One physics step with whatever tasks are due; returns the state if it was read."""
