@@ -212,12 +212,20 @@ class CompliantArms:
         return 1
 
     @staticmethod
-    def _still(s) -> bool:
-        """Every arm within Q_HELD of its outer stop and slower than V_HELD."""
+    def _on_outer_stop(s, q_tol: float, v_tol: float) -> bool:
+        """Every arm within q_tol of its outer stop and slower than v_tol."""
         for x in s:
-            if x[0] > Q_HELD or x[0] < -Q_HELD or x[1] > V_HELD or x[1] < -V_HELD:
+            if x[0] > q_tol or x[0] < -q_tol or x[1] > v_tol or x[1] < -v_tol:
                 return False
         return True
+
+    def _still(self, s) -> bool:
+        """Held still on the outer stops (the joint motors' regime)."""
+        return self._on_outer_stop(s, Q_HELD, V_HELD)
+
+    def _resting(self, s) -> bool:
+        """Exactly at rest on the outer stops (nothing applied at all)."""
+        return self._on_outer_stop(s, Q_REST, V_REST)
 
     def _hold(self) -> None:
         """Let PyBullet's joint motors hold the arms on their outer stops: a velocity motor with
@@ -233,13 +241,6 @@ class CompliantArms:
         pb.setJointMotorControlArray(self.body, self.joints, pb.VELOCITY_CONTROL, forces=[0.0] * n,
                                      physicsClientId=self.client)
         self._held = False
-
-    @staticmethod
-    def _resting(s) -> bool:
-        for x in s:
-            if x[0] > Q_REST or x[0] < -Q_REST or x[1] > V_REST or x[1] < -V_REST:
-                return False
-        return True
 
     def step(self, apply_forces: Callable[[float], None] | None = None) -> int:
         """Advance the world by ``dt``; returns the number of sub-steps it took.
