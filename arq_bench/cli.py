@@ -34,12 +34,11 @@ def _cmd_urdf_build(args) -> int:
     spec = load_spec(args.spec)
     report = build(spec, args.out, args.meshes, check=args.check, force=args.force)
     ref = spec.reference
-    for path, total in report.totals_kg.items():
-        target = {"": ref.total_mass_kg, "_no_battery": ref.mass_without_battery_kg,
-                  "_rigid": ref.total_mass_kg + spec.rigid.jig_mass_kg,
-                  "_rigid_no_battery": ref.mass_without_battery_kg + spec.rigid.jig_mass_kg}
-        suffix = next((k for k in ("_rigid_no_battery", "_no_battery", "_rigid") if path.endswith(f"{k}.urdf")), "")
-        print(f"{_rel(path)}: total mass {total * 1e3:.1f} g (paper: {target[suffix] * 1e3:.1f} g)")
+    for variant, (path, total) in report.totals_kg.items():
+        # The paper's mass for this variant: with or without the battery, plus the jigs if rigid.
+        paper = ref.mass_without_battery_kg if variant.endswith("no_battery") else ref.total_mass_kg
+        paper += spec.rigid.jig_mass_kg if variant.startswith("rigid") else 0.0
+        print(f"{_rel(path)}: total mass {total * 1e3:.1f} g (paper: {paper * 1e3:.1f} g)")
     if args.check:
         if report.stale:
             for path, changes in report.stale.items():

@@ -7,8 +7,8 @@ motors, URDF joint limits active on the outer stop; and as the arm model configu
 motors off, PyBullet's limits out of the way, no PyBullet damping); the same with the arm
 model, arms at rest (with and without the world's 4 rotor forces per step); one arm pushed
 and oscillating off its stop (spec spring: sub-stepped); and the worst corner of the spring
-range on a 20 g arm. Also the bare step and the model at rest with the fixed frame links
-(rotor_i, magnet_i, hall_i) merged into their parents (URDF_MERGE_FIXED_LINKS).
+range on a 20 g arm. Also the bare step and the model at rest without the fixed frame links
+(rotor_i, magnet_i, hall_i), as the world loads the robot.
 Fastest of 7 runs (the last row: 1/50 of the steps).
 """
 
@@ -20,8 +20,10 @@ import sys
 import time
 from pathlib import Path
 
+from arq_bench.model.frames import fixed_frames
 from arq_bench.physics.arm import CompliantArms
 from arq_bench.physics.client import connect, load_urdf, pb
+from arq_bench.physics.world import load_without_frames
 from arq_bench.spec import load_spec
 from arq_bench.spec.schema import Springs
 
@@ -59,31 +61,28 @@ def bare_as_loaded(cid):
     return lambda: pb.stepSimulation(physicsClientId=cid)
 
 
-def bare_configured(cid):
-    body = load_urdf(URDF, cid)
+def _configured(cid, without_frames: bool):
+    """The robot as the arm model configures it; ``without_frames``: as the world loads it,
+    without the 12 massless frame-marker links (not URDF_MERGE_FIXED_LINKS, which in
+    PyBullet 3.2.7 drops the merged links' inertial offsets)."""
+    if without_frames:
+        body = load_without_frames(URDF, set(fixed_frames(URDF)), cid, (0.0, 0.0, 1.0), 0.0)
+    else:
+        body = load_urdf(URDF, cid)
     spec = load_spec()
-    CompliantArms(cid, body, prismatic(body, cid), spec.springs, spec.geometry.stroke_m, DT)
+    arms = CompliantArms(cid, body, prismatic(body, cid), spec.springs, spec.geometry.stroke_m, DT)
     pb.setGravity(0, 0, -9.81, physicsClientId=cid)
     pb.setTimeStep(DT, physicsClientId=cid)
+    return arms
+
+
+def bare_configured(cid, without_frames: bool = False):
+    _configured(cid, without_frames)
     return lambda: pb.stepSimulation(physicsClientId=cid)
 
 
-def bare_merged(cid):
-    body = load_urdf(URDF, cid, flags=pb.URDF_MERGE_FIXED_LINKS)
-    spec = load_spec()
-    CompliantArms(cid, body, prismatic(body, cid), spec.springs, spec.geometry.stroke_m, DT)
-    pb.setGravity(0, 0, -9.81, physicsClientId=cid)
-    pb.setTimeStep(DT, physicsClientId=cid)
-    return lambda: pb.stepSimulation(physicsClientId=cid)
-
-
-def merged_model(cid):
-    body = load_urdf(URDF, cid, flags=pb.URDF_MERGE_FIXED_LINKS)
-    spec = load_spec()
-    arms = CompliantArms(cid, body, prismatic(body, cid), spec.springs, spec.geometry.stroke_m,
-                         DT)
-    pb.setGravity(0, 0, -9.81, physicsClientId=cid)
-    return arms.step
+def model_without_frames(cid):
+    return _configured(cid, True).step
 
 
 def model(cid, rotor_forces=False, push=False, springs=None, mass=None):
@@ -126,8 +125,8 @@ def main() -> None:
         ("bare stepSimulation, as loaded (URDF limits active)", bare_as_loaded),
         ("bare stepSimulation, motors off, limits widened", bare_configured),
         ("arm model, 4 arms at rest", model),
-        ("bare, URDF_MERGE_FIXED_LINKS (4 links instead of 16)", bare_merged),
-        ("arm model at rest, URDF_MERGE_FIXED_LINKS", merged_model),
+        ("bare, without the frame markers (4 links instead of 16)", lambda c: bare_configured(c, True)),
+        ("arm model at rest, without the frame markers", model_without_frames),
         ("arm model, at rest, + 4 rotor forces per step", lambda c: model(c, rotor_forces=True)),
         ("arm model, arm 1 pushed and oscillating (spec spring)",
          lambda c: model(c, push=True)),

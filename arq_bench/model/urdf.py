@@ -212,7 +212,7 @@ class BuildReport:
     written: dict[str, list[str]] = field(default_factory=dict)  # path -> what changed
     fresh: list[str] = field(default_factory=list)
     stale: dict[str, list[str]] = field(default_factory=dict)  # for check=True
-    totals_kg: dict[str, float] = field(default_factory=dict)
+    totals_kg: dict[str, tuple[str, float]] = field(default_factory=dict)  # variant -> (path, kg)
 
 
 def _write_atomic(path: Path, data: bytes) -> None:
@@ -257,7 +257,7 @@ def build(spec: PrototypeSpec, out_dir: Path | None = None, mesh_dir: Path | Non
         meta = metadata_of(assembly, digest)
         meta["spec"] = os.path.relpath(spec.source_path, out_dir)
         path = out_dir / variant_filename(stem, variant)
-        report.totals_kg[str(path)] = assembly.total_mass_kg
+        report.totals_kg[variant] = (str(path), assembly.total_mass_kg)
         old = read_metadata(path)
         meshes_missing = any(not p.exists() for p in mesh_paths.values())
         if old is not None and old.get("inputs_sha256") == digest and not force and not meshes_missing:

@@ -47,12 +47,12 @@ every corner back at rest on its stop. The same update at n = 1: stable, but up 
 (peak) and +54 % (return) off. Half-kick omitted: -4.0 % on the peak at (300, 0, 0.02);
 THETA = 0.2: 6.6 % on the return at (2000, 20, 0.02).
 
-Cost per 1 ms step (benchmarks/bench_arm.py, fastest of 7 runs, shared 2-core machine):
-bare stepSimulation of urdf/arq.urdf as loaded 24.5 µs (URDF limit rows active), with motors
-off and limits widened 16.0 µs, with this model and all arms at rest 19.9 µs (+ ~4 µs: one
-getJointStates); with URDF_MERGE_FIXED_LINKS 5.4 µs bare, 9.2 µs with the model at rest.
-Spec arm pushed and oscillating: 72 µs (1.93 sub-steps per step). Worst corner
-(c = 300 N·s/m on 20 g, n = 150): ~4.8 ms per step while it moves.
+Cost per 1 ms step (benchmarks/bench_arm.py, fastest of 7 runs, shared 2-core machine): bare
+stepSimulation of urdf/arq.urdf as loaded 19.3 µs (URDF limit rows active), with motors off and
+limits widened 14.7 µs, with this model and all arms at rest 17.5 µs (+ ~3 µs: one
+getJointStates); without the frame-marker links (as the world loads it) 4.6 µs bare, 8.4 µs
+with the model at rest. Spec arm pushed and oscillating: 112 µs (3.5 sub-steps per step).
+Worst corner (c = 300 N·s/m on 20 g, n = 150): ~4.8 ms per step while it moves.
 """
 
 from __future__ import annotations

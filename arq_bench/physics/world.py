@@ -68,7 +68,7 @@ def _quat_rows(x, y, z, w):
             (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)))
 
 
-def _load_without_frames(urdf: Path, frames: set[str], client: int, position, yaw: float) -> int:
+def load_without_frames(urdf: Path, frames: set[str], client: int, position, yaw: float) -> int:
     """Load a URDF without the given fixed frame links (written to a private temporary copy,
     with mesh paths made absolute)."""
     import tempfile
@@ -130,7 +130,7 @@ class World:
         # putting each arm's mass at its joint.)
         self.urdf = urdf
         self.frames = fixed_frames(urdf)
-        self.body = _load_without_frames(urdf, set(self.frames), c, start_position, start_yaw)
+        self.body = load_without_frames(urdf, set(self.frames), c, start_position, start_yaw)
         self._links = {pb.getJointInfo(self.body, j, physicsClientId=c)[12].decode(): j
                        for j in range(pb.getNumJoints(self.body, physicsClientId=c))}
         self.arm_joints = [self._links[f"arm_{i + 1}"] for i in range(spec.arm_count)
