@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 
 from . import _linalg as la
-from .messages import AttitudeSetpoint, RotorCommand, WrenchCommand
+from .messages import AttitudeSetpoint, RotorCommand
 from .mixer import Mixer
 from .params import OnboardParams
 
@@ -68,33 +68,43 @@ def attitude_rate_setpoint(
     -------
     tuple of float
         Body-rate set-point (rad/s).
+
+    Written out in floats (it runs at the inner-loop rate): the thrust axes are the third
+    columns of the rotation matrices, and the quaternion products are expanded in place.
     """
-    r = la.quat_to_mat(q)
-    rd = la.quat_to_mat(q_d)
-    e_z = (r[2], r[5], r[8])
-    e_z_d = (rd[2], rd[5], rd[8])
-    qd_red = quat_between(e_z, e_z_d)
-    if abs(qd_red[1]) > 1.0 - 1e-5 or abs(qd_red[2]) > 1.0 - 1e-5:
+    w, x, y, z = q
+    dw, dx, dy, dz = q_d
+    # Thrust axes e_z = R(q) e3 and e_z_d = R(q_d) e3.
+    ax, ay, az = 2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)
+    bx, by, bz = 2.0 * (dx * dz + dw * dy), 2.0 * (dy * dz - dw * dx), 1.0 - 2.0 * (dx * dx + dy * dy)
+    # The reduced attitude: the shortest rotation taking e_z to e_z_d (PX4 Quatf(v1, v2)), applied to q.
+    rw, rx, ry, rz = quat_between((ax, ay, az), (bx, by, bz))
+    if abs(rx) > 1.0 - 1e-5 or abs(ry) > 1.0 - 1e-5:
         # Thrust axes opposite: the reduced attitude is ill-defined, go for the full one.
-        qd_red = q_d
+        rw, rx, ry, rz = dw, dx, dy, dz
     else:
-        qd_red = la.quat_mul(qd_red, q)
-    q_mix = la.quat_mul(la.quat_conj(qd_red), q_d)
-    if q_mix[0] < 0.0:
-        q_mix = (-q_mix[0], -q_mix[1], -q_mix[2], -q_mix[3])
-    w = min(max(q_mix[0], -1.0), 1.0)
-    z = min(max(q_mix[3], -1.0), 1.0)
-    yaw_part = (math.cos(yaw_weight * math.acos(w)), 0.0, 0.0, math.sin(yaw_weight * math.asin(z)))
-    qd_w = la.quat_mul(qd_red, yaw_part)
-    qe = la.quat_mul(la.quat_conj(q), qd_w)
-    sgn = 2.0 if qe[0] >= 0.0 else -2.0
+        rw, rx, ry, rz = (rw * w - rx * x - ry * y - rz * z, rw * x + rx * w + ry * z - rz * y,
+                          rw * y - rx * z + ry * w + rz * x, rw * z + rx * y - ry * x + rz * w)
+    # q_mix = conj(qd_red) * q_d: the yaw left between the reduced and the full attitude.
+    mw = rw * dw + rx * dx + ry * dy + rz * dz
+    mz = rw * dz - rx * dy + ry * dx - rz * dw
+    if mw < 0.0:
+        mw, mz = -mw, -mz
+    mw = -1.0 if mw < -1.0 else (1.0 if mw > 1.0 else mw)
+    mz = -1.0 if mz < -1.0 else (1.0 if mz > 1.0 else mz)
+    yw, yz = math.cos(yaw_weight * math.acos(mw)), math.sin(yaw_weight * math.asin(mz))
+    # qd_w = qd_red * (yw, 0, 0, yz); qe = conj(q) * qd_w.
+    pw, px, py, pz = rw * yw - rz * yz, rx * yw + ry * yz, ry * yw - rx * yz, rw * yz + rz * yw
+    ew = w * pw + x * px + y * py + z * pz
+    ex = w * px - x * pw - y * pz + z * py
+    ey = w * py + x * pz - y * pw - z * px
+    ez = w * pz - x * py + y * px - z * pw
+    sgn = 2.0 if ew >= 0.0 else -2.0
     kz = gain[2] / yaw_weight if yaw_weight > 1e-4 else gain[2]
-    out = (sgn * qe[1] * gain[0], sgn * qe[2] * gain[1], sgn * qe[3] * kz)
-    return (
-        min(max(out[0], -max_rate[0]), max_rate[0]),
-        min(max(out[1], -max_rate[1]), max_rate[1]),
-        min(max(out[2], -max_rate[2]), max_rate[2]),
-    )
+    o0, o1, o2 = sgn * ex * gain[0], sgn * ey * gain[1], sgn * ez * kz
+    m0, m1, m2 = max_rate
+    return (-m0 if o0 < -m0 else (m0 if o0 > m0 else o0), -m1 if o1 < -m1 else (m1 if o1 > m1 else o1),
+            -m2 if o2 < -m2 else (m2 if o2 > m2 else o2))
 
 
 class AttitudeRateController:
@@ -173,13 +183,11 @@ class AttitudeRateController:
             la.quat_normalize(quaternion), sp.quaternion, self.att_p, self.yaw_weight, self.max_rate
         )
         self.rate_setpoint = rate_sp
-        torque = self.rate_control(rate_sp, body_rates)
+        u0, u1, u2 = self.rate_control(rate_sp, body_rates)
         s = self.torque_scale
-        wrench = WrenchCommand(t, sp.thrust * self.max_thrust_n,
-                               (torque[0] * s[0], torque[1] * s[1], torque[2] * s[2]))
-        cmd = self.mixer.mix(wrench)
-        self._saturated = cmd.saturated
-        self._last_cmd = cmd
+        thrust, saturated = self.mixer.thrusts(sp.thrust * self.max_thrust_n, u0 * s[0], u1 * s[1], u2 * s[2])
+        self._saturated = saturated
+        self._last_cmd = cmd = RotorCommand(t, thrust, saturated)
         return cmd
 
     def rate_control(self, rate_sp: la.Vec3, rates: la.Vec3) -> la.Vec3:
@@ -193,17 +201,19 @@ class AttitudeRateController:
                 acc[i] += a * ((rates[i] - prev[i]) / dt - acc[i])
         self._prev_rates = rates
         integ = self._integral
+        kp, ki, kd, lim = self.kp, self.ki, self.kd, self.int_lim
+        last, saturated = self._last_torque, self._saturated
         out = [0.0, 0.0, 0.0]
         for i in range(3):
             err = rate_sp[i] - rates[i]
-            u = self.kp[i] * err + integ[i] - self.kd[i] * acc[i]
-            out[i] = min(max(u, -1.0), 1.0)
+            u = kp[i] * err + integ[i] - kd[i] * acc[i]
+            out[i] = -1.0 if u < -1.0 else (1.0 if u > 1.0 else u)
             # Anti-windup: do not integrate further into a saturated mixer.
-            if self._saturated and err * self._last_torque[i] > 0.0:
+            if saturated and err * last[i] > 0.0:
                 continue
             k = err / _I_FACTOR_RATE
-            i_factor = max(0.0, 1.0 - k * k)
-            lim = self.int_lim[i]
-            integ[i] = min(max(integ[i] + i_factor * self.ki[i] * err * dt, -lim), lim)
+            i_factor = 1.0 - k * k
+            v = integ[i] + (i_factor if i_factor > 0.0 else 0.0) * ki[i] * err * dt
+            integ[i] = -lim[i] if v < -lim[i] else (lim[i] if v > lim[i] else v)
         self._last_torque = (out[0], out[1], out[2])
         return self._last_torque

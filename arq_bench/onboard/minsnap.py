@@ -18,6 +18,8 @@ recovery, not every control tick.
 
 from __future__ import annotations
 
+import bisect
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -102,11 +104,7 @@ class PolynomialTrajectory:
 
     def derivative(self, t: float, k: int) -> np.ndarray:
         """k-th derivative of every axis at absolute time t; shape (dims,)."""
-        tau = float(t) - self.t_start
-        tau = min(max(tau, 0.0), self.duration)
-        edges = np.cumsum(self.durations)
-        seg = int(min(np.searchsorted(edges, tau, side="right"), len(self.durations) - 1))
-        local = tau - (edges[seg] - self.durations[seg])
+        seg, local = self._locate(t)
         return self.coefficients[seg] @ derivative_row(local, k)
 
     def position(self, t: float) -> np.ndarray:
@@ -137,19 +135,31 @@ class PolynomialTrajectory:
         """The controller's reference at absolute time t (needs 3 dimensions)."""
         if self.dims != 3:
             raise ValueError("a tracking reference needs a 3-D trajectory")
+        seg, local = self._locate(t)
+        # Every derivative up to snap in one product (runs at the control rate).
+        rows = _FALLING_TABLE * (local ** _POWERS)[_SHIFTS]
+        d = (self.coefficients[seg] @ rows.T).T.tolist()
+        return TrackingReference(float(t), tuple(d[0]), tuple(d[1]), tuple(d[2]), tuple(d[3]), tuple(d[4]),
+                                 self.yaw)
+
+    @functools.cached_property
+    def _edges(self) -> tuple[float, ...]:
+        return tuple(float(e) for e in np.cumsum(self.durations))
+
+    def _locate(self, t: float) -> tuple[int, float]:
+        """The segment and its local time for absolute time t (clamped to the trajectory)."""
+        edges = self._edges
         tau = float(t) - self.t_start
-        tau = min(max(tau, 0.0), self.duration)
-        edges = np.cumsum(self.durations)
-        seg = int(min(np.searchsorted(edges, tau, side="right"), len(self.durations) - 1))
-        local = tau - (edges[seg] - self.durations[seg])
-        c = self.coefficients[seg]
-        # Evaluate all derivatives with one Horner-free power table (runs at the control rate).
-        powers = [local**j for j in range(N_COEFFS)]
-        vals = []
-        for k in range(5):
-            row = [_falling(j, k) * powers[j - k] if j >= k else 0.0 for j in range(N_COEFFS)]
-            vals.append(tuple(float(v) for v in c @ np.array(row)))
-        return TrackingReference(float(t), vals[0], vals[1], vals[2], vals[3], vals[4], self.yaw)
+        tau = min(max(tau, 0.0), edges[-1])
+        seg = min(bisect.bisect_right(edges, tau), len(edges) - 1)
+        return seg, tau - (edges[seg] - float(self.durations[seg]))
+
+
+_FALLING_TABLE = np.array([[_falling(j, k) for j in range(N_COEFFS)] for k in range(5)])
+"""j!/(j-k)! for k = 0..4 (position to snap) and j = 0..9."""
+_POWERS = np.arange(N_COEFFS, dtype=float)
+_SHIFTS = np.array([[max(j - k, 0) for j in range(N_COEFFS)] for k in range(5)])
+"""The power of t in d^k/dt^k of t^j (where _FALLING_TABLE is not zero)."""
 
 
 def _as_axes(value, dims: int | None = None) -> np.ndarray:

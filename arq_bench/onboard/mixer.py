@@ -121,8 +121,12 @@ class Mixer:
         RotorCommand
             Thrust per rotor in [0, cap]; ``saturated`` when a moment had to be reduced.
         """
-        f = wrench.thrust_n
-        mx, my, mz = wrench.moment_n_m
+        thrust, saturated = self.thrusts(wrench.thrust_n, *wrench.moment_n_m)
+        return RotorCommand(wrench.t, thrust, saturated)
+
+    def thrusts(self, f: float, mx: float, my: float, mz: float) -> tuple[tuple[float, ...], bool]:
+        """:meth:`mix` on plain floats (the inner loop's path): the four thrusts and whether a
+        moment had to be reduced."""
         if not math.isfinite(f):
             f = 0.0
         if not math.isfinite(mx):
@@ -131,28 +135,31 @@ class Mixer:
             my = 0.0
         if not math.isfinite(mz):
             mz = 0.0
-        f = min(max(f, 0.0), self.max_collective_n)
+        f = 0.0 if f < 0.0 else (self.max_collective_n if f > self.max_collective_n else f)
         cap = self.cap_n
         uf, ux, uy, uz = self._u_f, self._u_x, self._u_y, self._u_z
-        base = [f * uf[i] for i in range(4)]
-        rp = [mx * ux[i] + my * uy[i] for i in range(4)]
+        base = [f * uf[0], f * uf[1], f * uf[2], f * uf[3]]
+        rp = [mx * ux[0] + my * uy[0], mx * ux[1] + my * uy[1], mx * ux[2] + my * uy[2], mx * ux[3] + my * uy[3]]
         s_rp = _largest_scale(base, rp, cap)
-        base = [base[i] + s_rp * rp[i] for i in range(4)]
-        yw = [mz * uz[i] for i in range(4)]
+        base = [base[0] + s_rp * rp[0], base[1] + s_rp * rp[1], base[2] + s_rp * rp[2], base[3] + s_rp * rp[3]]
+        yw = [mz * uz[0], mz * uz[1], mz * uz[2], mz * uz[3]]
         s_y = _largest_scale(base, yw, cap)
-        thrust = tuple(min(max(base[i] + s_y * yw[i], 0.0), cap) for i in range(4))
-        return RotorCommand(wrench.t, thrust, s_rp < 1.0 or s_y < 1.0)
+        out = []
+        for b, d in zip(base, yw):
+            v = b + s_y * d
+            out.append(0.0 if v < 0.0 else (cap if v > cap else v))
+        return tuple(out), s_rp < 1.0 or s_y < 1.0
 
 
 def _largest_scale(base: list[float], delta: list[float], cap: float) -> float:
     """Largest s in [0, 1] with 0 <= base_i + s delta_i <= cap for every i (base is feasible)."""
     s = 1.0
-    for b, d in zip(base, delta, strict=True):
+    for b, d in zip(base, delta):
         if d > 0.0:
             room = cap - b
             if room < s * d:
-                s = max(room, 0.0) / d
+                s = (room if room > 0.0 else 0.0) / d
         elif d < 0.0:
             if b < -s * d:
-                s = max(b, 0.0) / -d
+                s = (b if b > 0.0 else 0.0) / -d
     return s

@@ -242,17 +242,22 @@ class CompliantArms:
                                      physicsClientId=self.client)
         self._held = False
 
-    def step(self, apply_forces: Callable[[float], None] | None = None) -> int:
+    def step(self, apply_forces: Callable[[float], None] | None = None, untouched: bool = False) -> int:
         """Advance the world by ``dt``; returns the number of sub-steps it took.
 
         ``apply_forces(h)`` (optional) is called before every ``pb.stepSimulation``: the
-        world's one-step forces (rotor thrust, drag) must be applied again at each sub-step."""
+        world's one-step forces (rotor thrust, drag) must be applied again at each sub-step.
+        ``untouched``: the caller knows nothing can touch the vehicle in this step. Arms held by
+        the joint motors are then checked only when a read was shared (:meth:`peek`, the Hall
+        sampling's, every 5 ms): without a contact only inertia pushes them, which the preload is
+        sized to hold (the free-flight margin), and a motor that gives way still resists with the
+        preload until the next check."""
         cid = self.client
-        if self.all_rest and self.joints and not self._awake:  # the fast path: one read
+        if self.all_rest and self.joints and not self._awake:  # the fast path: one read, or none
             s, self._peeked = self._peeked, None
-            if s is None:
+            if s is None and not (untouched and self._held and self.trace is None):
                 s = pb.getJointStates(self.body, self.joints, physicsClientId=cid)
-            if s == self._zero or (self._held and self._still(s)) or self._resting(s):
+            if s is None or s == self._zero or (self._held and self._still(s)) or self._resting(s):
                 if self._h_set != self.dt:
                     pb.setTimeStep(self.dt, physicsClientId=cid)
                     self._h_set = self.dt

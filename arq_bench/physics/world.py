@@ -36,6 +36,11 @@ from .schedule import Schedule
 
 REPO_URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
 GRAVITY = GRAVITY_M_S2
+CONTACT_MARGIN_M = 0.05
+"""Air the clearance check leaves beyond the vehicle's bounding sphere (PyBullet reports contact
+points a little before the shapes touch)."""
+CLEAR_HORIZON_STEPS = 20
+"""Most steps one clearance check vouches for."""
 
 
 @dataclass(frozen=True)
@@ -146,6 +151,7 @@ class World:
         self.compression = (0.0,) * spec.arm_count
         self.compression_active = False
         self.arm_angles_rad = tuple(math.radians(a) for a in spec.geometry.arm_angles_deg)
+        self._setup_clearance(obstacles, floor)
 
     # -- set-up ---------------------------------------------------------------------------
     def _configure_contact(self) -> None:
@@ -185,6 +191,60 @@ class World:
         self._rotor_xy = [(p[0], p[1]) for p in self._rotor_p]
         self._arm_axis_xy = [(a[0], a[1]) for a in self._arm_axis]
         self._z_in_inertial = (r[2][0], r[2][1], r[2][2])
+
+    def _setup_clearance(self, obstacles: tuple[Obstacle, ...], floor: bool) -> None:
+        """What :meth:`contacts` needs to skip the contact query while nothing can touch: the
+        radius of a sphere about the centre of mass that holds every collision shape of the
+        vehicle in any orientation (from its links' bounding boxes as loaded; arms only shorten),
+        the bounding boxes of the fixed obstacles and the floor, and the largest acceleration
+        the vehicle can have in free flight (every rotor at the cap, plus gravity)."""
+        c, b = self.client, self.body
+        com = pb.getBasePositionAndOrientation(b, physicsClientId=c)[0]
+        radius = 0.0
+        for link in range(-1, pb.getNumJoints(b, physicsClientId=c)):
+            lo, hi = pb.getAABB(b, link, physicsClientId=c)
+            for corner in ((x, y, z) for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])):
+                radius = max(radius, math.dist(corner, com))
+        self._bound_r = radius + CONTACT_MARGIN_M
+        boxes = []
+        ids = ([self.floor] if floor else []) + [i for i, o in zip(self.obstacles, obstacles) if o.fixed]
+        for body in ids:
+            for link in range(-1, pb.getNumJoints(body, physicsClientId=c)):
+                boxes.append(pb.getAABB(body, link, physicsClientId=c))
+        self._static_boxes = tuple((tuple(lo), tuple(hi)) for lo, hi in boxes)
+        # A moving obstacle could come to the vehicle: then every step is queried.
+        self._gated = all(o.fixed for o in obstacles)
+        self._a_max = self.spec.arm_count * self.spec.rotor_thrust_limits_n[1] / self.mass_kg + GRAVITY
+        self._clear_until = -1
+
+    def _update_clearance(self, pos, vel) -> None:
+        """From a state read: until which step no contact is possible (the centre of mass moves
+        at most (|v| + a_max t) t)."""
+        px, py, pz = pos
+        gap = math.inf
+        for (lx, ly, lz), (hx, hy, hz) in self._static_boxes:
+            dx = lx - px if px < lx else (px - hx if px > hx else 0.0)
+            dy = ly - py if py < ly else (py - hy if py > hy else 0.0)
+            dz = lz - pz if pz < lz else (pz - hz if pz > hz else 0.0)
+            d = math.sqrt(dx * dx + dy * dy + dz * dz)
+            if d < gap:
+                gap = d
+        gap -= self._bound_r
+        if gap <= 0.0:
+            self._clear_until = -1
+            return
+        dt = self.dt
+        v = math.sqrt(vel[0] * vel[0] + vel[1] * vel[1] + vel[2] * vel[2])
+        reach = (v + self._a_max * CLEAR_HORIZON_STEPS * dt) * dt  # per step, over the horizon
+        k = min(CLEAR_HORIZON_STEPS, int(gap / reach))
+        self._clear_until = self.steps + k
+
+    def contacts(self) -> tuple:
+        """The vehicle's contact points after the last step (``pb.getContactPoints``), or none
+        without asking PyBullet when the last state read proved that nothing can touch yet."""
+        if self.steps <= self._clear_until:
+            return ()
+        return pb.getContactPoints(self.body, physicsClientId=self.client)
 
     def mass_properties(self):
         """Mass (kg) and inertia about the centre of mass in the body frame (3x3, kg m²) of the
@@ -254,7 +314,7 @@ class World:
     def step(self) -> None:
         """One physics step (sub-stepped by the arm model while an arm moves)."""
         self.rotors.step()
-        self.arms.step(self._apply_rotor_wrench)
+        self.arms.step(self._apply_rotor_wrench, self.steps <= self._clear_until)
         if self.arm_joints:
             self.compression = self.arms.compression
             self.compression_active = not self.arms.all_rest
@@ -271,6 +331,8 @@ class World:
         else:
             x, y, z, w = pb.multiplyTransforms((0, 0, 0), orn, (0, 0, 0), self._inertial_inv_orn)[1]
         r0, r1, r2 = rows = _quat_rows(x, y, z, w)
+        if self._gated:
+            self._update_clearance(pos, vel)
         ox, oy, oz = omega
         rates = (r0[0] * ox + r1[0] * oy + r2[0] * oz, r0[1] * ox + r1[1] * oy + r2[1] * oz,
                  r0[2] * ox + r1[2] * oy + r2[2] * oz)

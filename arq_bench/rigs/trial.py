@@ -244,7 +244,7 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
             for i, d in enumerate(flight.last_d):
                 if d > s.max_d[i]:
                     s.max_d[i] = d
-        contacts = pb.getContactPoints(b, physicsClientId=c)
+        contacts = world.contacts()
         if contacts:
             _contacts(s, world, contacts, obstacle_ids, floor, direction, prev_v)
         if state is not None:
