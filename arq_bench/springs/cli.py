@@ -294,13 +294,13 @@ def cmd_verify(args) -> int:
         print(f"wall rig ({req.contact.replace('_', ' ')}), nominal trial at {req.speed_m_s:.2f} m/s "
               f"(contact at {v.contact_speed_m_s:.2f} m/s), spring {sp.stiffness_n_m:.0f} N/m, "
               f"{sp.damping_n_s_m:.1f} N s/m, {sp.preload_n:.2f} N; outcome {v.outcome}")
-        print(f"  {'quantity':18s} {'predicted':>10s} {'diff':>7s} {'rig cage':>10s} {'diff':>7s} {'simulated':>10s}")
+        print(f"  {'quantity':18s} {'predicted':>10s} {'diff':>7s} {'spec cage':>10s} {'diff':>7s} {'simulated':>10s}")
         for r in v.rows:
             scale, unit = {"m": (1e3, "mm"), "s": (1e3, "ms")}.get(r["unit"], (1.0, ""))
             d = "-" if r["diff"] is None else f"{r['diff'] * 100:+.0f} %"
-            d2 = "-" if r["diff_rig_cage"] is None else f"{r['diff_rig_cage'] * 100:+.0f} %"
+            d2 = "-" if r["diff_spec_cage"] is None else f"{r['diff_spec_cage'] * 100:+.0f} %"
             pred, sim = _fmt(r["predicted"], scale, ".2f"), _fmt(r["simulated"], scale, ".2f")
-            pred2 = _fmt(r["predicted_rig_cage"], scale, ".2f")
+            pred2 = _fmt(r["predicted_spec_cage"], scale, ".2f")
             print(f"  {r['quantity']:18s} {pred:>10s} {d:>7s} {pred2:>10s} {d2:>7s} {sim:>10s} {unit}")
         for e in v.explanations:
             print(f"  - {e}")

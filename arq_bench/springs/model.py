@@ -23,7 +23,8 @@ A stop is inelastic (the relative velocity is lost, momentum kept), the cage can
 leaves the obstacle when its deflection returns to zero). Each piece is run with
 ``control.forced_response`` on a fine grid (``|lambda| dt = 0.08`` for its fastest mode) and the
 switching times are found between grid points by linear interpolation. Time to full stop is
-the first time ``v_b <= 0``, contact duration the last time the cage touches, rebound the
+the first time ``v_b <= 0`` (``com_full_stop_s``: the whole vehicle's centre of mass),
+contact duration the last time the cage touches, rebound the
 vehicle's centre-of-mass speed once it is free, the return time the last time the compression
 is above ``RETURN_TOLERANCE`` of the stroke.
 
@@ -105,6 +106,10 @@ class ImpactResponse:
     force: np.ndarray = field(repr=False)
     deceleration: np.ndarray = field(repr=False)
     pieces: list[str] = field(default_factory=list, repr=False)
+    v_com: np.ndarray | None = field(default=None, repr=False)
+    """The whole vehicle's centre-of-mass velocity ``(M_b v_b + m_a v_a) / M`` on the same grid."""
+    com_full_stop_s: float | None = None
+    """First time the vehicle's centre of mass stops (``v_com <= 0``); ``full_stop_s`` is the body's."""
 
 
 def contact_system(chain: ImpactChain, cage: bool = True) -> control.StateSpace:
@@ -273,9 +278,10 @@ def impact_response(chain: ImpactChain, speed_m_s: float) -> ImpactResponse:
     cc = chain.cage_damping_n_s_m
     sys_c, sys_f, sys_l = contact_system(chain, True), contact_system(chain, False), locked_system(chain)
     dts = {"contact": _grid_dt(sys_c), "free": _grid_dt(sys_f), "locked": _grid_dt(sys_l)}
-    rec = {"t": [], "q": [], "v_b": [], "defl": [], "force": [], "decel": []}
+    rec = {"t": [], "q": [], "v_b": [], "defl": [], "force": [], "decel": [], "v_com": []}
 
-    def put(t, q, vb, defl, force, decel):
+    def put(t, q, vb, defl, force, decel, vcom=None):
+        rec["v_com"].append(vb if vcom is None else vcom)
         rec["t"].append(t)
         rec["q"].append(q)
         rec["v_b"].append(vb)
@@ -326,7 +332,8 @@ def impact_response(chain: ImpactChain, speed_m_s: float) -> ImpactResponse:
         else:
             fns.append(lambda xs, ys: -np.minimum(xs[2], kc * xs[2] + cc * xs[3]))  # cage touches and pushes again
         def record(tt, xs, ys, cage=cage):
-            put(tt, ys[0], xs[1], np.maximum(ys[2], 0.0) if cage else np.zeros(tt.shape), ys[1], ys[3])
+            put(tt, ys[0], xs[1], np.maximum(ys[2], 0.0) if cage else np.zeros(tt.shape), ys[1], ys[3],
+                (mb * xs[1] + ma * xs[3]) / m)
 
         te, xe, which = _run_piece(sys, state, f0, dts[mode], t, fns, record)
         if te is None:
@@ -360,11 +367,13 @@ def impact_response(chain: ImpactChain, speed_m_s: float) -> ImpactResponse:
     defl = np.concatenate(rec["defl"]) if rec["defl"] else np.zeros(1)
     force = np.concatenate(rec["force"]) if rec["force"] else np.zeros(1)
     decel = np.concatenate(rec["decel"]) if rec["decel"] else np.zeros(1)
+    vc = np.concatenate(rec["v_com"]) if rec["v_com"] else np.full(1, speed_m_s)
     # The sample at the final switch closes the record.
     if mode == "done":
         tt, q = np.append(tt, t), np.append(q, 0.0)
         vb, defl = np.append(vb, -rebound), np.append(defl, 0.0)
         force, decel = np.append(force, 0.0), np.append(decel, 0.0)
+        vc = np.append(vc, -rebound)
     stop = _first_crossing(tt, vb, 0.0)
     touching = np.flatnonzero(defl > 0.0)
     contact_end = _last_above(tt, defl, 0.0) if touching.size else 0.0
@@ -379,7 +388,8 @@ def impact_response(chain: ImpactChain, speed_m_s: float) -> ImpactResponse:
         contact_duration_s=contact_end if mode == "done" else None,
         rebound_speed_m_s=rebound, restitution=None if rebound is None else rebound / speed_m_s,
         return_time_s=ret, hard_stop_reached=hard_stop or peak_q >= stroke * (1 - 1e-9),
-        t=tt, q=q, v_b=vb, deflection=defl, force=force, deceleration=decel, pieces=pieces)
+        t=tt, q=q, v_b=vb, deflection=defl, force=force, deceleration=decel, pieces=pieces,
+        v_com=vc, com_full_stop_s=_first_crossing(tt, vc, 0.0))
 
 
 def _first_crossing(t, y, level):

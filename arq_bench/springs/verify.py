@@ -4,23 +4,31 @@
 ``wall_two_arms``: no variation, no sensor noise, the target speed) with the spring put into
 the spec as an override, predicts the same impact with the linear model at the speed the
 rig's vehicle actually had at contact, and compares peak compression, time to full stop and
-the arm's return time. Differences above the tolerance (10 %) come with the reasons the two
-models differ: the hard stop reached (the linear prediction is not valid beyond the stroke),
-the cage (PyBullet's soft contact on the cage's collision spheres against the model's one
-whole-hoop spring), the rotation of the body (the rig's body pitches and yaws, the model's
-moves in a line), and the rig's 200 Hz log (5 ms resolution on the return time).
+the arm's return time.
+
+Both sides measure the same things: the rig is read at every 1 ms physics step (not from its
+200 Hz log), the time to full stop is the first time the whole vehicle's centre of mass stops
+moving towards the obstacle (interpolated between steps; the model's ``com_full_stop_s``), the
+return time the last time the compression is above ``RETURN_TOLERANCE`` of the stroke
+(interpolated). The prediction is given twice: with the sizing's cage (the whole-hoop series
+estimate, lossless) and with the cage the spec's own contact parameters make
+(:func:`spec_cage`: PyBullet's soft contact is a Kelvin-Voigt spring-damper per contact point,
+``contact.stiffness_n_m`` and ``contact.damping_n_s_m``, times the cage spheres that carry the
+impact). Differences above the tolerance (10 %) come with the reasons the two models differ,
+with the rig's own figures: the hard stop reached, the cage, the rotation of the body (the
+vehicle arrives tilted, the contact point above its centre of mass; it pitches during the
+contact while the model moves in a line).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..errors import ArqError
-from .design import SizingRequest, Spring, chain_of, evaluate
-from .identify import fit_trace
+from .design import SizingRequest, Spring, evaluate
 from .model import RETURN_TOLERANCE
 
 TOLERANCE = 0.10
@@ -40,85 +48,122 @@ class Verification:
     hard_stop_model: bool
     max_tilt_deg: float
     outcome: str
-    rig_cage: dict = field(default_factory=dict)
+    spec_cage: dict = field(default_factory=dict)
+    rig_contact: dict = field(default_factory=dict)
     explanations: list[str] = field(default_factory=list)
 
     @property
     def agrees(self) -> bool:
+        """Every quantity within the tolerance with the sizing's cage."""
         return all(r["within"] for r in self.rows if r["diff"] is not None)
+
+    @property
+    def agrees_spec_cage(self) -> bool:
+        """Every quantity within the tolerance with the cage of the spec's contact parameters."""
+        return all(r["within_spec_cage"] for r in self.rows if r["diff_spec_cage"] is not None)
 
     def as_dict(self) -> dict:
         return {"spring": self.spring.__dict__, "speed_m_s": self.speed_m_s,
                 "contact_speed_m_s": self.contact_speed_m_s, "rows": self.rows, "agrees": self.agrees,
                 "tolerance": TOLERANCE, "hard_stop_reached_sim": self.hard_stop_sim,
                 "hard_stop_reached_model": self.hard_stop_model, "max_tilt_deg": self.max_tilt_deg,
-                "outcome": self.outcome, "rig_cage": self.rig_cage, "explanations": self.explanations}
+                "outcome": self.outcome, "agrees_spec_cage": self.agrees_spec_cage, "spec_cage": self.spec_cage,
+                "rig_contact": self.rig_contact, "explanations": self.explanations}
 
 
-def _return_time(t, q, t_contact, stroke):
-    """Last time after contact the compression is above the return tolerance (from the 200 Hz log)."""
-    t, q = np.asarray(t), np.asarray(q)
-    after = t >= t_contact
-    above = np.flatnonzero(after & (q > RETURN_TOLERANCE * stroke))
-    if not above.size:
+def _first_below(t, y, level=0.0):
+    """First time ``y`` falls to ``level``, interpolated between samples (None if it never does)."""
+    idx = np.flatnonzero(y <= level)
+    if not idx.size:
+        return None
+    i = int(idx[0])
+    if i == 0:
+        return float(t[0])
+    return float(t[i - 1] + (y[i - 1] - level) / (y[i - 1] - y[i]) * (t[i] - t[i - 1]))
+
+
+def _last_above(t, y, level):
+    """Last time ``y`` is above ``level``, interpolated to the next sample (0 if never, None if at the end)."""
+    idx = np.flatnonzero(y > level)
+    if not idx.size:
         return 0.0
-    i = above[-1]
+    i = int(idx[-1])
     if i + 1 >= len(t):
         return None
-    return float(t[i + 1] - t_contact)
+    return float(t[i] + (y[i] - level) / (y[i] - y[i + 1]) * (t[i + 1] - t[i]))
 
 
-_RIG_CAGE: dict = {}
+def cage_points(spec) -> dict:
+    """How many of a cage's collision spheres carry a head-on wall impact, from the geometry.
+
+    The spheres (``CAGE_SEGMENTS`` along the arc, one on the tip) sit on a circle of radius
+    ``cage_arc_radius - r`` (``r`` half the band height); the ``i``-th from the tip lies
+    ``(cage_arc_radius - r)(1 - cos(i step))`` behind it along the arm. A sphere whose gap is
+    less than its own radius touches within the first millimetres of penetration and carries
+    the impact with the tip; the next ones only touch at the end of the deepest impacts."""
+    from ..model.assembly import CAGE_SEGMENTS
+
+    g = spec.geometry
+    r = g.cage_band_height_m / 2
+    step = 2 * math.radians(g.cage_arc_half_angle_deg) / CAGE_SEGMENTS
+    gaps = [(g.cage_arc_radius_m - r) * (1 - math.cos(i * step)) for i in range(CAGE_SEGMENTS // 2 + 1)]
+    n = 1 + 2 * sum(1 for x in gaps[1:] if x < r)
+    return {"points": n, "gaps_m": gaps, "sphere_radius_m": r}
 
 
-def _trace_after_contact(res, arms, window_s=0.15):
-    s = res.summary
-    t = np.asarray(res.series["t"]) - s.contact_time_s
-    q = np.max([res.series[f"q{i + 1}"] for i in arms], axis=0)
-    m = (t >= 0) & (t <= window_s)
-    return t[m], q[m]
+def spec_cage(spec) -> dict:
+    """The cage as the spec's contact parameters make it: ``n`` points of PyBullet's soft contact in parallel.
+
+    PyBullet's contact with ``contactStiffness`` and ``contactDamping`` pushes each contact
+    point with ``k pen + c pen'`` (never pulling; measured on the wall rig: the sum over the
+    points matches the reported normal force within 1 N), so ``n`` points in parallel are
+    ``n k`` and ``n c`` (``n`` from :func:`cage_points`)."""
+    pts = cage_points(spec)
+    n = pts["points"]
+    return {"cage_stiffness_n_m": n * spec.contact.stiffness_n_m, "cage_damping_n_s_m": n * spec.contact.damping_n_s_m,
+            "points": n, "per_point_stiffness_n_m": spec.contact.stiffness_n_m,
+            "per_point_damping_n_s_m": spec.contact.damping_n_s_m, "gaps_m": pts["gaps_m"]}
 
 
 DURATION_S = 3.5
 """Simulated time of a verify trial: the two-arm approach touches at about 2.5 s, the one-arm at 1.9 s."""
 
 
-def rig_cage(req: SizingRequest, spec_path=None, duration_s: float = DURATION_S) -> dict:
-    """The rig's cage as the linear model sees it: ``(k_c, c_c)`` fitted to a reference trial.
+class _StepLog:
+    """What verify reads from the rig at every physics step (``run_trial``'s ``on_step``)."""
 
-    The reference is one nominal wall trial at the request's speed with the spec's own
-    spring; the cage stiffness and damping are fitted (``fit_trace``) to its compression
-    trace. PyBullet's soft contact (per-point stiffness and damping on the cage's collision
-    boxes) is damper-dominated at impact speeds, which a single whole-hoop spring is not.
-    Cached per spec and request."""
-    from ..rigs.scenario import load_scenario
-    from ..rigs.trial import run_trial
-    from ..spec import DEFAULT_SPEC, load_spec
+    def __init__(self, arms, direction):
+        self.arms, self.direction = arms, direction
+        self.rows: list[tuple] = []
+        self.first_contact: dict | None = None
 
-    spec = load_spec(spec_path or DEFAULT_SPEC)
-    key = (spec.canonical_json, req)
-    if key in _RIG_CAGE:
-        return _RIG_CAGE[key]
-    name = "wall_two_arms" if req.contact == "two_arms" else "wall_one_arm"
-    scenario = load_scenario(name, {**NOMINAL, "conditions.speed_m_s": req.speed_m_s, "trials.duration_s": duration_s})
-    res = run_trial(scenario, 0, spec=spec, record=True)
-    s = res.summary
-    if s.contact_time_s is None:
-        raise ArqError(f"springs verify: the reference trial of {name} never touched the wall within {duration_s:g} s")
-    sp = Spring(spec.springs.stiffness_n_m, spec.springs.damping_n_s_m, spec.springs.preload_n)
-    t, q = _trace_after_contact(res, [0, 1] if req.contact == "two_arms" else [0])
-    from dataclasses import replace
+    def __call__(self, world) -> None:
+        from ..physics.client import pb
 
-    ca = req.cos_alpha
-    start = replace(chain_of(req, sp), cage_stiffness_n_m=1000.0, cage_damping_n_s_m=100.0)
-    fit = fit_trace(t, q * ca, s.contact_speed_m_s, start, params=("k_c", "c_c"))
-    n = req.arms_in_contact
-    out = {"cage_stiffness_n_m": fit.values["cage_stiffness_n_m"] / n,
-           "cage_damping_n_s_m": fit.values["cage_damping_n_s_m"] / n,
-           "rms_residual_m": fit.rms_residual_m, "reference_spring": sp.__dict__,
-           "reference_contact_speed_m_s": s.contact_speed_m_s}
-    _RIG_CAGE[key] = out
-    return out
+        c, b = world.client, world.body
+        pos, orn = pb.getBasePositionAndOrientation(b, physicsClientId=c)
+        vel, omega = pb.getBaseVelocity(b, physicsClientId=c)
+        m0 = pb.getDynamicsInfo(b, -1, physicsClientId=c)[0]
+        mass, p, v = m0, [m0 * x for x in pos], [m0 * x for x in vel]
+        for j in range(pb.getNumJoints(b, physicsClientId=c)):
+            mj = pb.getDynamicsInfo(b, j, physicsClientId=c)[0]
+            ls = pb.getLinkState(b, j, computeLinkVelocity=1, computeForwardKinematics=1, physicsClientId=c)
+            mass += mj
+            p = [a + mj * x for a, x in zip(p, ls[0])]
+            v = [a + mj * x for a, x in zip(v, ls[6])]
+        com = [x / mass for x in p]
+        toward = sum(d * x / mass for d, x in zip(self.direction, v))
+        q = max(s[0] for s in pb.getJointStates(b, [world.arm_joints[i] for i in self.arms], physicsClientId=c))
+        cps = [pt for o in world.obstacles for pt in pb.getContactPoints(b, o, physicsClientId=c)]
+        fn = sum(pt[9] for pt in cps)
+        ft = sum(math.hypot(pt[10] * pt[11][0] + pt[12] * pt[13][0], pt[10] * pt[11][2] + pt[12] * pt[13][2])
+                 for pt in cps)
+        r = pb.getMatrixFromQuaternion(orn)
+        tilt = math.degrees(math.acos(max(-1.0, min(1.0, r[8]))))
+        if cps and self.first_contact is None:
+            pt = max(cps, key=lambda x: x[9])
+            self.first_contact = {"t": world.t, "height_above_com_m": pt[5][2] - com[2], "tilt_deg": tilt}
+        self.rows.append((world.t, q, toward, len(cps), fn, ft, tilt, math.hypot(*omega)))
 
 
 def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float = DURATION_S) -> Verification:
@@ -145,53 +190,62 @@ def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float
     name = "wall_two_arms" if req.contact == "two_arms" else "wall_one_arm"
     scenario = load_scenario(name, {**NOMINAL, "conditions.speed_m_s": req.speed_m_s,
                                     "trials.duration_s": duration_s})
-    res = run_trial(scenario, 0, spec=spec, record=True)
+    a = math.radians(scenario.conditions.approach_angle_deg)
+    arms = [0, 1] if req.contact == "two_arms" else [0]
+    log = _StepLog(arms, (math.cos(a), math.sin(a), 0.0))
+    res = run_trial(scenario, 0, spec=spec, record=False, on_step=log)
     s = res.summary
     if s.contact_time_s is None:
         raise ArqError(f"springs verify: the {name} trial never touched the wall within {duration_s:g} s")
     stroke = spec.geometry.stroke_m
-    arms = [0, 1] if req.contact == "two_arms" else [0]
+    rows_log = np.array(log.rows)
+    t = rows_log[:, 0] - s.contact_time_s
+    after = t >= -1e-9
+    ta, qa, va = t[after], rows_log[after, 1], rows_log[after, 2]
     q_sim = max(s.max_compression_m[i] for i in arms)
+    stop_sim = _first_below(ta, va)
+    ret_sim = _last_above(ta, qa, RETURN_TOLERANCE * stroke)
     v_contact = s.contact_speed_m_s or req.speed_m_s
     # The model compares at the speed the rig's vehicle had when the cage touched.
     d = evaluate(req, spring, speed_m_s=v_contact, analyse=False)
     r = d.response
-    from dataclasses import replace
-
-    cage = rig_cage(req, spec_path, duration_s)
+    cage = spec_cage(spec)
     d2 = evaluate(replace(req, cage_stiffness_n_m=cage["cage_stiffness_n_m"],
                           cage_damping_n_s_m=cage["cage_damping_n_s_m"]), spring, speed_m_s=v_contact, analyse=False)
     r2 = d2.response
-    ret_sim = None
-    if s.contact_time_s is not None:
-        q_log = np.max([res.series[f"q{i + 1}"] for i in arms], axis=0)
-        ret_sim = _return_time(res.series["t"], q_log, s.contact_time_s, stroke)
 
     def rel(pred, sim):
         return None if pred is None or sim is None or sim == 0 else (pred - sim) / sim
 
     def row(name, pred, pred2, sim, unit):
         diff, diff2 = rel(pred, sim), rel(pred2, sim)
-        return {"quantity": name, "predicted": pred, "predicted_rig_cage": pred2, "simulated": sim, "unit": unit,
+        return {"quantity": name, "predicted": pred, "predicted_spec_cage": pred2, "simulated": sim, "unit": unit,
                 "diff": diff, "within": diff is not None and abs(diff) <= TOLERANCE,
-                "diff_rig_cage": diff2, "within_rig_cage": diff2 is not None and abs(diff2) <= TOLERANCE}
+                "diff_spec_cage": diff2, "within_spec_cage": diff2 is not None and abs(diff2) <= TOLERANCE}
 
     rows = [row("peak compression", d.per_arm["peak_compression_m"], d2.per_arm["peak_compression_m"], q_sim, "m"),
-            row("time to full stop", r.full_stop_s, r2.full_stop_s, s.full_stop_after_contact_s, "s"),
+            row("time to full stop", r.com_full_stop_s, r2.com_full_stop_s, stop_sim, "s"),
             row("return time", r.return_time_s, r2.return_time_s, ret_sim, "s")]
-    rebound_sim = None
-    if s.contact_time_s is not None:
-        a = math.radians(scenario.conditions.approach_angle_deg)
-        t = np.asarray(res.series["t"])
-        toward = np.cos(a) * np.asarray(res.series["vx"]) + np.sin(a) * np.asarray(res.series["vy"])
-        win = (t >= s.contact_time_s) & (t <= s.contact_time_s + 0.1)
-        rebound_sim = float(max(0.0, -toward[win].min())) / v_contact if win.any() else None
+    win = (ta <= 0.1)
+    rebound_sim = float(max(0.0, -va[win].min())) / v_contact if win.any() else None
     info = row("restitution", r.restitution, r2.restitution, rebound_sim, "")
-    info.update(diff=None, within=True, diff_rig_cage=None, within_rig_cage=True, informative=True)
+    info.update(diff=None, within=True, diff_spec_cage=None, within_spec_cage=True, informative=True)
+    # The rig's contact, from the step log: while the wall pushes, within the first 100 ms.
+    touch = after & (t <= 0.1) & (rows_log[:, 4] > 0)  # pushing (points may linger unloaded)
+    fc = log.first_contact or {}
+    end = float(t[touch][-1]) if touch.any() else 0.0
+    during = after & (t <= end)
+    rig = {"points_max": int(rows_log[touch, 3].max()) if touch.any() else 0,
+           "peak_normal_force_n": float(rows_log[touch, 4].max()) if touch.any() else 0.0,
+           "friction_share": float(rows_log[touch, 5].sum() / max(rows_log[touch, 4].sum(), 1e-9)),
+           "tilt_at_contact_deg": fc.get("tilt_deg"), "contact_height_above_com_m": fc.get("height_above_com_m"),
+           "tilt_at_separation_deg": float(rows_log[during, 6][-1]) if during.any() else None,
+           "peak_rate_rad_s": float(rows_log[during, 7].max()) if during.any() else 0.0,
+           "contact_end_s": end}
     hard_sim = q_sim >= stroke * 0.999
     hard_model = r.hard_stop_reached
     v = Verification(spring, req.speed_m_s, v_contact, rows + [info], hard_sim, hard_model, s.max_tilt_deg, s.outcome,
-                     rig_cage=cage)
+                     spec_cage=cage, rig_contact=rig)
     ex = v.explanations
     if hard_sim or hard_model:
         who = " and ".join(w for w, f in (("the rig", hard_sim), ("the model", hard_model)) if f)
@@ -201,29 +255,36 @@ def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float
         ex.append("hard stop not reached in the rig or the model: the 10 % tolerance applies")
     if abs(v_contact - req.speed_m_s) > 0.01 * req.speed_m_s:
         ex.append(f"the rig's vehicle touched at {v_contact:.2f} m/s (target {req.speed_m_s:.2f}): the approach "
-                  "controller overshoots; the prediction uses the contact speed")
-    if s.max_tilt_deg > 5.0:
-        ex.append(f"the body rotated (tilt up to {s.max_tilt_deg:.0f} deg): part of the energy goes into rotation "
-                  "and the arm's axis turns away from the wall normal; the model moves in a line")
+                  "controller's speed at the wall; the prediction uses the contact speed")
+    if fc:
+        ex.append(f"the body rotated: it touched tilted {fc['tilt_deg']:.0f} deg (the approach "
+                  f"controller's attitude), the contact point {fc['height_above_com_m'] * 1e3:.0f} mm above the centre of mass; "
+                  f"during the contact it pitched at up to {rig['peak_rate_rad_s']:.1f} rad/s to "
+                  f"{rig['tilt_at_separation_deg']:.0f} deg, the cage sliding up the wall (friction "
+                  f"{rig['friction_share']:.2f} of the normal force): the arm swings away from the wall and the "
+                  "contact unloads early, which the model, moving in a line, does not do "
+                  f"(tilt up to {s.max_tilt_deg:.0f} deg later in the trial)")
+    gaps = ", ".join(f"{g * 1e3:.1f}" for g in cage["gaps_m"][1:4])
     ex.append(f"cage: the sizing's whole-hoop spring {req.cage_stiffness_n_m / 1e3:.1f} kN/m (series estimate) with "
-              f"{req.cage_damping_n_s_m:g} N s/m against PyBullet's soft contact ({spec.contact.stiffness_n_m:g} N/m "
-              f"per contact point, damping {spec.contact.damping_n_s_m:g} N s/m) on the cage's collision boxes, which "
-              f"is damper-dominated: fitted to a reference trial with the spec's spring it is "
-              f"{cage['cage_stiffness_n_m']:.0f} N/m with {cage['cage_damping_n_s_m']:.0f} N s/m "
-              "(the 'rig cage' column)")
+              f"{req.cage_damping_n_s_m:g} N s/m; the rig's is PyBullet's soft contact, {spec.contact.stiffness_n_m:g} "
+              f"N/m and {spec.contact.damping_n_s_m:g} N s/m per contact point, damper-dominated at impact speeds: "
+              f"{cage['points']} spheres carry it (the next sit {gaps} mm behind the tip), "
+              f"{cage['cage_stiffness_n_m']:.0f} N/m with {cage['cage_damping_n_s_m']:.0f} N s/m (the 'spec cage' "
+              f"column); the rig had up to {rig['points_max']} points, {rig['peak_normal_force_n']:.0f} N at most")
     if info["predicted"] is not None and info["simulated"] is not None and info["predicted"] > info["simulated"] + 0.2:
-        ex.append(f"the rig's contact dissipates (restitution {info['simulated']:.2f} against the model's "
-                  f"{info['predicted']:.2f}): the model pushes the vehicle back out over a longer, symmetric "
-                  "rebound, so its arm comes back later; a damped cage (--cage-damping) shortens both")
+        ex.append(f"the rig's contact dissipates (restitution {info['simulated']:.2f} against the sizing cage's "
+                  f"{info['predicted']:.2f}): the lossless cage pushes the vehicle back out over a longer, symmetric "
+                  "rebound, so its arm comes back later; the spec cage's damping shortens both")
     if req.contact == "two_arms":
         ex.append(f"two arms: the model lets both cages slide freely along the wall (each absorber k / cos^2 "
                   f"{req.contact_angle_deg:g} deg along the impact, each arm compressed x / cos "
                   f"{req.contact_angle_deg:g} deg); the rig's cages have friction {spec.contact.friction:g} and "
                   "partly stick, so its arms go in less")
-    ex.append("the rig logs compression at 200 Hz: return times are resolved to 5 ms")
     for rw in rows:
-        if rw["diff"] is not None and not rw["within"]:
-            ex.append(f"{rw['quantity']} differs by {rw['diff'] * 100:+.0f} % (more than {TOLERANCE * 100:.0f} %)")
+        for key, label in (("diff", "with the sizing cage"), ("diff_spec_cage", "with the spec cage")):
+            if rw[key] is not None and abs(rw[key]) > TOLERANCE:
+                ex.append(f"{rw['quantity']} differs by {rw[key] * 100:+.0f} % {label} (more than "
+                          f"{TOLERANCE * 100:.0f} %)")
     if not math.isfinite(q_sim):
         ex.append("the rig reported no compression")
     return v

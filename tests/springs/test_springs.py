@@ -169,16 +169,27 @@ def test_verify_explains_every_difference_beyond_the_tolerance(verified):
     assert any("cage" in e for e in v.explanations) and any("rotated" in e for e in v.explanations)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 6 open: with the corrected rig (cage contact recalibrated to "
-                   "1.2 kN/m per point) the linear model misses the rig's peak compression and stop time by "
-                   "more than 10 % even with the cage fitted to a reference trial")
+@pytest.mark.xfail(strict=True, reason="issue 6 open: with the cage of the spec's own contact parameters and "
+                   "both sides measured alike at 1 kHz, peak compression (-9 %) and time to full stop (-10 %) are "
+                   "within 10 %, but the rig's arm is back 33.6 ms after contact against the model's 42.5 ms "
+                   "(+27 %): the vehicle touches tilted 15 deg, the contact 82 mm above its centre of mass, pitches "
+                   "at up to 9 rad/s and the contact unloads early; a model moving in a line does not")
 def test_verify_agrees_with_the_rig_within_10_percent_without_the_hard_stop(verified):
     from arq_bench.springs.verify import TOLERANCE
 
-    stop = next(r for r in verified.rows if r["quantity"] == "time to full stop")
-    peak = next(r for r in verified.rows if r["quantity"] == "peak compression")
-    assert abs(stop["diff"]) <= TOLERANCE
-    assert abs(peak["diff_rig_cage"]) <= TOLERANCE  # with the cage fitted to a reference trial
+    for r in verified.rows[:3]:
+        assert abs(r["diff_spec_cage"]) <= TOLERANCE, r["quantity"]
+
+
+def test_verify_measures_both_sides_alike(verified):
+    v = verified
+    stop = next(r for r in v.rows if r["quantity"] == "time to full stop")
+    ret = next(r for r in v.rows if r["quantity"] == "return time")
+    # 1 kHz and interpolated: not on the 200 Hz log's 5 ms grid, not on the 500 Hz state reads
+    assert abs(ret["simulated"] * 200 - round(ret["simulated"] * 200)) > 1e-6
+    assert abs(stop["simulated"] * 500 - round(stop["simulated"] * 500)) > 1e-6
+    assert v.spec_cage["points"] == 3 and v.spec_cage["cage_damping_n_s_m"] == pytest.approx(90.0)
+    assert v.rig_contact["points_max"] >= 3 and v.rig_contact["tilt_at_contact_deg"] > 5.0
 
 
 def test_write_puts_the_spring_into_a_copy_and_regenerates_the_urdf(tmp_path, capsys):
