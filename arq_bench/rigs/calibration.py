@@ -18,6 +18,11 @@ in the provenance):
    the intensity the detector reports;
 3. the point closest to (32 ms, 0.97) in relative terms.
 
+The cage's contact damping is assumed, not calibrated: 15 N s/m per contact point. (It was
+30 N s/m while the approach still arrived braking and pitched back; in steady, level flight
+at 2.58 m/s a 30 N s/m damper alone stops the vehicle in 29 ms whatever the contact stiffness
+(200 to 1200 N/m), so no point of the grid could reach the paper's 32 ms.)
+
     python -m arq_bench.rigs.calibration
 """
 
@@ -33,7 +38,7 @@ from .scenario import load_scenario
 from .trial import run_trial
 
 STIFFNESS_GRID_N_M = (9000.0, 10500.0, 12000.0)
-CONTACT_GRID_N_M = (800.0, 1200.0, 1600.0)
+CONTACT_GRID_N_M = (600.0, 800.0, 1000.0)
 __all__ = ["calibrate", "series_estimate"]
 
 

@@ -3,9 +3,13 @@
 As in the paper's experiments, the robot does not know the obstacle is there: the approach is
 a trajectory that runs *through* the obstacle's position. It hovers at the start, accelerates
 along a minimum-snap segment to the collision speed (rest to ``v``, zero acceleration at the
-end), cruises at that speed for ``CRUISE_M`` so that the attitude path's tracking lag has
-settled by the time the cage reaches the obstacle, then follows a second minimum-snap segment
-that would bring it to rest two metres further on, inside the obstacle. The hover and
+end), cruises at that speed for ``cruise_m``, then follows a second minimum-snap segment that
+would bring it to rest two metres further on, inside the obstacle. The paper commands a
+collision speed; the run-up and the cruise are long enough for the vehicle to meet the
+obstacle in steady flight at that speed: level, and within about 1 % of it (with the old
+1.5 m run-up and 0.8 m cruise the position loop was still settling: the one-arm wall trial
+overshot to 3.2 m/s and touched at 2.69 m/s pitched back 15 degrees, braking). The lengths
+are the scenario's ``conditions.run_up_m`` and ``conditions.cruise_m`` (defaults 4 m and 2 m). The hover and
 passive-hit rigs just hold a position.
 """
 
@@ -18,28 +22,27 @@ from ..onboard.messages import TrackingReference
 
 OVERRUN_M = 2.0
 """How far beyond the collision point the commanded trajectory would stop."""
-CRUISE_M = 0.8
-"""Constant-speed stretch before the collision point."""
 
 
 @dataclass(frozen=True)
 class Approach:
     """Hover, run up to ``speed``, cruise to ``contact_point``, overrun into the obstacle.
 
-    ``start`` is where the run-up begins; the cruise is the last ``CRUISE_M`` before the
-    contact point (the run-up covers the rest)."""
+    ``start`` is where the run-up begins; the cruise is the last ``cruise_m`` before the
+    contact point (at most half the way; the run-up covers the rest)."""
 
     start: tuple[float, float, float]
     contact_point: tuple[float, float, float]
     direction: tuple[float, float, float]
     speed: float
     yaw: float
+    cruise_m: float = 2.0
     t_start: float = 0.5
 
     def __post_init__(self):
         d = self.direction
         total = sum((c - s) ** 2 for c, s in zip(self.contact_point, self.start)) ** 0.5
-        cruise = min(CRUISE_M, 0.5 * total)
+        cruise = min(self.cruise_m, 0.5 * total)
         run_up = total - cruise
         cruise_start = tuple(p - cruise * k for p, k in zip(self.contact_point, d))
         # A rest-to-speed min-snap segment averages about half the end speed.

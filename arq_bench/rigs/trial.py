@@ -26,7 +26,7 @@ from ..physics.sim import Simulation
 from ..physics.world import REPO_URDF_DIR, Obstacle, World
 from ..spec import PrototypeSpec, load_spec
 from .flight import OnboardFlight
-from .mission import CRUISE_M, Approach
+from .mission import Approach
 from .outcome import FIRST_IMPACT_S, Limits, TrialSummary, classify
 from .scenario import Scenario
 
@@ -131,10 +131,10 @@ def build_rig(scenario: Scenario, seed: int, spec: PrototypeSpec, workdir: Path,
         reach = _cage_reach(spec, yaw, approach)
         run = (surface_x - start[0] - reach - CONTACT_MARGIN_M) / max(direction[0], 1e-6)
         contact_point = tuple(s + run * d for s, d in zip(start, direction))
-        run_up = min(c.run_up_m + CRUISE_M, run)
+        run_up = c.run_up_m + c.cruise_m
         first = tuple(p - run_up * d for p, d in zip(contact_point, direction))
         start = first
-        mission = Approach(start, contact_point, direction, var.speed, yaw)
+        mission = Approach(start, contact_point, direction, var.speed, yaw, c.cruise_m)
         info.update(direction=direction, t_contact_planned=mission.t_contact_planned)
     elif rig == "hit":
         mission = HoverReference(start, yaw)
@@ -253,15 +253,17 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
                 acc = math.dist(v, prev_v) / (state.t_s - prev_t)
                 if s.contact_time_s is not None and acc > s.peak_deceleration_m_s2:
                     s.peak_deceleration_m_s2 = acc
-            prev_v, prev_t = v, state.t_s
             r = state.rotation_rows
             tilt = math.degrees(math.acos(max(-1.0, min(1.0, r[2][2]))))
             s.max_tilt_deg = max(s.max_tilt_deg, tilt)
             alt = state.position[2] - lowest
             s.min_altitude_m = min(s.min_altitude_m, alt)
             if s.contact_time_s is not None and direction is not None and not stop_found and rig != "hit":
-                if sum(a * k for a, k in zip(v, direction)) <= 0.0:  # no longer moving towards it
-                    s.full_stop_after_contact_s = t - s.contact_time_s
+                toward = sum(a * k for a, k in zip(v, direction))
+                if toward <= 0.0:  # no longer moving towards it: between this read and the last
+                    before = sum(a * k for a, k in zip(prev_v, direction)) if prev_v is not None else 0.0
+                    t_stop = t if before <= 0.0 else prev_t + (t - prev_t) * before / (before - toward)
+                    s.full_stop_after_contact_s = max(t_stop, s.contact_time_s) - s.contact_time_s
                     stop_found = True
             if rig == "hit" and s.contact_time_s is not None and t - s.contact_time_s <= HIT_WINDOW_S:
                 # The paper: the norm of the vehicle's velocity after the collision; its peak.
@@ -281,6 +283,7 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
                             s.hover_again_s = hover_since - s.contact_time_s
                 else:
                     hover_since = hover_target = None
+            prev_v, prev_t = v, state.t_s
         if record and n % LOG_PERIOD_STEPS == 0:
             _log(series, world, flight, state or world.state(), mission)
         if on_step is not None:

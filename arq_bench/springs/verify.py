@@ -125,8 +125,8 @@ def spec_cage(spec) -> dict:
             "per_point_damping_n_s_m": spec.contact.damping_n_s_m, "gaps_m": pts["gaps_m"]}
 
 
-DURATION_S = 3.5
-"""Simulated time of a verify trial: the two-arm approach touches at about 2.5 s, the one-arm at 1.9 s."""
+DURATION_S = 7.0
+"""Simulated time of a verify trial: the two-arm approach touches at about 5.7 s, the one-arm at 4.4 s."""
 
 
 class _StepLog:

@@ -10,12 +10,15 @@ from arq_bench.rigs.scenario import load_scenario
 from arq_bench.rigs.trial import run_trial
 
 NOMINAL = {"variation.speed_rel": 0.0, "variation.yaw_deg": 0.0, "variation.lateral_m": 0.0}
+SHORT_APPROACH = {"conditions.run_up_m": 1.0, "conditions.cruise_m": 0.3}
+"""For smoke runs: the obstacle within 2 s (the validation's approach settles for 6 m)."""
 
 
 @pytest.mark.parametrize("name, duration", [("wall_one_arm", 3.0), ("wall_two_arms", 3.5), ("pole", 3.5),
                                             ("unstructured", 3.5), ("passive_hit", 1.5), ("drop", 1.0)])
 def test_every_rig_runs_a_short_trial_and_reaches_its_obstacle(name, duration):
-    scenario = load_scenario(name, {"trials.duration_s": duration})
+    scenario = load_scenario(name, {"trials.duration_s": duration,
+                                    **(SHORT_APPROACH if name not in ("passive_hit", "drop") else {})})
     result = run_trial(scenario, seed=3)
     s = result.summary
     assert s.contact_time_s is not None, f"{name}: never touched its obstacle"
@@ -65,6 +68,6 @@ def test_the_ablation_orders_the_three_configurations_as_the_paper():
 
 
 def test_same_seed_same_trial():
-    scenario = load_scenario("wall_two_arms", {"trials.duration_s": 3.0})
+    scenario = load_scenario("wall_two_arms", {"trials.duration_s": 3.0, **SHORT_APPROACH})
     a, b = run_trial(scenario, seed=11), run_trial(scenario, seed=11)
     assert a.summary == b.summary and a.series == b.series

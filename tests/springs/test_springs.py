@@ -145,7 +145,7 @@ def test_verify_says_when_the_hard_stop_is_reached(req, spec):
     from arq_bench.springs.verify import verify
 
     v = verify(req, Spring(spec.springs.stiffness_n_m, spec.springs.damping_n_s_m, spec.springs.preload_n),
-               duration_s=2.3)
+               duration_s=5.0)
     assert v.hard_stop_sim and v.hard_stop_model
     assert any("hard stop reached" in e for e in v.explanations)
     stop = next(r for r in v.rows if r["quantity"] == "time to full stop")
@@ -156,7 +156,7 @@ def test_verify_says_when_the_hard_stop_is_reached(req, spec):
 def verified(req, rec):
     from arq_bench.springs.verify import verify
 
-    return verify(req, rec.design.spring, duration_s=2.3)
+    return verify(req, rec.design.spring, duration_s=5.0)
 
 
 def test_verify_explains_every_difference_beyond_the_tolerance(verified):
