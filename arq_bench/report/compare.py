@@ -8,6 +8,8 @@ the numbers show and, where they differ, the reasons the model gives for it.
 
 from __future__ import annotations
 
+import math
+
 INTENSITY_TOLERANCE = 0.1
 STOP_TOLERANCE = 0.3
 
@@ -132,9 +134,31 @@ def _reasons(name: str, r: dict, p: dict, results: dict) -> list[str]:
             tail = ": the worse impact the paper saw." if worse else ": not worse, unlike the paper."
             why.append(f"Cage load at the first impact {cage['mean']:.0f} N against {b['mean']:.0f} N for the "
                        f"compliant robot{tail}")
+    why += _stuck(r)
     if r.get("errors"):
         why.append(f"{len(r['errors'])} trial(s) failed with an error: {r['errors'][0]}")
     return why
+
+
+def _stuck(r: dict) -> list[str]:
+    """Why trials ended stuck, from their end states: still touching the obstacle, and how far from
+    the recovery target (C_B metres back from the position at detection, SPEC.md §2)."""
+    stuck = [x for x in r.get("summaries", []) if x.get("outcome") == "stuck"]
+    if not stuck:
+        return []
+    touching = [x for x in stuck if x.get("in_contact_at_end")]
+    miss = [math.dist(x["end_position_m"], x["target"]) for x in touching
+            if x.get("end_position_m") and x.get("target")]
+    cb = [x["intensity"] for x in stuck if x.get("intensity") is not None]
+    text = f"{len(stuck)} trial(s) ended stuck"
+    if touching:
+        text += (f", {len(touching)} of them still touching the obstacle at the end"
+                 + (f", {sum(miss) / len(miss):.2f} m on average from the recovery target they were flying to"
+                    if miss else "")
+                 + ": caught on the obstacle, not hovering short of the target")
+    if cb:
+        text += f" (their C_B {min(cb):.2f}–{max(cb):.2f}, so the target was only that far back)"
+    return [text + "."]
 
 
 def _aloft(results: dict, name: str) -> float | None:

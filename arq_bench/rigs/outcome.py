@@ -48,6 +48,7 @@ class TrialSummary:
     max_tilt_deg: float = 0.0
     touched_floor: bool = False
     in_contact_at_end: bool = False
+    end_position_m: list[float] | None = None  # centre of mass at the end of the trial
     peak_spring_force_n: float = 0.0
     peak_stop_force_n: float = 0.0
     peak_cage_force_n: float = 0.0
