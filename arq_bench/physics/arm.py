@@ -179,6 +179,20 @@ class CompliantArms:
         self._peeked = pb.getJointStates(self.body, self.joints, physicsClientId=self.client)
         return self._peeked
 
+    def settled(self) -> bool:
+        """Every arm on its outer stop with nothing pushing it harder than the preload, nothing
+        recorded per sub-step and no sub-stepping asked for: the arms are rigidly part of the body
+        (the world may then step the vehicle as one rigid body)."""
+        return not self.joints or (self.all_rest and not self._awake and self.trace is None)
+
+    def resume(self) -> None:
+        """After the world stepped the vehicle as one rigid body: the arms are on their outer
+        stops, at rest (the world has reset the joints), held by the joint motors."""
+        self._peeked = None
+        self._s = None
+        if self.joints and not self._held:
+            self._hold()
+
     def wake(self, steps: int) -> None:
         """Sub-step the next ``steps`` world steps even while the arms rest.
 

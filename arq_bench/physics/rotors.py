@@ -76,15 +76,6 @@ class Rotors:
         k = self.model.k_f
         return [k * w * w for w in self.omega]
 
-    def wrench(self) -> tuple[list[float], float]:
-        """The four thrusts and the summed drag torque about body z, in one pass."""
-        k = self.model.k_f
-        thrusts = [k * w * w for w in self.omega]
-        yaw = 0.0
-        for s, t in zip(self.model.spin, thrusts):
-            yaw -= s * t
-        return thrusts, self.model.c_f * yaw
-
     def drag_torques(self) -> list[float]:
         """Reaction torque on the body about each rotor's axis (body z)."""
         c = self.model.c_f

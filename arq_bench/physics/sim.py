@@ -71,7 +71,7 @@ class Simulation:
 
     def _joint_compressions(self) -> list[float]:
         w = self.world
-        if not w.arm_joints:
+        if not w.arm_joints or w.free:  # (in free flight the arms are on their stops)
             return [0.0] * w.spec.arm_count
         return [s[0] for s in w.arms.peek()]  # the arm model reuses this read in the step
 

@@ -31,6 +31,7 @@ from ..spec import PrototypeSpec
 from ..spec.schema import GRAVITY_M_S2
 from .arm import CompliantArms
 from .client import connect, load_urdf, pb
+from .free_flight import FreeFlightBody, _vehicle_inertia
 from .rotors import RotorModel, Rotors
 from .schedule import Schedule
 
@@ -41,6 +42,11 @@ CONTACT_MARGIN_M = 0.05
 points a little before the shapes touch)."""
 CLEAR_HORIZON_STEPS = 20
 """Most steps one clearance check vouches for."""
+FREE_ENTER_STEPS = 10
+"""The vehicle goes over to the rigid free-flight body only when the clearance vouches for at
+least this many more steps (so that it does not hand over and back at every check)."""
+FREE_LEAVE_STEPS = 2
+"""... and comes back to the articulated body this many steps before the clearance runs out."""
 
 
 @dataclass(frozen=True)
@@ -102,7 +108,7 @@ class World:
     def __init__(self, spec: PrototypeSpec, variant: str = "compliant", urdf_dir: str | Path | None = None,
                  obstacles: tuple[Obstacle, ...] = (), start_position=(0.0, 0.0, 1.0), start_yaw: float = 0.0,
                  physics_hz: float | None = None, gui: bool = False, floor: bool = True,
-                 hover_start: bool = True):
+                 hover_start: bool = True, free_flight: bool = False):
         self.spec = spec
         self.schedule = Schedule.from_spec(spec, physics_hz)
         self.dt = self.schedule.dt_s
@@ -145,6 +151,7 @@ class World:
         self._measure_geometry()
         self.rotors = Rotors(RotorModel.from_spec(spec), self.dt,
                              initial_thrust_n=self.mass_kg * GRAVITY / spec.arm_count if hover_start else 0.0)
+        self._spin = tuple(float(v) for v in self.rotors.model.spin)
         # The arms' spring-damper-hard-stop model (it also switches off PyBullet's damping on
         # the whole body and its joint motors and limits).
         self.arms = CompliantArms(c, self.body, self.arm_joints, spec.springs, spec.geometry.stroke_m, dt=self.dt)
@@ -152,6 +159,14 @@ class World:
         self.compression_active = False
         self.arm_angles_rad = tuple(math.radians(a) for a in spec.geometry.arm_angles_deg)
         self._setup_clearance(obstacles, floor)
+        # Free flight as one rigid body (arq_bench/physics/free_flight.py), where it is exact:
+        # fixed obstacles only, and a preload that holds each arm on its stop under the largest
+        # push along it that free flight can make (the sliding mass at the largest acceleration).
+        self.free = False
+        arm_mass = max((pb.getDynamicsInfo(self.body, j, physicsClientId=c)[0] for j in self.arm_joints), default=0.0)
+        holds = arm_mass * self._a_max <= spec.springs.preload_n
+        self._ff = (FreeFlightBody(c, self.body, self.dt, GRAVITY)
+                    if free_flight and self._gated and self.arm_joints and holds else None)
 
     # -- set-up ---------------------------------------------------------------------------
     def _configure_contact(self) -> None:
@@ -242,7 +257,7 @@ class World:
     def contacts(self) -> tuple:
         """The vehicle's contact points after the last step (``pb.getContactPoints``), or none
         without asking PyBullet when the last state read proved that nothing can touch yet."""
-        if self.steps <= self._clear_until:
+        if self.free or self.steps <= self._clear_until:
             return ()
         return pb.getContactPoints(self.body, physicsClientId=self.client)
 
@@ -251,21 +266,9 @@ class World:
         vehicle as loaded, arms at full length: what the onboard controller is given."""
         import numpy as np
 
-        c, b = self.client, self.body
-        com_pos, com_orn = pb.getBasePositionAndOrientation(b, physicsClientId=c)
-        r_body = np.array(pb.getMatrixFromQuaternion(com_orn)).reshape(3, 3) @ np.array(self._inertial_rows).T
-        links = [(pb.getDynamicsInfo(b, -1, physicsClientId=c), com_pos, com_orn)]
-        for j in range(pb.getNumJoints(b, physicsClientId=c)):
-            ls = pb.getLinkState(b, j, computeForwardKinematics=True, physicsClientId=c)
-            links.append((pb.getDynamicsInfo(b, j, physicsClientId=c), ls[0], ls[1]))
-        mass = sum(d[0] for d, _, _ in links)
-        com = sum(d[0] * np.array(p) for d, p, _ in links) / mass
-        inertia = np.zeros((3, 3))
-        for d, p, o in links:
-            r = np.array(pb.getMatrixFromQuaternion(o)).reshape(3, 3)
-            off = np.array(p) - com
-            inertia += r @ np.diag(d[2]) @ r.T + d[0] * (off @ off * np.eye(3) - np.outer(off, off))
-        return mass, r_body.T @ inertia @ r_body
+        mass, _, inertia_bif = _vehicle_inertia(self.client, self.body)
+        r = np.array(self._inertial_rows)  # inertial -> body
+        return mass, r @ inertia_bif @ r.T
 
     # -- stepping -------------------------------------------------------------------------
     def command(self, u) -> None:
@@ -278,20 +281,30 @@ class World:
         The roll and pitch moments of the thrusts are made by applying the net thrust at its
         centre of thrust (a force along z at (x, y) has moment (y F, -x F, 0)); a second call
         adds the yaw (drag) torque when there is any."""
-        thrusts, yaw = self.rotors.wrench()
-        total = mx = my = 0.0
+        rot = self.rotors
+        k = rot.model.k_f
+        total = mx = my = yaw = 0.0
         if self.compression_active:
-            for t, (x, y), (ax, ay), q in zip(thrusts, self._rotor_xy, self._arm_axis_xy, self.compression):
+            for w, (x, y), (ax, ay), sp, q in zip(rot.omega, self._rotor_xy, self._arm_axis_xy, self._spin,
+                                                  self.compression):
+                t = k * w * w
                 total += t
                 mx += (y - q * ay) * t
                 my -= (x - q * ax) * t
+                yaw -= sp * t
         else:
-            for t, (x, y) in zip(thrusts, self._rotor_xy):
+            for w, (x, y), sp in zip(rot.omega, self._rotor_xy, self._spin):
+                t = k * w * w
                 total += t
                 mx += y * t
                 my -= x * t
+                yaw -= sp * t
+        yaw *= rot.model.c_f
         c, b = self.client, self.body
         zx, zy, zz = self._z_in_inertial
+        if self.free and self._inertial_is_body:
+            self._ff.apply((0.0, 0.0, total), (mx, my, yaw))
+            return
         if self._inertial_is_body:
             at = (-my / total, mx / total, 0.0) if total > 0.0 else (0.0, 0.0, 0.0)
             pb.applyExternalForce(b, -1, (0.0, 0.0, total), at, pb.LINK_FRAME, physicsClientId=c)
@@ -301,37 +314,74 @@ class World:
         # General case (PyBullet turned the base's inertial frame to principal axes): the full
         # moment of each thrust t z about the centre of mass, from 3-D rotor positions.
         tx = ty = tz = 0.0
+        thrusts = rot.thrusts()
         for t, p, a, q in zip(thrusts, self._rotor_p, self._arm_axis, self.compression):
             px, py, pz = p[0] - q * a[0], p[1] - q * a[1], p[2] - q * a[2]
             tx += t * (py * zz - pz * zy)
             ty += t * (pz * zx - px * zz)
             tz += t * (px * zy - py * zx)
-        pb.applyExternalForce(b, -1, (zx * total, zy * total, zz * total), (0.0, 0.0, 0.0), pb.LINK_FRAME,
-                              physicsClientId=c)
-        pb.applyExternalTorque(b, -1, (tx + zx * yaw, ty + zy * yaw, tz + zz * yaw), pb.LINK_FRAME,
-                               physicsClientId=c)
+        force, moment = (zx * total, zy * total, zz * total), (tx + zx * yaw, ty + zy * yaw, tz + zz * yaw)
+        if self.free:
+            self._ff.apply(force, moment)
+            return
+        pb.applyExternalForce(b, -1, force, (0.0, 0.0, 0.0), pb.LINK_FRAME, physicsClientId=c)
+        pb.applyExternalTorque(b, -1, moment, pb.LINK_FRAME, physicsClientId=c)
 
     def step(self) -> None:
-        """One physics step (sub-stepped by the arm model while an arm moves)."""
+        """One physics step (sub-stepped by the arm model while an arm moves; as one rigid body
+        in free flight)."""
+        if self._ff is not None:
+            if self.free:
+                if self.steps + FREE_LEAVE_STEPS > self._clear_until:
+                    self._leave_free_flight()
+            elif self.steps + FREE_ENTER_STEPS <= self._clear_until and self.arms.settled():
+                self._enter_free_flight()
         self.rotors.step()
-        self.arms.step(self._apply_rotor_wrench, self.steps <= self._clear_until)
-        if self.arm_joints:
-            self.compression = self.arms.compression
-            self.compression_active = not self.arms.all_rest
+        if self.free:
+            self._apply_rotor_wrench()
+            self._ff.step()
+            self.arms.t += self.dt
+        else:
+            self.arms.step(self._apply_rotor_wrench, self.steps <= self._clear_until)
+            if self.arm_joints:
+                self.compression = self.arms.compression
+                self.compression_active = not self.arms.all_rest
         self.steps += 1
         self.t = self.steps * self.dt
 
-    # -- reading --------------------------------------------------------------------------
-    def state(self) -> VehicleState:
+    def _enter_free_flight(self) -> None:
+        """Hand the vehicle over to the rigid body: the arms are held still on their outer stops."""
         c, b = self.client, self.body
         pos, orn = pb.getBasePositionAndOrientation(b, physicsClientId=c)
         vel, omega = pb.getBaseVelocity(b, physicsClientId=c)
+        self._ff.take(pos, orn, vel, omega)
+        self.free = True
+
+    def _leave_free_flight(self) -> None:
+        """Take the vehicle back: the articulated body where the rigid one is, arms on their stops."""
+        c, b = self.client, self.body
+        pos, orn, vel, omega = self._ff.base_state()
+        pb.resetBasePositionAndOrientation(b, pos, orn, physicsClientId=c)
+        pb.resetBaseVelocity(b, vel, omega, physicsClientId=c)
+        for j in self.arm_joints:
+            pb.resetJointState(b, j, 0.0, 0.0, physicsClientId=c)
+        self.arms.resume()
+        self.free = False
+
+    # -- reading --------------------------------------------------------------------------
+    def state(self) -> VehicleState:
+        if self.free:
+            pos, orn, vel, omega = self._ff.base_state()
+        else:
+            c, b = self.client, self.body
+            pos, orn = pb.getBasePositionAndOrientation(b, physicsClientId=c)
+            vel, omega = pb.getBaseVelocity(b, physicsClientId=c)
         if self._inertial_is_body:
             x, y, z, w = orn
         else:
             x, y, z, w = pb.multiplyTransforms((0, 0, 0), orn, (0, 0, 0), self._inertial_inv_orn)[1]
         r0, r1, r2 = rows = _quat_rows(x, y, z, w)
-        if self._gated:
+        if self._gated and self.steps + 2 >= self._clear_until:  # (the last check still vouches)
             self._update_clearance(pos, vel)
         ox, oy, oz = omega
         rates = (r0[0] * ox + r1[0] * oy + r2[0] * oz, r0[1] * ox + r1[1] * oy + r2[1] * oz,
@@ -339,6 +389,9 @@ class World:
         return VehicleState(self.t, pos, (w, x, y, z), vel, rates, rows)
 
     def close(self) -> None:
+        if self._ff is not None:
+            self._ff.close()
+            self._ff = None
         if self._ctx is not None:
             self._ctx.__exit__(None, None, None)
             self._ctx = None

@@ -166,8 +166,9 @@ def run_trial(scenario: Scenario, seed: int, spec: PrototypeSpec | None = None,
     workdir = Path(workdir) if workdir else Path(tempfile.gettempdir()) / "arq_bench_obstacles"
     obstacles, start, yaw, mission, info = build_rig(scenario, seed, spec, workdir, variation)
     variant = scenario.vehicle.variant
+    # Free flight as one rigid body unless a callback reads the articulated body at every step.
     world = World(spec, variant=variant, obstacles=tuple(obstacles), start_position=start, start_yaw=yaw,
-                  hover_start=scenario.rig != "drop")
+                  hover_start=scenario.rig != "drop", free_flight=on_step is None)
     try:
         return _run(scenario, seed, spec, world, mission, info, record, on_step)
     finally:
