@@ -143,7 +143,7 @@ class AttitudeRateController:
         self._accel = [0.0, 0.0, 0.0]
         self._setpoint = AttitudeSetpoint(0.0, (1.0, 0.0, 0.0, 0.0), 0.0)
         self._last_torque = (0.0, 0.0, 0.0)
-        self._last_cmd = RotorCommand(0.0, (0.0, 0.0, 0.0, 0.0))
+        self._last_thrust = (0.0, 0.0, 0.0, 0.0)
         self._saturated = False
         self.rate_setpoint: la.Vec3 = (0.0, 0.0, 0.0)
 
@@ -175,20 +175,25 @@ class AttitudeRateController:
         RotorCommand
             Thrusts in [0, cap]. A non-finite state holds the previous command.
         """
-        if not la.all_finite(*quaternion, *body_rates):
+        thrust = self.update_thrusts(quaternion, body_rates)
+        return RotorCommand(t, thrust, self._saturated)
+
+    def update_thrusts(self, quaternion: la.Quat, body_rates: la.Vec3) -> tuple[float, ...]:
+        """:meth:`update` without the message: the rotor thrusts (N) alone (the step loop's path)."""
+        w, x, y, z = quaternion
+        if not math.isfinite(w + x + y + z + body_rates[0] + body_rates[1] + body_rates[2]):
             self.fault = "non-finite attitude or rates: holding the last rotor command"
-            return RotorCommand(t, self._last_cmd.thrust_n, self._last_cmd.saturated)
+            return self._last_thrust
+        n = math.sqrt(w * w + x * x + y * y + z * z)
         sp = self._setpoint
-        rate_sp = attitude_rate_setpoint(
-            la.quat_normalize(quaternion), sp.quaternion, self.att_p, self.yaw_weight, self.max_rate
-        )
+        rate_sp = attitude_rate_setpoint((w / n, x / n, y / n, z / n), sp.quaternion, self.att_p, self.yaw_weight,
+                                         self.max_rate)
         self.rate_setpoint = rate_sp
         u0, u1, u2 = self.rate_control(rate_sp, body_rates)
         s = self.torque_scale
-        thrust, saturated = self.mixer.thrusts(sp.thrust * self.max_thrust_n, u0 * s[0], u1 * s[1], u2 * s[2])
-        self._saturated = saturated
-        self._last_cmd = cmd = RotorCommand(t, thrust, saturated)
-        return cmd
+        thrust, self._saturated = self.mixer.thrusts(sp.thrust * self.max_thrust_n, u0 * s[0], u1 * s[1], u2 * s[2])
+        self._last_thrust = thrust
+        return thrust
 
     def rate_control(self, rate_sp: la.Vec3, rates: la.Vec3) -> la.Vec3:
         """PX4 rate PID: normalized torque in [-1, 1] per axis (updates the integrator)."""

@@ -138,6 +138,19 @@ class FreeFlightBody:
         pb.applyExternalTorque(b, -1, (a[0] * mx + a[1] * my + a[2] * mz, b_[0] * mx + b_[1] * my + b_[2] * mz,
                                        c_[0] * mx + c_[1] * my + c_[2] * mz), pb.LINK_FRAME, physicsClientId=c)
 
+    def apply_thrust(self, thrust: float, mx: float, my: float, mz: float) -> None:
+        """:meth:`apply` for a force along the BIF z axis (the rotors' thrust when the base's
+        inertial frame is the body frame): fewer products, the same wrench."""
+        cx, cy, _ = self._c
+        mx -= cy * thrust
+        my += cx * thrust
+        a, b_, c_ = self._vt
+        c, b = self.client, self.body
+        pb.applyExternalForce(b, -1, (a[2] * thrust, b_[2] * thrust, c_[2] * thrust), (0.0, 0.0, 0.0),
+                              pb.LINK_FRAME, physicsClientId=c)
+        pb.applyExternalTorque(b, -1, (a[0] * mx + a[1] * my + a[2] * mz, b_[0] * mx + b_[1] * my + b_[2] * mz,
+                                       c_[0] * mx + c_[1] * my + c_[2] * mz), pb.LINK_FRAME, physicsClientId=c)
+
     def step(self) -> None:
         pb.stepSimulation(physicsClientId=self.client)
 

@@ -302,9 +302,6 @@ class World:
         yaw *= rot.model.c_f
         c, b = self.client, self.body
         zx, zy, zz = self._z_in_inertial
-        if self.free and self._inertial_is_body:
-            self._ff.apply((0.0, 0.0, total), (mx, my, yaw))
-            return
         if self._inertial_is_body:
             at = (-my / total, mx / total, 0.0) if total > 0.0 else (0.0, 0.0, 0.0)
             pb.applyExternalForce(b, -1, (0.0, 0.0, total), at, pb.LINK_FRAME, physicsClientId=c)
@@ -338,9 +335,7 @@ class World:
                 self._enter_free_flight()
         self.rotors.step()
         if self.free:
-            self._apply_rotor_wrench()
-            self._ff.step()
-            self.arms.t += self.dt
+            self._free_step()
         else:
             self.arms.step(self._apply_rotor_wrench, self.steps <= self._clear_until)
             if self.arm_joints:
@@ -348,6 +343,26 @@ class World:
                 self.compression_active = not self.arms.all_rest
         self.steps += 1
         self.t = self.steps * self.dt
+
+    def _free_step(self) -> None:
+        """One step of the rigid free-flight body: the arms are on their stops, so the thrusts act
+        at the nominal rotor positions (the rotor wrench of :meth:`_apply_rotor_wrench` without
+        compression)."""
+        if not self._inertial_is_body:
+            self._apply_rotor_wrench()
+        else:
+            rot = self.rotors
+            k = rot.model.k_f
+            total = mx = my = yaw = 0.0
+            for w, (x, y), sp in zip(rot.omega, self._rotor_xy, self._spin):
+                t = k * w * w
+                total += t
+                mx += y * t
+                my -= x * t
+                yaw -= sp * t
+            self._ff.apply_thrust(total, mx, my, yaw * rot.model.c_f)
+        self._ff.step()
+        self.arms.t += self.dt
 
     def _enter_free_flight(self) -> None:
         """Hand the vehicle over to the rigid body: the arms are held still on their outer stops."""

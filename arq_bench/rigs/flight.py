@@ -112,6 +112,5 @@ class OnboardFlight:
             return [0.0] * self._n
         if self._mocap is None:
             return [self._hover_u] * self._n
-        cmd = self.inner.update(t, quaternion_wxyz, rates_body)
         cap = self._cap
-        return [f / cap for f in cmd.thrust_n]
+        return [f / cap for f in self.inner.update_thrusts(quaternion_wxyz, rates_body)]

@@ -220,6 +220,7 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
     lowest = _lowest_offset(world)
     steps = int(round(scenario.trials.duration_s / dt))
     prev_v, prev_t = None, 0.0
+    min_cos_tilt = 1.0
     for n in range(steps):
         t = world.t
         if hitter_cid is not None:
@@ -250,15 +251,16 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
             _contacts(s, world, contacts, obstacle_ids, floor, direction, prev_v)
         if state is not None:
             v = state.velocity
-            if prev_v is not None:
+            if prev_v is not None and s.contact_time_s is not None:
                 acc = math.dist(v, prev_v) / (state.t_s - prev_t)
-                if s.contact_time_s is not None and acc > s.peak_deceleration_m_s2:
+                if acc > s.peak_deceleration_m_s2:
                     s.peak_deceleration_m_s2 = acc
-            r = state.rotation_rows
-            tilt = math.degrees(math.acos(max(-1.0, min(1.0, r[2][2]))))
-            s.max_tilt_deg = max(s.max_tilt_deg, tilt)
+            cos_tilt = state.rotation_rows[2][2]
+            if cos_tilt < min_cos_tilt:  # the largest tilt (converted once, at the end)
+                min_cos_tilt = cos_tilt
             alt = state.position[2] - lowest
-            s.min_altitude_m = min(s.min_altitude_m, alt)
+            if alt < s.min_altitude_m:
+                s.min_altitude_m = alt
             if s.contact_time_s is not None and direction is not None and not stop_found and rig != "hit":
                 toward = sum(a * k for a, k in zip(v, direction))
                 if toward <= 0.0:  # no longer moving towards it: between this read and the last
@@ -289,6 +291,7 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
             _log(series, world, flight, state or world.state(), mission)
         if on_step is not None:
             on_step(world)
+    s.max_tilt_deg = math.degrees(math.acos(max(-1.0, min(1.0, min_cos_tilt))))
     sup = flight.supervisor
     if sup.events:
         ev = sup.events[0]
