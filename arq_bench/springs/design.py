@@ -59,6 +59,10 @@ class SizingRequest:
     cage_stiffness_n_m: float = 4400.0
     cage_damping_n_s_m: float = 0.0
     """The cage's damping: 0, a lossless cage, as the series estimate assumes (an upper bound on rebound)."""
+    cage_points: tuple = ()
+    """A progressive cage instead of ``cage_stiffness_n_m``, ``cage_damping_n_s_m``: one arm's contact
+    points ``(gap_m, stiffness_n_m, damping_n_s_m)`` along the impact (:func:`spec_cage_points`);
+    empty, the single lumped spring."""
     hard_stop_load_limit_n: float = 400.0
     cage_load_limit_n: float = 300.0
     sliding_com_radius_m: float = 0.16
@@ -82,6 +86,8 @@ class SizingRequest:
                   ("speed_m_s", self.speed_m_s > 0, "must be positive"),
                   ("cage_stiffness_n_m", self.cage_stiffness_n_m > 0, "must be positive"),
                   ("cage_damping_n_s_m", self.cage_damping_n_s_m >= 0, "must be non-negative"),
+                  ("cage_points", all(len(p) == 3 and p[0] >= 0 and p[1] > 0 and p[2] >= 0 for p in self.cage_points),
+                   "must be (gap >= 0, stiffness > 0, damping >= 0) per point"),
                   ("contact", self.contact in ("one_arm", "two_arms"), "must be one_arm or two_arms"),
                   ("contact_angle_deg", 0 <= self.contact_angle_deg < 89, "must be in [0, 89) deg"),
                   ("hard_stop_load_limit_n", self.hard_stop_load_limit_n > 0, "must be positive"),
@@ -239,7 +245,32 @@ def chain_of(req: SizingRequest, spring: Spring) -> ImpactChain:
                        stiffness_n_m=n * spring.stiffness_n_m / ca ** 2,
                        damping_n_s_m=n * spring.damping_n_s_m / ca ** 2,
                        preload_n=n * spring.preload_n / ca, cage_stiffness_n_m=n * req.cage_stiffness_n_m,
-                       stroke_m=req.stroke_m * ca, cage_damping_n_s_m=n * req.cage_damping_n_s_m)
+                       stroke_m=req.stroke_m * ca, cage_damping_n_s_m=n * req.cage_damping_n_s_m,
+                       cage_points=tuple((g, n * kc, n * cc) for g, kc, cc in req.cage_points))
+
+
+def spec_cage_points(spec, angle_deg: float = 0.0) -> tuple[tuple[float, float, float], ...]:
+    """One cage's contact points as the spec makes them: ``(gap_m, k, c)`` per collision sphere.
+
+    The cage is ``CAGE_SEGMENTS`` spheres of radius ``r`` (half the band height) on a circle of
+    radius ``R = cage_arc_radius - r`` (``arq_bench.model.assembly``), at angles ``a_i`` to the
+    arm axis. Against a wall square to a direction at ``angle_deg`` to the arm, sphere ``i``
+    reaches ``R (1 - cos(a_i - angle))`` less far than a sphere at that angle would: its gap
+    behind the first sphere to touch is that less the smallest. Each sphere is one point of
+    PyBullet's soft contact, ``contact.stiffness_n_m`` and ``contact.damping_n_s_m``: it pushes
+    with ``k (x - gap) + c x'`` once the cage is ``x`` into the wall and never pulls."""
+    from ..model.assembly import CAGE_SEGMENTS
+
+    g = spec.geometry
+    r = g.cage_band_height_m / 2
+    big_r = g.cage_arc_radius_m - r
+    half = math.radians(g.cage_arc_half_angle_deg)
+    step = 2 * half / CAGE_SEGMENTS
+    th = math.radians(angle_deg)
+    reach = [big_r * (1 - math.cos(-half + (i + 0.5) * step - th)) for i in range(CAGE_SEGMENTS)]
+    g0 = min(reach)
+    k, c = spec.contact.stiffness_n_m, spec.contact.damping_n_s_m
+    return tuple(sorted((x - g0, k, c) for x in reach))
 
 
 def reduced_mass(req: SizingRequest) -> float:

@@ -64,6 +64,10 @@ class ImpactChain:
     stroke_m : travel of the absorber along the impact direction
     cage_damping_n_s_m : the cage's damping in parallel with ``k_c`` (a Kelvin-Voigt contact
         that cannot pull: it leaves the obstacle when ``k_c x_a + c_c x_a'`` returns to zero)
+    cage_points : a progressive cage instead of the single spring ``k_c``, ``c_c``: contact points
+        ``(gap_m, stiffness_n_m, damping_n_s_m)``, each touching once the cage's deflection
+        ``x_a`` passes its gap and pushing with ``k_i (x_a - gap_i) + c_i x_a'``, never pulling
+        (per point). Empty: the single point ``(0, k_c, c_c)``.
     """
 
     body_mass_kg: float
@@ -74,10 +78,26 @@ class ImpactChain:
     cage_stiffness_n_m: float
     stroke_m: float
     cage_damping_n_s_m: float = 0.0
+    cage_points: tuple = ()
 
     @property
     def total_mass_kg(self) -> float:
         return self.body_mass_kg + self.sliding_mass_kg
+
+    @property
+    def cage_groups(self) -> tuple[tuple[float, float, float], ...]:
+        """The cage's contact points merged by gap, nearest first: ``(gap_m, k, c)``, the first at gap 0.
+
+        Points at the same gap with the same ``c / k`` push and let go together, so they add
+        exactly (per-point clipping of the merged point is that of each)."""
+        pts = self.cage_points or ((0.0, self.cage_stiffness_n_m, self.cage_damping_n_s_m),)
+        g0 = min(p[0] for p in pts)
+        merged: dict = {}
+        for g, k, c in pts:
+            key = round(float(g) - g0, 12)
+            kk, cc = merged.get(key, (0.0, 0.0))
+            merged[key] = (kk + float(k), cc + float(c))
+        return tuple((g, k, c) for g, (k, c) in sorted(merged.items()))
 
 
 @dataclass
@@ -112,33 +132,51 @@ class ImpactResponse:
     """First time the vehicle's centre of mass stops (``v_com <= 0``); ``full_stop_s`` is the body's."""
 
 
-def contact_system(chain: ImpactChain, cage: bool = True) -> control.StateSpace:
+def _engaged_sums(chain: ImpactChain, engaged) -> tuple[float, float, float]:
+    """``(sum k_i, sum c_i, sum k_i gap_i)`` of the engaged cage groups (indices into ``cage_groups``)."""
+    groups = chain.cage_groups
+    if engaged is True:
+        engaged = [0]
+    elif engaged is False or engaged is None:
+        engaged = []
+    kc = sum(groups[j][1] for j in engaged)
+    cc = sum(groups[j][2] for j in engaged)
+    fg = sum(groups[j][1] * groups[j][0] for j in engaged)
+    return kc, cc, fg
+
+
+def contact_system(chain: ImpactChain, cage=True) -> control.StateSpace:
     """The sliding piece as a state-space system.
 
-    States ``[x_b, v_b, x_a, v_a]``, input the preload ``F0`` (N), outputs ``[q, absorber force,
-    cage force, body deceleration]``. ``cage=False`` gives the ``free`` piece.
+    States ``[x_b, v_b, x_a, v_a]``, inputs the preload ``F0`` and the engaged cage points'
+    offset ``F_gap = sum k_i gap_i`` (N, both held constant over a piece), outputs ``[q,
+    absorber force, cage force, body deceleration]``. ``cage``: ``True`` the points that touch
+    first (gap 0; the whole cage for a single-spring chain), ``False`` the ``free`` piece, or
+    the indices of the engaged groups of :attr:`ImpactChain.cage_groups`.
     """
     mb, ma, k, c = chain.body_mass_kg, chain.sliding_mass_kg, chain.stiffness_n_m, chain.damping_n_s_m
-    kc = chain.cage_stiffness_n_m if cage else 0.0
-    cc = chain.cage_damping_n_s_m if cage else 0.0
+    kc, cc, _ = _engaged_sums(chain, cage)
     a = np.array([[0, 1, 0, 0],
                   [-k / mb, -c / mb, k / mb, c / mb],
                   [0, 0, 0, 1],
                   [k / ma, c / ma, -(k + kc) / ma, -(c + cc) / ma]], dtype=float)
-    b = np.array([[0], [-1 / mb], [0], [1 / ma]], dtype=float)
+    b = np.array([[0, 0], [-1 / mb, 0], [0, 0], [1 / ma, 1 / ma]], dtype=float)
     cm = np.array([[1, 0, -1, 0], [k, c, -k, -c], [0, 0, kc, cc], [k / mb, c / mb, -k / mb, -c / mb]], dtype=float)
-    d = np.array([[0], [1], [0], [1 / mb]], dtype=float)
-    return control.ss(a, b, cm, d, states=["x_b", "v_b", "x_a", "v_a"], inputs=["F0"],
+    d = np.array([[0, 0], [1, 0], [0, -1], [1 / mb, 0]], dtype=float)
+    return control.ss(a, b, cm, d, states=["x_b", "v_b", "x_a", "v_a"], inputs=["F0", "F_gap"],
                       outputs=["q", "F_abs", "F_cage", "a_body"])
 
 
-def locked_system(chain: ImpactChain) -> control.StateSpace:
-    """The ``locked`` piece: the whole vehicle on the cage.
+def locked_system(chain: ImpactChain, cage=True) -> control.StateSpace:
+    """The ``locked`` piece: the whole vehicle on the cage (``cage`` as in :func:`contact_system`).
 
-    States ``[x_a, v]``, outputs ``[cage force, deceleration]``."""
-    m, kc, cc = chain.total_mass_kg, chain.cage_stiffness_n_m, chain.cage_damping_n_s_m
-    return control.ss([[0, 1], [-kc / m, -cc / m]], [[0], [0]], [[kc, cc], [kc / m, cc / m]], [[0], [0]],
-                      states=["x_a", "v"], inputs=["F0"], outputs=["F_cage", "a_body"])
+    States ``[x_a, v]``, inputs ``[F0, F_gap]`` (the preload unused), outputs ``[cage force,
+    deceleration]``."""
+    m = chain.total_mass_kg
+    kc, cc, _ = _engaged_sums(chain, cage)
+    return control.ss([[0, 1], [-kc / m, -cc / m]], [[0, 0], [0, 1 / m]], [[kc, cc], [kc / m, cc / m]],
+                      [[0, -1], [0, -1 / m]], states=["x_a", "v"], inputs=["F0", "F_gap"],
+                      outputs=["F_cage", "a_body"])
 
 
 def absorber_return_tf(chain: ImpactChain) -> control.TransferFunction:
@@ -202,20 +240,22 @@ def _transition_stack(sys: control.StateSpace, dt: float) -> np.ndarray:
     return phi
 
 
-def _run_piece(sys, x0, f0, dt, t0, fns, outputs):
-    """Run one piece from ``x0`` until one of the event functions ``fns`` first falls to zero.
+def _run_piece(sys, x0, u, dt, t0, fns, outputs):
+    """Run one piece from ``x0`` with the held inputs ``u`` until one of the event functions ``fns`` first falls to zero.
 
     Each ``fn(states, outputs)`` is positive before its event. Hands the samples before the
     event to ``outputs`` and returns ``(t_event, state at the event, index of the event)``, or
     ``(None, last state, None)`` at ``MAX_TIME_S``."""
     x = np.asarray(x0, dtype=float)
+    u = np.atleast_1d(np.asarray(u, dtype=float))
     t = t0
     tgrid = np.arange(SEGMENT_STEPS + 1) * dt
     phi = _transition_stack(sys, dt)
+    nx = x.size
     while t < MAX_TIME_S:
-        z = phi @ np.append(x, f0)  # (steps, states + 1): the grid response, input held
-        xs = z[:, :-1].T
-        ys = sys.C @ xs + sys.D @ np.full((1, xs.shape[1]), f0)
+        z = phi @ np.concatenate([x, u])  # (steps, states + inputs): the grid response, inputs held
+        xs = z[:, :nx].T
+        ys = sys.C @ xs + (sys.D @ u)[:, None]
         g = np.array([f(xs, ys) for f in fns])
         fired = g <= 0.0
         fired[:, 0] = False
@@ -254,8 +294,28 @@ class _BackOnStop:
         return np.where(moved, q - self.q_back, 1.0)
 
 
+def _member(group, ix: int, iv: int, inside: bool):
+    """Event value of one cage group's membership: ``min(x_a - gap, k (x_a - gap) + c x_a')``.
+
+    Positive while the group pushes; an engaged group (``inside``) leaves when it falls to zero
+    (it would pull), a disengaged one touches (or pushes again) when it rises above zero."""
+    g, kj, cj = group
+
+    def fn(xs, ys):
+        pen = xs[ix] - g
+        m = np.minimum(pen, kj * pen + cj * xs[iv])
+        return m if inside else -m
+    return fn
+
+
 def impact_response(chain: ImpactChain, speed_m_s: float) -> ImpactResponse:
     """Run the piecewise-linear impact of the chain hitting the obstacle at ``speed_m_s``.
+
+    The pieces are the absorber's (``locked`` on a stop, sliding) times the set of engaged cage
+    groups (:attr:`ImpactChain.cage_groups`): a group joins when the cage's deflection passes
+    its gap and leaves when its own force ``k_i (x_a - gap_i) + c_i x_a'`` falls to zero (it
+    cannot pull); each set is one LTI piece with the constant input ``F_gap = sum k_i gap_i``.
+    The sliding piece with no group engaged is ``free``.
 
     Parameters
     ----------
@@ -274,10 +334,17 @@ def impact_response(chain: ImpactChain, speed_m_s: float) -> ImpactResponse:
     """
     mb, ma = chain.body_mass_kg, chain.sliding_mass_kg
     m = mb + ma
-    k, f0, kc, stroke = chain.stiffness_n_m, chain.preload_n, chain.cage_stiffness_n_m, chain.stroke_m
-    cc = chain.cage_damping_n_s_m
-    sys_c, sys_f, sys_l = contact_system(chain, True), contact_system(chain, False), locked_system(chain)
-    dts = {"contact": _grid_dt(sys_c), "free": _grid_dt(sys_f), "locked": _grid_dt(sys_l)}
+    k, f0, stroke = chain.stiffness_n_m, chain.preload_n, chain.stroke_m
+    groups = chain.cage_groups
+    systems: dict = {}
+
+    def system(kind, engaged):
+        key = (kind, engaged)
+        if key not in systems:
+            sys = locked_system(chain, sorted(engaged)) if kind == "locked" else contact_system(chain, sorted(engaged))
+            systems[key] = (sys, _grid_dt(sys), _engaged_sums(chain, sorted(engaged)))
+        return systems[key]
+
     rec = {"t": [], "q": [], "v_b": [], "defl": [], "force": [], "decel": [], "v_com": []}
 
     def put(t, q, vb, defl, force, decel, vcom=None):
@@ -293,73 +360,84 @@ def impact_response(chain: ImpactChain, speed_m_s: float) -> ImpactResponse:
     pieces: list[str] = []
     t = 0.0
     mode, q_lock = "locked", 0.0
+    engaged = frozenset(j for j, grp in enumerate(groups) if grp[0] <= 0.0)
     state = np.array([0.0, speed_m_s])  # locked: [x_a, v]
     rebound = None
+    progressive = len(groups) > 1
     for _ in range(MAX_SWITCHES):
-        pieces.append(mode if mode != "locked" else f"locked@{'stroke' if q_lock else 'rest'}")
         if mode == "locked":
+            name = f"locked@{'stroke' if q_lock else 'rest'}"
+        else:
+            name = "contact" if engaged else "free"
+        pieces.append(f"{name}/{len(engaged)}" if progressive else name)
+        if mode == "locked":
+            sys_l, dt, (kc, cc, fg) = system("locked", engaged)
+            u = np.array([0.0, fg])
             hold = f0 if q_lock == 0.0 else f0 + k * stroke
             sign = 1.0 if q_lock == 0.0 else -1.0  # outer stop: leave once the push exceeds the hold
-            fns = [lambda xs, ys: kc * xs[0] + cc * xs[1],  # the cage leaves the obstacle
-                   lambda xs, ys, sign=sign, hold=hold: sign * (hold - (kc * xs[0] + cc * xs[1]) * mb / m)]
-            if q_lock == 0.0 and fns[1](state[:, None], None)[0] <= 0.0:
-                te, xe, ev_kind = t, state, "leave"  # the push beats the preload at once
+            fns = [lambda xs, ys, sign=sign, hold=hold, kc=kc, cc=cc, fg=fg:
+                   sign * (hold - (kc * xs[0] + cc * xs[1] - fg) * mb / m)]
+            fns += [_member(groups[j], 0, 1, j in engaged) for j in range(len(groups))]
+            if engaged and fns[0](state[:, None], None)[0] <= 0.0:
+                te, xe, which = t, state, 0  # the push beats the hold at once
             else:
-                te, xe, which = _run_piece(sys_l, state, 0.0, dts["locked"], t, fns,
-                                    lambda tt, xs, ys, q_lock=q_lock: put(tt, np.full(tt.shape, q_lock), xs[1],
-                                                           np.maximum(ys[0], 0.0), ys[0] * mb / m, ys[1]))
+                te, xe, which = _run_piece(sys_l, state, u, dt, t, fns,
+                                           lambda tt, xs, ys, q_lock=q_lock: put(
+                                               tt, np.full(tt.shape, q_lock), xs[1], np.maximum(ys[0], 0.0),
+                                               ys[0] * mb / m, ys[1]))
                 if te is None:
                     break
-                ev_kind = "separate" if which == 0 else "leave"
             t = te
-            if ev_kind == "separate":
-                rebound = -xe[1]
-                mode = "done"
-                break
-            mode = "contact"
-            state = np.array([xe[0] + q_lock, xe[1], xe[0], xe[1]])
+            if which == 0:  # the arm leaves its stop
+                mode = "sliding"
+                state = np.array([xe[0] + q_lock, xe[1], xe[0], xe[1]])
+                continue
+            engaged = engaged ^ {which - 1}
+            if not engaged:
+                if q_lock == 0.0:  # the cage leaves the obstacle with the arm at rest
+                    rebound = -xe[1]
+                    mode = "done"
+                    break
+                mode = "sliding"  # the cage lets go with the arm bottomed: it returns
+                state = np.array([xe[0] + q_lock, xe[1], xe[0], xe[1]])
+                continue
+            state = xe
             continue
-        cage = mode == "contact"
-        sys = sys_c if cage else sys_f
+        sys, dt, (kc, cc, fg) = system("contact", engaged)
+        u = np.array([f0, fg])
 
         def q_of(xs):
             return xs[0] - xs[2]
 
         back = _BackOnStop(1e-9 * max(stroke, 1e-6), 0.0 if f0 > 0 else 1e-3 * RETURN_TOLERANCE * stroke)
         fns = [back, lambda xs, ys: stroke - q_of(xs)]  # back on the outer stop; on the hard stop
-        if cage:
-            fns.append(lambda xs, ys: kc * xs[2] + cc * xs[3])  # cage leaves the obstacle (cannot pull)
-        else:
-            fns.append(lambda xs, ys: -np.minimum(xs[2], kc * xs[2] + cc * xs[3]))  # cage touches and pushes again
-        def record(tt, xs, ys, cage=cage):
-            put(tt, ys[0], xs[1], np.maximum(ys[2], 0.0) if cage else np.zeros(tt.shape), ys[1], ys[3],
-                (mb * xs[1] + ma * xs[3]) / m)
+        fns += [_member(groups[j], 2, 3, j in engaged) for j in range(len(groups))]
 
-        te, xe, which = _run_piece(sys, state, f0, dts[mode], t, fns, record)
+        def record(tt, xs, ys):
+            put(tt, ys[0], xs[1], np.maximum(ys[2], 0.0), ys[1], ys[3], (mb * xs[1] + ma * xs[3]) / m)
+
+        te, xe, which = _run_piece(sys, state, u, dt, t, fns, record)
         if te is None:
             break
         t = te
         vcom = (mb * xe[1] + ma * xe[3]) / m
         if which == 1:
             hard_stop = True
-            if cage:
+            if engaged:
                 mode, q_lock = "locked", stroke
                 state = np.array([xe[2], vcom])
             else:  # bottomed while free (not reachable from a push): lose the relative velocity
                 state = np.array([xe[0], vcom, xe[2], vcom])
             continue
         if which == 0:
-            if cage:
+            if engaged:
                 mode, q_lock = "locked", 0.0
                 state = np.array([xe[2], vcom])
                 continue
             rebound = -vcom
             mode = "done"
             break
-        if cage:
-            mode = "free"
-        else:
-            mode = "contact"
+        engaged = engaged ^ {which - 2}
         state = xe
     tt = np.concatenate(rec["t"]) if rec["t"] else np.zeros(1)
     q = np.concatenate(rec["q"]) if rec["q"] else np.zeros(1)

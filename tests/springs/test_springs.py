@@ -40,8 +40,9 @@ def test_grid_response_is_control_forced_response():
     phi = model._transition_stack(sys, dt)
     x0 = np.array([0.001, 2.0, 0.0005, 2.5])
     t = np.arange(model.SEGMENT_STEPS + 1) * dt
-    ref = control.forced_response(sys, t, np.full(t.shape, 4.0), X0=x0).states
-    ours = (phi @ np.append(x0, 4.0))[:, :-1].T
+    u = np.array([4.0, 1.5])  # the preload and an engaged cage point's offset
+    ref = control.forced_response(sys, t, np.tile(u[:, None], t.size), X0=x0).states
+    ours = (phi @ np.append(x0, u))[:, :-2].T
     assert np.allclose(ours, ref, rtol=1e-9, atol=1e-12)
 
 
