@@ -130,6 +130,8 @@ class ImpactResponse:
     """The whole vehicle's centre-of-mass velocity ``(M_b v_b + m_a v_a) / M`` on the same grid."""
     com_full_stop_s: float | None = None
     """First time the vehicle's centre of mass stops (``v_com <= 0``); ``full_stop_s`` is the body's."""
+    deepest_engaged_gap_m: float = 0.0
+    """The largest gap among the cage groups that touched (0 for a single-spring cage)."""
 
 
 def _engaged_sums(chain: ImpactChain, engaged) -> tuple[float, float, float]:
@@ -364,7 +366,10 @@ def impact_response(chain: ImpactChain, speed_m_s: float) -> ImpactResponse:
     state = np.array([0.0, speed_m_s])  # locked: [x_a, v]
     rebound = None
     progressive = len(groups) > 1
+    deepest = 0.0
     for _ in range(MAX_SWITCHES):
+        if engaged:
+            deepest = max(deepest, max(groups[j][0] for j in engaged))
         if mode == "locked":
             name = f"locked@{'stroke' if q_lock else 'rest'}"
         else:
@@ -467,7 +472,7 @@ def impact_response(chain: ImpactChain, speed_m_s: float) -> ImpactResponse:
         rebound_speed_m_s=rebound, restitution=None if rebound is None else rebound / speed_m_s,
         return_time_s=ret, hard_stop_reached=hard_stop or peak_q >= stroke * (1 - 1e-9),
         t=tt, q=q, v_b=vb, deflection=defl, force=force, deceleration=decel, pieces=pieces,
-        v_com=vc, com_full_stop_s=_first_crossing(tt, vc, 0.0))
+        v_com=vc, com_full_stop_s=_first_crossing(tt, vc, 0.0), deepest_engaged_gap_m=deepest)
 
 
 def _first_crossing(t, y, level):

@@ -6,18 +6,21 @@ the spec as an override, predicts the same impact with the linear model at the s
 rig's vehicle actually had at contact, and compares peak compression, time to full stop and
 the arm's return time.
 
-Both sides measure the same things: the rig is read at every 1 ms physics step (not from its
-200 Hz log), the time to full stop is the first time the whole vehicle's centre of mass stops
-moving towards the obstacle (interpolated between steps; the model's ``com_full_stop_s``), the
-return time the last time the compression is above ``RETURN_TOLERANCE`` of the stroke
-(interpolated). The prediction is given twice: with the sizing's cage (the whole-hoop series
-estimate, lossless) and with the cage the spec's own contact parameters make
-(:func:`spec_cage`: PyBullet's soft contact is a Kelvin-Voigt spring-damper per contact point,
-``contact.stiffness_n_m`` and ``contact.damping_n_s_m``, times the cage spheres that carry the
-impact). Differences above the tolerance (10 %) come with the reasons the two models differ,
-with the rig's own figures: the hard stop reached, the cage, the rotation of the body (the
-vehicle arrives tilted, the contact point above its centre of mass; it pitches during the
-contact while the model moves in a line).
+Both sides measure the same things, from the same instant: the rig is read at every 1 ms
+physics step (not from its 200 Hz log); its time origin is the cage's first touch, not the
+step that first reports it (:func:`first_touch`: PyBullet reports the contact points of the
+collision pass that opens a step, so the first report comes up to a step and the depth already
+reached after the touch; at 1 kHz the rig's ``contact_time_s`` is 1.3 ms late). The time to
+full stop is the first time the whole vehicle's centre of mass stops moving towards the
+obstacle (interpolated between steps; the model's ``com_full_stop_s``), the return time the
+last time the compression is above ``RETURN_TOLERANCE`` of the stroke (interpolated). The
+prediction is given twice: with the sizing's cage (the whole-hoop series estimate, lossless)
+and with the cage the spec itself makes (the 'spec cage': :func:`spec_cage`, the cage's
+collision spheres, each a point of PyBullet's soft contact with the spec's per-point
+``contact.stiffness_n_m`` and ``contact.damping_n_s_m``, touching one after the other as the
+cage goes into the wall: a progressive piecewise-linear cage). Differences above the tolerance
+(10 %) come with the reasons the two models differ, with the rig's own figures: the hard stop
+reached, the cage, the rotation of the body when there is one.
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..errors import ArqError
-from .design import SizingRequest, Spring, evaluate
+from .design import SizingRequest, Spring, evaluate, spec_cage_points
 from .model import RETURN_TOLERANCE
 
 TOLERANCE = 0.10
@@ -93,37 +96,36 @@ def _last_above(t, y, level):
     return float(t[i] + (y[i] - level) / (y[i] - y[i + 1]) * (t[i + 1] - t[i]))
 
 
-def cage_points(spec) -> dict:
-    """How many of a cage's collision spheres carry a head-on wall impact, from the geometry.
+def spec_cage(spec, req: SizingRequest | None = None) -> dict:
+    """The cage as the spec makes it, along the impact of ``req`` (head-on for one arm, at the
+    contact angle to each arm for two): one arm's collision spheres as contact points.
 
-    The spheres (``CAGE_SEGMENTS`` along the arc, one on the tip) sit on a circle of radius
-    ``cage_arc_radius - r`` (``r`` half the band height); the ``i``-th from the tip lies
-    ``(cage_arc_radius - r)(1 - cos(i step))`` behind it along the arm. A sphere whose gap is
-    less than its own radius touches within the first millimetres of penetration and carries
-    the impact with the tip; the next ones only touch at the end of the deepest impacts."""
-    from ..model.assembly import CAGE_SEGMENTS
-
-    g = spec.geometry
-    r = g.cage_band_height_m / 2
-    step = 2 * math.radians(g.cage_arc_half_angle_deg) / CAGE_SEGMENTS
-    gaps = [(g.cage_arc_radius_m - r) * (1 - math.cos(i * step)) for i in range(CAGE_SEGMENTS // 2 + 1)]
-    n = 1 + 2 * sum(1 for x in gaps[1:] if x < r)
-    return {"points": n, "gaps_m": gaps, "sphere_radius_m": r}
+    Returns ``points`` (``(gap_m, k, c)`` per sphere, :func:`~.design.spec_cage_points`), the
+    per-point stiffness and damping, ``gaps_m`` (the distinct gaps, nearest first) and
+    ``first_points`` (how many spheres touch at gap 0)."""
+    angle = req.contact_angle_deg if req is not None and req.contact == "two_arms" else 0.0
+    pts = spec_cage_points(spec, angle)
+    gaps = sorted({round(p[0], 12) for p in pts})
+    return {"points": pts, "angle_deg": angle, "per_point_stiffness_n_m": spec.contact.stiffness_n_m,
+            "per_point_damping_n_s_m": spec.contact.damping_n_s_m, "gaps_m": gaps,
+            "first_points": sum(1 for p in pts if p[0] <= 1e-12)}
 
 
-def spec_cage(spec) -> dict:
-    """The cage as the spec's contact parameters make it: ``n`` points of PyBullet's soft contact in parallel.
+def first_touch(t_report: float, step_s: float, depth_m: float, speed_m_s: float) -> float:
+    """When the cage first touched, from the first step that reports the contact.
 
-    PyBullet's contact with ``contactStiffness`` and ``contactDamping`` pushes each contact
-    point with ``k pen + c pen'`` (never pulling; measured on the wall rig: the sum over the
-    points matches the reported normal force within 1 N), so ``n`` points in parallel are
-    ``n k`` and ``n c`` (``n`` from :func:`cage_points`)."""
-    pts = cage_points(spec)
-    n = pts["points"]
-    return {"cage_stiffness_n_m": n * spec.contact.stiffness_n_m, "cage_damping_n_s_m": n * spec.contact.damping_n_s_m,
-            "points": n, "per_point_stiffness_n_m": spec.contact.stiffness_n_m,
-            "per_point_damping_n_s_m": spec.contact.damping_n_s_m, "gaps_m": pts["gaps_m"]}
+    PyBullet reports the contact points found by the collision pass that opens a step (or its
+    last sub-step), i.e. at the state ``step_s`` before the report at ``t_report`` (measured on
+    the wall rig: the reported point on the cage keeps a fixed offset from the arm link's
+    position at the previous step read, not at the current one); by then the cage was
+    ``depth_m`` into the wall, reached at the approach speed: the touch was ``depth_m /
+    speed_m_s`` earlier still."""
+    return t_report - step_s - (depth_m / speed_m_s if speed_m_s > 0 else 0.0)
 
+
+ROTATION_TILT_DEG = 3.0
+ROTATION_RATE_RAD_S = 1.0
+"""Above either, the body's rotation at the wall is named as a reason the line model may differ."""
 
 DURATION_S = 7.0
 """Simulated time of a verify trial: the two-arm approach touches at about 5.7 s, the one-arm at 4.4 s."""
@@ -136,6 +138,8 @@ class _StepLog:
         self.arms, self.direction = arms, direction
         self.rows: list[tuple] = []
         self.first_contact: dict | None = None
+        self.first_report: tuple | None = None
+        """(time, length of the step the report belongs to) of the first step that reports a contact."""
 
     def __call__(self, world) -> None:
         from ..physics.client import pb
@@ -163,7 +167,9 @@ class _StepLog:
         if cps and self.first_contact is None:
             pt = max(cps, key=lambda x: x[9])
             self.first_contact = {"t": world.t, "height_above_com_m": pt[5][2] - com[2], "tilt_deg": tilt}
-        self.rows.append((world.t, q, toward, len(cps), fn, ft, tilt, math.hypot(*omega)))
+            self.first_report = (world.t, pb.getPhysicsEngineParameters(physicsClientId=c)["fixedTimeStep"])
+        depth = max((-pt[8] for pt in cps), default=0.0)
+        self.rows.append((world.t, q, toward, len(cps), fn, ft, tilt, math.hypot(*omega), depth))
 
 
 def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float = DURATION_S) -> Verification:
@@ -199,20 +205,24 @@ def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float
         raise ArqError(f"springs verify: the {name} trial never touched the wall within {duration_s:g} s")
     stroke = spec.geometry.stroke_m
     rows_log = np.array(log.rows)
-    t = rows_log[:, 0] - s.contact_time_s
+    v_contact = s.contact_speed_m_s or req.speed_m_s
+    t_report, step_s = log.first_report or (s.contact_time_s, 0.0)
+    i_report = int(np.flatnonzero(rows_log[:, 0] >= t_report - 1e-12)[0])
+    t0 = first_touch(t_report, step_s, float(rows_log[i_report, 8]), v_contact)
+    t = rows_log[:, 0] - t0
     after = t >= -1e-9
     ta, qa, va = t[after], rows_log[after, 1], rows_log[after, 2]
     q_sim = max(s.max_compression_m[i] for i in arms)
     stop_sim = _first_below(ta, va)
     ret_sim = _last_above(ta, qa, RETURN_TOLERANCE * stroke)
-    v_contact = s.contact_speed_m_s or req.speed_m_s
     # The model compares at the speed the rig's vehicle had when the cage touched.
     d = evaluate(req, spring, speed_m_s=v_contact, analyse=False)
     r = d.response
-    cage = spec_cage(spec)
-    d2 = evaluate(replace(req, cage_stiffness_n_m=cage["cage_stiffness_n_m"],
-                          cage_damping_n_s_m=cage["cage_damping_n_s_m"]), spring, speed_m_s=v_contact, analyse=False)
+    cage = spec_cage(spec, req)
+    d2 = evaluate(replace(req, cage_points=cage["points"]), spring, speed_m_s=v_contact, analyse=False)
     r2 = d2.response
+    cage["engaged_points_max"] = sum(1 for p in cage["points"] if p[0] <= r2.deepest_engaged_gap_m + 1e-12) * len(arms)
+    cage["peak_force_n"] = r2.peak_cage_force_n
 
     def rel(pred, sim):
         return None if pred is None or sim is None or sim == 0 else (pred - sim) / sim
@@ -241,7 +251,8 @@ def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float
            "tilt_at_contact_deg": fc.get("tilt_deg"), "contact_height_above_com_m": fc.get("height_above_com_m"),
            "tilt_at_separation_deg": float(rows_log[during, 6][-1]) if during.any() else None,
            "peak_rate_rad_s": float(rows_log[during, 7].max()) if during.any() else 0.0,
-           "contact_end_s": end}
+           "contact_end_s": end, "contact_time_s": s.contact_time_s, "first_touch_s": t0,
+           "report_lag_s": s.contact_time_s - t0}
     hard_sim = q_sim >= stroke * 0.999
     hard_model = r.hard_stop_reached
     v = Verification(spring, req.speed_m_s, v_contact, rows + [info], hard_sim, hard_model, s.max_tilt_deg, s.outcome,
@@ -256,25 +267,38 @@ def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float
     if abs(v_contact - req.speed_m_s) > 0.01 * req.speed_m_s:
         ex.append(f"the rig's vehicle touched at {v_contact:.2f} m/s (target {req.speed_m_s:.2f}): the approach "
                   "controller's speed at the wall; the prediction uses the contact speed")
+    ex.append(f"time origin: the cage's first touch, {rig['report_lag_s'] * 1e3:.2f} ms before the step that "
+              "reports it (the rig's contact time): PyBullet reports the contact found when that step began, "
+              "already that deep into the wall")
     if fc:
-        ex.append(f"the body rotated: it touched tilted {fc['tilt_deg']:.0f} deg (the approach "
-                  f"controller's attitude), the contact point {fc['height_above_com_m'] * 1e3:.0f} mm above the centre of mass; "
-                  f"during the contact it pitched at up to {rig['peak_rate_rad_s']:.1f} rad/s to "
-                  f"{rig['tilt_at_separation_deg']:.0f} deg, the cage sliding up the wall (friction "
-                  f"{rig['friction_share']:.2f} of the normal force): the arm swings away from the wall and the "
-                  "contact unloads early, which the model, moving in a line, does not do "
-                  f"(tilt up to {s.max_tilt_deg:.0f} deg later in the trial)")
-    gaps = ", ".join(f"{g * 1e3:.1f}" for g in cage["gaps_m"][1:4])
+        rotated = abs(fc["tilt_deg"]) > ROTATION_TILT_DEG or rig["peak_rate_rad_s"] > ROTATION_RATE_RAD_S
+        if rotated:
+            ex.append(f"the body rotated: it touched tilted {fc['tilt_deg']:.0f} deg (the approach "
+                      f"controller's attitude), the contact point {fc['height_above_com_m'] * 1e3:.0f} mm above the "
+                      f"centre of mass; during the contact it pitched at up to {rig['peak_rate_rad_s']:.1f} rad/s to "
+                      f"{rig['tilt_at_separation_deg']:.0f} deg, the cage sliding up the wall (friction "
+                      f"{rig['friction_share']:.2f} of the normal force): the arm swings away from the wall and the "
+                      "contact unloads early, which the model, moving in a line, does not do "
+                      f"(tilt up to {s.max_tilt_deg:.0f} deg later in the trial)")
+        else:
+            ex.append(f"the body arrived level and hardly turned (tilted {fc['tilt_deg']:.1f} deg at contact, the "
+                      f"contact {fc['height_above_com_m'] * 1e3:.0f} mm above the centre of mass, pitch rate up to "
+                      f"{rig['peak_rate_rad_s']:.1f} rad/s during it): the model's straight line holds")
+    groups = [(g, sum(1 for p in cage["points"] if abs(p[0] - g) <= 1e-12)) for g in cage["gaps_m"][:5]]
+    ladder = ", ".join(f"{n} at {g * 1e3:.1f} mm" for g, n in groups)
+    where = "head-on" if not cage["angle_deg"] else f"at {cage['angle_deg']:g} deg to each arm"
     ex.append(f"cage: the sizing's whole-hoop spring {req.cage_stiffness_n_m / 1e3:.1f} kN/m (series estimate) with "
-              f"{req.cage_damping_n_s_m:g} N s/m; the rig's is PyBullet's soft contact, {spec.contact.stiffness_n_m:g} "
-              f"N/m and {spec.contact.damping_n_s_m:g} N s/m per contact point, damper-dominated at impact speeds: "
-              f"{cage['points']} spheres carry it (the next sit {gaps} mm behind the tip), "
-              f"{cage['cage_stiffness_n_m']:.0f} N/m with {cage['cage_damping_n_s_m']:.0f} N s/m (the 'spec cage' "
-              f"column); the rig had up to {rig['points_max']} points, {rig['peak_normal_force_n']:.0f} N at most")
+              f"{req.cage_damping_n_s_m:g} N s/m; the spec's (the 'spec cage' column) is the cage's collision "
+              f"spheres, each a point of PyBullet's soft contact ({spec.contact.stiffness_n_m:g} N/m, "
+              f"{spec.contact.damping_n_s_m:g} N s/m, pushing k (x - gap) + c x' and never pulling), touching one "
+              f"after the other as the cage goes into the wall ({where}: {ladder}): damper-dominated at impact "
+              f"speeds; the model engages up to {cage['engaged_points_max']} spheres, {cage['peak_force_n']:.0f} N "
+              f"at most, the rig had up to {rig['points_max']} contact points, {rig['peak_normal_force_n']:.0f} N")
     if info["predicted"] is not None and info["simulated"] is not None and info["predicted"] > info["simulated"] + 0.2:
         ex.append(f"the rig's contact dissipates (restitution {info['simulated']:.2f} against the sizing cage's "
                   f"{info['predicted']:.2f}): the lossless cage pushes the vehicle back out over a longer, symmetric "
-                  "rebound, so its arm comes back later; the spec cage's damping shortens both")
+                  "rebound, so its arm comes back later; the spec cage's damping shortens both "
+                  f"(restitution {info['predicted_spec_cage']:.2f})")
     if req.contact == "two_arms":
         ex.append(f"two arms: the model lets both cages slide freely along the wall (each absorber k / cos^2 "
                   f"{req.contact_angle_deg:g} deg along the impact, each arm compressed x / cos "
