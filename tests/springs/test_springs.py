@@ -74,6 +74,105 @@ def test_undamped_series_chain_stops_in_a_quarter_period():
     assert r.restitution == pytest.approx(1.0, abs=0.02)
 
 
+def _cage_force(chain, xa, va):
+    """The progressive cage's force law, per point: each point past its gap pushes, none pulls."""
+    g, k, c = (np.array(col) for col in zip(*chain.cage_groups))
+    return float(np.where(xa > g, np.maximum(k * (xa - g) + c * va, 0.0), 0.0).sum())
+
+
+def _ivp_impact(chain, v):
+    """The same impact by direct integration (scipy solve_ivp, events for the arm leaving and
+    coming back to its outer stop): the vehicle locked on the cage, then the arm sliding."""
+    from scipy.integrate import solve_ivp
+
+    mb, ma, k, c, f0 = (chain.body_mass_kg, chain.sliding_mass_kg, chain.stiffness_n_m, chain.damping_n_s_m,
+                        chain.preload_n)
+    m = mb + ma
+    opts = dict(max_step=2e-5, rtol=1e-10, atol=1e-12)
+
+    def leave(t, y):
+        return _cage_force(chain, y[0], y[1]) * mb / m - f0
+
+    def off(t, y):  # the cage has let go (locked the whole time)
+        return y[0] + 1.0 if y[1] > 0 else _cage_force(chain, y[0], y[1]) - 1e-9
+
+    leave.terminal = off.terminal = True
+    leave.direction, off.direction = 1, -1
+    s1 = solve_ivp(lambda t, y: [y[1], -_cage_force(chain, y[0], y[1]) / m], (0, 0.5), [0.0, v],
+                   events=[leave, off], **opts)
+    if s1.t_events[1].size:
+        return {"peak_m": 0.0, "restitution": -s1.y_events[1][0][1] / v}
+
+    def slide(t, y):
+        fa = f0 + k * (y[0] - y[2]) + c * (y[1] - y[3])
+        return [y[1], -fa / mb, y[3], (fa - _cage_force(chain, y[2], y[3])) / ma]
+
+    def back(t, y):
+        return y[0] - y[2] - 1e-9
+
+    back.terminal, back.direction = True, -1
+    t1, (xa, va) = s1.t_events[0][0], s1.y_events[0][0]
+    s2 = solve_ivp(slide, (t1, 0.5), [xa, va, xa, va], events=back, **opts)
+    t = np.concatenate([s1.t, s2.t])
+    q = np.concatenate([np.zeros(s1.t.size), s2.y[0] - s2.y[2]])
+    vcom = np.concatenate([s1.y[1], (mb * s2.y[1] + ma * s2.y[3]) / m])
+    i = int(np.flatnonzero(vcom <= 0)[0])
+    lvl = model.RETURN_TOLERANCE * chain.stroke_m
+    j = int(np.flatnonzero(q > lvl)[-1])
+    return {"peak_m": q.max(), "stop_s": t[i - 1] + vcom[i - 1] / (vcom[i - 1] - vcom[i]) * (t[i] - t[i - 1]),
+            "return_s": t[j] + (q[j] - lvl) / (q[j] - q[j + 1]) * (t[j + 1] - t[j])}
+
+
+def _spec_cage_chain(spec, req, spring):
+    return chain_of(design.replace(req, cage_points=design.spec_cage_points(spec)), spring)
+
+
+def test_spec_cage_points_follow_the_cage_geometry(spec):
+    from arq_bench.model.assembly import CAGE_SEGMENTS
+
+    g = spec.geometry
+    big_r = g.cage_arc_radius_m - g.cage_band_height_m / 2
+    step = 2 * math.radians(g.cage_arc_half_angle_deg) / CAGE_SEGMENTS
+    pts = design.spec_cage_points(spec)
+    assert len(pts) == CAGE_SEGMENTS and pts[0][0] == 0.0 and pts[1][0] > 0.0  # one sphere on the tip
+    for i in (1, 2):  # the pairs either side, symmetric
+        want = big_r * (1 - math.cos(i * step))
+        assert pts[2 * i - 1][0] == pytest.approx(want) and pts[2 * i][0] == pytest.approx(want)
+    assert all(p[1:] == (spec.contact.stiffness_n_m, spec.contact.damping_n_s_m) for p in pts)
+    at45 = design.spec_cage_points(spec, 45.0)
+    assert at45[0][0] == 0.0 and 0.0 < at45[1][0] < pts[1][0]  # two spheres either side of the 45 deg line
+
+
+@pytest.mark.parametrize("spring,v", [(Spring(9480.0, 47.0, 56.9), 2.55), (Spring(10500.0, 15.0, 4.0), 1.8),
+                                      (Spring(30000.0, 10.0, 2.0), 3.5)], ids=["recommended", "spec", "stiff"])
+def test_progressive_cage_matches_a_direct_integration(spec, req, spring, v):
+    ch = _spec_cage_chain(spec, req, spring)
+    r = impact_response(ch, v)
+    ref = _ivp_impact(ch, v)
+    assert len(set(r.pieces)) > 3 and r.deepest_engaged_gap_m > 0.0  # spheres engaged one after the other
+    assert r.peak_compression_m == pytest.approx(ref["peak_m"], rel=0.01)
+    assert r.com_full_stop_s == pytest.approx(ref["stop_s"], rel=0.005)
+    assert r.return_time_s == pytest.approx(ref["return_s"], rel=0.005)
+
+
+def test_progressive_cage_with_the_arm_held_rebounds_as_the_direct_integration(spec, req):
+    # A preload no push reaches: the whole vehicle on the cage, the points letting go one by one
+    # (the deepest first: per point, a point stops pushing when k (x - gap) + c x' reaches 0).
+    ch = _spec_cage_chain(spec, req, Spring(10500.0, 15.0, 1e4))
+    r = impact_response(ch, 2.0)
+    ref = _ivp_impact(ch, 2.0)
+    assert r.peak_compression_m == 0.0 and r.deepest_engaged_gap_m > 0.015
+    assert r.restitution == pytest.approx(ref["restitution"], rel=0.01)
+
+
+def test_one_point_progressive_cage_is_the_single_spring(spec):
+    one = ImpactChain(1.32, 0.098, 12000.0, 15.0, 4.0, 4400.0, 0.012, 30.0)
+    pts = design.replace(one, cage_points=((0.0, 4400.0, 30.0),))
+    a, b = impact_response(one, 2.58), impact_response(pts, 2.58)
+    assert a.peak_compression_m == pytest.approx(b.peak_compression_m, rel=1e-12)
+    assert a.return_time_s == pytest.approx(b.return_time_s, rel=1e-12)
+
+
 def test_preload_holds_the_arm_until_the_cage_push_exceeds_it():
     r = impact_response(ImpactChain(1.3, 0.1, 10000.0, 20.0, 500.0, 4400.0, 0.012), 1.0)
     assert r.peak_compression_m == 0.0 and r.pieces == ["locked@rest"]
@@ -160,6 +259,15 @@ def verified(req, rec):
     return verify(req, rec.design.spring, duration_s=5.0)
 
 
+@pytest.fixture(scope="module")
+def verified_spec_spring(req, spec):
+    # The spec's own spring, below the speed at which it reaches the hard stop.
+    from arq_bench.springs.verify import verify
+
+    return verify(design.replace(req, speed_m_s=1.8),
+                  Spring(spec.springs.stiffness_n_m, spec.springs.damping_n_s_m, spec.springs.preload_n))
+
+
 def test_verify_explains_every_difference_beyond_the_tolerance(verified):
     v = verified
     assert not v.hard_stop_sim and not v.hard_stop_model
@@ -167,14 +275,18 @@ def test_verify_explains_every_difference_beyond_the_tolerance(verified):
     for r in v.rows:
         if r["diff"] is not None and not r["within"]:
             assert any(r["quantity"] in e for e in v.explanations)
-    assert any("cage" in e for e in v.explanations) and any("rotated" in e for e in v.explanations)
+    assert any(e.startswith("cage:") for e in v.explanations)
+    # The rig arrives level now: the rotation is reported as absent, not as a reason.
+    assert any("arrived level" in e for e in v.explanations) and not any("rotated" in e for e in v.explanations)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 6 open: with the cage of the spec's own contact parameters and "
-                   "both sides measured alike at 1 kHz, peak compression (-9 %) and time to full stop (-10 %) are "
-                   "within 10 %, but the rig's arm is back 33.6 ms after contact against the model's 42.5 ms "
-                   "(+27 %): the vehicle touches tilted 15 deg, the contact 82 mm above its centre of mass, pitches "
-                   "at up to 9 rad/s and the contact unloads early; a model moving in a line does not")
+@pytest.mark.xfail(strict=True, reason="issue 6 open: with the progressive spec cage and the rig measured from "
+                   "the first touch, the recommended spring (9480 N/m, 47.0 N s/m, 56.9 N) at 2.58 m/s gives "
+                   "6.89 mm / 32.00 ms / 47.34 ms against the rig's 7.96 mm / 32.52 ms / 49.46 ms (-13 %, -2 %, "
+                   "-4 %): the rig's peak compression is not converged in its time step (7.96 mm at 1 kHz, "
+                   "7.64 at 8 kHz, 7.28 at 16 kHz, 7.10 at 32 kHz, linear in the arm's sub-step towards the "
+                   "model's 6.9 mm); the arm's damper (47 N s/m) is applied with the velocity predicted without "
+                   "the cage's push in the same sub-step (physics/arm.py)")
 def test_verify_agrees_with_the_rig_within_10_percent_without_the_hard_stop(verified):
     from arq_bench.springs.verify import TOLERANCE
 
@@ -182,15 +294,37 @@ def test_verify_agrees_with_the_rig_within_10_percent_without_the_hard_stop(veri
         assert abs(r["diff_spec_cage"]) <= TOLERANCE, r["quantity"]
 
 
-def test_verify_measures_both_sides_alike(verified):
-    v = verified
-    stop = next(r for r in v.rows if r["quantity"] == "time to full stop")
-    ret = next(r for r in v.rows if r["quantity"] == "return time")
-    # 1 kHz and interpolated: not on the 200 Hz log's 5 ms grid, not on the 500 Hz state reads
-    assert abs(ret["simulated"] * 200 - round(ret["simulated"] * 200)) > 1e-6
-    assert abs(stop["simulated"] * 500 - round(stop["simulated"] * 500)) > 1e-6
-    assert v.spec_cage["points"] == 3 and v.spec_cage["cage_damping_n_s_m"] == pytest.approx(90.0)
-    assert v.rig_contact["points_max"] >= 3 and v.rig_contact["tilt_at_contact_deg"] > 5.0
+def test_verify_agrees_with_the_rig_within_10_percent_for_the_spec_spring_below_the_hard_stop(verified_spec_spring):
+    from arq_bench.springs.verify import TOLERANCE
+
+    v = verified_spec_spring
+    assert not v.hard_stop_sim and not v.hard_stop_model
+    assert v.agrees_spec_cage
+    for r in v.rows[:3]:
+        assert abs(r["diff_spec_cage"]) <= TOLERANCE, r["quantity"]
+
+
+def test_verify_measures_both_sides_alike(verified, verified_spec_spring):
+    for v in (verified, verified_spec_spring):
+        stop = next(r for r in v.rows if r["quantity"] == "time to full stop")
+        ret = next(r for r in v.rows if r["quantity"] == "return time")
+        # 1 kHz and interpolated: not on the 200 Hz log's 5 ms grid, not on the 500 Hz state reads
+        assert abs(ret["simulated"] * 200 - round(ret["simulated"] * 200)) > 1e-6
+        assert abs(stop["simulated"] * 500 - round(stop["simulated"] * 500)) > 1e-6
+        # From the first touch: before the step that reports it, by one step and the depth
+        # reached at the contact speed (well under one more step)
+        rig = v.rig_contact
+        assert 1e-3 < rig["report_lag_s"] < 2e-3
+        assert rig["first_touch_s"] == pytest.approx(rig["contact_time_s"] - rig["report_lag_s"])
+        # The spec cage is the geometry's spheres with the spec's per-point contact: the tip first,
+        # and as deep into the wall the model and the rig engage the same spheres
+        sc = v.spec_cage
+        assert sc["first_points"] == 1 and sc["gaps_m"][1] == pytest.approx(5.15e-3, abs=0.01e-3)
+        assert sc["per_point_damping_n_s_m"] == 15.0 and sc["per_point_stiffness_n_m"] == 600.0
+        assert sc["engaged_points_max"] == rig["points_max"]
+        # The rig arrives level, in steady flight at the target speed
+        assert abs(rig["tilt_at_contact_deg"]) < 3.0 and rig["peak_rate_rad_s"] < 1.0
+        assert v.contact_speed_m_s == pytest.approx(v.speed_m_s, rel=0.02)
 
 
 def test_write_puts_the_spring_into_a_copy_and_regenerates_the_urdf(tmp_path, capsys):
