@@ -285,8 +285,8 @@ def test_verify_explains_every_difference_beyond_the_tolerance(verified):
                    "6.89 mm / 32.00 ms / 47.34 ms against the rig's 7.96 mm / 32.52 ms / 49.46 ms (-13 %, -2 %, "
                    "-4 %): the rig's peak compression is not converged in its time step (7.96 mm at 1 kHz, "
                    "7.64 at 8 kHz, 7.28 at 16 kHz, 7.10 at 32 kHz, linear in the arm's sub-step towards the "
-                   "model's 6.9 mm); the arm's damper (47 N s/m) is applied with the velocity predicted without "
-                   "the cage's push in the same sub-step (physics/arm.py)")
+                   "model's 6.9 mm) and grows with the absorber's damping (15 N s/m instead of 47: -7 %): the "
+                   "rig's arm step (physics/arm.py), not the cage model")
 def test_verify_agrees_with_the_rig_within_10_percent_without_the_hard_stop(verified):
     from arq_bench.springs.verify import TOLERANCE
 
