@@ -367,13 +367,16 @@ class CompliantArms:
                 # displacement m v0 / c is then exact).
                 push = m * v / h_prev
                 hk = 0.5 * h
+                p_damp = 0.0  # what set it moving may have been an impulse: not carried on
             else:
-                push = m * (v - self._v_exp[i]) / h_prev
+                push = p_damp = m * (v - self._v_exp[i]) / h_prev
                 hk = h
             self._push[i] = push
-            # Spring explicit, damper implicit, preload; the push only in the stop's prediction.
+            # Spring explicit, damper implicit with the push the rest of the world made in the last
+            # sub-step carried on (a cage pressing on the arm: without it the damper lags the push
+            # by a sub-step, and a strongly damped arm goes in too far), preload.
             f_s = -f0 - k * q
-            v_new = (v + hk * f_s / m) / (1.0 + h * c / m)
+            v_new = (v + (hk * f_s + h * p_damp) / m) / (1.0 + h * c / m)
             f_sd = f_s - c * v_new
             f = f_s * (hk / h) - c * v_new
             v_pred = v + h * (f + push) / m

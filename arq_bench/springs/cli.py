@@ -2,8 +2,9 @@
 
 Text tables by default, ``--json`` for machines. Bad input: one line naming the field, exit 2
 (``ArqError``); no spring that meets every constraint (``size``) or a rig that disagrees
-with the prediction beyond the tolerance where the hard stop is not reached (``verify``):
-exit 1.
+beyond the tolerance, where the hard stop is not reached, with the prediction of the linear model
+on the cage of the spec's contact parameters (``verify``; the sizing's own whole-hoop cage is
+shown beside it, on the safe side): exit 1.
 """
 
 from __future__ import annotations
@@ -304,7 +305,7 @@ def cmd_verify(args) -> int:
             print(f"  {r['quantity']:18s} {pred:>10s} {d:>7s} {pred2:>10s} {d2:>7s} {sim:>10s} {unit}")
         for e in v.explanations:
             print(f"  - {e}")
-    if not (v.hard_stop_sim or v.hard_stop_model) and not v.agrees:
+    if not (v.hard_stop_sim or v.hard_stop_model) and not v.agrees_spec_cage:
         return 1
     return 0
 

@@ -365,3 +365,39 @@ def test_manual_substepping_gives_the_same_numbers_as_step():
             return out
 
     assert run(True) == run(False)
+
+
+def _pushed_peak(k: float, c: float, m: float, f0: float, push: float) -> float:
+    """Fixed base, arm 1 at rest on its stop, pushed in by a constant force from t = 0 (as a cage
+    pressed by an obstacle pushes it): the largest compression over 0.1 s."""
+    with connect() as cid:
+        body = load_urdf(URDF, cid, useFixedBase=True)
+        joints = prismatic(body, cid)
+        pb.changeDynamics(body, joints[0], mass=m, physicsClientId=cid)
+        arms = CompliantArms(cid, body, joints, Springs(k, c, f0, 400.0), 0.1, dt=DT)
+        axis = pb.getJointInfo(body, joints[0], physicsClientId=cid)[13]  # joint axis, link frame
+
+        def press(h):
+            pos, orn = pb.getLinkState(body, joints[0], physicsClientId=cid)[4:6]
+            rows = pb.getMatrixFromQuaternion(orn)
+            d = [sum(rows[3 * r + j] * axis[j] for j in range(3)) for r in range(3)]  # +q, world frame
+            com = pb.getLinkState(body, joints[0], physicsClientId=cid)[0]
+            pb.applyExternalForce(body, joints[0], [push * x for x in d], com, pb.WORLD_FRAME, physicsClientId=cid)
+
+        arms.wake(10)  # the push is known to start: sub-step from the first step (as the world's wake)
+        peak = 0.0
+        for _ in range(int(0.1 / DT)):
+            arms.step(press)
+            peak = max(peak, pb.getJointState(body, joints[0], physicsClientId=cid)[0])
+    return peak
+
+
+@pytest.mark.parametrize(("k", "c", "m"), [(9480.0, 47.0, 0.1), (2000.0, 20.0, 0.1), (10500.0, 15.0, 0.1)])
+def test_a_sustained_push_against_the_forced_closed_form(k, c, m):
+    """m q'' + c q' + k q = P - F0 from rest: the peak is x_ss (1 + exp(-zeta pi / sqrt(1 - zeta^2))).
+    The damper must see the push of the same sub-step: lagging it by one let a strongly damped arm
+    go 13 % too far in the wall rig (the first case is the sizing's recommended spring)."""
+    f0, push = 4.0, 50.0
+    zeta = c / (2.0 * math.sqrt(k * m))
+    expected = (push - f0) / k * (1.0 + math.exp(-zeta * math.pi / math.sqrt(1.0 - zeta * zeta)))
+    assert _pushed_peak(k, c, m, f0, push) == pytest.approx(expected, rel=0.02)

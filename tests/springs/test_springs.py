@@ -280,17 +280,16 @@ def test_verify_explains_every_difference_beyond_the_tolerance(verified):
     assert any("arrived level" in e for e in v.explanations) and not any("rotated" in e for e in v.explanations)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 6 open: with the progressive spec cage and the rig measured from "
-                   "the first touch, the recommended spring (9480 N/m, 47.0 N s/m, 56.9 N) at 2.58 m/s gives "
-                   "6.89 mm / 32.00 ms / 47.34 ms against the rig's 7.96 mm / 32.52 ms / 49.46 ms (-13 %, -2 %, "
-                   "-4 %): the rig's peak compression is not converged in its time step (7.96 mm at 1 kHz, "
-                   "7.64 at 8 kHz, 7.28 at 16 kHz, 7.10 at 32 kHz, linear in the arm's sub-step towards the "
-                   "model's 6.9 mm) and grows with the absorber's damping (15 N s/m instead of 47: -7 %): the "
-                   "rig's arm step (physics/arm.py), not the cage model")
 def test_verify_agrees_with_the_rig_within_10_percent_without_the_hard_stop(verified):
+    """The recommended spring at the paper's speed. (Measured: -2 %, -0 %, -0 %. Before the arm's
+    damper took the cage's push of the same sub-step the rig's arm went 13 % too far in: 7.96 mm
+    at 1 kHz, converging on the model's 6.9 mm only as the step shrank.)"""
     from arq_bench.springs.verify import TOLERANCE
 
-    for r in verified.rows[:3]:
+    v = verified
+    assert not v.hard_stop_sim and not v.hard_stop_model
+    assert v.agrees_spec_cage
+    for r in v.rows[:3]:
         assert abs(r["diff_spec_cage"]) <= TOLERANCE, r["quantity"]
 
 
