@@ -57,15 +57,37 @@ with quiet():
     import pybullet as pb  # noqa: E402
 
 
+_IDLE: list[int] = []
+"""DIRECT clients of ended worlds, emptied, for the next world of this process (a new client
+costs PyBullet about 18 ms). tests/physics/test_world.py checks that a world on a reused client
+steps bit for bit as on a fresh one."""
+IDLE_MAX = 4
+
+
 @contextlib.contextmanager
-def connect(gui: bool = False) -> Iterator[int]:
-    """A PyBullet client (DIRECT unless ``gui``), disconnected when the block ends."""
-    with quiet():
-        client = pb.connect(pb.GUI if gui else pb.DIRECT)
+def connect(gui: bool = False, reuse: bool = False) -> Iterator[int]:
+    """A PyBullet client (DIRECT unless ``gui``), disconnected when the block ends.
+
+    ``reuse``: take an emptied client of an earlier block if there is one, and empty it
+    (``resetSimulation``: no bodies, default engine parameters) and keep it when the block ends.
+    Only for files whose content a path names for good: PyBullet keeps what it read of a file
+    (meshes, URDFs) by its path for the client's life, so a file changed in place would be read
+    stale. The world loads its vehicle from a copy named per content; its generated obstacles are
+    named by their parameters."""
+    reuse = reuse and not gui
+    if reuse and _IDLE:
+        client = _IDLE.pop()
+    else:
+        with quiet():
+            client = pb.connect(pb.GUI if gui else pb.DIRECT)
     try:
         yield client
     finally:
-        pb.disconnect(client)
+        if not reuse or len(_IDLE) >= IDLE_MAX or not pb.isConnected(client):
+            pb.disconnect(client)
+        else:
+            pb.resetSimulation(physicsClientId=client)
+            _IDLE.append(client)
 
 
 def load_urdf(path: str, client: int, **kwargs) -> int:

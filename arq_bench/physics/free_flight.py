@@ -89,7 +89,7 @@ class FreeFlightBody:
         self._q_v = _mat_to_quat_xyzw(v)  # PF relative to BIF
         self._q_v_inv = (-self._q_v[0], -self._q_v[1], -self._q_v[2], self._q_v[3])
         self._vt = tuple(tuple(float(x) for x in row) for row in v.T)  # BIF -> PF coordinates
-        self._ctx = connect(False)
+        self._ctx = connect(False, reuse=True)
         self.client = c = self._ctx.__enter__()
         pb.setPhysicsEngineParameter(fixedTimeStep=dt, deterministicOverlappingPairs=1, physicsClientId=c)
         pb.setGravity(0, 0, -gravity, physicsClientId=c)

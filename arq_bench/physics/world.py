@@ -18,6 +18,7 @@ forces on four links (tests/physics/test_world.py checks the equivalence).
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 from dataclasses import dataclass
@@ -80,26 +81,38 @@ def _quat_rows(x, y, z, w):
 
 
 def load_without_frames(urdf: Path, frames: set[str], client: int, position, yaw: float) -> int:
-    """Load a URDF without the given fixed frame links (written to a private temporary copy,
-    with mesh paths made absolute)."""
+    """Load a URDF without the given fixed frame links (from a private copy, mesh paths made
+    absolute, written once per process and file version)."""
+    return load_urdf(_frameless_copy(Path(urdf), frozenset(frames)), client, basePosition=position,
+                     baseOrientation=pb.getQuaternionFromEuler((0, 0, yaw)))
+
+
+_FRAMELESS: dict = {}
+
+
+def _frameless_copy(urdf: Path, frames: frozenset[str]) -> str:
+    import atexit
     import tempfile
     import xml.etree.ElementTree as ET
 
-    root = ET.parse(str(urdf)).getroot()
+    text = urdf.read_bytes()
+    key = (str(urdf.resolve()), hashlib.sha1(text).hexdigest(), frames)
+    path = _FRAMELESS.get(key)
+    if path is not None and os.path.exists(path):
+        return path
+    root = ET.fromstring(text)
     for link in [e for e in root.findall("link") if e.get("name") in frames]:
         root.remove(link)
     for joint in [e for e in root.findall("joint") if e.find("child").get("link") in frames]:
         root.remove(joint)
     for mesh in root.iter("mesh"):
         mesh.set("filename", str((urdf.parent / mesh.get("filename")).resolve()))
-    fd, tmp = tempfile.mkstemp(prefix=f"{urdf.stem}_", suffix=".urdf")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(ET.tostring(root, encoding="unicode"))
-        return load_urdf(tmp, client, basePosition=position,
-                         baseOrientation=pb.getQuaternionFromEuler((0, 0, yaw)))
-    finally:
-        os.unlink(tmp)
+    fd, path = tempfile.mkstemp(prefix=f"{urdf.stem}_", suffix=".urdf")
+    with os.fdopen(fd, "w") as fh:
+        fh.write(ET.tostring(root, encoding="unicode"))
+    atexit.register(lambda p=path: os.path.exists(p) and os.unlink(p))
+    _FRAMELESS[key] = path
+    return path
 
 
 class World:
@@ -123,7 +136,7 @@ class World:
         if meta is None or meta.get("inputs_sha256") != expected_digest(spec, variant):
             raise ArqError(f"{urdf}: stale for {Path(spec.source_path).name} (the spec or a part mesh changed "
                            "since it was built); run `arq-bench urdf build`")
-        self._ctx = connect(gui)
+        self._ctx = connect(gui, reuse=True)
         self.client = c = self._ctx.__enter__()
         pb.setPhysicsEngineParameter(fixedTimeStep=self.dt, deterministicOverlappingPairs=1,
                                      physicsClientId=c)

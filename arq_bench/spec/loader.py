@@ -62,6 +62,24 @@ def load_spec(path: str | Path = DEFAULT_SPEC, overrides: dict[str, Any] | None 
     except OSError as exc:
         raise SpecError(f"{path}: cannot read ({exc.strerror})") from None
     try:
+        key = (str(path.resolve()), text, json.dumps(overrides or {}, sort_keys=True, default=repr))
+    except TypeError:
+        key = None
+    if key in _LOADED:  # the same file text and overrides: the same (frozen) spec, not parsed again
+        return _LOADED[key]
+    spec = _load(path, text, overrides)
+    if key is not None:
+        if len(_LOADED) >= 64:
+            _LOADED.clear()
+        _LOADED[key] = spec
+    return spec
+
+
+_LOADED: dict = {}
+
+
+def _load(path: Path, text: str, overrides: dict[str, Any] | None) -> PrototypeSpec:
+    try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(f"{path}: not valid TOML ({exc})") from None

@@ -138,6 +138,31 @@ def test_same_commands_give_bit_identical_states(spec):
     assert run() == run()
 
 
+def test_a_world_on_a_reused_client_steps_as_on_a_fresh_one(spec):
+    """Worlds give their emptied client to the next world of the process (arq_bench.physics.client)."""
+    from arq_bench.physics import client as client_mod
+    from arq_bench.physics.world import REPO_URDF_DIR, Obstacle
+
+    def run():
+        wall = (Obstacle(str(REPO_URDF_DIR / "obstacles" / "wall.urdf"), (0.24, 0.0, 0.0)),)
+        with World(spec, obstacles=wall) as world:  # drifts into the wall: contact, arm model, sub-steps
+            hover = hover_command(world)[0]
+            out = []
+            for k in range(800):
+                world.command([hover * 0.98, hover * 1.02, hover * 1.02, hover * 0.98])
+                world.step()
+                out.append((world.state(), world.arms.compression))
+            return world.client, out
+
+    while client_mod._IDLE:  # start from a fresh client
+        pb.disconnect(client_mod._IDLE.pop())
+    c1, fresh = run()
+    c2, reused = run()
+    assert c2 == c1  # the second world did reuse the first one's client
+    assert fresh == reused
+    assert max(q for _, comp in fresh for q in comp) > 5e-6  # an arm was pushed off its stop: the arm model ran
+
+
 def test_rotor_model_thrust_cap_matches_the_world(spec):
     with World(spec, variant="rigid") as world:
         assert world.rotors.model == RotorModel.from_spec(spec)
