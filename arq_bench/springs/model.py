@@ -243,7 +243,7 @@ def _transition_stack(sys: control.StateSpace, dt: float) -> np.ndarray:
 
 
 def _run_piece(sys, x0, u, dt, t0, fns, outputs):
-    """Run one piece from ``x0`` with the held inputs ``u`` until one of the event functions ``fns`` first falls to zero.
+    """Run one piece from ``x0`` with the held inputs ``u`` until an event function of ``fns`` falls to zero.
 
     Each ``fn(states, outputs)`` is positive before its event. Hands the samples before the
     event to ``outputs`` and returns ``(t_event, state at the event, index of the event)``, or

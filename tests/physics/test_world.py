@@ -148,7 +148,7 @@ def test_a_world_on_a_reused_client_steps_as_on_a_fresh_one(spec):
         with World(spec, obstacles=wall) as world:  # drifts into the wall: contact, arm model, sub-steps
             hover = hover_command(world)[0]
             out = []
-            for k in range(800):
+            for _ in range(800):
                 world.command([hover * 0.98, hover * 1.02, hover * 1.02, hover * 0.98])
                 world.step()
                 out.append((world.state(), world.arms.compression))
