@@ -2,11 +2,12 @@
 
 Prints, in one run:
   * wall time per simulated second of the one-arm wall trial (onboard stack in the loop,
-    sensors, contacts, logging off) against bare ``pb.stepSimulation`` of the same world
-    (target: the trial under 30 ms per simulated second on one core);
+    sensors, contacts, logging off; set-up included) against bare ``pb.stepSimulation`` of the
+    same world with the vehicle hovering, arms held (target: the trial under 30 ms per
+    simulated second on one core);
   * trials per second of a campaign of one-arm wall trials (7 simulated seconds each) with 1
     and 2 workers, and the ratio (target: 2 workers at least 1.8 times 1); the times include
-    starting the worker processes.
+    starting the worker processes. Each figure is the best of three interleaved runs.
 
     python benchmarks/bench_rigs.py [--trials 12]
 """
@@ -21,7 +22,7 @@ from pathlib import Path
 
 from arq_bench.campaign import ResultStore
 from arq_bench.physics.client import pb
-from arq_bench.physics.world import REPO_URDF_DIR, Obstacle, World
+from arq_bench.physics.world import GRAVITY, REPO_URDF_DIR, Obstacle, World
 from arq_bench.rigs.run import run_scenario_campaign
 from arq_bench.rigs.scenario import load_scenario
 from arq_bench.rigs.trial import run_trial
@@ -41,13 +42,21 @@ def trial_cost() -> tuple[float, float]:
     spec = load_spec()
     with World(spec, obstacles=(Obstacle(str(REPO_URDF_DIR / "obstacles" / "wall.urdf"), (3.0, 0.0, 0.0)),),
                start_position=(0, 0, 1.0)) as world:
+        # The engine alone on the same world: the articulated vehicle hovering (its weight
+        # cancelled by one force per step, as the rotors' wrench is applied), arms held by their
+        # joint motors, nothing else in Python.
+        c, b = world.client, world.body
+        world.arms._hold()
+        weight = (0.0, 0.0, world.mass_kg * GRAVITY)
         steps = int(duration / world.dt)
         bare = math.inf
         for _ in range(3):
             t0 = time.perf_counter()
             for _ in range(steps):
-                pb.stepSimulation(physicsClientId=world.client)
+                pb.applyExternalForce(b, -1, weight, (0.0, 0.0, 0.0), pb.LINK_FRAME, physicsClientId=c)
+                pb.stepSimulation(physicsClientId=c)
             bare = min(bare, time.perf_counter() - t0)
+        assert pb.getBasePositionAndOrientation(b, physicsClientId=c)[0][2] > 0.5  # still in the air
     return best / duration * 1e3, bare / duration * 1e3
 
 
@@ -67,8 +76,12 @@ def main() -> None:
     trial_ms, bare_ms = trial_cost()
     print(f"one-arm wall trial, closed loop: {trial_ms:.1f} ms per simulated second (target < 30); "
           f"bare engine, same world: {bare_ms:.1f} ms ({trial_ms / bare_ms:.1f} x)")
-    one = throughput(1, args.trials)
-    two = throughput(2, args.trials)
+    # Interleaved, best of three each: this machine's speed drifts by tens of per cent over
+    # minutes, which one measurement of each would take for a scaling effect.
+    one = two = 0.0
+    for _ in range(3):
+        one = max(one, throughput(1, args.trials))
+        two = max(two, throughput(2, args.trials))
     print(f"campaign of {args.trials} one-arm wall trials: 1 worker {one:.2f} trials/s, 2 workers {two:.2f} trials/s, "
           f"ratio {two / one:.2f} (target >= 1.8)")
 

@@ -9,9 +9,13 @@ params), never on the worker count, the engine or the order.
 Engines:
 
 * ``workers=1``: in this process, one trial after another (debugging, profiling);
-* default: a ``concurrent.futures.ProcessPoolExecutor`` of ``os.cpu_count()`` workers, started
-  with the ``forkserver`` method (``spawn`` where there is none) so that no worker inherits a
-  PyBullet client, a thread or an open database from the parent;
+* default: a ``concurrent.futures.ProcessPoolExecutor`` of ``os.cpu_count()`` workers. On Linux
+  they are forked from the campaign process, before it starts any thread (the progress bar's
+  comes after), so a worker starts with everything imported instead of paying the imports
+  (about 0.4 s each, which halved the gain of a second worker on a short campaign); a worker
+  drops the PyBullet clients it inherits (``arq_bench.physics.client``) and never touches the
+  results database (only the campaign process writes it). Elsewhere ``forkserver``, or
+  ``spawn`` where there is none;
 * ``scheduler="tcp://host:port"``: an existing Dask distributed cluster (the ``cluster`` extra).
   Its workers must be able to import the trial function's module.
 """
@@ -178,6 +182,8 @@ def _exit_with_campaign(campaign_pid: int, period_s: float = 1.0) -> None:
 
 def _pool_context() -> multiprocessing.context.BaseContext:
     methods = multiprocessing.get_all_start_methods()
+    if sys.platform.startswith("linux") and "fork" in methods:
+        return multiprocessing.get_context("fork")
     return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
 
 
@@ -189,10 +195,20 @@ def _in_process(trial_fn: TrialFn, todo: Sequence[TrialSpec]) -> Iterator[tuple[
 
 def _process_pool(trial_fn: TrialFn, todo: Sequence[TrialSpec],
                   workers: int) -> Iterator[tuple[TrialSpec, dict, float]]:
+    """Start the workers and submit every trial now (before the caller starts its progress bar's
+    thread); the returned iterator yields the trials as they finish."""
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=_pool_context(),
                                initializer=_exit_with_campaign, initargs=(os.getpid(),))
     try:
         futures = {pool.submit(_run_one, trial_fn, spec): spec for spec in todo}
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    return _pool_results(pool, futures)
+
+
+def _pool_results(pool: ProcessPoolExecutor, futures: dict) -> Iterator[tuple[TrialSpec, dict, float]]:
+    try:
         for fut in as_completed(futures):
             try:
                 result, wall_s = fut.result()

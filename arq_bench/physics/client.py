@@ -64,6 +64,15 @@ steps bit for bit as on a fresh one."""
 IDLE_MAX = 4
 
 
+def _forget_idle_clients() -> None:
+    """In a forked child: the idle clients are the parent's; start without them."""
+    _IDLE.clear()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_idle_clients)
+
+
 @contextlib.contextmanager
 def connect(gui: bool = False, reuse: bool = False) -> Iterator[int]:
     """A PyBullet client (DIRECT unless ``gui``), disconnected when the block ends.
