@@ -61,6 +61,9 @@ def add_request_args(p) -> None:
                    help="the cage's own stiffness in series, N/m (default: the series estimate, 4.4 kN/m)")
     p.add_argument("--cage-damping", type=float,
                    help="the cage's damping in parallel, N s/m (default 0: a lossless cage)")
+    p.add_argument("--spec-cage", action="store_true",
+                   help="the cage as the rig builds it from the spec (its collision spheres, each a point of the "
+                        "spec's contact stiffness and damping) instead of the whole-hoop estimate")
     p.add_argument("--stroke-margin", type=float, help="share of the stroke kept free (default 0.1)")
     p.add_argument("--zeta", type=float, nargs=2, metavar=("LOW", "HIGH"), help="damping-ratio band (default 0.2 0.8)")
     p.add_argument("--preload-safety", type=float, help="preload / largest free-flight axial load (default 2)")
@@ -81,6 +84,15 @@ def request_of(args):
                             cage_damping_n_s_m=args.cage_damping,
                             stroke_margin=args.stroke_margin, zeta_band=tuple(args.zeta) if args.zeta else None,
                             preload_safety=args.preload_safety, return_limit_s=args.return_limit)
+    if getattr(args, "spec_cage", False):
+        if args.cage_stiffness is not None or args.cage_damping is not None:
+            raise ArqError("springs: --spec-cage and --cage-stiffness/--cage-damping: choose one cage")
+        from dataclasses import replace
+
+        from .design import spec_cage_points
+
+        req = replace(req, cage_points=spec_cage_points(
+            spec, req.contact_angle_deg if req.contact == "two_arms" else 0.0))
     return spec, req
 
 
@@ -93,7 +105,8 @@ def _print_design(rec) -> None:
     sp, pa, m = d.spring, d.per_arm, d.modes
     print(f"request: {req.vehicle_mass_kg:.3f} kg vehicle, {req.sliding_mass_kg * 1e3:.1f} g sliding per arm, "
           f"stroke {req.stroke_m * 1e3:.1f} mm, {req.speed_m_s:.2f} m/s, {req.contact.replace('_', ' ')}, "
-          f"cage {req.cage_stiffness_n_m / 1e3:.2f} kN/m, {req.cage_damping_n_s_m:g} N s/m in series")
+          + (f"the spec's cage ({len(req.cage_points)} contact points)" if req.cage_points else
+             f"cage {req.cage_stiffness_n_m / 1e3:.2f} kN/m, {req.cage_damping_n_s_m:g} N s/m in series"))
     head = "recommended spring" if rec.feasible else "no spring meets every constraint; least bad"
     print(f"{head}: stiffness {sp.stiffness_n_m:.0f} N/m, damping {sp.damping_n_s_m:.1f} N s/m, "
           f"preload {sp.preload_n:.2f} N")
@@ -111,8 +124,8 @@ def _print_design(rec) -> None:
     print(f"  time to full stop      {_fmt(r.full_stop_s, 1e3)} ms;  "
           f"contact duration {_fmt(r.contact_duration_s, 1e3)} ms")
     print(f"  rebound                {_fmt(r.rebound_speed_m_s, 1, '.2f')} m/s "
-          f"(restitution {_fmt(r.restitution, 1, '.2f')}; "
-          "a lossless cage is an upper bound)")
+          f"(restitution {_fmt(r.restitution, 1, '.2f')}"
+          + ("; a lossless cage is an upper bound)" if not req.cage_points and not req.cage_damping_n_s_m else ")"))
     print(f"  arm back at nominal    {_fmt(r.return_time_s, 1e3)} ms after contact")
     ff = rec.free_flight
     print(f"  free-flight axial load {ff['total_n']:.3f} N (centrifugal at {ff['rate_perp_rad_s']:.2f} rad/s; "

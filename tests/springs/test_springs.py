@@ -379,3 +379,24 @@ def test_verify_json_and_exit_status(capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["hard_stop_reached_sim"] and [r["quantity"] for r in out["rows"]][:3] == [
         "peak compression", "time to full stop", "return time"]
+
+
+def test_sizing_on_the_spec_cage_is_proved_by_the_rig(spec, capsys):
+    """``--spec-cage``: the spring sized on the rig's own cage uses the stroke as designed, in the
+    rig too (measured: 10.61 mm predicted, 10.79 mm in the rig, of 12 mm with a 10 % margin)."""
+    from dataclasses import replace
+
+    from arq_bench.springs.design import spec_cage_points
+    from arq_bench.springs.verify import TOLERANCE, verify
+
+    assert main(["springs", "size", "--spec-cage", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    req = replace(request_from_spec(spec), cage_points=spec_cage_points(spec))
+    rec = recommend(req)
+    assert out["spring"]["stiffness_n_m"] == pytest.approx(rec.design.spring.stiffness_n_m)
+    peak = rec.design.per_arm["peak_compression_m"]
+    assert peak <= (1 - req.stroke_margin) * req.stroke_m + 1e-9
+    v = verify(req, rec.design.spring, duration_s=5.0)
+    assert not v.hard_stop_sim and v.agrees and v.agrees_spec_cage
+    q = next(r for r in v.rows if r["quantity"] == "peak compression")
+    assert abs(q["simulated"] / peak - 1) <= TOLERANCE
