@@ -9,9 +9,9 @@ params), never on the worker count, the engine or the order.
 Engines:
 
 * ``workers=1``: in this process, one trial after another (debugging, profiling);
-* default: a ``concurrent.futures.ProcessPoolExecutor`` of ``os.cpu_count()`` workers. On Linux
-  they are forked from the campaign process, before it starts any thread (the progress bar's
-  comes after), so a worker starts with everything imported instead of paying the imports
+* default: a ``concurrent.futures.ProcessPoolExecutor`` of ``os.cpu_count()`` workers. On Linux,
+  when the campaign process has no thread but its main one, they are forked from it (the
+  progress bar's thread starts after), so a worker starts with everything imported instead of paying the imports
   (about 0.4 s each, which halved the gain of a second worker on a short campaign); a worker
   drops the PyBullet clients it inherits (``arq_bench.physics.client``) and never touches the
   results database (only the campaign process writes it). Elsewhere ``forkserver``, or
@@ -25,6 +25,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import sys
+import threading
 import time
 import traceback
 import uuid
@@ -182,8 +183,8 @@ def _exit_with_campaign(campaign_pid: int, period_s: float = 1.0) -> None:
 
 def _pool_context() -> multiprocessing.context.BaseContext:
     methods = multiprocessing.get_all_start_methods()
-    if sys.platform.startswith("linux") and "fork" in methods:
-        return multiprocessing.get_context("fork")
+    if sys.platform.startswith("linux") and "fork" in methods and threading.active_count() == 1:
+        return multiprocessing.get_context("fork")  # (a process with threads of its own forks no child)
     return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
 
 

@@ -3,15 +3,16 @@
 While every arm rests on its outer stop, held there by the preload, and the world's clearance
 check proves that nothing can touch the vehicle for a while, the arms are rigidly part of the
 body: the vehicle *is* one rigid body with the mass, centre of mass and inertia of the whole
-robot at full arm length. Stepping it as such costs PyBullet a quarter of the articulated body
-held by its joint motors (benchmarks/bench_rigs.py). :class:`FreeFlightBody` is that rigid body,
-in a second PyBullet client of its own (nothing else in it: no floor, no obstacles, no collision
-shape), with the world's time step and gravity. The world hands the vehicle over when it is free
-and takes it back before anything can touch it; the articulated body in the main client is not
-stepped meanwhile (its obstacles are fixed: a world with a moving obstacle never hands over). The
-world uses it only when the preload holds each arm on its stop under the largest push along the
-arm that free flight can make (the sliding mass at every rotor's cap plus gravity); the
-centripetal load of a yaw rate pushes the arm onto its outer stop, which holds any load.
+robot at full arm length. Stepping it as such costs PyBullet about a quarter of the articulated
+body held by its joint motors (measured 2026-12-13: 2.9-3.6 µs against 11.8-12.9 µs a step).
+:class:`FreeFlightBody` is that rigid body, in a second PyBullet client of its own (nothing else
+in it: no floor, no obstacles, no collision shape), with the world's time step and gravity. The
+world hands the vehicle over when it is free and takes it back before anything can touch it; the
+articulated body in the main client is not stepped meanwhile (its obstacles are fixed: a world
+with a moving obstacle never hands over). The world uses it only when the preload holds each arm
+on its stop under the largest push along the arm that free flight can make (the sliding mass at
+every rotor's cap plus gravity); the centripetal load of a yaw rate pushes the arm onto its
+outer stop, which holds any load.
 
 Frames. PyBullet reports a base by its inertial frame. The articulated body's base inertial frame
 ("BIF": the centre body's centre of mass) is the frame every state of the world is given in; the

@@ -38,7 +38,7 @@ from .schedule import Schedule
 
 REPO_URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
 GRAVITY = GRAVITY_M_S2
-CONTACT_MARGIN_M = 0.05
+CLEARANCE_MARGIN_M = 0.05
 """Air the clearance check leaves beyond the vehicle's bounding sphere (PyBullet reports contact
 points a little before the shapes touch)."""
 CLEAR_HORIZON_STEPS = 20
@@ -91,7 +91,6 @@ _FRAMELESS: dict = {}
 
 
 def _frameless_copy(urdf: Path, frames: frozenset[str]) -> str:
-    import atexit
     import tempfile
     import xml.etree.ElementTree as ET
 
@@ -107,10 +106,16 @@ def _frameless_copy(urdf: Path, frames: frozenset[str]) -> str:
         root.remove(joint)
     for mesh in root.iter("mesh"):
         mesh.set("filename", str((urdf.parent / mesh.get("filename")).resolve()))
-    fd, path = tempfile.mkstemp(prefix=f"{urdf.stem}_", suffix=".urdf")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(ET.tostring(root, encoding="unicode"))
-    atexit.register(lambda p=path: os.path.exists(p) and os.unlink(p))
+    # Named by content, kept (a few tens of kB; a forked worker never runs atexit), written
+    # atomically (parallel workers may write the same one).
+    folder = Path(tempfile.gettempdir()) / "arq_bench_urdf"
+    folder.mkdir(parents=True, exist_ok=True)
+    path = str(folder / f"{urdf.stem}_{key[1][:16]}_{len(frames)}.urdf")
+    if not os.path.exists(path):
+        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
+        with os.fdopen(fd, "w") as fh:
+            fh.write(ET.tostring(root, encoding="unicode"))
+        os.replace(tmp, path)
     _FRAMELESS[key] = path
     return path
 
@@ -177,9 +182,10 @@ class World:
         # push along it that free flight can make (the sliding mass at the largest acceleration).
         self.free = False
         arm_mass = max((pb.getDynamicsInfo(self.body, j, physicsClientId=c)[0] for j in self.arm_joints), default=0.0)
-        holds = arm_mass * self._a_max <= spec.springs.preload_n
+        self._holds = arm_mass * self._a_max <= spec.springs.preload_n
         self._ff = (FreeFlightBody(c, self.body, self.dt, GRAVITY)
-                    if free_flight and self._gated and self.arm_joints and holds else None)
+                    if free_flight and self._gated and self.arm_joints and self._holds else None)
+        self.free_steps = 0
 
     # -- set-up ---------------------------------------------------------------------------
     def _configure_contact(self) -> None:
@@ -233,7 +239,7 @@ class World:
             lo, hi = pb.getAABB(b, link, physicsClientId=c)
             for corner in ((x, y, z) for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])):
                 radius = max(radius, math.dist(corner, com))
-        self._bound_r = radius + CONTACT_MARGIN_M
+        self._bound_r = radius + CLEARANCE_MARGIN_M
         boxes = []
         ids = ([self.floor] if floor else []) + [i for i, o in zip(self.obstacles, obstacles) if o.fixed]
         for body in ids:
@@ -260,6 +266,9 @@ class World:
         gap -= self._bound_r
         if gap <= 0.0:
             self._clear_until = -1
+            return
+        if gap == math.inf:  # nothing in the world to touch
+            self._clear_until = self.steps + CLEAR_HORIZON_STEPS
             return
         dt = self.dt
         v = math.sqrt(vel[0] * vel[0] + vel[1] * vel[1] + vel[2] * vel[2])
@@ -295,9 +304,9 @@ class World:
         centre of thrust (a force along z at (x, y) has moment (y F, -x F, 0)); a second call
         adds the yaw (drag) torque when there is any."""
         rot = self.rotors
-        k = rot.model.k_f
-        total = mx = my = yaw = 0.0
         if self.compression_active:
+            k = rot.model.k_f
+            total = mx = my = yaw = 0.0
             for w, (x, y), (ax, ay), sp, q in zip(rot.omega, self._rotor_xy, self._arm_axis_xy, self._spin,
                                                   self.compression):
                 t = k * w * w
@@ -305,14 +314,9 @@ class World:
                 mx += (y - q * ay) * t
                 my -= (x - q * ax) * t
                 yaw -= sp * t
+            yaw *= rot.model.c_f
         else:
-            for w, (x, y), sp in zip(rot.omega, self._rotor_xy, self._spin):
-                t = k * w * w
-                total += t
-                mx += y * t
-                my -= x * t
-                yaw -= sp * t
-        yaw *= rot.model.c_f
+            total, mx, my, yaw = self._nominal_thrust()
         c, b = self.client, self.body
         zx, zy, zz = self._z_in_inertial
         if self._inertial_is_body:
@@ -350,7 +354,7 @@ class World:
         if self.free:
             self._free_step()
         else:
-            self.arms.step(self._apply_rotor_wrench, self.steps <= self._clear_until)
+            self.arms.step(self._apply_rotor_wrench, self._holds and self.steps <= self._clear_until)
             if self.arm_joints:
                 self.compression = self.arms.compression
                 self.compression_active = not self.arms.all_rest
@@ -359,23 +363,38 @@ class World:
 
     def _free_step(self) -> None:
         """One step of the rigid free-flight body: the arms are on their stops, so the thrusts act
-        at the nominal rotor positions (the rotor wrench of :meth:`_apply_rotor_wrench` without
-        compression)."""
+        at the nominal rotor positions."""
         if not self._inertial_is_body:
             self._apply_rotor_wrench()
         else:
-            rot = self.rotors
-            k = rot.model.k_f
-            total = mx = my = yaw = 0.0
-            for w, (x, y), sp in zip(rot.omega, self._rotor_xy, self._spin):
-                t = k * w * w
-                total += t
-                mx += y * t
-                my -= x * t
-                yaw -= sp * t
-            self._ff.apply_thrust(total, mx, my, yaw * rot.model.c_f)
+            self._ff.apply_thrust(*self._nominal_thrust())
         self._ff.step()
         self.arms.t += self.dt
+        self.free_steps += 1
+
+    def _nominal_thrust(self) -> tuple[float, float, float, float]:
+        """Total thrust and the moments (x, y from the thrusts, z from the drag) about the base's
+        inertial origin, rotors at their nominal positions, in one pass over the rotors."""
+        rot = self.rotors
+        k = rot.model.k_f
+        total = mx = my = yaw = 0.0
+        for w, (x, y), sp in zip(rot.omega, self._rotor_xy, self._spin):
+            t = k * w * w
+            total += t
+            mx += y * t
+            my -= x * t
+            yaw -= sp * t
+        return total, mx, my, yaw * rot.model.c_f
+
+    def place(self, position, orientation_xyzw) -> None:
+        """Put the vehicle's base (its inertial frame) at a pose, at rest: a rig setting up its
+        start. The clearance check starts again from there."""
+        if self.free:
+            self._leave_free_flight()
+        c, b = self.client, self.body
+        pb.resetBasePositionAndOrientation(b, position, orientation_xyzw, physicsClientId=c)
+        pb.resetBaseVelocity(b, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), physicsClientId=c)
+        self._clear_until = -1
 
     def _enter_free_flight(self) -> None:
         """Hand the vehicle over to the rigid body: the arms are held still on their outer stops."""
@@ -385,14 +404,21 @@ class World:
         self._ff.take(pos, orn, vel, omega)
         self.free = True
 
-    def _leave_free_flight(self) -> None:
-        """Take the vehicle back: the articulated body where the rigid one is, arms on their stops."""
+    def sync_articulated(self) -> None:
+        """In free flight: put the articulated body (what renders and what contacts are asked of)
+        where the rigid one is, arms on their stops. Nothing to do otherwise."""
+        if not self.free:
+            return
         c, b = self.client, self.body
         pos, orn, vel, omega = self._ff.base_state()
         pb.resetBasePositionAndOrientation(b, pos, orn, physicsClientId=c)
         pb.resetBaseVelocity(b, vel, omega, physicsClientId=c)
         for j in self.arm_joints:
             pb.resetJointState(b, j, 0.0, 0.0, physicsClientId=c)
+
+    def _leave_free_flight(self) -> None:
+        """Take the vehicle back: the articulated body where the rigid one is, arms on their stops."""
+        self.sync_articulated()
         self.arms.resume()
         self.free = False
 

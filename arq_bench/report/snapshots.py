@@ -1,5 +1,6 @@
-"""Rendered snapshots of a collision: the featured trial run again (it is deterministic) with a
-camera looking on at chosen moments after first contact."""
+"""Rendered snapshots of a collision: the featured trial run again (it is deterministic, and run
+as the campaign ran it, free flight included) with a camera looking on at chosen moments after
+first contact."""
 
 from __future__ import annotations
 
@@ -31,11 +32,12 @@ def collision_snapshots(scenario_name: str, featured: dict, path: Path) -> Path:
         if not wanted:
             wanted.extend(round((t_contact + m) / world.dt) for m in MOMENTS_S)
         if world.steps in wanted:
+            world.sync_articulated()  # (in free flight the articulated body is not stepped)
             pos = world.state().position
             # From the side, level with the robot: the wall is seen edge-on, the arm going in.
             frames.append(camera_image(world.client, pos, 1.3, 0, -15, WIDTH, HEIGHT))
 
-    run_trial(scenario, seed, record=False, on_step=capture, variation=featured.get("variation"))
+    run_trial(scenario, seed, record=False, on_step=capture, variation=featured.get("variation"), free_flight=True)
     if not frames:
         return path
     import matplotlib

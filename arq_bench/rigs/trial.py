@@ -28,13 +28,13 @@ from ..spec import PrototypeSpec, load_spec
 from .flight import OnboardFlight
 from .mission import Approach
 from .outcome import FIRST_IMPACT_S, Limits, TrialSummary, classify
-from .scenario import Scenario
+from .scenario import Scenario, ScenarioError
 
 LOG_PERIOD_STEPS = 5
 """Time series sampled every 5 physics steps (200 Hz, the Hall rate)."""
 WALL_X_M = 3.0
-CONTACT_MARGIN_M = 0.05
-"""The approach reaches full speed this far short of where the cage would touch."""
+APPROACH_STANDOFF_M = 0.05
+"""The approach's planned contact point is this far short of where the cage would touch."""
 HIT_START_S = 0.5
 """When the board of the passive-hit rig starts moving (the robot hovers until then)."""
 HIT_WINDOW_S = 0.6
@@ -129,7 +129,7 @@ def build_rig(scenario: Scenario, seed: int, spec: PrototypeSpec, workdir: Path,
         surface_x = WALL_X_M
         direction = (math.cos(approach), math.sin(approach), 0.0)
         reach = _cage_reach(spec, yaw, approach)
-        run = (surface_x - start[0] - reach - CONTACT_MARGIN_M) / max(direction[0], 1e-6)
+        run = (surface_x - start[0] - reach - APPROACH_STANDOFF_M) / max(direction[0], 1e-6)
         contact_point = tuple(s + run * d for s, d in zip(start, direction))
         run_up = c.run_up_m + c.cruise_m
         first = tuple(p - run_up * d for p, d in zip(contact_point, direction))
@@ -153,22 +153,46 @@ def build_rig(scenario: Scenario, seed: int, spec: PrototypeSpec, workdir: Path,
     return obstacles, start, yaw, mission, info
 
 
+def planned_contact_s(scenario: Scenario, spec: PrototypeSpec | None = None) -> float:
+    """When the nominal approach of a scenario plans to reach the obstacle (s from the start; 0
+    for the rigs without an approach)."""
+    spec = spec or load_spec()
+    nominal = {"speed_m_s": scenario.conditions.speed_m_s, "yaw_deg": scenario.conditions.yaw_deg,
+               "lateral_m": scenario.conditions.lateral_offset_m}
+    workdir = Path(tempfile.gettempdir()) / "arq_bench_obstacles"
+    return build_rig(scenario, 0, spec, workdir, nominal)[4].get("t_contact_planned", 0.0)
+
+
+MIN_AFTER_CONTACT_S = 0.5
+"""A trial must run at least this long past its planned contact."""
+
+
 def run_trial(scenario: Scenario, seed: int, spec: PrototypeSpec | None = None,
               workdir: str | Path | None = None, record: bool = True, variation: dict | None = None,
-              on_step=None) -> TrialResult:
+              on_step=None, free_flight: bool | None = None) -> TrialResult:
     """Run one trial of a scenario with a seed; deterministic for a given (scenario, seed).
 
     ``variation`` (speed_m_s, yaw_deg, lateral_m) is drawn from the seed when not given (a
     campaign draws it from its own seed sequence and passes it in, so campaign trial k and
     ``run_trial(scenario, seed_k)`` fly the same only when the variation is passed).
-    ``on_step(world)`` (optional) is called after every physics step (snapshots)."""
+    ``on_step(world)`` (optional) is called after every physics step (snapshots).
+    ``free_flight``: step the vehicle as one rigid body while nothing is near (default: yes, unless
+    ``on_step`` is given, which may read the articulated body at any step; a callback that reads
+    it only near a contact, as the snapshots do, may pass True and get the campaign's numbers)."""
     spec = spec or load_spec()
     workdir = Path(workdir) if workdir else Path(tempfile.gettempdir()) / "arq_bench_obstacles"
     obstacles, start, yaw, mission, info = build_rig(scenario, seed, spec, workdir, variation)
+    t_contact = info.get("t_contact_planned")
+    if t_contact is not None and scenario.trials.duration_s < t_contact + MIN_AFTER_CONTACT_S:
+        raise ScenarioError(
+            f"{scenario.source_path}: trials.duration_s = {scenario.trials.duration_s:g} s ends before the approach "
+            f"reaches the obstacle at {t_contact:.1f} s (+{MIN_AFTER_CONTACT_S:g} s) at {info['speed']:.2f} m/s; "
+            "raise trials.duration_s or shorten conditions.run_up_m / conditions.cruise_m")
     variant = scenario.vehicle.variant
-    # Free flight as one rigid body unless a callback reads the articulated body at every step.
+    if free_flight is None:
+        free_flight = on_step is None
     world = World(spec, variant=variant, obstacles=tuple(obstacles), start_position=start, start_yaw=yaw,
-                  hover_start=scenario.rig != "drop", free_flight=on_step is None)
+                  hover_start=scenario.rig != "drop", free_flight=free_flight)
     try:
         return _run(scenario, seed, spec, world, mission, info, record, on_step)
     finally:
@@ -191,10 +215,9 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
         pos, _ = pb.getBasePositionAndOrientation(b, physicsClientId=c)
         orn = pb.getQuaternionFromEuler((math.radians(cond.drop_roll_deg), math.radians(cond.drop_pitch_deg),
                                          world_yaw(world)))
-        pb.resetBasePositionAndOrientation(b, pos, orn, physicsClientId=c)
+        world.place(pos, orn)
         lo = _lowest_point(world)
-        pb.resetBasePositionAndOrientation(b, (pos[0], pos[1], pos[2] - lo + cond.drop_height_m), orn,
-                                           physicsClientId=c)
+        world.place((pos[0], pos[1], pos[2] - lo + cond.drop_height_m), orn)
     hitter_cid = None
     if rig == "hit":
         h = world.obstacles[0]

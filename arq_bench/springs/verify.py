@@ -57,7 +57,7 @@ class Verification:
 
     @property
     def agrees(self) -> bool:
-        """Every quantity within the tolerance with the sizing's cage."""
+        """Every quantity within the tolerance with the request's own cage (the 'predicted' column)."""
         return all(r["within"] for r in self.rows if r["diff"] is not None)
 
     @property
@@ -67,10 +67,11 @@ class Verification:
 
     def as_dict(self) -> dict:
         return {"spring": self.spring.__dict__, "speed_m_s": self.speed_m_s,
-                "contact_speed_m_s": self.contact_speed_m_s, "rows": self.rows, "agrees": self.agrees,
+                "contact_speed_m_s": self.contact_speed_m_s, "rows": self.rows,
+                "agrees": self.agrees_spec_cage, "agrees_request_cage": self.agrees,
                 "tolerance": TOLERANCE, "hard_stop_reached_sim": self.hard_stop_sim,
                 "hard_stop_reached_model": self.hard_stop_model, "max_tilt_deg": self.max_tilt_deg,
-                "outcome": self.outcome, "agrees_spec_cage": self.agrees_spec_cage, "spec_cage": self.spec_cage,
+                "outcome": self.outcome, "spec_cage": self.spec_cage,
                 "rig_contact": self.rig_contact, "explanations": self.explanations}
 
 
@@ -127,8 +128,9 @@ ROTATION_TILT_DEG = 3.0
 ROTATION_RATE_RAD_S = 1.0
 """Above either, the body's rotation at the wall is named as a reason the line model may differ."""
 
-DURATION_S = 7.0
-"""Simulated time of a verify trial: the two-arm approach touches at about 5.7 s, the one-arm at 4.4 s."""
+AFTER_CONTACT_S = 2.0
+"""A verify trial runs this long past its planned contact (the impact and the arm's return are
+over well within it)."""
 
 
 class _StepLog:
@@ -172,7 +174,7 @@ class _StepLog:
         self.rows.append((world.t, q, toward, len(cps), fn, ft, tilt, math.hypot(*omega), depth))
 
 
-def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float = DURATION_S) -> Verification:
+def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float | None = None) -> Verification:
     """Run the wall rig with ``spring`` at the request's speed and compare with the linear model.
 
     Parameters
@@ -180,22 +182,24 @@ def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float
     req : SizingRequest (its speed, contact, stroke; its cage stiffness for the prediction)
     spring : the absorber to put into the spec
     spec_path : the prototype spec (default ``cad/arq.toml``)
-    duration_s : simulated time (the impact and the arm's return are over within it)
+    duration_s : simulated time (default: the planned contact plus ``AFTER_CONTACT_S``)
 
     Returns
     -------
     Verification
     """
     from ..rigs.scenario import load_scenario
-    from ..rigs.trial import run_trial
+    from ..rigs.trial import planned_contact_s, run_trial
     from ..spec import DEFAULT_SPEC, load_spec
 
     spec = load_spec(spec_path or DEFAULT_SPEC, {"springs.stiffness_n_m": spring.stiffness_n_m,
                                                  "springs.damping_n_s_m": spring.damping_n_s_m,
                                                  "springs.preload_n": spring.preload_n})
     name = "wall_two_arms" if req.contact == "two_arms" else "wall_one_arm"
-    scenario = load_scenario(name, {**NOMINAL, "conditions.speed_m_s": req.speed_m_s,
-                                    "trials.duration_s": duration_s})
+    overrides = {**NOMINAL, "conditions.speed_m_s": req.speed_m_s}
+    if duration_s is None:
+        duration_s = planned_contact_s(load_scenario(name, overrides), spec) + AFTER_CONTACT_S
+    scenario = load_scenario(name, {**overrides, "trials.duration_s": duration_s})
     a = math.radians(scenario.conditions.approach_angle_deg)
     arms = [0, 1] if req.contact == "two_arms" else [0]
     log = _StepLog(arms, (math.cos(a), math.sin(a), 0.0))
@@ -287,8 +291,10 @@ def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float
     groups = [(g, sum(1 for p in cage["points"] if abs(p[0] - g) <= 1e-12)) for g in cage["gaps_m"][:5]]
     ladder = ", ".join(f"{n} at {g * 1e3:.1f} mm" for g, n in groups)
     where = "head-on" if not cage["angle_deg"] else f"at {cage['angle_deg']:g} deg to each arm"
-    ex.append(f"cage: the sizing's whole-hoop spring {req.cage_stiffness_n_m / 1e3:.1f} kN/m (series estimate) with "
-              f"{req.cage_damping_n_s_m:g} N s/m; the spec's (the 'spec cage' column) is the cage's collision "
+    mine = ("the request's is the spec's own (both columns)" if req.cage_points else
+            f"the request's is a whole-hoop spring {req.cage_stiffness_n_m / 1e3:.1f} kN/m with "
+            f"{req.cage_damping_n_s_m:g} N s/m (the sizing's series estimate unless given)")
+    ex.append(f"cage: {mine}; the spec's (the 'spec cage' column) is the cage's collision "
               f"spheres, each a point of PyBullet's soft contact ({spec.contact.stiffness_n_m:g} N/m, "
               f"{spec.contact.damping_n_s_m:g} N s/m, pushing k (x - gap) + c x' and never pulling), touching one "
               f"after the other as the cage goes into the wall ({where}: {ladder}): damper-dominated at impact "

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from arq_bench.physics.world import World
+from arq_bench.physics.world import GRAVITY, World
 from arq_bench.rigs.scenario import load_scenario
 from arq_bench.rigs.trial import run_trial
 from arq_bench.spec import load_spec
@@ -20,17 +20,25 @@ def spec():
 
 
 def test_the_rigid_body_has_the_vehicles_mass_and_inertia(spec):
+    """Against the CAD model's own sum over its parts (arq_bench.model.assembly), not the world's."""
+    from arq_bench.model.assembly import FRAME_MASS_KG, vehicle_mass_properties
+
+    model = vehicle_mass_properties(spec)
     with World(spec, free_flight=True) as world:
-        mass, inertia = world.mass_properties()
         ff = world._ff
-        assert ff.mass_kg == pytest.approx(mass, rel=1e-12)
-        assert sorted(ff.principal_inertia) == pytest.approx(sorted(np.linalg.eigvalsh(inertia)), rel=1e-9)
+        assert ff.mass_kg == pytest.approx(model.mass - 12 * FRAME_MASS_KG, abs=1e-7)  # frame markers left out
+        assert sorted(ff.principal_inertia) == pytest.approx(sorted(np.linalg.eigvalsh(model.inertia_matrix)),
+                                                             rel=1e-4)
 
 
-def _fly(spec, free: bool):
-    """1.5 s of hover with a roll, pitch and yaw manoeuvre, states read at the inner-loop rate."""
+def _fly(spec, free: bool, general: bool = False):
+    """1.5 s of hover with a roll, pitch and yaw manoeuvre, states read at the inner-loop rate.
+    ``general``: the rotor wrench through the branch for a base inertial frame turned away from
+    the body frame (every shipped URDF has them aligned)."""
     with World(spec, start_position=(0.0, 0.0, 2.0), free_flight=free) as world:
-        hover = world.mass_kg * 9.80665 / 4 / world.rotors.model.thrust_cap_n
+        if general:
+            world._inertial_is_body = False
+        hover = world.mass_kg * GRAVITY / 4 / world.rotors.model.thrust_cap_n
         free_steps = 0
         for k in range(1500):
             if k % 2 == 0:
@@ -57,12 +65,35 @@ def test_free_flight_moves_as_the_articulated_body_held_on_its_stops(spec):
     assert art.rotation_rows[2][2] < math.cos(math.radians(5.0))
 
 
-def test_the_vehicle_is_handed_back_before_it_touches_the_wall():
-    """The rigid body has no collision shape: a hand-back too late would fly through the wall."""
+def test_the_general_wrench_branch_moves_the_rigid_body_alike(spec):
+    aligned, _ = _fly(spec, free=True)
+    general, n_free = _fly(spec, free=True, general=True)
+    assert n_free > 1400
+    # The same wrench by other products: they part by rounding only (measured 1.4e-8 after 1.5 s).
+    assert math.dist(aligned.position, general.position) < 1e-7
+    assert max(abs(a - b) for a, b in zip(aligned.quaternion_wxyz, general.quaternion_wxyz)) < 1e-7
+
+
+def test_the_vehicle_is_handed_back_before_it_touches_the_wall(monkeypatch):
+    """The rigid body has no collision shape: a hand-back too late would fly through the wall.
+    Against a reference with no clearance check at all (every step asks PyBullet for contacts)."""
+    from arq_bench.physics import world as world_mod
+
     scenario = load_scenario("wall_one_arm", {"variation.speed_rel": 0.0, "variation.yaw_deg": 0.0,
                                               "variation.lateral_m": 0.0, "trials.duration_s": 5.0})
+    worlds = []
+    original = world_mod.World.__init__
+
+    def keep(self, *args, **kwargs):
+        original(self, *args, **kwargs)
+        worlds.append(self)
+
+    monkeypatch.setattr(world_mod.World, "__init__", keep)
     free = run_trial(scenario, 0, record=False).summary
-    art = run_trial(scenario, 0, record=False, on_step=lambda world: None).summary  # never free
+    assert worlds[-1].free_steps > 3000  # the approach flew as one rigid body
+    monkeypatch.setattr(world_mod.World, "_update_clearance", lambda self, pos, vel: None)  # never clear
+    art = run_trial(scenario, 0, record=False).summary
+    assert worlds[-1].free_steps == 0
     assert free.contact_time_s == art.contact_time_s
     assert free.contact_speed_m_s == pytest.approx(art.contact_speed_m_s, rel=1e-5)
     assert free.max_compression_m[0] == pytest.approx(art.max_compression_m[0], rel=1e-3)

@@ -397,6 +397,15 @@ def test_sizing_on_the_spec_cage_is_proved_by_the_rig(spec, capsys):
     peak = rec.design.per_arm["peak_compression_m"]
     assert peak <= (1 - req.stroke_margin) * req.stroke_m + 1e-9
     v = verify(req, rec.design.spring, duration_s=5.0)
-    assert not v.hard_stop_sim and v.agrees and v.agrees_spec_cage
+    assert not v.hard_stop_sim and v.agrees_spec_cage
     q = next(r for r in v.rows if r["quantity"] == "peak compression")
     assert abs(q["simulated"] / peak - 1) <= TOLERANCE
+
+
+def test_verify_exits_1_where_the_spec_cage_misses_the_rig(capsys):
+    """Two arms: the model lets both cages slide freely along the wall, the rig's stick partly
+    (friction), and the prediction misses the rig's compression by more than 10 %."""
+    assert main(["springs", "verify", "--contact", "two_arms", "--recommended", "--json"]) == 1
+    out = json.loads(capsys.readouterr().out)
+    assert out["agrees"] is False and not out["hard_stop_reached_sim"]
+    assert any(abs(r["diff_spec_cage"]) > 0.10 for r in out["rows"] if r["diff_spec_cage"] is not None)
