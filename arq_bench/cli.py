@@ -118,11 +118,12 @@ def _num(v, scale: float = 1.0, fmt: str = ".2f") -> str:
 
 def _cmd_rig_run(args) -> int:
     from .campaign import ResultStore
-    from .rigs.run import run_scenario_campaign
+    from .rigs.run import campaign_trials, run_scenario_campaign
     from .rigs.scenario import load_scenario, parse_override
 
     overrides = dict(parse_override(o) for o in args.set or [])
     scenario = load_scenario(args.scenario, overrides)
+    campaign_trials(scenario, overrides, args.trials)  # refuses what cannot run before anything is written
     name = args.name or scenario.name
     db = Path(args.db)
     db.parent.mkdir(parents=True, exist_ok=True)

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from ..campaign import ResultStore, TrialSpec, run_campaign, seeded_trials
 from .scenario import TESTBENCH, Scenario, load_scenario, to_raw
-from .trial import draw_variation, run_trial
+from .trial import check_duration, draw_variation, planned_contact_s, run_trial
 
 
 def scenario_ref(scenario: Scenario) -> str:
@@ -40,8 +40,15 @@ def campaign_trials(scenario: Scenario, overrides: dict, count: int | None = Non
     """The seeded trials of a scenario: variation drawn per trial, the first one recorded."""
     ref = scenario_ref(scenario)
     n = count or scenario.trials.count
-    return seeded_trials(scenario.trials.seed, n, lambda i, rng: {
+    trials = seeded_trials(scenario.trials.seed, n, lambda i, rng: {
         "scenario": ref, "overrides": overrides, "record": i == 0, "variation": draw_variation(scenario, rng)})
+    # Before any worker starts: the slowest approach must reach its obstacle within the trial.
+    slowest = min((t.params["variation"] for t in trials), key=lambda v: v["speed_m_s"], default=None)
+    if slowest is not None:
+        t_contact = planned_contact_s(scenario, variation=slowest)
+        if t_contact:
+            check_duration(scenario, t_contact, slowest["speed_m_s"])
+    return trials
 
 
 def spec_digest() -> str:

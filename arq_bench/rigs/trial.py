@@ -153,18 +153,27 @@ def build_rig(scenario: Scenario, seed: int, spec: PrototypeSpec, workdir: Path,
     return obstacles, start, yaw, mission, info
 
 
-def planned_contact_s(scenario: Scenario, spec: PrototypeSpec | None = None) -> float:
-    """When the nominal approach of a scenario plans to reach the obstacle (s from the start; 0
-    for the rigs without an approach)."""
+def planned_contact_s(scenario: Scenario, spec: PrototypeSpec | None = None, variation: dict | None = None) -> float:
+    """When the approach of a scenario plans to reach the obstacle (s from the start; 0 for the
+    rigs without an approach), for a variation (default: none, the nominal conditions)."""
     spec = spec or load_spec()
-    nominal = {"speed_m_s": scenario.conditions.speed_m_s, "yaw_deg": scenario.conditions.yaw_deg,
-               "lateral_m": scenario.conditions.lateral_offset_m}
+    c = scenario.conditions
+    variation = variation or {"speed_m_s": c.speed_m_s, "yaw_deg": c.yaw_deg, "lateral_m": c.lateral_offset_m}
     workdir = Path(tempfile.gettempdir()) / "arq_bench_obstacles"
-    return build_rig(scenario, 0, spec, workdir, nominal)[4].get("t_contact_planned", 0.0)
+    return build_rig(scenario, 0, spec, workdir, variation)[4].get("t_contact_planned", 0.0)
 
 
 MIN_AFTER_CONTACT_S = 0.5
 """A trial must run at least this long past its planned contact."""
+
+
+def check_duration(scenario: Scenario, t_contact: float, speed: float) -> None:
+    """Refuse a trial that would end before its approach reaches the obstacle (one line)."""
+    if scenario.trials.duration_s < t_contact + MIN_AFTER_CONTACT_S:
+        raise ScenarioError(
+            f"{scenario.source_path}: trials.duration_s = {scenario.trials.duration_s:g} s ends before the approach "
+            f"reaches the obstacle at {t_contact:.1f} s (+{MIN_AFTER_CONTACT_S:g} s) at {speed:.2f} m/s; "
+            "raise trials.duration_s or shorten conditions.run_up_m / conditions.cruise_m")
 
 
 def run_trial(scenario: Scenario, seed: int, spec: PrototypeSpec | None = None,
@@ -182,12 +191,8 @@ def run_trial(scenario: Scenario, seed: int, spec: PrototypeSpec | None = None,
     spec = spec or load_spec()
     workdir = Path(workdir) if workdir else Path(tempfile.gettempdir()) / "arq_bench_obstacles"
     obstacles, start, yaw, mission, info = build_rig(scenario, seed, spec, workdir, variation)
-    t_contact = info.get("t_contact_planned")
-    if t_contact is not None and scenario.trials.duration_s < t_contact + MIN_AFTER_CONTACT_S:
-        raise ScenarioError(
-            f"{scenario.source_path}: trials.duration_s = {scenario.trials.duration_s:g} s ends before the approach "
-            f"reaches the obstacle at {t_contact:.1f} s (+{MIN_AFTER_CONTACT_S:g} s) at {info['speed']:.2f} m/s; "
-            "raise trials.duration_s or shorten conditions.run_up_m / conditions.cruise_m")
+    if "t_contact_planned" in info:
+        check_duration(scenario, info["t_contact_planned"], info["speed"])
     variant = scenario.vehicle.variant
     if free_flight is None:
         free_flight = on_step is None
