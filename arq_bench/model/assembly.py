@@ -23,6 +23,7 @@ primitives for Bullet, where a moving concave mesh would collide as its convex h
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -216,19 +217,25 @@ def build_assembly(spec: PrototypeSpec, variant: str = "compliant",
     return Assembly(spec.name, variant, tuple(links), tuple(joints), parts, part_masses)
 
 
+def cage_spheres(spec: PrototypeSpec) -> tuple[float, float, tuple[float, ...]]:
+    """The cage's collision spheres: their radius (half the band height), the radius of the circle
+    their centres lie on (inside the band's outer face) and their angles to the arm axis (rad)."""
+    g = spec.geometry
+    half = math.radians(g.cage_arc_half_angle_deg)
+    step = 2 * half / CAGE_SEGMENTS
+    r = g.cage_band_height_m / 2
+    return r, g.cage_arc_radius_m - r, tuple(-half + (k + 0.5) * step for k in range(CAGE_SEGMENTS))
+
+
 def _arm_collisions(spec: PrototypeSpec) -> tuple[Collision, ...]:
     g, d = spec.geometry, spec.dimensions
     lay = arm_layout(spec)
     j = lay.joint_x
-    half = np.radians(g.cage_arc_half_angle_deg)
-    step = 2 * half / CAGE_SEGMENTS
     # Spheres as tall as the band, inside its outer face: each touches a wall, a pole or a
     # tread at one point, so a pressed hoop's contact patch grows sphere by sphere.
-    r = g.cage_band_height_m / 2
-    r_centre = g.cage_arc_radius_m - r
+    r, r_centre, angles = cage_spheres(spec)
     out = []
-    for k in range(CAGE_SEGMENTS):
-        a = -half + (k + 0.5) * step
+    for k, a in enumerate(angles):
         xyz = (lay.cage_centre_x + r_centre * np.cos(a) - j, r_centre * np.sin(a), g.cage_band_centre_z_m)
         out.append(Collision(f"cage_{k}", "sphere", (r,), tuple(map(float, xyz)), float(a)))
     out.append(Collision("motor", "cylinder", (d.motor_radius_m, d.motor_height_m),

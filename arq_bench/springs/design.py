@@ -259,15 +259,11 @@ def spec_cage_points(spec, angle_deg: float = 0.0) -> tuple[tuple[float, float, 
     behind the first sphere to touch is that less the smallest. Each sphere is one point of
     PyBullet's soft contact, ``contact.stiffness_n_m`` and ``contact.damping_n_s_m``: it pushes
     with ``k (x - gap) + c x'`` once the cage is ``x`` into the wall and never pulls."""
-    from ..model.assembly import CAGE_SEGMENTS
+    from ..model.assembly import cage_spheres
 
-    g = spec.geometry
-    r = g.cage_band_height_m / 2
-    big_r = g.cage_arc_radius_m - r
-    half = math.radians(g.cage_arc_half_angle_deg)
-    step = 2 * half / CAGE_SEGMENTS
+    _, big_r, angles = cage_spheres(spec)
     th = math.radians(angle_deg)
-    reach = [big_r * (1 - math.cos(-half + (i + 0.5) * step - th)) for i in range(CAGE_SEGMENTS)]
+    reach = [big_r * (1 - math.cos(a - th)) for a in angles]
     g0 = min(reach)
     k, c = spec.contact.stiffness_n_m, spec.contact.damping_n_s_m
     return tuple(sorted((x - g0, k, c) for x in reach))
