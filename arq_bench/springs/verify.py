@@ -129,8 +129,8 @@ ROTATION_RATE_RAD_S = 1.0
 """Above either, the body's rotation at the wall is named as a reason the line model may differ."""
 
 AFTER_CONTACT_S = 2.0
-"""A verify trial runs this long past its planned contact (the impact and the arm's return are
-over well within it)."""
+"""A verify trial runs at least this long past its planned contact (the impact and the arm's
+return are over well within it), and long enough for the rig's criterion to judge the outcome."""
 
 
 class _StepLog:
@@ -198,7 +198,9 @@ def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float
     name = "wall_two_arms" if req.contact == "two_arms" else "wall_one_arm"
     overrides = {**NOMINAL, "conditions.speed_m_s": req.speed_m_s}
     if duration_s is None:
-        duration_s = planned_contact_s(load_scenario(name, overrides), spec) + AFTER_CONTACT_S
+        base = load_scenario(name, overrides)
+        judge = base.criterion.time_limit_s + base.criterion.hover_hold_s
+        duration_s = planned_contact_s(base, spec) + max(AFTER_CONTACT_S, judge)
     scenario = load_scenario(name, {**overrides, "trials.duration_s": duration_s})
     a = math.radians(scenario.conditions.approach_angle_deg)
     arms = [0, 1] if req.contact == "two_arms" else [0]
