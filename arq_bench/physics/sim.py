@@ -20,6 +20,7 @@ seed, so the same seed gives the same run, bit for bit.
 from __future__ import annotations
 
 import collections
+import math
 from typing import Protocol
 
 from ..spec import PrototypeSpec
@@ -68,6 +69,12 @@ class Simulation:
             self._p_imu = 1 << 62
         self._p_setpoint, self._p_inner = p["setpoint"], p["inner_loop"]
         self.calls = collections.Counter()
+        # Which tasks fall on each step of the schedule's cycle (its periods' least common
+        # multiple): one lookup per step instead of a test per task.
+        periods = [self._p_imu, self._p_hall, self._p_mocap, self._p_setpoint, self._p_inner]
+        cycle = math.lcm(*(q for q in periods if q < 1 << 62))
+        self._cycle = cycle
+        self._due = [tuple(q < 1 << 62 and n % q == 0 for q in periods) for n in range(cycle)]
 
     def _joint_compressions(self) -> list[float]:
         w = self.world
@@ -80,7 +87,8 @@ class Simulation:
         w, sw = self.world, self.software
         n, t = w.steps, w.t
         state = None
-        if n % self._p_imu == 0:
+        imu, hall, mocap, setpoint, inner = self._due[n % self._cycle]
+        if imu:
             state = w.state()
             v = state.velocity
             p = self._imu_prev_velocity or v
@@ -89,12 +97,12 @@ class Simulation:
             self._imu_prev_velocity = v
             sw.on_imu(self.imu.sample(t, accel, state.rotation_rows, state.rates_body))
             self.calls["imu"] += 1
-        if n % self._p_hall == 0:
+        if hall:
             reading = self.hall.sample(t, self._joint_compressions(), w.rotors.omega)
             if reading is not None:
                 self._hall_queue.append(reading)
             self.calls["hall"] += 1
-        if n % self._p_mocap == 0:
+        if mocap:
             state = state or w.state()
             self.mocap.sample(t, state.position, state.velocity)
             self.calls["mocap"] += 1
@@ -103,10 +111,10 @@ class Simulation:
             sw.on_hall(hq.popleft())
         if self.mocap.pending_until(t):
             sw.on_mocap(self.mocap.arrived(t))
-        if n % self._p_setpoint == 0:
+        if setpoint:
             sw.setpoint_tick(t)
             self.calls["setpoint"] += 1
-        if n % self._p_inner == 0:
+        if inner:
             state = state or w.state()
             q, rates = self.attitude.estimate(state.quaternion_wxyz, state.rates_body)
             w.command(sw.inner_loop_tick(t, q, rates))

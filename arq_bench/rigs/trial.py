@@ -249,6 +249,7 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
     steps = int(round(scenario.trials.duration_s / dt))
     prev_v, prev_t = None, 0.0
     min_cos_tilt = 1.0
+    sim_step, contacts_of, arms, compliant = sim.step, world.contacts, world.arms, bool(world.arm_joints)
     for n in range(steps):
         t = world.t
         if hitter_cid is not None:
@@ -257,9 +258,8 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
             hd = info["hit_direction"]
             p = tuple(p0i + travel * k for p0i, k in zip(info["hitter_start"], hd))
             pb.changeConstraint(hitter_cid, p, maxForce=2000.0, physicsClientId=c)
-        state = sim.step()
-        arms = world.arms
-        if world.arm_joints and not arms.all_rest:  # at rest: no compression, the preload
+        state = sim_step()
+        if compliant and not arms.all_rest:  # at rest: no compression, the preload
             for i, q in enumerate(arms.compression):
                 if q > s.max_compression_m[i]:
                     s.max_compression_m[i] = q
@@ -274,7 +274,7 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
             for i, d in enumerate(flight.last_d):
                 if d > s.max_d[i]:
                     s.max_d[i] = d
-        contacts = world.contacts()
+        contacts = contacts_of()
         if contacts:
             _contacts(s, world, contacts, obstacle_ids, floor, direction, prev_v)
         if state is not None:
