@@ -150,30 +150,32 @@ class HallCollisionDetector:
         dx = 0.0
         dy = 0.0
         invalid: list[tuple[int, str]] = []
-        thr = self.threshold
+        thr, tol, stuck = self.threshold, self.tol, self.stuck_samples
+        last, same, cos, sin = self._last_raw, self._same_count, self.cos, self.sin
+        d, valid = sample.d, sample.valid
         for i in range(self.n_arms):
-            raw = sample.d[i]
+            raw = d[i]
             why = ""
-            if not sample.valid[i]:
+            if not valid[i]:
                 why = "flagged invalid by the transport"
             elif not math.isfinite(raw):
                 why = "not a number"
-            elif raw < -self.tol or raw > 1.0 + self.tol:
+            elif raw < -tol or raw > 1.0 + tol:
                 why = f"out of range ({raw:.3g})"
             else:
-                if raw == self._last_raw[i] and raw > thr:
-                    self._same_count[i] += 1
+                if raw == last[i] and raw > thr:
+                    same[i] += 1
                 else:
-                    self._same_count[i] = 1
-                self._last_raw[i] = raw
-                if self._same_count[i] >= self.stuck_samples:
+                    same[i] = 1
+                last[i] = raw
+                if same[i] >= stuck:
                     why = f"stuck at {raw:.3g}"
             if why:
                 invalid.append((i, why))
                 continue
             di = 0.0 if raw < 0.0 else (1.0 if raw > 1.0 else raw)
-            dx += di * self.cos[i]
-            dy += di * self.sin[i]
+            dx += di * cos[i]
+            dy += di * sin[i]
         c, psi = _intensity_direction(dx, dy)
         event = None
         if not self.detected:

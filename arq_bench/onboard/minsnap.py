@@ -94,11 +94,11 @@ class PolynomialTrajectory:
     t_start: float = 0.0
     yaw: float = 0.0
 
-    @property
+    @functools.cached_property
     def duration(self) -> float:
         return float(np.sum(self.durations))
 
-    @property
+    @functools.cached_property
     def dims(self) -> int:
         return int(self.coefficients.shape[1])
 
