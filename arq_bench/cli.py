@@ -123,14 +123,13 @@ def _cmd_rig_run(args) -> int:
 
     overrides = dict(parse_override(o) for o in args.set or [])
     scenario = load_scenario(args.scenario, overrides)
-    campaign_trials(scenario, overrides, args.trials)  # refuses what cannot run before anything is written
+    trials = campaign_trials(scenario, overrides, args.trials)  # refuses what cannot run, before anything is written
     name = args.name or scenario.name
     db = Path(args.db)
     db.parent.mkdir(parents=True, exist_ok=True)
     with ResultStore(db) as store:
-        summary = run_scenario_campaign(name, scenario, overrides, store, count=args.trials,
-                                        workers=args.workers, scheduler=args.scheduler,
-                                        progress=not args.no_progress)
+        summary = run_scenario_campaign(name, scenario, overrides, store, workers=args.workers,
+                                        scheduler=args.scheduler, progress=not args.no_progress, trials=trials)
         print(summary)
         for rec in store.results(name):
             s = rec["result"].get("summary", {})

@@ -215,7 +215,9 @@ class BuildReport:
     totals_kg: dict[str, tuple[str, float]] = field(default_factory=dict)  # variant -> (path, kg)
 
 
-def _write_atomic(path: Path, data: bytes) -> None:
+def write_atomic(path: Path, data: bytes) -> None:
+    """Write a file whole or not at all (a temporary beside it, then renamed over it): parallel
+    writers of the same content and an interrupted write leave a complete file."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
@@ -288,5 +290,5 @@ def build(spec: PrototypeSpec, out_dir: Path | None = None, mesh_dir: Path | Non
         for name, part in parts.items():
             pending[mesh_paths[name]] = part.mesh.export(file_type="stl")
     for path, data in pending.items():
-        _write_atomic(path, data)
+        write_atomic(path, data)
     return report

@@ -27,30 +27,10 @@ and back. The rotor wrench, computed about the BIF origin in BIF coordinates, is
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from ..onboard._linalg import mat_to_quat  # (plain arithmetic, no flight software)
 from .client import connect, pb
-
-
-def _mat_to_quat_xyzw(m: np.ndarray) -> tuple[float, float, float, float]:
-    """Unit quaternion (x, y, z, w) of a rotation matrix (done once; numpy is fine here)."""
-    tr = m[0, 0] + m[1, 1] + m[2, 2]
-    if tr > 0.0:
-        s = 2.0 * math.sqrt(tr + 1.0)
-        w, x, y, z = 0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
-        w, x, y, z = (m[2, 1] - m[1, 2]) / s, 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s
-    elif m[1, 1] > m[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
-        w, x, y, z = (m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s
-    else:
-        s = 2.0 * math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
-        w, x, y, z = (m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s
-    n = math.sqrt(w * w + x * x + y * y + z * z)
-    return (float(x / n), float(y / n), float(z / n), float(w / n))
 
 
 def _rotate(q, c):
@@ -87,8 +67,10 @@ class FreeFlightBody:
         if np.linalg.det(v) < 0.0:
             v[:, 2] = -v[:, 2]
         self._c = tuple(float(x) for x in com)  # whole-vehicle CoM, BIF coordinates
-        self._q_v = _mat_to_quat_xyzw(v)  # PF relative to BIF
+        w_, x_, y_, z_ = mat_to_quat(tuple(float(e) for e in v.ravel()))  # (w, x, y, z), w >= 0
+        self._q_v = (x_, y_, z_, w_)  # PF relative to BIF, as PyBullet orders it
         self._q_v_inv = (-self._q_v[0], -self._q_v[1], -self._q_v[2], self._q_v[3])
+        self._last_orn = (0.0, 0.0, 0.0, 1.0)
         self._vt = tuple(tuple(float(x) for x in row) for row in v.T)  # BIF -> PF coordinates
         self._ctx = connect(False, reuse=True)
         self.client = c = self._ctx.__enter__()
@@ -110,6 +92,7 @@ class FreeFlightBody:
         c, b = self.client, self.body
         pb.resetBasePositionAndOrientation(b, p, _qmul(orn, self._q_v), physicsClientId=c)
         pb.resetBaseVelocity(b, v, omega, physicsClientId=c)
+        self._last_orn = tuple(orn)
 
     def base_state(self):
         """The articulated body's base state (BIF pose, velocity, angular velocity) now."""
@@ -117,6 +100,12 @@ class FreeFlightBody:
         p, q = pb.getBasePositionAndOrientation(b, physicsClientId=c)
         v, omega = pb.getBaseVelocity(b, physicsClientId=c)
         orn = _qmul(q, self._q_v_inv)
+        # q and -q are one attitude; PyBullet may hand either back. Report the one continuous
+        # with the articulated body's at the hand-over and with the last reading since.
+        lx, ly, lz, lw = self._last_orn
+        if orn[0] * lx + orn[1] * ly + orn[2] * lz + orn[3] * lw < 0.0:
+            orn = (-orn[0], -orn[1], -orn[2], -orn[3])
+        self._last_orn = orn
         rc = _rotate(orn, self._c)
         wx, wy, wz = omega
         return ((p[0] - rc[0], p[1] - rc[1], p[2] - rc[2]), orn,

@@ -61,20 +61,16 @@ class Simulation:
         self._hall_queue: collections.deque[HallReading] = collections.deque()
         self._imu_prev_velocity: tuple[float, float, float] | None = None
         self._imu_dt = self.schedule.dt_s * self.schedule.periods["imu"]
-        p = self.schedule.periods
-        self._p_imu, self._p_hall, self._p_mocap = p["imu"], p["hall"], p["mocap"]
-        # The IMU is sampled only for software that reads it (the IMU detector): PX4's own
-        # attitude estimate is modelled directly, and the Hall pipeline never sees the IMU.
-        if not getattr(software, "uses_imu", True):
-            self._p_imu = 1 << 62
-        self._p_setpoint, self._p_inner = p["setpoint"], p["inner_loop"]
         self.calls = collections.Counter()
         # Which tasks fall on each step of the schedule's cycle (its periods' least common
-        # multiple): one lookup per step instead of a test per task.
-        periods = [self._p_imu, self._p_hall, self._p_mocap, self._p_setpoint, self._p_inner]
-        cycle = math.lcm(*(q for q in periods if q < 1 << 62))
-        self._cycle = cycle
-        self._due = [tuple(q < 1 << 62 and n % q == 0 for q in periods) for n in range(cycle)]
+        # multiple): one lookup per step instead of a test per task. The IMU is sampled only for
+        # software that reads it (the IMU detector): PX4's own attitude estimate is modelled
+        # directly, and the Hall pipeline never sees the IMU.
+        p = self.schedule.periods
+        imu = getattr(software, "uses_imu", True)
+        periods = [p["imu"], p["hall"], p["mocap"], p["setpoint"], p["inner_loop"]]
+        self._cycle = math.lcm(*periods)
+        self._due = [(imu and n % periods[0] == 0, *(n % q == 0 for q in periods[1:])) for n in range(self._cycle)]
 
     def _joint_compressions(self) -> list[float]:
         w = self.world

@@ -20,14 +20,13 @@ from __future__ import annotations
 
 import hashlib
 import math
-import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
 
 from ..errors import ArqError
 from ..model.frames import fixed_frames
-from ..model.urdf import expected_digest, read_metadata, variant_filename
+from ..model.urdf import expected_digest, read_metadata, variant_filename, write_atomic
 from ..spec import PrototypeSpec
 from ..spec.schema import GRAVITY_M_S2
 from .arm import CompliantArms
@@ -81,24 +80,25 @@ def _quat_rows(x, y, z, w):
 
 
 def load_without_frames(urdf: Path, frames: set[str], client: int, position, yaw: float) -> int:
-    """Load a URDF without the given fixed frame links (from a private copy, mesh paths made
-    absolute, written once per process and file version)."""
-    return load_urdf(_frameless_copy(Path(urdf), frozenset(frames)), client, basePosition=position,
+    """Load a URDF without the given fixed frame links (from a copy with mesh paths made absolute,
+    written once per content: see :func:`_frameless_copy`)."""
+    return load_urdf(_frameless_copy(Path(urdf), frames), client, basePosition=position,
                      baseOrientation=pb.getQuaternionFromEuler((0, 0, yaw)))
 
 
-_FRAMELESS: dict = {}
-
-
-def _frameless_copy(urdf: Path, frames: frozenset[str]) -> str:
+def _frameless_copy(urdf: Path, frames: set[str]) -> str:
+    """The copy's path, named by what it is made from (the file's place and bytes, the frames
+    left out) and kept (a few tens of kB; a forked worker never runs atexit), so that it is
+    written once and PyBullet, which remembers a file by its path, never reads a stale one."""
     import tempfile
     import xml.etree.ElementTree as ET
 
     text = urdf.read_bytes()
-    key = (str(urdf.resolve()), hashlib.sha1(text).hexdigest(), frames)
-    path = _FRAMELESS.get(key)
-    if path is not None and os.path.exists(path):
-        return path
+    digest = hashlib.sha1(str(urdf.resolve()).encode() + b"\0" + text + b"\0"
+                          + "\0".join(sorted(frames)).encode()).hexdigest()[:16]
+    path = Path(tempfile.gettempdir()) / "arq_bench_urdf" / f"{urdf.stem}_{digest}.urdf"
+    if path.exists():
+        return str(path)
     root = ET.fromstring(text)
     for link in [e for e in root.findall("link") if e.get("name") in frames]:
         root.remove(link)
@@ -106,18 +106,8 @@ def _frameless_copy(urdf: Path, frames: frozenset[str]) -> str:
         root.remove(joint)
     for mesh in root.iter("mesh"):
         mesh.set("filename", str((urdf.parent / mesh.get("filename")).resolve()))
-    # Named by content, kept (a few tens of kB; a forked worker never runs atexit), written
-    # atomically (parallel workers may write the same one).
-    folder = Path(tempfile.gettempdir()) / "arq_bench_urdf"
-    folder.mkdir(parents=True, exist_ok=True)
-    path = str(folder / f"{urdf.stem}_{key[1][:16]}_{len(frames)}.urdf")
-    if not os.path.exists(path):
-        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
-        with os.fdopen(fd, "w") as fh:
-            fh.write(ET.tostring(root, encoding="unicode"))
-        os.replace(tmp, path)
-    _FRAMELESS[key] = path
-    return path
+    write_atomic(path, ET.tostring(root, encoding="unicode").encode())  # (parallel workers may race)
+    return str(path)
 
 
 class World:

@@ -36,7 +36,7 @@ class Approach:
     direction: tuple[float, float, float]
     speed: float
     yaw: float
-    cruise_m: float = 2.0
+    cruise_m: float
     t_start: float = 0.5
 
     def __post_init__(self):

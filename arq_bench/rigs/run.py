@@ -81,9 +81,10 @@ def campaign_config(scenario: Scenario, overrides: dict, n: int) -> dict:
 
 def run_scenario_campaign(name: str, scenario: Scenario, overrides: dict, store: ResultStore,
                           count: int | None = None, workers: int | None = None,
-                          scheduler: str | None = None, progress=True):
-    """Run (or resume) the campaign of one scenario; returns the campaign summary."""
-    trials = campaign_trials(scenario, overrides, count)
+                          scheduler: str | None = None, progress=True, trials: list[TrialSpec] | None = None):
+    """Run (or resume) the campaign of one scenario; returns the campaign summary. ``trials``:
+    :func:`campaign_trials` of the same arguments, when the caller has built them already."""
+    trials = trials if trials is not None else campaign_trials(scenario, overrides, count)
     config = campaign_config(scenario, overrides, len(trials))
     return run_campaign(name, trials, trial_task, store, workers=workers, scheduler=scheduler,
                         progress=progress, config=config)

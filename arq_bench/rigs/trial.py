@@ -10,7 +10,6 @@ summary figures, the outcome from the one criterion, and a time series for the p
 from __future__ import annotations
 
 import math
-import os
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model.obstacles import HITTER_SIZE_M, hitter_urdf, ladder_front_x, ladder_urdf, pole_urdf
+from ..model.urdf import write_atomic
 from ..onboard import from_spec
 from ..onboard.supervisor import HoverReference
 from ..physics.client import pb
@@ -88,12 +88,8 @@ def _cage_reach(spec: PrototypeSpec, yaw: float, direction: float) -> float:
 
 def _obstacle_file(workdir: Path, name: str, text: str) -> str:
     """Write a generated obstacle URDF (atomically: parallel trials may write the same one)."""
-    workdir.mkdir(parents=True, exist_ok=True)
     path = workdir / name
-    fd, tmp = tempfile.mkstemp(dir=workdir, prefix=f".{name}.", suffix=".tmp")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
+    write_atomic(path, text.encode())
     return str(path)
 
 

@@ -61,18 +61,12 @@ def load_spec(path: str | Path = DEFAULT_SPEC, overrides: dict[str, Any] | None 
         raise SpecError(f"{path}: file not found") from None
     except OSError as exc:
         raise SpecError(f"{path}: cannot read ({exc.strerror})") from None
-    try:
-        key = (str(path.resolve()), text, json.dumps(overrides or {}, sort_keys=True, default=repr))
-    except TypeError:
-        key = None
-    if key in _LOADED:  # the same file text and overrides: the same (frozen) spec, not parsed again
-        return _LOADED[key]
-    spec = _load(path, text, overrides)
-    if key is not None:
+    key = (str(path.resolve()), text, json.dumps(overrides or {}, sort_keys=True, default=repr))
+    if key not in _LOADED:  # the same file text and overrides: the same (frozen) spec, not parsed again
         if len(_LOADED) >= 64:
             _LOADED.clear()
-        _LOADED[key] = spec
-    return spec
+        _LOADED[key] = _load(path, text, overrides)
+    return _LOADED[key]
 
 
 _LOADED: dict = {}

@@ -76,6 +76,19 @@ def prismatic(body: int, cid: int) -> list[int]:
             if pb.getJointInfo(body, j, physicsClientId=cid)[2] == pb.JOINT_PRISMATIC]
 
 
+def fixed_arm(cid: int, springs, stroke: float, m: float | None = None, v0: float | None = None):
+    """The vehicle on a fixed base with the arm model; arm 1's sliding mass set to ``m`` and its
+    inward speed to ``v0`` when given. Returns (body, joints, arms)."""
+    body = load_urdf(URDF, cid, useFixedBase=True)
+    joints = prismatic(body, cid)
+    if m is not None:
+        pb.changeDynamics(body, joints[0], mass=m, physicsClientId=cid)
+    arms = CompliantArms(cid, body, joints, springs, stroke, dt=DT)
+    if v0 is not None:
+        pb.resetJointState(body, joints[0], 0.0, v0, physicsClientId=cid)
+    return body, joints, arms
+
+
 @functools.cache
 def simulate_hit(k: float, c: float, m: float, f0: float, v0: float = V0, stroke: float = 0.1):
     """Fixed base, arm 1 with sliding mass m hit at v0 from full length, run until well after
@@ -83,11 +96,7 @@ def simulate_hit(k: float, c: float, m: float, f0: float, v0: float = V0, stroke
     per-step outputs [(compression, spring force, stop impulse) of arm 1])."""
     _, t_ret = analytic_peak_and_return(k, c, m, f0, v0) if f0 > 0 else (None, 0.05)
     with connect() as cid:
-        body = load_urdf(URDF, cid, useFixedBase=True)
-        joints = prismatic(body, cid)
-        pb.changeDynamics(body, joints[0], mass=m, physicsClientId=cid)
-        arms = CompliantArms(cid, body, joints, Springs(k, c, f0, 400.0), stroke, dt=DT)
-        pb.resetJointState(body, joints[0], 0.0, v0, physicsClientId=cid)
+        body, joints, arms = fixed_arm(cid, Springs(k, c, f0, 400.0), stroke, m, v0)
         arms.trace = []
         outputs = []
         for _ in range(int((1.5 * t_ret + 0.02) / DT) + 1):
@@ -144,11 +153,7 @@ def test_settling_without_preload_into_the_2_percent_band():
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if x(mid) > 0.02 * peak else (lo, mid)
     with connect() as cid:
-        body = load_urdf(URDF, cid, useFixedBase=True)
-        joints = prismatic(body, cid)
-        pb.changeDynamics(body, joints[0], mass=m, physicsClientId=cid)
-        arms = CompliantArms(cid, body, joints, Springs(k, c, 0.0, 400.0), 0.1, dt=DT)
-        pb.resetJointState(body, joints[0], 0.0, V0, physicsClientId=cid)
+        body, joints, arms = fixed_arm(cid, Springs(k, c, 0.0, 400.0), 0.1, m, V0)
         arms.trace = []
         for _ in range(int(1.5 * lo / DT)):
             arms.step()
@@ -168,11 +173,7 @@ def test_inner_stop_holds_and_reports_the_impact_impulse():
     sp, stroke, v0 = spec.springs, spec.geometry.stroke_m, 6.0
     k, f0, m = sp.stiffness_n_m, sp.preload_n, 0.1
     with connect() as cid:
-        body = load_urdf(URDF, cid, useFixedBase=True)
-        joints = prismatic(body, cid)
-        pb.changeDynamics(body, joints[0], mass=m, physicsClientId=cid)
-        arms = CompliantArms(cid, body, joints, Springs(k, 0.0, f0, 400.0), stroke, dt=DT)
-        pb.resetJointState(body, joints[0], 0.0, v0, physicsClientId=cid)
+        body, joints, arms = fixed_arm(cid, Springs(k, 0.0, f0, 400.0), stroke, m, v0)
         arms.trace = []
         impulses = []
         for _ in range(40):
@@ -299,10 +300,7 @@ def test_substeps_are_fixed_by_the_spring_and_the_mass():
 
 def test_world_forces_are_applied_once_per_substep():
     with connect() as cid:
-        body = load_urdf(URDF, cid, useFixedBase=True)
-        joints = prismatic(body, cid)
-        arms = CompliantArms(cid, body, joints, load_spec().springs, 0.012, dt=DT)
-        pb.resetJointState(body, joints[0], 0.0, V0, physicsClientId=cid)
+        _, _, arms = fixed_arm(cid, load_spec().springs, 0.012, v0=V0)
         calls = []
         taken = [arms.step(calls.append) for _ in range(10)]
     assert taken[0] == arms.n_sub > 1
@@ -346,10 +344,7 @@ def test_free_vehicle_hit_matches_the_joint_with_its_effective_mass():
 def test_manual_substepping_gives_the_same_numbers_as_step():
     def run(manual: bool):
         with connect() as cid:
-            body = load_urdf(URDF, cid, useFixedBase=True)
-            joints = prismatic(body, cid)
-            arms = CompliantArms(cid, body, joints, load_spec().springs, 0.012, dt=DT)
-            pb.resetJointState(body, joints[0], 0.0, V0, physicsClientId=cid)
+            body, joints, arms = fixed_arm(cid, load_spec().springs, 0.012, v0=V0)
             out = []
             for _ in range(30):
                 if manual:
@@ -371,10 +366,7 @@ def _pushed_peak(k: float, c: float, m: float, f0: float, push: float) -> float:
     """Fixed base, arm 1 at rest on its stop, pushed in by a constant force from t = 0 (as a cage
     pressed by an obstacle pushes it): the largest compression over 0.1 s."""
     with connect() as cid:
-        body = load_urdf(URDF, cid, useFixedBase=True)
-        joints = prismatic(body, cid)
-        pb.changeDynamics(body, joints[0], mass=m, physicsClientId=cid)
-        arms = CompliantArms(cid, body, joints, Springs(k, c, f0, 400.0), 0.1, dt=DT)
+        body, joints, arms = fixed_arm(cid, Springs(k, c, f0, 400.0), 0.1, m)
         axis = pb.getJointInfo(body, joints[0], physicsClientId=cid)[13]  # joint axis, link frame
 
         def press(h):
