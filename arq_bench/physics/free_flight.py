@@ -99,18 +99,23 @@ class FreeFlightBody:
         c, b = self.client, self.body
         p, q = pb.getBasePositionAndOrientation(b, physicsClientId=c)
         v, omega = pb.getBaseVelocity(b, physicsClientId=c)
-        orn = _qmul(q, self._q_v_inv)
+        # (_qmul(q, q_v^-1) and _rotate(orn, c) written out: this runs at the inner-loop rate.)
+        ax, ay, az, aw = q
+        bx, by, bz, bw = self._q_v_inv
+        x, y, z, w = (aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
+                      aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz)
         # q and -q are one attitude; PyBullet may hand either back. Report the one continuous
         # with the articulated body's at the hand-over and with the last reading since.
         lx, ly, lz, lw = self._last_orn
-        if orn[0] * lx + orn[1] * ly + orn[2] * lz + orn[3] * lw < 0.0:
-            orn = (-orn[0], -orn[1], -orn[2], -orn[3])
-        self._last_orn = orn
-        rc = _rotate(orn, self._c)
+        if x * lx + y * ly + z * lz + w * lw < 0.0:
+            x, y, z, w = -x, -y, -z, -w
+        self._last_orn = orn = (x, y, z, w)
+        cx, cy, cz = self._c
+        tx, ty, tz = 2.0 * (y * cz - z * cy), 2.0 * (z * cx - x * cz), 2.0 * (x * cy - y * cx)
+        rx, ry, rz = cx + w * tx + (y * tz - z * ty), cy + w * ty + (z * tx - x * tz), cz + w * tz + (x * ty - y * tx)
         wx, wy, wz = omega
-        return ((p[0] - rc[0], p[1] - rc[1], p[2] - rc[2]), orn,
-                (v[0] - (wy * rc[2] - wz * rc[1]), v[1] - (wz * rc[0] - wx * rc[2]), v[2] - (wx * rc[1] - wy * rc[0])),
-                omega)
+        return ((p[0] - rx, p[1] - ry, p[2] - rz), orn,
+                (v[0] - (wy * rz - wz * ry), v[1] - (wz * rx - wx * rz), v[2] - (wx * ry - wy * rx)), omega)
 
     # -- stepping ----------------------------------------------------------------------------
     def apply(self, force, moment) -> None:
@@ -128,9 +133,9 @@ class FreeFlightBody:
         pb.applyExternalTorque(b, -1, (a[0] * mx + a[1] * my + a[2] * mz, b_[0] * mx + b_[1] * my + b_[2] * mz,
                                        c_[0] * mx + c_[1] * my + c_[2] * mz), pb.LINK_FRAME, physicsClientId=c)
 
-    def apply_thrust(self, thrust: float, mx: float, my: float, mz: float) -> None:
+    def step_thrust(self, thrust: float, mx: float, my: float, mz: float) -> None:
         """:meth:`apply` for a force along the BIF z axis (the rotors' thrust when the base's
-        inertial frame is the body frame): fewer products, the same wrench."""
+        inertial frame is the body frame), then :meth:`step`: fewer products, the same wrench."""
         cx, cy, _ = self._c
         mx -= cy * thrust
         my += cx * thrust
@@ -140,6 +145,7 @@ class FreeFlightBody:
                               pb.LINK_FRAME, physicsClientId=c)
         pb.applyExternalTorque(b, -1, (a[0] * mx + a[1] * my + a[2] * mz, b_[0] * mx + b_[1] * my + b_[2] * mz,
                                        c_[0] * mx + c_[1] * my + c_[2] * mz), pb.LINK_FRAME, physicsClientId=c)
+        pb.stepSimulation(physicsClientId=c)
 
     def step(self) -> None:
         pb.stepSimulation(physicsClientId=self.client)

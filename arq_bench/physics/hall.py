@@ -113,12 +113,14 @@ class HallChain:
             return self._sample_with_faults(t, compressions, motor_speeds_rad_s)
         noise = self._normal.take(4)
         counts = []
+        v_rest, k_ripple, inv_w, sigma = self._v_rest, self._interference, self._inv_omega_max, self._noise
+        v_min, v_max, per_count, levels, sin = self._v_min, self._v_max, self._per_count, self._levels, math.sin
         for q, w, e in zip(compressions, motor_speeds_rad_s, noise):
-            v = self._v_rest if -1e-9 < q < 1e-9 else self._field_volts(q)
-            v = v * (1.0 + self._interference * w * self._inv_omega_max * math.sin(w * t)) + self._noise * e
-            v = self._v_min if v < self._v_min else self._v_max if v > self._v_max else v
-            c = int(v / self._per_count)
-            counts.append(self._levels - 1 if c >= self._levels else c)
+            v = v_rest if -1e-9 < q < 1e-9 else self._field_volts(q)
+            v = v * (1.0 + k_ripple * w * inv_w * sin(w * t)) + sigma * e
+            v = v_min if v < v_min else v_max if v > v_max else v
+            c = int(v / per_count)
+            counts.append(levels - 1 if c >= levels else c)
         self._last_good = counts
         return HallReading(t, t + self._delay, tuple(counts))
 

@@ -54,23 +54,50 @@ class RotorModel:
 
 
 class Rotors:
-    """State of the four motors: speeds, and the thrust and drag torque they make."""
+    """State of the four motors: speeds, and the thrust and drag torque they make.
 
-    def __init__(self, model: RotorModel, dt: float, initial_thrust_n: float = 0.0):
+    ``positions_xy``: where each rotor's thrust acts, (x, y) in the frame the net wrench is
+    wanted in (default: all at the origin). After every :meth:`step`, :attr:`wrench` holds the
+    net of the four rotors there: total thrust, the thrusts' moments about x and y, and the drag
+    torque about z, computed in the same pass as the speeds. The step loop runs :meth:`command`
+    at the inner-loop rate and :meth:`step` at every physics step, so both are written out for
+    the four rotors the spec fixes (``geometry.arm_angles_deg`` has four entries).
+    """
+
+    def __init__(self, model: RotorModel, dt: float, initial_thrust_n: float = 0.0,
+                 positions_xy: tuple[tuple[float, float], ...] | None = None):
+        if len(model.spin) != 4 or (positions_xy is not None and len(positions_xy) != 4):
+            raise ValueError("rotors: a quadrotor has four rotors")
         self.model = model
         self._alpha = 1.0 - math.exp(-dt / model.tau_s)
+        self._per_rotor = tuple((x, y, sp) for (x, y), sp in zip(positions_xy or ((0.0, 0.0),) * 4, model.spin))
         omega0 = math.sqrt(max(initial_thrust_n, 0.0) / model.k_f)
-        self.omega = [omega0] * len(model.spin)
+        self.omega = [omega0] * 4
         self._target = list(self.omega)
+        self.step()  # (on target already: the speeds stay bit for bit, the wrench is filled in)
 
     def command(self, u) -> None:
         """Set the normalized commands (clipped to [0, 1], NaN treated as 0)."""
-        cap = self.model.omega_cap
-        self._target = [cap * math.sqrt(min(1.0, v)) if v > 0.0 else 0.0 for v in u]
+        cap, sqrt = self.model.omega_cap, math.sqrt
+        u0, u1, u2, u3 = u
+        self._target = [cap * sqrt(min(1.0, u0)) if u0 > 0.0 else 0.0, cap * sqrt(min(1.0, u1)) if u1 > 0.0 else 0.0,
+                        cap * sqrt(min(1.0, u2)) if u2 > 0.0 else 0.0, cap * sqrt(min(1.0, u3)) if u3 > 0.0 else 0.0]
 
     def step(self) -> None:
-        a = self._alpha
-        self.omega = [w + (t - w) * a for w, t in zip(self.omega, self._target)]
+        a, k = self._alpha, self.model.k_f
+        w0, w1, w2, w3 = self.omega
+        t0, t1, t2, t3 = self._target
+        w0 += (t0 - w0) * a
+        w1 += (t1 - w1) * a
+        w2 += (t2 - w2) * a
+        w3 += (t3 - w3) * a
+        self.omega = [w0, w1, w2, w3]
+        f0, f1, f2, f3 = k * w0 * w0, k * w1 * w1, k * w2 * w2, k * w3 * w3
+        (x0, y0, s0), (x1, y1, s1), (x2, y2, s2), (x3, y3, s3) = self._per_rotor
+        # (Summed from 0.0 in rotor order, as a loop would: the same bits, the sign of a zero included.)
+        self.wrench = (0.0 + f0 + f1 + f2 + f3, 0.0 + y0 * f0 + y1 * f1 + y2 * f2 + y3 * f3,
+                       0.0 - x0 * f0 - x1 * f1 - x2 * f2 - x3 * f3,
+                       (0.0 - s0 * f0 - s1 * f1 - s2 * f2 - s3 * f3) * self.model.c_f)
 
     def thrusts(self) -> list[float]:
         k = self.model.k_f

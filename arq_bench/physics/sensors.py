@@ -81,33 +81,22 @@ class Mocap:
         self._sp = o.mocap_position_noise_m if noise else 0.0
         self._sv = o.mocap_velocity_noise_m_s if noise else 0.0
         self._normal = NormalStream(seed, "mocap")
-        self._queue: collections.deque[MocapSample] = collections.deque()
+        self.queue: collections.deque[MocapSample] = collections.deque()
+        """The samples in flight, oldest first (the step loop looks at the first every step)."""
 
     def sample(self, t: float, position, velocity) -> None:
         e = self._normal.take(6)
         sp, sv = self._sp, self._sv
         p = (position[0] + sp * e[0], position[1] + sp * e[1], position[2] + sp * e[2])
         v = (velocity[0] + sv * e[3], velocity[1] + sv * e[4], velocity[2] + sv * e[5])
-        self._queue.append(MocapSample(t, t + self._latency, p, v))
-
-    def pending_until(self, t: float) -> bool:
-        """Whether a sample has arrived by ``t`` (cheap: the step loop asks every step)."""
-        q = self._queue
-        return bool(q) and q[0].t_arrival_s <= t + 1e-12
+        self.queue.append(MocapSample(t, t + self._latency, p, v))
 
     def arrived(self, t: float) -> MocapSample | None:
         """The newest sample that has arrived by ``t`` (older ones are dropped), if any."""
         latest = None
-        while self._queue and self._queue[0].t_arrival_s <= t + 1e-12:
-            latest = self._queue.popleft()
+        while self.queue and self.queue[0].t_arrival_s <= t + 1e-12:
+            latest = self.queue.popleft()
         return latest
-
-
-def _quat_mul(a, b):
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return (aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw)
 
 
 class AttitudeEstimate:
@@ -126,7 +115,11 @@ class AttitudeEstimate:
             # A small rotation error (milliradians): the first-order quaternion, normalized.
             ex, ey, ez = h * e[3], h * e[4], h * e[5]
             k = 1.0 / math.sqrt(1.0 + ex * ex + ey * ey + ez * ez)
-            quat_wxyz = _quat_mul(quat_wxyz, (k, ex * k, ey * k, ez * k))
+            # The Hamilton product quat_wxyz (k, ex k, ey k, ez k), written out (the inner-loop rate).
+            aw, ax, ay, az = quat_wxyz
+            bx, by, bz = ex * k, ey * k, ez * k
+            quat_wxyz = (aw * k - ax * bx - ay * by - az * bz, aw * bx + ax * k + ay * bz - az * by,
+                         aw * by - ax * bz + ay * k + az * bx, aw * bz + ax * by - ay * bx + az * k)
         return quat_wxyz, (rates[0] + sr * e[0], rates[1] + sr * e[1], rates[2] + sr * e[2])
 
 

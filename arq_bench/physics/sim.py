@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import collections
 import math
+from collections.abc import Sequence
 from typing import Protocol
 
 from ..spec import PrototypeSpec
@@ -42,7 +43,7 @@ class FlightSoftware(Protocol):
 
     def setpoint_tick(self, t: float) -> None: ...
 
-    def inner_loop_tick(self, t: float, quaternion_wxyz, rates_body) -> list[float]: ...
+    def inner_loop_tick(self, t: float, quaternion_wxyz, rates_body) -> Sequence[float]: ...
 
 
 class Simulation:
@@ -59,6 +60,7 @@ class Simulation:
         self.imu = Imu(spec, seed=seed, noise=noise)
         self.attitude = AttitudeEstimate(spec, seed=seed, noise=noise)
         self._hall_queue: collections.deque[HallReading] = collections.deque()
+        self._mocap_queue = self.mocap.queue
         self._imu_prev_velocity: tuple[float, float, float] | None = None
         self._imu_dt = self.schedule.dt_s * self.schedule.periods["imu"]
         self.calls = collections.Counter()
@@ -105,7 +107,8 @@ class Simulation:
         hq = self._hall_queue
         while hq and hq[0].t_arrival_s <= t + 1e-12:
             sw.on_hall(hq.popleft())
-        if self.mocap.pending_until(t):
+        mq = self._mocap_queue
+        if mq and mq[0].t_arrival_s <= t + 1e-12:
             sw.on_mocap(self.mocap.arrived(t))
         if setpoint:
             sw.setpoint_tick(t)

@@ -158,7 +158,8 @@ class World:
         self._configure_contact()
         self._measure_geometry()
         self.rotors = Rotors(RotorModel.from_spec(spec), self.dt,
-                             initial_thrust_n=self.mass_kg * GRAVITY / spec.arm_count if hover_start else 0.0)
+                             initial_thrust_n=self.mass_kg * GRAVITY / spec.arm_count if hover_start else 0.0,
+                             positions_xy=self._rotor_xy)  # (its wrench: rotors at their nominal places)
         self._spin = tuple(float(v) for v in self.rotors.model.spin)
         # The arms' spring-damper-hard-stop model (it also switches off PyBullet's damping on
         # the whole body and its joint motors and limits).
@@ -306,7 +307,7 @@ class World:
                 yaw -= sp * t
             yaw *= rot.model.c_f
         else:
-            total, mx, my, yaw = self._nominal_thrust()
+            total, mx, my, yaw = rot.wrench
         c, b = self.client, self.body
         zx, zy, zz = self._z_in_inertial
         if self._inertial_is_body:
@@ -353,28 +354,14 @@ class World:
 
     def _free_step(self) -> None:
         """One step of the rigid free-flight body: the arms are on their stops, so the thrusts act
-        at the nominal rotor positions."""
-        if not self._inertial_is_body:
-            self._apply_rotor_wrench()
+        at the nominal rotor positions (the rotors' own wrench)."""
+        if self._inertial_is_body:
+            self._ff.step_thrust(*self.rotors.wrench)
         else:
-            self._ff.apply_thrust(*self._nominal_thrust())
-        self._ff.step()
+            self._apply_rotor_wrench()
+            self._ff.step()
         self.arms.t += self.dt
         self.free_steps += 1
-
-    def _nominal_thrust(self) -> tuple[float, float, float, float]:
-        """Total thrust and the moments (x, y from the thrusts, z from the drag) about the base's
-        inertial origin, rotors at their nominal positions, in one pass over the rotors."""
-        rot = self.rotors
-        k = rot.model.k_f
-        total = mx = my = yaw = 0.0
-        for w, (x, y), sp in zip(rot.omega, self._rotor_xy, self._spin):
-            t = k * w * w
-            total += t
-            mx += y * t
-            my -= x * t
-            yaw -= sp * t
-        return total, mx, my, yaw * rot.model.c_f
 
     def place(self, position, orientation_xyzw) -> None:
         """Put the vehicle's base (its inertial frame) at a pose, at rest: a rig setting up its

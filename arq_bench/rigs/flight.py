@@ -11,6 +11,7 @@ motor commands the physics applies. It implements :class:`arq_bench.physics.sim.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 from ..onboard import (
     AttitudeRateController,
@@ -106,11 +107,12 @@ class OnboardFlight:
         self.last_reference = ref
         self.inner.set_attitude_setpoint(self.controller.attitude_setpoint(odom, ref))
 
-    def inner_loop_tick(self, t: float, quaternion_wxyz, rates_body) -> list[float]:
+    def inner_loop_tick(self, t: float, quaternion_wxyz, rates_body) -> Sequence[float]:
         self._attitude = (quaternion_wxyz, rates_body)
         if not self.motors:
             return [0.0] * self._n
         if self._mocap is None:
             return [self._hover_u] * self._n
         cap = self._cap
-        return [f / cap for f in self.inner.update_thrusts(quaternion_wxyz, rates_body)]
+        f0, f1, f2, f3 = self.inner.update_thrusts(quaternion_wxyz, rates_body)  # (the mixer's four rotors)
+        return (f0 / cap, f1 / cap, f2 / cap, f3 / cap)

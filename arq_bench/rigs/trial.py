@@ -246,6 +246,9 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
     prev_v, prev_t = None, 0.0
     min_cos_tilt = 1.0
     sim_step, contacts_of, arms, compliant = sim.step, world.contacts, world.arms, bool(world.arm_joints)
+    sup, crit, is_hit = flight.supervisor, scenario.criterion, rig == "hit"
+    hover_radius, hover_speed, hover_hold, time_limit = (crit.hover_radius_m, crit.hover_speed_m_s, crit.hover_hold_s,
+                                                         crit.time_limit_s)
     for n in range(steps):
         t = world.t
         if hitter_cid is not None:
@@ -285,28 +288,27 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
             alt = state.position[2] - lowest
             if alt < s.min_altitude_m:
                 s.min_altitude_m = alt
-            if s.contact_time_s is not None and direction is not None and not stop_found and rig != "hit":
+            if s.contact_time_s is not None and direction is not None and not stop_found and not is_hit:
                 toward = sum(a * k for a, k in zip(v, direction))
                 if toward <= 0.0:  # no longer moving towards it: between this read and the last
                     before = sum(a * k for a, k in zip(prev_v, direction)) if prev_v is not None else 0.0
                     t_stop = t if before <= 0.0 else prev_t + (t - prev_t) * before / (before - toward)
                     s.full_stop_after_contact_s = max(t_stop, s.contact_time_s) - s.contact_time_s
                     stop_found = True
-            if rig == "hit" and s.contact_time_s is not None and t - s.contact_time_s <= HIT_WINDOW_S:
+            if is_hit and s.contact_time_s is not None and t - s.contact_time_s <= HIT_WINDOW_S:
                 # The paper: the norm of the vehicle's velocity after the collision; its peak.
                 speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
                 s.vehicle_speed_after_hit_m_s = max(s.vehicle_speed_after_hit_m_s or 0.0, speed)
-            sup = flight.supervisor
             target = sup.target
             if target is not hover_target:  # a new recovery plan: start counting again
                 hover_target, hover_since = target, None
             if target is not None and s.hover_again_s is None:
-                near = math.dist(state.position, target) < scenario.criterion.hover_radius_m
-                slow = math.hypot(*v) < scenario.criterion.hover_speed_m_s
+                near = math.dist(state.position, target) < hover_radius
+                slow = math.hypot(*v) < hover_speed
                 if near and slow:
                     hover_since = t if hover_since is None else hover_since
-                    if t - hover_since >= scenario.criterion.hover_hold_s and s.contact_time_s is not None:
-                        if hover_since - s.contact_time_s <= scenario.criterion.time_limit_s:
+                    if t - hover_since >= hover_hold and s.contact_time_s is not None:
+                        if hover_since - s.contact_time_s <= time_limit:
                             s.hover_again_s = hover_since - s.contact_time_s
                 else:
                     hover_since = hover_target = None
@@ -316,7 +318,6 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
         if on_step is not None:
             on_step(world)
     s.max_tilt_deg = math.degrees(math.acos(max(-1.0, min(1.0, min_cos_tilt))))
-    sup = flight.supervisor
     if sup.events:
         ev = sup.events[0]
         s.detection_time_s = ev.t_detect
