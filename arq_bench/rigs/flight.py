@@ -74,9 +74,11 @@ class OnboardFlight:
 
     # -- sensors ----------------------------------------------------------------------------
     def on_hall(self, reading: HallReading) -> None:
-        to_d = self.calibration.to_d
-        d = tuple(math.nan if c is None else to_d(c) for c in reading.counts)
-        valid = tuple(c is not None for c in reading.counts)
+        to_d, nan = self.calibration.to_d, math.nan
+        c0, c1, c2, c3 = reading.counts  # (written out for the four channels: 200 Hz)
+        d = (nan if c0 is None else to_d(c0), nan if c1 is None else to_d(c1), nan if c2 is None else to_d(c2),
+             nan if c3 is None else to_d(c3))
+        valid = (c0 is not None, c1 is not None, c2 is not None, c3 is not None)
         self.last_d = d
         self.hall_samples += 1
         if self.detector_kind == "hall":
