@@ -96,9 +96,9 @@ class FreeFlightBody:
 
     def base_state(self):
         """The articulated body's base state (BIF pose, velocity, angular velocity) now."""
-        c, b = self.client, self.body
-        p, q = pb.getBasePositionAndOrientation(b, physicsClientId=c)
-        v, omega = pb.getBaseVelocity(b, physicsClientId=c)
+        c, b = self.client, self.body  # (the client passed by position: PyBullet parses keywords slower)
+        p, q = pb.getBasePositionAndOrientation(b, c)
+        v, omega = pb.getBaseVelocity(b, c)
         # (_qmul(q, q_v^-1) and _rotate(orn, c) written out: this runs at the inner-loop rate.)
         ax, ay, az, aw = q
         bx, by, bz, bw = self._q_v_inv
@@ -140,12 +140,12 @@ class FreeFlightBody:
         mx -= cy * thrust
         my += cx * thrust
         a, b_, c_ = self._vt
-        c, b = self.client, self.body
+        c, b = self.client, self.body  # (the client passed by position: PyBullet parses keywords slower)
         pb.applyExternalForce(b, -1, (a[2] * thrust, b_[2] * thrust, c_[2] * thrust), (0.0, 0.0, 0.0),
-                              pb.LINK_FRAME, physicsClientId=c)
+                              pb.LINK_FRAME, c)
         pb.applyExternalTorque(b, -1, (a[0] * mx + a[1] * my + a[2] * mz, b_[0] * mx + b_[1] * my + b_[2] * mz,
-                                       c_[0] * mx + c_[1] * my + c_[2] * mz), pb.LINK_FRAME, physicsClientId=c)
-        pb.stepSimulation(physicsClientId=c)
+                                       c_[0] * mx + c_[1] * my + c_[2] * mz), pb.LINK_FRAME, c)
+        pb.stepSimulation(c)
 
     def step(self) -> None:
         pb.stepSimulation(physicsClientId=self.client)
