@@ -176,7 +176,7 @@ class CompliantArms:
         """The arms' joint states now (one batched read), kept for the next :meth:`step`, which
         then does not read them again: a sensor sampling the arms just before the step shares
         the read."""
-        self._peeked = pb.getJointStates(self.body, self.joints, physicsClientId=self.client)
+        self._peeked = pb.getJointStates(self.body, self.joints, self.client)
         return self._peeked
 
     def settled(self) -> bool:
@@ -208,7 +208,7 @@ class CompliantArms:
         Reads the arms (one batched call, reused by the next :meth:`before_step`)."""
         if not self.joints:
             return 1
-        s = self._s = pb.getJointStates(self.body, self.joints, physicsClientId=self.client)
+        s = self._s = pb.getJointStates(self.body, self.joints, self.client)
         if self._awake:
             self._awake -= 1
             return self.n_sub
@@ -270,7 +270,7 @@ class CompliantArms:
         if self.all_rest and self.joints and not self._awake:  # the fast path: one read, or none
             s, self._peeked = self._peeked, None
             if s is None and not (untouched and self._held and self.trace is None):
-                s = pb.getJointStates(self.body, self.joints, physicsClientId=cid)
+                s = pb.getJointStates(self.body, self.joints, cid)
             if s is None or s == self._zero or (self._held and self._still(s)) or self._resting(s):
                 if self._h_set != self.dt:
                     pb.setTimeStep(self.dt, physicsClientId=cid)
@@ -281,7 +281,7 @@ class CompliantArms:
                 self._h_prev = self.dt
                 if apply_forces is not None:
                     apply_forces(self.dt)
-                pb.stepSimulation(physicsClientId=cid)
+                pb.stepSimulation(cid)
                 self.compression, self.spring_force, self.stop_impulse = self._rest_out
                 return 1
             self._s = s
@@ -299,7 +299,7 @@ class CompliantArms:
             if apply_forces is not None:
                 apply_forces(h)
             self.before_step(h)
-            pb.stepSimulation(physicsClientId=cid)
+            pb.stepSimulation(cid)
         self.end_step(n)
         return n
 
@@ -325,7 +325,7 @@ class CompliantArms:
         cid = self.client
         s, self._s = self._s, None
         if s is None:
-            s = pb.getJointStates(self.body, joints, physicsClientId=cid)
+            s = pb.getJointStates(self.body, joints, cid)
         if self.trace is not None:
             self.trace.append((self.t, tuple(x[0] for x in s), tuple(x[1] for x in s)))
         self.t += h

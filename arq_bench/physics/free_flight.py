@@ -96,7 +96,7 @@ class FreeFlightBody:
 
     def base_state(self):
         """The articulated body's base state (BIF pose, velocity, angular velocity) now."""
-        c, b = self.client, self.body  # (the client passed by position: PyBullet parses keywords slower)
+        c, b = self.client, self.body  # (the client by position: see physics/client.py)
         p, q = pb.getBasePositionAndOrientation(b, c)
         v, omega = pb.getBaseVelocity(b, c)
         # (_qmul(q, q_v^-1) and _rotate(orn, c) written out: this runs at the inner-loop rate.)
@@ -140,7 +140,7 @@ class FreeFlightBody:
         mx -= cy * thrust
         my += cx * thrust
         a, b_, c_ = self._vt
-        c, b = self.client, self.body  # (the client passed by position: PyBullet parses keywords slower)
+        c, b = self.client, self.body  # (the client by position: see physics/client.py)
         pb.applyExternalForce(b, -1, (a[2] * thrust, b_[2] * thrust, c_[2] * thrust), (0.0, 0.0, 0.0),
                               pb.LINK_FRAME, c)
         pb.applyExternalTorque(b, -1, (a[0] * mx + a[1] * my + a[2] * mz, b_[0] * mx + b_[1] * my + b_[2] * mz,

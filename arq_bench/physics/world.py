@@ -312,9 +312,9 @@ class World:
         zx, zy, zz = self._z_in_inertial
         if self._inertial_is_body:
             at = (-my / total, mx / total, 0.0) if total > 0.0 else (0.0, 0.0, 0.0)
-            pb.applyExternalForce(b, -1, (0.0, 0.0, total), at, pb.LINK_FRAME, physicsClientId=c)
+            pb.applyExternalForce(b, -1, (0.0, 0.0, total), at, pb.LINK_FRAME, c)
             if yaw != 0.0:
-                pb.applyExternalTorque(b, -1, (0.0, 0.0, yaw), pb.LINK_FRAME, physicsClientId=c)
+                pb.applyExternalTorque(b, -1, (0.0, 0.0, yaw), pb.LINK_FRAME, c)
             return
         # General case (PyBullet turned the base's inertial frame to principal axes): the full
         # moment of each thrust t z about the centre of mass, from 3-D rotor positions.
@@ -329,8 +329,8 @@ class World:
         if self.free:
             self._ff.apply(force, moment)
             return
-        pb.applyExternalForce(b, -1, force, (0.0, 0.0, 0.0), pb.LINK_FRAME, physicsClientId=c)
-        pb.applyExternalTorque(b, -1, moment, pb.LINK_FRAME, physicsClientId=c)
+        pb.applyExternalForce(b, -1, force, (0.0, 0.0, 0.0), pb.LINK_FRAME, c)
+        pb.applyExternalTorque(b, -1, moment, pb.LINK_FRAME, c)
 
     def step(self) -> None:
         """One physics step (sub-stepped by the arm model while an arm moves; as one rigid body
@@ -405,8 +405,8 @@ class World:
             pos, orn, vel, omega = self._ff.base_state()
         else:
             c, b = self.client, self.body
-            pos, orn = pb.getBasePositionAndOrientation(b, physicsClientId=c)
-            vel, omega = pb.getBaseVelocity(b, physicsClientId=c)
+            pos, orn = pb.getBasePositionAndOrientation(b, c)
+            vel, omega = pb.getBaseVelocity(b, c)
         if self._inertial_is_body:
             x, y, z, w = orn
         else:
