@@ -37,15 +37,27 @@ _I_FACTOR_RATE = math.radians(400.0)  # PX4 RateControl: integrator fades out at
 
 def quat_between(v1: la.Vec3, v2: la.Vec3) -> la.Quat:
     """Shortest rotation taking unit vector v1 to v2 (PX4 ``Quatf(v1, v2)``)."""
-    cr = la.cross(v1, v2)
-    dt = la.dot(v1, v2)
-    if la.norm(cr) < 1e-6 and dt < 0.0:
+    return _quat_between(v1[0], v1[1], v1[2], v2[0], v2[1], v2[2])
+
+
+def _quat_between(ax: float, ay: float, az: float, bx: float, by: float, bz: float) -> la.Quat:
+    """:func:`quat_between` on the six components (the inner loop's path).
+
+    ``la.cross``, ``la.dot``, ``la.norm`` and ``la.quat_normalize`` written out on floats, in
+    their operations and order, so the result is theirs to the bit.
+    """
+    cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+    dt = ax * bx + ay * by + az * bz
+    if dt < 0.0 and math.sqrt(cx * cx + cy * cy + cz * cz) < 1e-6:
         # 180°: any axis orthogonal to v1.
-        ax = (1.0, 0.0, 0.0) if abs(v1[0]) < 0.9 else (0.0, 1.0, 0.0)
-        c = la.cross(v1, ax)
+        v1 = (ax, ay, az)
+        other = (1.0, 0.0, 0.0) if abs(ax) < 0.9 else (0.0, 1.0, 0.0)
+        c = la.cross(v1, other)
         n = la.norm(c)
         return (0.0, c[0] / n, c[1] / n, c[2] / n)
-    return la.quat_normalize((dt + math.sqrt(la.dot(v1, v1) * la.dot(v2, v2)), cr[0], cr[1], cr[2]))
+    w = dt + math.sqrt((ax * ax + ay * ay + az * az) * (bx * bx + by * by + bz * bz))
+    n = math.sqrt(w * w + cx * cx + cy * cy + cz * cz)
+    return (w / n, cx / n, cy / n, cz / n)
 
 
 def attitude_rate_setpoint(
@@ -78,7 +90,7 @@ def attitude_rate_setpoint(
     ax, ay, az = 2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)
     bx, by, bz = 2.0 * (dx * dz + dw * dy), 2.0 * (dy * dz - dw * dx), 1.0 - 2.0 * (dx * dx + dy * dy)
     # The reduced attitude: the shortest rotation taking e_z to e_z_d (PX4 Quatf(v1, v2)), applied to q.
-    rw, rx, ry, rz = quat_between((ax, ay, az), (bx, by, bz))
+    rw, rx, ry, rz = _quat_between(ax, ay, az, bx, by, bz)
     if abs(rx) > 1.0 - 1e-5 or abs(ry) > 1.0 - 1e-5:
         # Thrust axes opposite: the reduced attitude is ill-defined, go for the full one.
         rw, rx, ry, rz = dw, dx, dy, dz
@@ -100,8 +112,9 @@ def attitude_rate_setpoint(
     ey = w * py + x * pz - y * pw - z * px
     ez = w * pz - x * py + y * px - z * pw
     sgn = 2.0 if ew >= 0.0 else -2.0
-    kz = gain[2] / yaw_weight if yaw_weight > 1e-4 else gain[2]
-    o0, o1, o2 = sgn * ex * gain[0], sgn * ey * gain[1], sgn * ez * kz
+    g0, g1, g2 = gain
+    kz = g2 / yaw_weight if yaw_weight > 1e-4 else g2
+    o0, o1, o2 = sgn * ex * g0, sgn * ey * g1, sgn * ez * kz
     m0, m1, m2 = max_rate
     return (-m0 if o0 < -m0 else (m0 if o0 > m0 else o0), -m1 if o1 < -m1 else (m1 if o1 > m1 else o1),
             -m2 if o2 < -m2 else (m2 if o2 > m2 else o2))
@@ -190,35 +203,56 @@ class AttitudeRateController:
                                          self.max_rate)
         self.rate_setpoint = rate_sp
         u0, u1, u2 = self.rate_control(rate_sp, body_rates)
-        s = self.torque_scale
-        thrust, self._saturated = self.mixer.thrusts(sp.thrust * self.max_thrust_n, u0 * s[0], u1 * s[1], u2 * s[2])
+        s0, s1, s2 = self.torque_scale
+        thrust, self._saturated = self.mixer.thrusts(sp.thrust * self.max_thrust_n, u0 * s0, u1 * s1, u2 * s2)
         self._last_thrust = thrust
         return thrust
 
     def rate_control(self, rate_sp: la.Vec3, rates: la.Vec3) -> la.Vec3:
         """PX4 rate PID: normalized torque in [-1, 1] per axis (updates the integrator)."""
+        # Written out per axis on locals (it runs at the inner-loop rate); per axis i, in this
+        # order: acc_i += α ((ω_i - ω_prev,i)/dt - acc_i), u_i = K_p e_i + I_i - K_d acc_i
+        # clipped to [-1, 1], then I_i advanced and limited unless the anti-windup holds it.
         dt = self.dt
-        prev = self._prev_rates
+        w0, w1, w2 = rates[0], rates[1], rates[2]
         acc = self._accel
+        a0, a1, a2 = acc
+        prev = self._prev_rates
         if prev is not None:
-            a = self._alpha
-            for i in range(3):
-                acc[i] += a * ((rates[i] - prev[i]) / dt - acc[i])
+            alpha = self._alpha
+            a0 += alpha * ((w0 - prev[0]) / dt - a0)
+            a1 += alpha * ((w1 - prev[1]) / dt - a1)
+            a2 += alpha * ((w2 - prev[2]) / dt - a2)
+            acc[0], acc[1], acc[2] = a0, a1, a2
         self._prev_rates = rates
         integ = self._integral
-        kp, ki, kd, lim = self.kp, self.ki, self.kd, self.int_lim
-        last, saturated = self._last_torque, self._saturated
-        out = [0.0, 0.0, 0.0]
-        for i in range(3):
-            err = rate_sp[i] - rates[i]
-            u = kp[i] * err + integ[i] - kd[i] * acc[i]
-            out[i] = -1.0 if u < -1.0 else (1.0 if u > 1.0 else u)
-            # Anti-windup: do not integrate further into a saturated mixer.
-            if saturated and err * last[i] > 0.0:
-                continue
-            k = err / _I_FACTOR_RATE
-            i_factor = 1.0 - k * k
-            v = integ[i] + (i_factor if i_factor > 0.0 else 0.0) * ki[i] * err * dt
-            integ[i] = -lim[i] if v < -lim[i] else (lim[i] if v > lim[i] else v)
-        self._last_torque = (out[0], out[1], out[2])
-        return self._last_torque
+        i0, i1, i2 = integ
+        kp0, kp1, kp2 = self.kp
+        kd0, kd1, kd2 = self.kd
+        e0, e1, e2 = rate_sp[0] - w0, rate_sp[1] - w1, rate_sp[2] - w2
+        u0 = kp0 * e0 + i0 - kd0 * a0
+        u1 = kp1 * e1 + i1 - kd1 * a1
+        u2 = kp2 * e2 + i2 - kd2 * a2
+        out = (-1.0 if u0 < -1.0 else (1.0 if u0 > 1.0 else u0), -1.0 if u1 < -1.0 else (1.0 if u1 > 1.0 else u1),
+               -1.0 if u2 < -1.0 else (1.0 if u2 > 1.0 else u2))
+        # Anti-windup: do not integrate further into a saturated mixer (the last tick's).
+        saturated, last = self._saturated, self._last_torque
+        ki0, ki1, ki2 = self.ki
+        l0, l1, l2 = self.int_lim
+        if not (saturated and e0 * last[0] > 0.0):
+            k = e0 / _I_FACTOR_RATE
+            f = 1.0 - k * k
+            v = i0 + (f if f > 0.0 else 0.0) * ki0 * e0 * dt
+            integ[0] = -l0 if v < -l0 else (l0 if v > l0 else v)
+        if not (saturated and e1 * last[1] > 0.0):
+            k = e1 / _I_FACTOR_RATE
+            f = 1.0 - k * k
+            v = i1 + (f if f > 0.0 else 0.0) * ki1 * e1 * dt
+            integ[1] = -l1 if v < -l1 else (l1 if v > l1 else v)
+        if not (saturated and e2 * last[2] > 0.0):
+            k = e2 / _I_FACTOR_RATE
+            f = 1.0 - k * k
+            v = i2 + (f if f > 0.0 else 0.0) * ki2 * e2 * dt
+            integ[2] = -l2 if v < -l2 else (l2 if v > l2 else v)
+        self._last_torque = out
+        return out

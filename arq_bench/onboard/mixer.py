@@ -96,6 +96,8 @@ class Mixer:
         self._u_x = tuple(float(v) for v in inv[:, 1])
         self._u_y = tuple(float(v) for v in inv[:, 2])
         self._u_z = tuple(float(v) for v in inv[:, 3])
+        # The same four columns end to end, unpacked in one step by :meth:`thrusts`.
+        self._inv_columns = self._u_f + self._u_x + self._u_y + self._u_z
         self.cap_n = vehicle.thrust_cap_per_rotor_n
         # The largest collective thrust with every rotor within the cap and no moment.
         self.max_collective_n = self.cap_n / max(self._u_f)
@@ -127,39 +129,64 @@ class Mixer:
     def thrusts(self, f: float, mx: float, my: float, mz: float) -> tuple[tuple[float, ...], bool]:
         """:meth:`mix` on plain floats (the inner loop's path): the four thrusts and whether a
         moment had to be reduced."""
-        if not math.isfinite(f):
-            f = 0.0
-        if not math.isfinite(mx):
-            mx = 0.0
-        if not math.isfinite(my):
-            my = 0.0
-        if not math.isfinite(mz):
-            mz = 0.0
-        f = 0.0 if f < 0.0 else (self.max_collective_n if f > self.max_collective_n else f)
+        # Runs at the inner-loop rate: written out per rotor (four, checked in __init__), on
+        # locals, in the same operations and order as the allocation B⁻¹ (f, M).
+        if not math.isfinite(f + mx + my + mz):
+            # A sum is finite only if every term is: one test in the common case.
+            if not math.isfinite(f):
+                f = 0.0
+            if not math.isfinite(mx):
+                mx = 0.0
+            if not math.isfinite(my):
+                my = 0.0
+            if not math.isfinite(mz):
+                mz = 0.0
+        f_max = self.max_collective_n
+        f = 0.0 if f < 0.0 else (f_max if f > f_max else f)
         cap = self.cap_n
-        uf, ux, uy, uz = self._u_f, self._u_x, self._u_y, self._u_z
-        base = [f * uf[0], f * uf[1], f * uf[2], f * uf[3]]
-        rp = [mx * ux[0] + my * uy[0], mx * ux[1] + my * uy[1], mx * ux[2] + my * uy[2], mx * ux[3] + my * uy[3]]
-        s_rp = _largest_scale(base, rp, cap)
-        base = [base[0] + s_rp * rp[0], base[1] + s_rp * rp[1], base[2] + s_rp * rp[2], base[3] + s_rp * rp[3]]
-        yw = [mz * uz[0], mz * uz[1], mz * uz[2], mz * uz[3]]
-        s_y = _largest_scale(base, yw, cap)
-        out = []
-        for b, d in zip(base, yw):
-            v = b + s_y * d
-            out.append(0.0 if v < 0.0 else (cap if v > cap else v))
-        return tuple(out), s_rp < 1.0 or s_y < 1.0
+        uf0, uf1, uf2, uf3, ux0, ux1, ux2, ux3, uy0, uy1, uy2, uy3, uz0, uz1, uz2, uz3 = self._inv_columns
+        b0, b1, b2, b3 = f * uf0, f * uf1, f * uf2, f * uf3
+        r0, r1, r2, r3 = mx * ux0 + my * uy0, mx * ux1 + my * uy1, mx * ux2 + my * uy2, mx * ux3 + my * uy3
+        s_rp = _largest_scale(b0, b1, b2, b3, r0, r1, r2, r3, cap)
+        b0, b1, b2, b3 = b0 + s_rp * r0, b1 + s_rp * r1, b2 + s_rp * r2, b3 + s_rp * r3
+        y0, y1, y2, y3 = mz * uz0, mz * uz1, mz * uz2, mz * uz3
+        s_y = _largest_scale(b0, b1, b2, b3, y0, y1, y2, y3, cap)
+        v0, v1, v2, v3 = b0 + s_y * y0, b1 + s_y * y1, b2 + s_y * y2, b3 + s_y * y3
+        thrust = (0.0 if v0 < 0.0 else (cap if v0 > cap else v0), 0.0 if v1 < 0.0 else (cap if v1 > cap else v1),
+                  0.0 if v2 < 0.0 else (cap if v2 > cap else v2), 0.0 if v3 < 0.0 else (cap if v3 > cap else v3))
+        return thrust, s_rp < 1.0 or s_y < 1.0
 
 
-def _largest_scale(base: list[float], delta: list[float], cap: float) -> float:
-    """Largest s in [0, 1] with 0 <= base_i + s delta_i <= cap for every i (base is feasible)."""
+def _largest_scale(b0: float, b1: float, b2: float, b3: float, d0: float, d1: float, d2: float, d3: float,
+                   cap: float) -> float:
+    """Largest s in [0, 1] with 0 <= b_i + s d_i <= cap for the four rotors (b is feasible).
+
+    Unrolled over the rotors (the inner loop calls it twice a tick); each rotor lowers s only
+    if its own bound binds at the s the previous rotors left.
+    """
     s = 1.0
-    for b, d in zip(base, delta):
-        if d > 0.0:
-            room = cap - b
-            if room < s * d:
-                s = (room if room > 0.0 else 0.0) / d
-        elif d < 0.0:
-            if b < -s * d:
-                s = (b if b > 0.0 else 0.0) / -d
+    if d0 > 0.0:
+        room = cap - b0
+        if room < s * d0:
+            s = (room if room > 0.0 else 0.0) / d0
+    elif d0 < 0.0 and b0 < -s * d0:
+        s = (b0 if b0 > 0.0 else 0.0) / -d0
+    if d1 > 0.0:
+        room = cap - b1
+        if room < s * d1:
+            s = (room if room > 0.0 else 0.0) / d1
+    elif d1 < 0.0 and b1 < -s * d1:
+        s = (b1 if b1 > 0.0 else 0.0) / -d1
+    if d2 > 0.0:
+        room = cap - b2
+        if room < s * d2:
+            s = (room if room > 0.0 else 0.0) / d2
+    elif d2 < 0.0 and b2 < -s * d2:
+        s = (b2 if b2 > 0.0 else 0.0) / -d2
+    if d3 > 0.0:
+        room = cap - b3
+        if room < s * d3:
+            s = (room if room > 0.0 else 0.0) / d3
+    elif d3 < 0.0 and b3 < -s * d3:
+        s = (b3 if b3 > 0.0 else 0.0) / -d3
     return s
