@@ -150,41 +150,41 @@ class HallCollisionDetector:
         dx = 0.0
         dy = 0.0
         invalid: list[tuple[int, str]] = []
-        thr, tol, stuck = self.threshold, self.tol, self.stuck_samples
+        # The per-channel loop runs at 200 Hz: everything it reads is bound to a local first.
+        thr, stuck, isfinite = self.threshold, self.stuck_samples, math.isfinite
+        lo, hi = -self.tol, 1.0 + self.tol
         last, same, cos, sin = self._last_raw, self._same_count, self.cos, self.sin
         d, valid = sample.d, sample.valid
         for i in range(self.n_arms):
             raw = d[i]
-            why = ""
             if not valid[i]:
                 why = "flagged invalid by the transport"
-            elif not math.isfinite(raw):
+            elif not isfinite(raw):
                 why = "not a number"
-            elif raw < -tol or raw > 1.0 + tol:
+            elif raw < lo or raw > hi:
                 why = f"out of range ({raw:.3g})"
             else:
-                if raw == last[i] and raw > thr:
-                    same[i] += 1
-                else:
-                    same[i] = 1
+                n_same = same[i] + 1 if raw == last[i] and raw > thr else 1
+                same[i] = n_same
                 last[i] = raw
-                if same[i] >= stuck:
-                    why = f"stuck at {raw:.3g}"
-            if why:
-                invalid.append((i, why))
-                continue
-            di = 0.0 if raw < 0.0 else (1.0 if raw > 1.0 else raw)
-            dx += di * cos[i]
-            dy += di * sin[i]
+                if n_same < stuck:
+                    # A good reading: clipped to [0, 1] and summed.
+                    di = 0.0 if raw < 0.0 else (1.0 if raw > 1.0 else raw)
+                    dx += di * cos[i]
+                    dy += di * sin[i]
+                    continue
+                why = f"stuck at {raw:.3g}"
+            invalid.append((i, why))
         c, psi = _intensity_direction(dx, dy)
         event = None
         if not self.detected:
-            if c > thr and c > self.c_max:
+            c_max = self.c_max
+            if c > thr and c > c_max:
                 self.c_max = c
                 self.psi_at_max = psi
                 self.t_at_max = sample.t
                 self.count_after_max = 0
-            elif self.c_max > 0.0:
+            elif c_max > 0.0:
                 self.count_after_max += 1
                 if self.count_after_max >= self.samples_after_max:
                     self.detected = True
@@ -197,7 +197,5 @@ class HallCollisionDetector:
                 event = CollisionEvent(sample.t, self.t_at_max, self.c_max, self.psi_at_max,
                                        self.source, tuple(i for i, _ in invalid))
                 self.event = event
-        self.status = DetectorStatus(
-            sample.t, c, psi, self.in_contact, self.detected, tuple(invalid)
-        )
+        self.status = DetectorStatus(sample.t, c, psi, self.in_contact, self.detected, tuple(invalid))
         return event

@@ -11,8 +11,9 @@ reorders to ROS's x, y, z, w on the wire).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import Enum
+from typing import NamedTuple
 
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
@@ -128,13 +129,17 @@ class CollisionEvent:
     invalid_channels: tuple[int, ...] = ()
 
 
-@dataclass(frozen=True, slots=True)
-class DetectorStatus:
-    """What a detector knows after a sample; ``invalid`` lists bad channels with the reason."""
+class DetectorStatus(NamedTuple):
+    """What a detector knows after a sample; ``invalid`` lists bad channels with the reason.
+
+    A NamedTuple rather than a frozen dataclass like the other messages: a detector builds one
+    for every sample (200 Hz), and a NamedTuple is about a third of the cost. It is as
+    immutable and read by field name the same way (it also unpacks and indexes as a tuple).
+    """
 
     t: float
     intensity: float
     direction_rad: float
     in_contact: bool
     detected: bool
-    invalid: tuple[tuple[int, str], ...] = field(default=())
+    invalid: tuple[tuple[int, str], ...] = ()

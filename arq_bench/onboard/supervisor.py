@@ -27,6 +27,10 @@ from .messages import CollisionEvent, Mode, Odometry, TrackingReference
 from .minsnap import PolynomialTrajectory, min_snap, segment_time
 from .params import OnboardParams
 
+# The modes the per-sample and per-tick tests compare against, bound once: ``Mode.NOMINAL``
+# goes through the enum class's attribute lookup (about 0.1 µs on Python 3.11) every time.
+_NOMINAL, _RECOVERY, _HOVER = Mode.NOMINAL, Mode.RECOVERY, Mode.HOVER
+
 
 class Trajectory(Protocol):
     """Anything that gives the controller a reference at an absolute time."""
@@ -129,11 +133,12 @@ class RecoverySupervisor:
 
     def on_sensor(self, sample) -> CollisionEvent | None:
         """Feed a Hall (or IMU) sample to the detector and act on what it says."""
-        event = self.detector.update(sample)
-        t = sample.t
-        if self.mode is Mode.NOMINAL and self.detector.in_contact:
-            self._enter(Mode.CONTACT, t)
+        det = self.detector
+        event = det.update(sample)
+        if self.mode is _NOMINAL and det.in_contact:
+            self._enter(Mode.CONTACT, sample.t)
         if event is not None:
+            t = sample.t
             self.events.append(event)
             if self.recovery_enabled and self._plan(event):
                 self._enter(Mode.RECOVERY, t)
@@ -143,12 +148,12 @@ class RecoverySupervisor:
 
     def reference(self, t: float) -> TrackingReference:
         """The reference for time t (also advances recovery → hover)."""
-        if self.mode is Mode.RECOVERY and self.plan is not None:
+        if self.mode is _RECOVERY and self.plan is not None:
             if t < self.plan.t_start + self.plan.duration:
                 return self.plan.reference(t)
             self._enter(Mode.HOVER, t)
             self.detector.reset()
-        if self.mode is Mode.HOVER and self.target is not None:
+        if self.mode is _HOVER and self.target is not None:
             return TrackingReference(t, self.target, yaw=self.plan.yaw if self.plan else 0.0)
         return self.mission.reference(t)
 
