@@ -133,6 +133,10 @@ def yaw_of(m: Mat3) -> float:
 
 
 def all_finite(*values: float) -> bool:
+    # One test of the sum first (the common case): a sum is finite only if every term is. The
+    # per-value loop runs only when it is not, to tell an overflow of finite values from a bad one.
+    if math.isfinite(sum(values)):
+        return True
     for v in values:
         if not math.isfinite(v):
             return False

@@ -61,8 +61,15 @@ def attitude_error(r: la.Mat3, r_d: la.Mat3) -> la.Vec3:
     r, r_d
         Current and desired body-to-world rotations, row-major 3x3 tuples.
     """
-    e = la.mat_t_mat(r_d, r)
-    return (0.5 * (e[7] - e[5]), 0.5 * (e[2] - e[6]), 0.5 * (e[3] - e[1]))
+    # The six off-diagonal entries of E = R_dᵀ R that the vee map reads, each written as
+    # la.mat_t_mat computes it (E_ij = Σ_k R_d,ki R_kj): the diagonal is never needed.
+    e1 = r_d[0] * r[1] + r_d[3] * r[4] + r_d[6] * r[7]
+    e2 = r_d[0] * r[2] + r_d[3] * r[5] + r_d[6] * r[8]
+    e3 = r_d[1] * r[0] + r_d[4] * r[3] + r_d[7] * r[6]
+    e5 = r_d[1] * r[2] + r_d[4] * r[5] + r_d[7] * r[8]
+    e6 = r_d[2] * r[0] + r_d[5] * r[3] + r_d[8] * r[6]
+    e7 = r_d[2] * r[1] + r_d[5] * r[4] + r_d[8] * r[7]
+    return (0.5 * (e7 - e5), 0.5 * (e2 - e6), 0.5 * (e3 - e1))
 
 
 def angular_velocity_error(r: la.Mat3, r_d: la.Mat3, omega: la.Vec3, omega_d: la.Vec3) -> la.Vec3:

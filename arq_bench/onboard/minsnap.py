@@ -146,13 +146,24 @@ class PolynomialTrajectory:
     def _edges(self) -> tuple[float, ...]:
         return tuple(float(e) for e in np.cumsum(self.durations))
 
+    @functools.cached_property
+    def _segment_starts(self) -> tuple[float, ...]:
+        """Start of each segment, relative to t_start: its end minus its duration, as floats
+        once (the per-call numpy scalar read cost more than the rest of :meth:`_locate`)."""
+        return tuple(e - float(d) for e, d in zip(self._edges, self.durations, strict=True))
+
     def _locate(self, t: float) -> tuple[int, float]:
         """The segment and its local time for absolute time t (clamped to the trajectory)."""
         edges = self._edges
         tau = float(t) - self.t_start
-        tau = min(max(tau, 0.0), edges[-1])
-        seg = min(bisect.bisect_right(edges, tau), len(edges) - 1)
-        return seg, tau - (edges[seg] - float(self.durations[seg]))
+        # min(max(tau, 0.0), end) written as the comparisons the builtins make.
+        end = edges[-1]
+        tau = 0.0 if 0.0 > tau else tau
+        tau = end if end < tau else tau
+        seg = bisect.bisect_right(edges, tau)
+        last = len(edges) - 1
+        seg = last if last < seg else seg
+        return seg, tau - self._segment_starts[seg]
 
 
 _FALLING_TABLE = np.array([[_falling(j, k) for j in range(N_COEFFS)] for k in range(5)])
