@@ -77,12 +77,16 @@ def angular_velocity_error(r: la.Mat3, r_d: la.Mat3, omega: la.Vec3, omega_d: la
     return la.sub(omega, la.mat_t_vec(r, la.mat_vec(r_d, omega_d)))
 
 
+_SINGULAR = 1e-9
+"""Below this norm a vector the controller normalizes has no direction (its fallbacks apply)."""
+
+
 def desired_rotation(b3d: la.Vec3, yaw: float) -> la.Mat3:
     """R_d = [b2d × b3d, b2d, b3d] with b2d = b3d × b1c / |b3d × b1c|, b1c = (cos ψ, sin ψ, 0)."""
     b1c = (math.cos(yaw), math.sin(yaw), 0.0)
     c = la.cross(b3d, b1c)
     n = la.norm(c)
-    if n < 1e-9:
+    if n < _SINGULAR:
         # b3d horizontal along b1c: Lee's construction is undefined; keep the last body y.
         c = (-math.sin(yaw), math.cos(yaw), 0.0)
         n = 1.0
@@ -115,9 +119,13 @@ def reference_angular_velocity(ref: TrackingReference, g: float) -> tuple[la.Vec
     -------
     (omega_d, omega_dot_d)
         With R_d = [b1, b2, b3]: p = ḃ2·b3, q = ḃ3·b1, r = ḃ1·b2, and their derivatives.
+        Zeros where the reference defines no frame (no feed-forward): a reference in free fall
+        (ẍ_d = -g e3, no thrust direction) or a thrust axis along the heading.
     """
     acc = ref.acceleration
     a = (acc[0], acc[1], acc[2] + g)
+    if la.norm(a) < _SINGULAR:
+        return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
     b3, db3, ddb3 = _unit_derivs(a, ref.jerk, ref.snap)
     cy, sy = math.cos(ref.yaw), math.sin(ref.yaw)
     w, dw = ref.yaw_rate, ref.yaw_acceleration
@@ -129,6 +137,8 @@ def reference_angular_velocity(ref: TrackingReference, g: float) -> tuple[la.Vec
     ddc = la.add(
         la.add(la.cross(ddb3, b1c), la.scale(2.0, la.cross(db3, db1c))), la.cross(b3, ddb1c)
     )
+    if la.norm(c) < _SINGULAR:
+        return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
     b2, db2, ddb2 = _unit_derivs(c, dc, ddc)
     b1 = la.cross(b2, b3)
     db1 = la.add(la.cross(db2, b3), la.cross(b2, db3))
@@ -218,7 +228,7 @@ class GeometricController:
         fd = self._limit_tilt(fd)
         r = la.quat_to_mat(q)
         fn = la.norm(fd)
-        b3d = la.scale(1.0 / fn, fd) if fn > 1e-9 else (0.0, 0.0, 1.0)
+        b3d = la.scale(1.0 / fn, fd) if fn > _SINGULAR else (0.0, 0.0, 1.0)
         r_d = desired_rotation(b3d, ref.yaw)
         f = fd[0] * r[2] + fd[1] * r[5] + fd[2] * r[8]  # F_d · R e3
         f = min(max(f, 0.0), self.max_thrust_n)

@@ -163,3 +163,15 @@ def test_desired_angular_velocity_matches_finite_differences_of_the_desired_rota
     assert om == pytest.approx(tuple(omega_fd(t)), abs=1e-8)
     dom_fd = (omega_fd(t + 1e-3) - omega_fd(t - 1e-3)) / 2e-3
     assert dom == pytest.approx(tuple(dom_fd), abs=1e-5)
+
+
+@pytest.mark.parametrize("acceleration, yaw", [
+    ((0.0, 0.0, -9.81), 0.0),  # the reference falls freely: no thrust direction at all
+    ((9.81e9, 0.0, -9.81), 0.0),  # the thrust axis along the heading (b1c): no body y
+])
+def test_a_reference_that_defines_no_frame_gives_no_feed_forward_and_a_finite_command(acceleration, yaw):
+    ref = TrackingReference(0.0, (0.0, 0.0, 1.0), acceleration=acceleration, jerk=(0.3, -0.2, 0.1),
+                            snap=(1.0, 2.0, -1.0), yaw=yaw, yaw_rate=0.2)
+    assert reference_angular_velocity(ref, 9.81) == ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    w = GeometricController(PARAMS).wrench(odom(), ref)  # (it raised ZeroDivisionError in free fall)
+    assert all(math.isfinite(v) for v in (w.thrust_n, *w.moment_n_m))
