@@ -5,9 +5,10 @@ Prints, in one run:
     sensors, contacts, logging off; set-up included) against bare ``pb.stepSimulation`` of the
     same world with the vehicle hovering, arms held (target: the trial under 30 ms per
     simulated second on one core);
-  * trials per second of a campaign of one-arm wall trials (7 simulated seconds each) with 1
+  * trials per second of a campaign of one-arm wall trials (of the scenario's duration) with 1
     and 2 workers, and the ratio (target: 2 workers at least 1.8 times 1); the times include
-    starting the worker processes. Each figure is the best of three interleaved runs.
+    starting the worker processes. The trial and the bare engine are timed in five alternate
+    rounds, the campaigns in three; each figure is the best of its rounds.
 
     python benchmarks/bench_rigs.py [--trials 12]
 """
@@ -31,15 +32,15 @@ from arq_bench.spec import load_spec
 NOMINAL = {"variation.speed_rel": 0.0, "variation.yaw_deg": 0.0, "variation.lateral_m": 0.0}
 
 
-def trial_cost() -> tuple[float, float]:
+def trial_cost(rounds: int = 5) -> tuple[float, float]:
+    """Best wall time per simulated second of the trial and of the bare engine, measured in
+    alternate rounds (this machine's speed drifts over minutes: alternating lets both see the
+    same machine)."""
     scenario = load_scenario("wall_one_arm", NOMINAL)
-    best = math.inf
-    for _ in range(3):
-        t0 = time.perf_counter()
-        run_trial(scenario, 0, record=False)
-        best = min(best, time.perf_counter() - t0)
     duration = scenario.trials.duration_s
     spec = load_spec()
+    run_trial(scenario, 0, record=False)  # (first-use costs: imports, the frame-less URDF copy)
+    best = bare = math.inf
     with World(spec, obstacles=(Obstacle(str(REPO_URDF_DIR / "obstacles" / "wall.urdf"), (3.0, 0.0, 0.0)),),
                start_position=(0, 0, 1.0)) as world:
         # The engine alone on the same world: the articulated vehicle hovering (its weight
@@ -49,14 +50,19 @@ def trial_cost() -> tuple[float, float]:
         world.arms._hold()
         weight = (0.0, 0.0, world.mass_kg * GRAVITY)
         steps = int(duration / world.dt)
-        bare = math.inf
-        for _ in range(3):
+        for _ in range(rounds):
+            t0 = time.perf_counter()
+            run_trial(scenario, 0, record=False)
+            best = min(best, time.perf_counter() - t0)
+            pos, orn = pb.getBasePositionAndOrientation(b, physicsClientId=c)
+            pb.resetBasePositionAndOrientation(b, (0.0, 0.0, 1.0), orn, physicsClientId=c)
+            pb.resetBaseVelocity(b, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), physicsClientId=c)
             t0 = time.perf_counter()
             for _ in range(steps):
                 pb.applyExternalForce(b, -1, weight, (0.0, 0.0, 0.0), pb.LINK_FRAME, physicsClientId=c)
                 pb.stepSimulation(physicsClientId=c)
             bare = min(bare, time.perf_counter() - t0)
-        assert pb.getBasePositionAndOrientation(b, physicsClientId=c)[0][2] > 0.5  # still in the air
+            assert pb.getBasePositionAndOrientation(b, physicsClientId=c)[0][2] > 0.5  # still in the air
     return best / duration * 1e3, bare / duration * 1e3
 
 
