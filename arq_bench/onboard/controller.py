@@ -30,16 +30,21 @@ good command is held and :attr:`GeometricController.fault` says why.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from . import _linalg as la
 from .messages import AttitudeSetpoint, Odometry, TrackingReference, WrenchCommand
 from .params import OnboardParams
 
 
-@dataclass(frozen=True, slots=True)
-class ControlTerms:
-    """Everything one controller evaluation computed (for logs and tests)."""
+class ControlTerms(NamedTuple):
+    """Everything one controller evaluation computed (for logs and tests).
+
+    A NamedTuple rather than a frozen dataclass: one is built for every set-point tick (50 Hz),
+    and with ten fields a NamedTuple costs about a quarter as much to build. It is as immutable
+    and read by field name the same way, with the same default (it also unpacks, indexes and
+    compares as a tuple).
+    """
 
     thrust_n: float
     rotation_desired: la.Mat3

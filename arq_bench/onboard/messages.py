@@ -19,13 +19,16 @@ Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
 
 
-@dataclass(frozen=True, slots=True)
-class HallSample:
+class HallSample(NamedTuple):
     """One reading of the four Hall channels, as the Arduino Nano sends it (200 Hz).
 
     ``d[i]`` is the compression of arm i+1 in [0, 1] (0: no force, 1: shock absorber at its
     minimum length). ``valid[i]`` is False when the transport already knows the channel is bad
     (a failed checksum, a disconnected sensor); the detector adds its own checks.
+
+    A NamedTuple rather than a frozen dataclass: one is built for every sample (200 Hz), and a
+    NamedTuple costs about a third as much to build. It is as immutable and read by field name
+    the same way, with the same defaults (it also unpacks, indexes and compares as a tuple).
     """
 
     t: float
@@ -42,9 +45,14 @@ class ImuSample:
     gyro: Vec3
 
 
-@dataclass(frozen=True, slots=True)
-class Odometry:
-    """The vehicle state the companion computer sees (mocap position/velocity, PX4 attitude)."""
+class Odometry(NamedTuple):
+    """The vehicle state the companion computer sees (mocap position/velocity, PX4 attitude).
+
+    A NamedTuple rather than a frozen dataclass: one is built for every mocap sample (100 Hz)
+    and every set-point tick (50 Hz), and a NamedTuple costs about a third as much to build. It
+    is as immutable and read by field name the same way (it also unpacks, indexes and compares
+    as a tuple).
+    """
 
     t: float
     position: Vec3
@@ -53,9 +61,14 @@ class Odometry:
     body_rates: Vec3
 
 
-@dataclass(frozen=True, slots=True)
-class TrackingReference:
-    """Flat outputs and their derivatives, from the trajectory node to the controller."""
+class TrackingReference(NamedTuple):
+    """Flat outputs and their derivatives, from the trajectory node to the controller.
+
+    A NamedTuple rather than a frozen dataclass: one is built for every set-point tick (50 Hz),
+    and a NamedTuple costs about a third as much to build. It is as immutable and read by field
+    name the same way, with the same defaults (it also unpacks, indexes and compares as a
+    tuple).
+    """
 
     t: float
     position: Vec3
@@ -68,12 +81,16 @@ class TrackingReference:
     yaw_acceleration: float = 0.0
 
 
-@dataclass(frozen=True, slots=True)
-class AttitudeSetpoint:
+class AttitudeSetpoint(NamedTuple):
     """``mavros/setpoint_raw/attitude`` as the ARQ sends it at 50 Hz.
 
     ``quaternion`` (w, x, y, z) is the desired body-to-world attitude; ``thrust`` in [0, 1] is
     the collective thrust normalized so that 1.0 is all four rotors at the PWM cap.
+
+    A NamedTuple rather than a frozen dataclass: two are built for every set-point tick (50 Hz:
+    the controller's and the inner loop's normalized copy), and a NamedTuple costs about a
+    third as much to build. It is as immutable and read by field name the same way (it also
+    unpacks, indexes and compares as a tuple).
     """
 
     t: float
@@ -132,7 +149,7 @@ class CollisionEvent:
 class DetectorStatus(NamedTuple):
     """What a detector knows after a sample; ``invalid`` lists bad channels with the reason.
 
-    A NamedTuple rather than a frozen dataclass like the other messages: a detector builds one
+    A NamedTuple rather than a frozen dataclass like the rarer messages: a detector builds one
     for every sample (200 Hz), and a NamedTuple is about a third of the cost. It is as
     immutable and read by field name the same way (it also unpacks and indexes as a tuple).
     """
