@@ -111,18 +111,33 @@ class HallChain:
         speed, phase = speed x t)."""
         if self._faults:
             return self._sample_with_faults(t, compressions, motor_speeds_rad_s)
-        noise = self._normal.take(4)
-        counts = []
-        v_rest, k_ripple, inv_w, sigma = self._v_rest, self._interference, self._inv_omega_max, self._noise
-        v_min, v_max, per_count, levels, sin = self._v_min, self._v_max, self._per_count, self._levels, math.sin
-        for q, w, e in zip(compressions, motor_speeds_rad_s, noise):
-            v = v_rest if -1e-9 < q < 1e-9 else self._field_volts(q)
-            v = v * (1.0 + k_ripple * w * inv_w * sin(w * t)) + sigma * e
-            v = v_min if v < v_min else v_max if v > v_max else v
-            c = int(v / per_count)
-            counts.append(levels - 1 if c >= levels else c)
-        self._last_good = counts
-        return HallReading(t, t + self._delay, tuple(counts))
+        # The four channels written out (the spec fixes four arms; this runs at 200 Hz), in turn:
+        # field volts (an arm on its stop, |q| < 1 nm, reads _v_rest, computed once), ripple and
+        # noise, clip to the output range, ADC count.
+        e0, e1, e2, e3 = self._normal.take(4)
+        q0, q1, q2, q3 = compressions
+        w0, w1, w2, w3 = motor_speeds_rad_s
+        v_rest, field = self._v_rest, self._field_volts
+        v0 = v_rest if -1e-9 < q0 < 1e-9 else field(q0)
+        v1 = v_rest if -1e-9 < q1 < 1e-9 else field(q1)
+        v2 = v_rest if -1e-9 < q2 < 1e-9 else field(q2)
+        v3 = v_rest if -1e-9 < q3 < 1e-9 else field(q3)
+        k, inv_w, sigma, sin = self._interference, self._inv_omega_max, self._noise, math.sin
+        v0 = v0 * (1.0 + k * w0 * inv_w * sin(w0 * t)) + sigma * e0
+        v1 = v1 * (1.0 + k * w1 * inv_w * sin(w1 * t)) + sigma * e1
+        v2 = v2 * (1.0 + k * w2 * inv_w * sin(w2 * t)) + sigma * e2
+        v3 = v3 * (1.0 + k * w3 * inv_w * sin(w3 * t)) + sigma * e3
+        v_min, v_max, per_count = self._v_min, self._v_max, self._per_count
+        c0 = int((v_min if v0 < v_min else v_max if v0 > v_max else v0) / per_count)
+        c1 = int((v_min if v1 < v_min else v_max if v1 > v_max else v1) / per_count)
+        c2 = int((v_min if v2 < v_min else v_max if v2 > v_max else v2) / per_count)
+        c3 = int((v_min if v3 < v_min else v_max if v3 > v_max else v3) / per_count)
+        levels = self._levels
+        top = levels - 1
+        # (No _last_good to keep: only a stuck fault reads it, and a chain with faults never
+        # comes here.)
+        return HallReading(t, t + self._delay, (top if c0 >= levels else c0, top if c1 >= levels else c1,
+                                                top if c2 >= levels else c2, top if c3 >= levels else c3))
 
     def _field_volts(self, compression_m: float) -> float:
         return self._v_quiescent + self._sensitivity * disc_magnet_field_t(
