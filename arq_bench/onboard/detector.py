@@ -157,14 +157,10 @@ class HallCollisionDetector:
         d, valid = sample.d, sample.valid
         for i in range(self.n_arms):
             raw = d[i]
-            if not valid[i]:
-                why = "flagged invalid by the transport"
-            elif not isfinite(raw):
-                why = "not a number"
-            elif raw < lo or raw > hi:
-                why = f"out of range ({raw:.3g})"
-            else:
-                n_same = same[i] + 1 if raw == last[i] and raw > thr else 1
+            # The common case first: one range test also refuses NaN and infinities (the reasons
+            # are told apart below, in the order they are checked: transport, NaN, range).
+            if valid[i] and lo <= raw <= hi:
+                n_same = same[i] + 1 if raw > thr and raw == last[i] else 1
                 same[i] = n_same
                 last[i] = raw
                 if n_same < stuck:
@@ -174,6 +170,12 @@ class HallCollisionDetector:
                     dy += di * sin[i]
                     continue
                 why = f"stuck at {raw:.3g}"
+            elif not valid[i]:
+                why = "flagged invalid by the transport"
+            elif not isfinite(raw):
+                why = "not a number"
+            else:
+                why = f"out of range ({raw:.3g})"
             invalid.append((i, why))
         c, psi = _intensity_direction(dx, dy)
         event = None

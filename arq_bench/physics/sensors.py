@@ -59,11 +59,13 @@ class NormalStream:
 
     def take(self, k: int) -> list[float]:
         """The next ``k`` standard normal numbers."""
-        if self._i + k > len(self._block):
-            self._refill()
         i = self._i
-        self._i = i + k
-        return self._block[i:i + k]
+        j = i + k
+        if j > len(self._block):
+            self._refill()  # (it starts the block at the first number not yet taken)
+            i, j = 0, k
+        self._i = j
+        return self._block[i:j]
 
     def _refill(self) -> None:
         rest = self._block[self._i:]
@@ -94,8 +96,9 @@ class Mocap:
     def arrived(self, t: float) -> MocapSample | None:
         """The newest sample that has arrived by ``t`` (older ones are dropped), if any."""
         latest = None
-        while self.queue and self.queue[0].t_arrival_s <= t + 1e-12:
-            latest = self.queue.popleft()
+        queue, t_arrived = self.queue, t + 1e-12
+        while queue and queue[0].t_arrival_s <= t_arrived:
+            latest = queue.popleft()
         return latest
 
 
