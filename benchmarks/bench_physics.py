@@ -60,7 +60,7 @@ def main() -> None:
     with World(spec, start_position=(0, 0, 50.0)) as world:
         steps = int(args.seconds / world.dt)
         c = world.client
-        bare = measure(lambda: pb.stepSimulation(physicsClientId=c), steps)
+        bare = measure(lambda: pb.stepSimulation(c), steps)
     with World(spec, start_position=(0, 0, 50.0)) as world:
         world.command([world.mass_kg * GRAVITY / 4 / world.rotors.model.thrust_cap_n] * 4)
         w = measure(world.step, steps)

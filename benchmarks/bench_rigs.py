@@ -54,13 +54,13 @@ def trial_cost(rounds: int = 5) -> tuple[float, float]:
             t0 = time.perf_counter()
             run_trial(scenario, 0, record=False)
             best = min(best, time.perf_counter() - t0)
-            pos, orn = pb.getBasePositionAndOrientation(b, physicsClientId=c)
+            _, orn = pb.getBasePositionAndOrientation(b, physicsClientId=c)
             pb.resetBasePositionAndOrientation(b, (0.0, 0.0, 1.0), orn, physicsClientId=c)
             pb.resetBaseVelocity(b, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), physicsClientId=c)
             t0 = time.perf_counter()
-            for _ in range(steps):
-                pb.applyExternalForce(b, -1, weight, (0.0, 0.0, 0.0), pb.LINK_FRAME, physicsClientId=c)
-                pb.stepSimulation(physicsClientId=c)
+            for _ in range(steps):  # (the client by position, as the step loop passes it)
+                pb.applyExternalForce(b, -1, weight, (0.0, 0.0, 0.0), pb.LINK_FRAME, c)
+                pb.stepSimulation(c)
             bare = min(bare, time.perf_counter() - t0)
             assert pb.getBasePositionAndOrientation(b, physicsClientId=c)[0][2] > 0.5  # still in the air
     return best / duration * 1e3, bare / duration * 1e3

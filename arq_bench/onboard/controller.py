@@ -40,10 +40,7 @@ from .params import OnboardParams
 class ControlTerms(NamedTuple):
     """Everything one controller evaluation computed (for logs and tests).
 
-    A NamedTuple rather than a frozen dataclass: one is built for every set-point tick (50 Hz),
-    and with ten fields a NamedTuple costs about a quarter as much to build. It is as immutable
-    and read by field name the same way, with the same default (it also unpacks, indexes and
-    compares as a tuple).
+    (A NamedTuple, as the per-tick messages are: see :mod:`arq_bench.onboard.messages`.)
     """
 
     thrust_n: float
@@ -138,12 +135,12 @@ def reference_angular_velocity(ref: TrackingReference, g: float) -> tuple[la.Vec
     db1c = (-w * sy, w * cy, 0.0)
     ddb1c = (-dw * sy - w * w * cy, dw * cy - w * w * sy, 0.0)
     c = la.cross(b3, b1c)
+    if la.norm(c) < _SINGULAR:
+        return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
     dc = la.add(la.cross(db3, b1c), la.cross(b3, db1c))
     ddc = la.add(
         la.add(la.cross(ddb3, b1c), la.scale(2.0, la.cross(db3, db1c))), la.cross(b3, ddb1c)
     )
-    if la.norm(c) < _SINGULAR:
-        return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
     b2, db2, ddb2 = _unit_derivs(c, dc, ddc)
     b1 = la.cross(b2, b3)
     db1 = la.add(la.cross(db2, b3), la.cross(b2, db3))
@@ -295,6 +292,4 @@ class GeometricController:
             z = (0.0, 0.0, 0.0)
             return ControlTerms(self.mass * self.g, eye, (1.0, 0.0, 0.0, 0.0), z, z, z, z, z, z,
                                 valid=False)
-        return ControlTerms(last.thrust_n, last.rotation_desired, last.quaternion_desired,
-                            last.e_x, last.e_v, last.e_r, last.e_omega, last.moment_n_m,
-                            last.omega_desired, valid=False)
+        return last._replace(valid=False)

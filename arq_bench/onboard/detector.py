@@ -106,6 +106,8 @@ class HallCollisionDetector:
         self.threshold = float(threshold)
         self.samples_after_max = int(samples_after_max)
         self.tol = float(range_tolerance)
+        if not 0.0 <= self.tol < 1.0:  # (as the spec bounds it; the range test also refuses NaN and inf)
+            raise ValueError(f"detector: range_tolerance = {range_tolerance!r} is outside [0, 1)")
         self.stuck_samples = int(stuck_samples)
         self._last_raw = [math.nan] * self.n_arms
         self._same_count = [0] * self.n_arms

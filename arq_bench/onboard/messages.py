@@ -7,6 +7,14 @@ units; world frame z up; body frame x forward (bisecting arms 1 and 2), y left, 
 Quaternions are **(w, x, y, z)**, scalar first, unit, rotating body-frame vectors into the
 world frame (the convention of Eigen's constructor and of PX4's ``matrix::Quatf``; MAVROS
 reorders to ROS's x, y, z, w on the wire).
+
+The messages built at every sample or tick of the step loop (``HallSample``, ``Odometry``,
+``TrackingReference``, ``AttitudeSetpoint``, ``DetectorStatus``, and the controller's
+``ControlTerms``) are ``typing.NamedTuple``; the rarer ones are frozen dataclasses. A NamedTuple
+costs half (three fields) to a quarter (ten) as much to build (timeit, 2026-12-13) and is as
+immutable, read by field name with the same defaults; it is also a tuple: it unpacks, indexes,
+has ``_replace``, and compares equal to a plain tuple of the same values. None of this package
+uses ``dataclasses`` functions on these.
 """
 
 from __future__ import annotations
@@ -25,10 +33,6 @@ class HallSample(NamedTuple):
     ``d[i]`` is the compression of arm i+1 in [0, 1] (0: no force, 1: shock absorber at its
     minimum length). ``valid[i]`` is False when the transport already knows the channel is bad
     (a failed checksum, a disconnected sensor); the detector adds its own checks.
-
-    A NamedTuple rather than a frozen dataclass: one is built for every sample (200 Hz), and a
-    NamedTuple costs about a third as much to build. It is as immutable and read by field name
-    the same way, with the same defaults (it also unpacks, indexes and compares as a tuple).
     """
 
     t: float
@@ -46,13 +50,7 @@ class ImuSample:
 
 
 class Odometry(NamedTuple):
-    """The vehicle state the companion computer sees (mocap position/velocity, PX4 attitude).
-
-    A NamedTuple rather than a frozen dataclass: one is built for every mocap sample (100 Hz)
-    and every set-point tick (50 Hz), and a NamedTuple costs about a third as much to build. It
-    is as immutable and read by field name the same way (it also unpacks, indexes and compares
-    as a tuple).
-    """
+    """The vehicle state the companion computer sees (mocap position/velocity, PX4 attitude)."""
 
     t: float
     position: Vec3
@@ -62,13 +60,7 @@ class Odometry(NamedTuple):
 
 
 class TrackingReference(NamedTuple):
-    """Flat outputs and their derivatives, from the trajectory node to the controller.
-
-    A NamedTuple rather than a frozen dataclass: one is built for every set-point tick (50 Hz),
-    and a NamedTuple costs about a third as much to build. It is as immutable and read by field
-    name the same way, with the same defaults (it also unpacks, indexes and compares as a
-    tuple).
-    """
+    """Flat outputs and their derivatives, from the trajectory node to the controller."""
 
     t: float
     position: Vec3
@@ -86,11 +78,6 @@ class AttitudeSetpoint(NamedTuple):
 
     ``quaternion`` (w, x, y, z) is the desired body-to-world attitude; ``thrust`` in [0, 1] is
     the collective thrust normalized so that 1.0 is all four rotors at the PWM cap.
-
-    A NamedTuple rather than a frozen dataclass: two are built for every set-point tick (50 Hz:
-    the controller's and the inner loop's normalized copy), and a NamedTuple costs about a
-    third as much to build. It is as immutable and read by field name the same way (it also
-    unpacks, indexes and compares as a tuple).
     """
 
     t: float
@@ -147,12 +134,7 @@ class CollisionEvent:
 
 
 class DetectorStatus(NamedTuple):
-    """What a detector knows after a sample; ``invalid`` lists bad channels with the reason.
-
-    A NamedTuple rather than a frozen dataclass like the rarer messages: a detector builds one
-    for every sample (200 Hz), and a NamedTuple is about a third of the cost. It is as
-    immutable and read by field name the same way (it also unpacks and indexes as a tuple).
-    """
+    """What a detector knows after a sample; ``invalid`` lists bad channels with the reason."""
 
     t: float
     intensity: float

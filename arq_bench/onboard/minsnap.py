@@ -156,7 +156,8 @@ class PolynomialTrajectory:
         """The segment and its local time for absolute time t (clamped to the trajectory)."""
         edges = self._edges
         tau = float(t) - self.t_start
-        # min(max(tau, 0.0), end) written as the comparisons the builtins make.
+        # min(max(tau, 0.0), end) written as the comparisons the builtins make (it runs at the
+        # control rate; the builtins' calls cost more than the comparisons).
         end = edges[-1]
         tau = 0.0 if 0.0 > tau else tau
         tau = end if end < tau else tau

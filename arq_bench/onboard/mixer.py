@@ -91,16 +91,12 @@ class Mixer:
         inv = np.linalg.inv(b)
         self.vehicle = vehicle
         self.matrix = b
-        # Columns of B⁻¹ as float tuples: the per-call work stays in plain Python.
-        self._u_f = tuple(float(v) for v in inv[:, 0])
-        self._u_x = tuple(float(v) for v in inv[:, 1])
-        self._u_y = tuple(float(v) for v in inv[:, 2])
-        self._u_z = tuple(float(v) for v in inv[:, 3])
-        # The same four columns end to end, unpacked in one step by :meth:`thrusts`.
-        self._inv_columns = self._u_f + self._u_x + self._u_y + self._u_z
+        # The four columns of B⁻¹ (thrust, roll, pitch, yaw) end to end as floats, unpacked in one
+        # step by :meth:`thrusts`: the per-call work stays in plain Python.
+        self._inv_columns = tuple(float(v) for v in inv.T.ravel())
         self.cap_n = vehicle.thrust_cap_per_rotor_n
         # The largest collective thrust with every rotor within the cap and no moment.
-        self.max_collective_n = self.cap_n / max(self._u_f)
+        self.max_collective_n = self.cap_n / max(self._inv_columns[:4])
         # Largest moment about each axis the rotors can make within [0, cap] (two at the cap,
         # two at zero for an X).
         self.max_moment_n_m = tuple(

@@ -8,9 +8,11 @@ machine-readable output of the command line. :func:`quiet` mutes what it writes 
 and ``sys.stderr`` private copies of the real streams and points descriptors 1 and 2 at
 /dev/null.
 
-The calls made at every physics step or inner-loop tick (stepping, applied forces, state reads)
-pass the client id by position, ``pb.stepSimulation(c)``: PyBullet's keyword parsing costs 0.2 to
-0.3 µs a call (measured with timeit, 2026-12-13), a few per cent of a trial.
+The calls made at every physics step or inner-loop tick (stepping, applied forces, state and
+joint reads) pass the client id by position, ``pb.stepSimulation(c)``: PyBullet's keyword parsing
+costs 0.2 to 0.3 µs a call (measured with timeit, 2026-12-13), a few per cent of a trial. Only
+where it is the next positional parameter: ``getContactPoints(bodyA, bodyB, ...)`` keeps the
+keyword, since its second positional argument is body B.
 """
 
 from __future__ import annotations

@@ -96,7 +96,7 @@ class FreeFlightBody:
 
     def base_state(self):
         """The articulated body's base state (BIF pose, velocity, angular velocity) now."""
-        c, b = self.client, self.body  # (the client by position: see physics/client.py)
+        c, b = self.client, self.body
         p, q = pb.getBasePositionAndOrientation(b, c)
         v, omega = pb.getBaseVelocity(b, c)
         # (_qmul(q, q_v^-1) and _rotate(orn, c) written out: this runs at the inner-loop rate.)
@@ -128,10 +128,9 @@ class FreeFlightBody:
         a, b_, c_ = self._vt
         c, b = self.client, self.body
         pb.applyExternalForce(b, -1, (a[0] * fx + a[1] * fy + a[2] * fz, b_[0] * fx + b_[1] * fy + b_[2] * fz,
-                                      c_[0] * fx + c_[1] * fy + c_[2] * fz), (0.0, 0.0, 0.0), pb.LINK_FRAME,
-                              physicsClientId=c)
+                                      c_[0] * fx + c_[1] * fy + c_[2] * fz), (0.0, 0.0, 0.0), pb.LINK_FRAME, c)
         pb.applyExternalTorque(b, -1, (a[0] * mx + a[1] * my + a[2] * mz, b_[0] * mx + b_[1] * my + b_[2] * mz,
-                                       c_[0] * mx + c_[1] * my + c_[2] * mz), pb.LINK_FRAME, physicsClientId=c)
+                                       c_[0] * mx + c_[1] * my + c_[2] * mz), pb.LINK_FRAME, c)
 
     def step_thrust(self, thrust: float, mx: float, my: float, mz: float) -> None:
         """:meth:`apply` for a force along the BIF z axis (the rotors' thrust when the base's
@@ -140,7 +139,7 @@ class FreeFlightBody:
         mx -= cy * thrust
         my += cx * thrust
         a, b_, c_ = self._vt
-        c, b = self.client, self.body  # (the client by position: see physics/client.py)
+        c, b = self.client, self.body
         pb.applyExternalForce(b, -1, (a[2] * thrust, b_[2] * thrust, c_[2] * thrust), (0.0, 0.0, 0.0),
                               pb.LINK_FRAME, c)
         pb.applyExternalTorque(b, -1, (a[0] * mx + a[1] * my + a[2] * mz, b_[0] * mx + b_[1] * my + b_[2] * mz,
@@ -148,7 +147,7 @@ class FreeFlightBody:
         pb.stepSimulation(c)
 
     def step(self) -> None:
-        pb.stepSimulation(physicsClientId=self.client)
+        pb.stepSimulation(self.client)
 
     def close(self) -> None:
         if self._ctx is not None:

@@ -70,6 +70,7 @@ class Rotors:
             raise ValueError("rotors: a quadrotor has four rotors")
         self.model = model
         self._alpha = 1.0 - math.exp(-dt / model.tau_s)
+        self._k_f, self._c_f = model.k_f, model.c_f
         self._per_rotor = tuple((x, y, sp) for (x, y), sp in zip(positions_xy or ((0.0, 0.0),) * 4, model.spin))
         omega0 = math.sqrt(max(initial_thrust_n, 0.0) / model.k_f)
         self.omega = [omega0] * 4
@@ -84,7 +85,7 @@ class Rotors:
                         cap * sqrt(min(1.0, u2)) if u2 > 0.0 else 0.0, cap * sqrt(min(1.0, u3)) if u3 > 0.0 else 0.0]
 
     def step(self) -> None:
-        a, k = self._alpha, self.model.k_f
+        a, k = self._alpha, self._k_f
         w0, w1, w2, w3 = self.omega
         t0, t1, t2, t3 = self._target
         w0 += (t0 - w0) * a
@@ -97,7 +98,7 @@ class Rotors:
         # (Summed from 0.0 in rotor order, as a loop would: the same bits, the sign of a zero included.)
         self.wrench = (0.0 + f0 + f1 + f2 + f3, 0.0 + y0 * f0 + y1 * f1 + y2 * f2 + y3 * f3,
                        0.0 - x0 * f0 - x1 * f1 - x2 * f2 - x3 * f3,
-                       (0.0 - s0 * f0 - s1 * f1 - s2 * f2 - s3 * f3) * self.model.c_f)
+                       (0.0 - s0 * f0 - s1 * f1 - s2 * f2 - s3 * f3) * self._c_f)
 
     def thrusts(self) -> list[float]:
         k = self.model.k_f

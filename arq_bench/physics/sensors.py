@@ -24,6 +24,9 @@ from ..spec import PrototypeSpec
 from ..spec.schema import GRAVITY_M_S2
 
 G = GRAVITY_M_S2
+ARRIVAL_SLACK_S = 1e-12
+"""A reading due at t has arrived at step time t even when the sum of its sampling time and its
+delay rounds a hair above the step's time."""
 
 
 class MocapSample(NamedTuple):
@@ -96,7 +99,7 @@ class Mocap:
     def arrived(self, t: float) -> MocapSample | None:
         """The newest sample that has arrived by ``t`` (older ones are dropped), if any."""
         latest = None
-        queue, t_arrived = self.queue, t + 1e-12
+        queue, t_arrived = self.queue, t + ARRIVAL_SLACK_S
         while queue and queue[0].t_arrival_s <= t_arrived:
             latest = queue.popleft()
         return latest

@@ -26,7 +26,7 @@ from typing import Protocol
 
 from ..spec import PrototypeSpec
 from .hall import HallChain, HallFault, HallReading
-from .sensors import AttitudeEstimate, Imu, ImuSample, Mocap, MocapSample
+from .sensors import ARRIVAL_SLACK_S, AttitudeEstimate, Imu, ImuSample, Mocap, MocapSample
 from .world import VehicleState, World
 
 
@@ -104,11 +104,11 @@ class Simulation:
             state = state or w.state()
             self.mocap.sample(t, state.position, state.velocity)
             self.calls["mocap"] += 1
-        hq = self._hall_queue
-        while hq and hq[0].t_arrival_s <= t + 1e-12:
+        hq, t_arrived = self._hall_queue, t + ARRIVAL_SLACK_S
+        while hq and hq[0].t_arrival_s <= t_arrived:
             sw.on_hall(hq.popleft())
         mq = self._mocap_queue
-        if mq and mq[0].t_arrival_s <= t + 1e-12:
+        if mq and mq[0].t_arrival_s <= t_arrived:
             sw.on_mocap(self.mocap.arrived(t))
         if setpoint:
             sw.setpoint_tick(t)

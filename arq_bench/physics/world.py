@@ -272,7 +272,7 @@ class World:
         without asking PyBullet when the last state read proved that nothing can touch yet."""
         if self.free or self.steps <= self._clear_until:
             return ()
-        return pb.getContactPoints(self.body, physicsClientId=self.client)
+        return pb.getContactPoints(self.body, physicsClientId=self.client)  # (keyword: see physics/client.py)
 
     def mass_properties(self):
         """Mass (kg) and inertia about the centre of mass in the body frame (3x3, kg m²) of the

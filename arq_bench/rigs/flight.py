@@ -66,7 +66,8 @@ class OnboardFlight:
         # Until the first odometry arrives (the mocap latency) PX4 holds the hover throttle it
         # was flying with when the trial starts.
         v = params.vehicle
-        self._hover_u = v.mass_kg * v.gravity_m_s2 / self._n / self._cap
+        self._hover = (v.mass_kg * v.gravity_m_s2 / self._n / self._cap,) * self._n
+        self._off = (0.0,) * self._n
         self._mocap: MocapSample | None = None
         self._attitude = ((1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
         self.last_d: tuple[float, ...] = (0.0,) * self._n
@@ -112,9 +113,9 @@ class OnboardFlight:
     def inner_loop_tick(self, t: float, quaternion_wxyz, rates_body) -> Sequence[float]:
         self._attitude = (quaternion_wxyz, rates_body)
         if not self.motors:
-            return [0.0] * self._n
+            return self._off
         if self._mocap is None:
-            return [self._hover_u] * self._n
+            return self._hover
         cap = self._cap
         f0, f1, f2, f3 = self.inner.update_thrusts(quaternion_wxyz, rates_body)  # (the mixer's four rotors)
         return (f0 / cap, f1 / cap, f2 / cap, f3 / cap)

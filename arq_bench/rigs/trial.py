@@ -330,7 +330,7 @@ def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialRe
     s.in_contact_at_end = any(pb.getContactPoints(b, o, physicsClientId=c) for o in obstacle_ids)
     s.end_position_m = list(world.state().position)
     limits = Limits(spec.springs.hard_stop_load_limit_n, spec.contact.cage_load_limit_n,
-                    scenario.criterion.max_tilt_deg)
+                    crit.max_tilt_deg)
     s.outcome = classify(s, limits)
     conditions = {"speed_m_s": info["speed"], "yaw_deg": math.degrees(info["yaw"]), "seed": seed}
     return TrialResult(s, series if record else {}, conditions)

@@ -139,6 +139,12 @@ def test_out_of_range_value_marks_the_channel_invalid():
     assert statuses[5].intensity == 0.0
 
 
+@pytest.mark.parametrize("tol", [-0.01, 1.0, math.inf, math.nan])
+def test_a_range_tolerance_outside_zero_to_one_is_refused(tol):
+    with pytest.raises(ValueError, match="range_tolerance"):
+        HallCollisionDetector(ANGLES, THRESHOLD, N, range_tolerance=tol)
+
+
 def test_values_within_the_tolerance_are_clipped_not_rejected():
     rows = np.array([[-0.03, 0.0, 0.0, 0.0], [1.04, 0.0, 0.0, 0.0]])
     _, statuses, _ = run(make(), rows)
