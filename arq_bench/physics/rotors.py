@@ -57,11 +57,10 @@ class Rotors:
     """State of the four motors: speeds, and the thrust and drag torque they make.
 
     ``positions_xy``: where each rotor's thrust acts, (x, y) in the frame the net wrench is
-    wanted in (default: all at the origin). After every :meth:`step`, :attr:`wrench` holds the
-    net of the four rotors there: total thrust, the thrusts' moments about x and y, and the drag
-    torque about z, computed in the same pass as the speeds. The step loop runs :meth:`command`
-    at the inner-loop rate and :meth:`step` at every physics step, so both are written out for
-    the four rotors the spec fixes (``geometry.arm_angles_deg`` has four entries).
+    wanted in (default: all at the origin). After every :meth:`step`, :attr:`wrench` holds
+    :meth:`net_wrench` there. The step loop runs :meth:`command` at the inner-loop rate and
+    :meth:`step` at every physics step, so they are written out for the four rotors the spec
+    fixes (``geometry.arm_angles_deg`` has four entries).
     """
 
     def __init__(self, model: RotorModel, dt: float, initial_thrust_n: float = 0.0,
@@ -71,11 +70,11 @@ class Rotors:
         self.model = model
         self._alpha = 1.0 - math.exp(-dt / model.tau_s)
         self._k_f, self._c_f = model.k_f, model.c_f
-        self._per_rotor = tuple((x, y, sp) for (x, y), sp in zip(positions_xy or ((0.0, 0.0),) * 4, model.spin))
+        self._positions = tuple(positions_xy or ((0.0, 0.0),) * 4)
         omega0 = math.sqrt(max(initial_thrust_n, 0.0) / model.k_f)
         self.omega = [omega0] * 4
         self._target = list(self.omega)
-        self.step()  # (on target already: the speeds stay bit for bit, the wrench is filled in)
+        self.wrench = self.net_wrench(self._positions)
 
     def command(self, u) -> None:
         """Set the normalized commands (clipped to [0, 1], NaN treated as 0)."""
@@ -85,20 +84,25 @@ class Rotors:
                         cap * sqrt(min(1.0, u2)) if u2 > 0.0 else 0.0, cap * sqrt(min(1.0, u3)) if u3 > 0.0 else 0.0]
 
     def step(self) -> None:
-        a, k = self._alpha, self._k_f
+        a = self._alpha
         w0, w1, w2, w3 = self.omega
         t0, t1, t2, t3 = self._target
-        w0 += (t0 - w0) * a
-        w1 += (t1 - w1) * a
-        w2 += (t2 - w2) * a
-        w3 += (t3 - w3) * a
-        self.omega = [w0, w1, w2, w3]
+        self.omega = [w0 + (t0 - w0) * a, w1 + (t1 - w1) * a, w2 + (t2 - w2) * a, w3 + (t3 - w3) * a]
+        self.wrench = self.net_wrench(self._positions)
+
+    def net_wrench(self, positions_xy) -> tuple[float, float, float, float]:
+        """The four rotors' net wrench at the present speeds with their thrusts at
+        ``positions_xy``: total thrust, the thrusts' moments about x and y, the drag torque about z.
+
+        (Summed from 0.0 in rotor order, as a loop would: the same bits, the sign of a zero included.)"""
+        k = self._k_f
+        w0, w1, w2, w3 = self.omega
         f0, f1, f2, f3 = k * w0 * w0, k * w1 * w1, k * w2 * w2, k * w3 * w3
-        (x0, y0, s0), (x1, y1, s1), (x2, y2, s2), (x3, y3, s3) = self._per_rotor
-        # (Summed from 0.0 in rotor order, as a loop would: the same bits, the sign of a zero included.)
-        self.wrench = (0.0 + f0 + f1 + f2 + f3, 0.0 + y0 * f0 + y1 * f1 + y2 * f2 + y3 * f3,
-                       0.0 - x0 * f0 - x1 * f1 - x2 * f2 - x3 * f3,
-                       (0.0 - s0 * f0 - s1 * f1 - s2 * f2 - s3 * f3) * self._c_f)
+        (x0, y0), (x1, y1), (x2, y2), (x3, y3) = positions_xy
+        s0, s1, s2, s3 = self.model.spin
+        return (0.0 + f0 + f1 + f2 + f3, 0.0 + y0 * f0 + y1 * f1 + y2 * f2 + y3 * f3,
+                0.0 - x0 * f0 - x1 * f1 - x2 * f2 - x3 * f3,
+                (0.0 - s0 * f0 - s1 * f1 - s2 * f2 - s3 * f3) * self._c_f)
 
     def thrusts(self) -> list[float]:
         k = self.model.k_f

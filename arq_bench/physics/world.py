@@ -160,7 +160,6 @@ class World:
         self.rotors = Rotors(RotorModel.from_spec(spec), self.dt,
                              initial_thrust_n=self.mass_kg * GRAVITY / spec.arm_count if hover_start else 0.0,
                              positions_xy=self._rotor_xy)  # (its wrench: rotors at their nominal places)
-        self._spin = tuple(float(v) for v in self.rotors.model.spin)
         # The arms' spring-damper-hard-stop model (it also switches off PyBullet's damping on
         # the whole body and its joint motors and limits).
         self.arms = CompliantArms(c, self.body, self.arm_joints, spec.springs, spec.geometry.stroke_m, dt=self.dt)
@@ -295,17 +294,9 @@ class World:
         centre of thrust (a force along z at (x, y) has moment (y F, -x F, 0)); a second call
         adds the yaw (drag) torque when there is any."""
         rot = self.rotors
-        if self.compression_active:
-            k = rot.model.k_f
-            total = mx = my = yaw = 0.0
-            for w, (x, y), (ax, ay), sp, q in zip(rot.omega, self._rotor_xy, self._arm_axis_xy, self._spin,
-                                                  self.compression):
-                t = k * w * w
-                total += t
-                mx += (y - q * ay) * t
-                my -= (x - q * ax) * t
-                yaw -= sp * t
-            yaw *= rot.model.c_f
+        if self.compression_active:  # each thrust moved in along its arm by the compression
+            total, mx, my, yaw = rot.net_wrench([(x - q * ax, y - q * ay) for (x, y), (ax, ay), q in
+                                                 zip(self._rotor_xy, self._arm_axis_xy, self.compression)])
         else:
             total, mx, my, yaw = rot.wrench
         c, b = self.client, self.body

@@ -4,13 +4,12 @@ As in the paper's experiments, the robot does not know the obstacle is there: th
 a trajectory that runs *through* the obstacle's position. It hovers at the start, accelerates
 along a minimum-snap segment to the collision speed (rest to ``v``, zero acceleration at the
 end), cruises at that speed for ``cruise_m``, then follows a second minimum-snap segment that
-would bring it to rest two metres further on, inside the obstacle. The paper commands a
-collision speed; the run-up and the cruise are long enough for the vehicle to meet the
-obstacle in steady flight at that speed: level, and within about 1 % of it (with the old
-1.5 m run-up and 0.8 m cruise the position loop was still settling: the one-arm wall trial
-overshot to 3.2 m/s and touched at 2.69 m/s pitched back 15 degrees, braking). The lengths
-are the scenario's ``conditions.run_up_m`` and ``conditions.cruise_m`` (defaults 4 m and 2 m). The hover and
-passive-hit rigs just hold a position.
+would bring it to rest ``OVERRUN_M`` further on, inside the obstacle. The paper commands a
+collision speed; the run-up and the cruise (the scenario's ``conditions.run_up_m`` and
+``conditions.cruise_m``) are long enough for the vehicle to meet the obstacle in steady flight
+at that speed: level, and within about 1 % of it (a 1.5 m run-up and a 0.8 m cruise left the
+position loop still settling: the one-arm wall trial overshot to 3.2 m/s and touched at
+2.69 m/s, pitched back 15 degrees). The hover and passive-hit rigs just hold a position.
 """
 
 from __future__ import annotations

@@ -30,6 +30,8 @@ from .mission import Approach
 from .outcome import FIRST_IMPACT_S, Limits, TrialSummary, classify
 from .scenario import Scenario, ScenarioError
 
+OBSTACLE_DIR = Path(tempfile.gettempdir()) / "arq_bench_obstacles"
+"""Where generated obstacle URDFs are written (named by their parameters, shared by trials)."""
 LOG_PERIOD_STEPS = 5
 """Time series sampled every 5 physics steps (200 Hz, the Hall rate)."""
 WALL_X_M = 3.0
@@ -58,11 +60,12 @@ class _Varied:
     lateral: float
 
 
-def draw_variation(scenario: Scenario, rng: np.random.Generator) -> dict:
-    """One trial's varied conditions: uniform within the scenario's half-widths."""
+def draw_variation(scenario: Scenario, rng: np.random.Generator | None) -> dict:
+    """One trial's varied conditions: uniform within the scenario's half-widths (the nominal
+    conditions for ``rng`` None)."""
     v = scenario.variation
     c = scenario.conditions
-    u = rng.uniform(-1.0, 1.0, 3).tolist()
+    u = rng.uniform(-1.0, 1.0, 3).tolist() if rng is not None else [0.0, 0.0, 0.0]
     return {"speed_m_s": c.speed_m_s * (1 + v.speed_rel * u[0]), "yaw_deg": c.yaw_deg + v.yaw_deg * u[1],
             "lateral_m": c.lateral_offset_m + v.lateral_m * u[2]}
 
@@ -152,11 +155,8 @@ def build_rig(scenario: Scenario, seed: int, spec: PrototypeSpec, workdir: Path,
 def planned_contact_s(scenario: Scenario, spec: PrototypeSpec | None = None, variation: dict | None = None) -> float:
     """When the approach of a scenario plans to reach the obstacle (s from the start; 0 for the
     rigs without an approach), for a variation (default: none, the nominal conditions)."""
-    spec = spec or load_spec()
-    c = scenario.conditions
-    variation = variation or {"speed_m_s": c.speed_m_s, "yaw_deg": c.yaw_deg, "lateral_m": c.lateral_offset_m}
-    workdir = Path(tempfile.gettempdir()) / "arq_bench_obstacles"
-    return build_rig(scenario, 0, spec, workdir, variation)[4].get("t_contact_planned", 0.0)
+    variation = variation or draw_variation(scenario, None)
+    return build_rig(scenario, 0, spec or load_spec(), OBSTACLE_DIR, variation)[4].get("t_contact_planned", 0.0)
 
 
 MIN_AFTER_CONTACT_S = 0.5
@@ -185,7 +185,7 @@ def run_trial(scenario: Scenario, seed: int, spec: PrototypeSpec | None = None,
     ``on_step`` is given, which may read the articulated body at any step; a callback that reads
     it only near a contact, as the snapshots do, may pass True and get the campaign's numbers)."""
     spec = spec or load_spec()
-    workdir = Path(workdir) if workdir else Path(tempfile.gettempdir()) / "arq_bench_obstacles"
+    workdir = Path(workdir) if workdir else OBSTACLE_DIR
     obstacles, start, yaw, mission, info = build_rig(scenario, seed, spec, workdir, variation)
     if "t_contact_planned" in info:
         check_duration(scenario, info["t_contact_planned"], info["speed"])
