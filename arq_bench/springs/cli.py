@@ -91,8 +91,7 @@ def request_of(args):
 
         from .design import spec_cage_points
 
-        req = replace(req, cage_points=spec_cage_points(
-            spec, req.contact_angle_deg if req.contact == "two_arms" else 0.0))
+        req = replace(req, cage_points=spec_cage_points(spec, req.impact_angle_deg))
     return spec, req
 
 
@@ -152,6 +151,8 @@ def _options_of(args) -> list[str]:
             out += [f"--{name.replace('_', '-')}", shlex.quote(str(v))]
     if getattr(args, "zeta", None):
         out += ["--zeta", *map(str, args.zeta)]
+    if getattr(args, "spec_cage", False):
+        out.append("--spec-cage")
     return out
 
 
@@ -253,7 +254,7 @@ def cmd_identify(args) -> int:
             raise ArqError("springs identify: --trace needs --speed (the impact speed)")
         t, q = _read_trace(args.trace)
         req = request_from_spec(spec, speed_m_s=args.speed, cage_stiffness_n_m=args.cage_stiffness)
-        chain = chain_of(req, Spring(spec.springs.stiffness_n_m, spec.springs.damping_n_s_m, spec.springs.preload_n))
+        chain = chain_of(req, Spring.of_spec(spec))
         fit = fit_trace(t, q, args.speed, chain)
         if args.json:
             print(_json({"trace": args.trace, **fit.as_dict()}))

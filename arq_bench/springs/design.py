@@ -111,8 +111,13 @@ class SizingRequest:
         return 2 if self.contact == "two_arms" else 1
 
     @property
+    def impact_angle_deg(self) -> float:
+        """The impact's angle to each arm in contact: head-on (0) for one arm, the contact angle for two."""
+        return self.contact_angle_deg if self.contact == "two_arms" else 0.0
+
+    @property
     def cos_alpha(self) -> float:
-        return math.cos(math.radians(self.contact_angle_deg)) if self.contact == "two_arms" else 1.0
+        return math.cos(math.radians(self.impact_angle_deg))
 
 
 @dataclass(frozen=True)
@@ -122,6 +127,12 @@ class Spring:
     stiffness_n_m: float
     damping_n_s_m: float
     preload_n: float
+
+    @classmethod
+    def of_spec(cls, spec) -> Spring:
+        """The absorber a prototype spec has (its ``springs`` section)."""
+        s = spec.springs
+        return cls(s.stiffness_n_m, s.damping_n_s_m, s.preload_n)
 
 
 @dataclass

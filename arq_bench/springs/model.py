@@ -139,7 +139,7 @@ def _engaged_sums(chain: ImpactChain, engaged) -> tuple[float, float, float]:
     groups = chain.cage_groups
     if engaged is True:
         engaged = [0]
-    elif engaged is False or engaged is None:
+    elif engaged is False:
         engaged = []
     kc = sum(groups[j][1] for j in engaged)
     cc = sum(groups[j][2] for j in engaged)
@@ -343,8 +343,9 @@ def impact_response(chain: ImpactChain, speed_m_s: float) -> ImpactResponse:
     def system(kind, engaged):
         key = (kind, engaged)
         if key not in systems:
-            sys = locked_system(chain, sorted(engaged)) if kind == "locked" else contact_system(chain, sorted(engaged))
-            systems[key] = (sys, _grid_dt(sys), _engaged_sums(chain, sorted(engaged)))
+            groups_on = sorted(engaged)
+            sys = locked_system(chain, groups_on) if kind == "locked" else contact_system(chain, groups_on)
+            systems[key] = (sys, _grid_dt(sys), _engaged_sums(chain, groups_on))
         return systems[key]
 
     rec = {"t": [], "q": [], "v_b": [], "defl": [], "force": [], "decel": [], "v_com": []}
@@ -408,7 +409,7 @@ def impact_response(chain: ImpactChain, speed_m_s: float) -> ImpactResponse:
                 continue
             state = xe
             continue
-        sys, dt, (kc, cc, fg) = system("contact", engaged)
+        sys, dt, (_, _, fg) = system("contact", engaged)
         u = np.array([f0, fg])
 
         def q_of(xs):
@@ -457,12 +458,12 @@ def impact_response(chain: ImpactChain, speed_m_s: float) -> ImpactResponse:
         vb, defl = np.append(vb, -rebound), np.append(defl, 0.0)
         force, decel = np.append(force, 0.0), np.append(decel, 0.0)
         vc = np.append(vc, -rebound)
-    stop = _first_crossing(tt, vb, 0.0)
+    stop = first_crossing(tt, vb, 0.0)
     touching = np.flatnonzero(defl > 0.0)
-    contact_end = _last_above(tt, defl, 0.0) if touching.size else 0.0
+    contact_end = last_above(tt, defl, 0.0) if touching.size else 0.0
     ret = None
     if mode == "done":
-        ret = _last_above(tt, q, RETURN_TOLERANCE * stroke) if np.any(q > RETURN_TOLERANCE * stroke) else 0.0
+        ret = last_above(tt, q, RETURN_TOLERANCE * stroke) if np.any(q > RETURN_TOLERANCE * stroke) else 0.0
     peak_q = float(q.max())
     return ImpactResponse(
         speed_m_s=speed_m_s, peak_compression_m=peak_q,
@@ -472,10 +473,10 @@ def impact_response(chain: ImpactChain, speed_m_s: float) -> ImpactResponse:
         rebound_speed_m_s=rebound, restitution=None if rebound is None else rebound / speed_m_s,
         return_time_s=ret, hard_stop_reached=hard_stop or peak_q >= stroke * (1 - 1e-9),
         t=tt, q=q, v_b=vb, deflection=defl, force=force, deceleration=decel, pieces=pieces,
-        v_com=vc, com_full_stop_s=_first_crossing(tt, vc, 0.0), deepest_engaged_gap_m=deepest)
+        v_com=vc, com_full_stop_s=first_crossing(tt, vc, 0.0), deepest_engaged_gap_m=deepest)
 
 
-def _first_crossing(t, y, level):
+def first_crossing(t, y, level=0.0):
     """First time ``y`` falls to ``level`` (linear interpolation), or None."""
     idx = np.flatnonzero(y <= level)
     if not idx.size:
@@ -487,8 +488,9 @@ def _first_crossing(t, y, level):
     return float(t[i - 1] + f * (t[i] - t[i - 1]))
 
 
-def _last_above(t, y, level):
-    """Last time ``y`` is above ``level`` (linear interpolation to the next sample)."""
+def last_above(t, y, level):
+    """Last time ``y`` is above ``level`` (linear interpolation to the next sample; ``y`` must pass
+    ``level`` somewhere)."""
     idx = np.flatnonzero(y > level)
     i = idx[-1]
     if i + 1 >= len(t):

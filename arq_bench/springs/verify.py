@@ -32,7 +32,7 @@ import numpy as np
 
 from ..errors import ArqError
 from .design import SizingRequest, Spring, evaluate, spec_cage_points
-from .model import RETURN_TOLERANCE
+from .model import RETURN_TOLERANCE, first_crossing, last_above
 
 TOLERANCE = 0.10
 NOMINAL = {"variation.speed_rel": 0.0, "variation.yaw_deg": 0.0, "variation.lateral_m": 0.0,
@@ -75,36 +75,14 @@ class Verification:
                 "rig_contact": self.rig_contact, "explanations": self.explanations}
 
 
-def _first_below(t, y, level=0.0):
-    """First time ``y`` falls to ``level``, interpolated between samples (None if it never does)."""
-    idx = np.flatnonzero(y <= level)
-    if not idx.size:
-        return None
-    i = int(idx[0])
-    if i == 0:
-        return float(t[0])
-    return float(t[i - 1] + (y[i - 1] - level) / (y[i - 1] - y[i]) * (t[i] - t[i - 1]))
-
-
-def _last_above(t, y, level):
-    """Last time ``y`` is above ``level``, interpolated to the next sample (0 if never, None if at the end)."""
-    idx = np.flatnonzero(y > level)
-    if not idx.size:
-        return 0.0
-    i = int(idx[-1])
-    if i + 1 >= len(t):
-        return None
-    return float(t[i] + (y[i] - level) / (y[i] - y[i + 1]) * (t[i + 1] - t[i]))
-
-
-def spec_cage(spec, req: SizingRequest | None = None) -> dict:
+def spec_cage(spec, req: SizingRequest) -> dict:
     """The cage as the spec makes it, along the impact of ``req`` (head-on for one arm, at the
     contact angle to each arm for two): one arm's collision spheres as contact points.
 
     Returns ``points`` (``(gap_m, k, c)`` per sphere, :func:`~.design.spec_cage_points`), the
     per-point stiffness and damping, ``gaps_m`` (the distinct gaps, nearest first) and
     ``first_points`` (how many spheres touch at gap 0)."""
-    angle = req.contact_angle_deg if req is not None and req.contact == "two_arms" else 0.0
+    angle = req.impact_angle_deg
     pts = spec_cage_points(spec, angle)
     gaps = sorted({round(p[0], 12) for p in pts})
     return {"points": pts, "angle_deg": angle, "per_point_stiffness_n_m": spec.contact.stiffness_n_m,
@@ -140,19 +118,22 @@ class _StepLog:
         self.arms, self.direction = arms, direction
         self.rows: list[tuple] = []
         self.first_contact: dict | None = None
-        self.first_report: tuple | None = None
-        """(time, length of the step the report belongs to) of the first step that reports a contact."""
+        """The first step that reports a contact: its time, the length of the step the report belongs
+        to, where the strongest point sits above the centre of mass, the tilt."""
+        self._masses: list[float] | None = None  # (base, then each link: constant, read once)
 
     def __call__(self, world) -> None:
         from ..physics.client import pb
 
         c, b = world.client, world.body
+        if self._masses is None:
+            self._masses = [pb.getDynamicsInfo(b, j, physicsClientId=c)[0]
+                            for j in range(-1, pb.getNumJoints(b, physicsClientId=c))]
         pos, orn = pb.getBasePositionAndOrientation(b, physicsClientId=c)
         vel, omega = pb.getBaseVelocity(b, physicsClientId=c)
-        m0 = pb.getDynamicsInfo(b, -1, physicsClientId=c)[0]
+        m0 = self._masses[0]
         mass, p, v = m0, [m0 * x for x in pos], [m0 * x for x in vel]
-        for j in range(pb.getNumJoints(b, physicsClientId=c)):
-            mj = pb.getDynamicsInfo(b, j, physicsClientId=c)[0]
+        for j, mj in enumerate(self._masses[1:]):
             ls = pb.getLinkState(b, j, computeLinkVelocity=1, computeForwardKinematics=1, physicsClientId=c)
             mass += mj
             p = [a + mj * x for a, x in zip(p, ls[0])]
@@ -168,8 +149,9 @@ class _StepLog:
         tilt = math.degrees(math.acos(max(-1.0, min(1.0, r[8]))))
         if cps and self.first_contact is None:
             pt = max(cps, key=lambda x: x[9])
-            self.first_contact = {"t": world.t, "height_above_com_m": pt[5][2] - com[2], "tilt_deg": tilt}
-            self.first_report = (world.t, pb.getPhysicsEngineParameters(physicsClientId=c)["fixedTimeStep"])
+            step_s = pb.getPhysicsEngineParameters(physicsClientId=c)["fixedTimeStep"]
+            self.first_contact = {"t": world.t, "step_s": step_s, "height_above_com_m": pt[5][2] - com[2],
+                                  "tilt_deg": tilt}
         depth = max((-pt[8] for pt in cps), default=0.0)
         self.rows.append((world.t, q, toward, len(cps), fn, ft, tilt, math.hypot(*omega), depth))
 
@@ -212,15 +194,17 @@ def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float
     stroke = spec.geometry.stroke_m
     rows_log = np.array(log.rows)
     v_contact = s.contact_speed_m_s or req.speed_m_s
-    t_report, step_s = log.first_report or (s.contact_time_s, 0.0)
+    first = log.first_contact
+    t_report, step_s = (first["t"], first["step_s"]) if first else (s.contact_time_s, 0.0)
     i_report = int(np.flatnonzero(rows_log[:, 0] >= t_report - 1e-12)[0])
     t0 = first_touch(t_report, step_s, float(rows_log[i_report, 8]), v_contact)
     t = rows_log[:, 0] - t0
     after = t >= -1e-9
     ta, qa, va = t[after], rows_log[after, 1], rows_log[after, 2]
     q_sim = max(s.max_compression_m[i] for i in arms)
-    stop_sim = _first_below(ta, va)
-    ret_sim = _last_above(ta, qa, RETURN_TOLERANCE * stroke)
+    stop_sim = first_crossing(ta, va)
+    back = RETURN_TOLERANCE * stroke  # (never in: 0; still in at the end of the trial: unknown)
+    ret_sim = 0.0 if not np.any(qa > back) else None if qa[-1] > back else last_above(ta, qa, back)
     # The model compares at the speed the rig's vehicle had when the cage touched.
     d = evaluate(req, spring, speed_m_s=v_contact, analyse=False)
     r = d.response

@@ -143,7 +143,7 @@ def test_spec_cage_points_follow_the_cage_geometry(spec):
     assert at45[0][0] == 0.0 and 0.0 < at45[1][0] < pts[1][0]  # two spheres either side of the 45 deg line
 
 
-@pytest.mark.parametrize("spring,v", [(Spring(9480.0, 47.0, 56.9), 2.55), (Spring(10500.0, 15.0, 4.0), 1.8),
+@pytest.mark.parametrize("spring,v", [(Spring(9480.0, 47.0, 56.9), 2.55), (Spring.of_spec(load_spec()), 1.8),
                                       (Spring(30000.0, 10.0, 2.0), 3.5)], ids=["recommended", "spec", "stiff"])
 def test_progressive_cage_matches_a_direct_integration(spec, req, spring, v):
     ch = _spec_cage_chain(spec, req, spring)
@@ -241,11 +241,16 @@ def test_identify_recovers_stiffness_and_damping_from_a_trace(k, c):
     assert fit.damping_n_s_m == pytest.approx(c, rel=0.1)
 
 
+IMPACT_ONLY_S = 5.0
+"""A verify trial long enough for the impact and the arm's return (the approach plans contact at
+about 4.4 s; the trial refuses a duration that ends less than 0.5 s after it), not for the rig's
+outcome: for the tests that read only the impact."""
+
+
 def test_verify_says_when_the_hard_stop_is_reached(req, spec):
     from arq_bench.springs.verify import verify
 
-    v = verify(req, Spring(spec.springs.stiffness_n_m, spec.springs.damping_n_s_m, spec.springs.preload_n),
-               duration_s=5.0)
+    v = verify(req, Spring.of_spec(spec), duration_s=IMPACT_ONLY_S)
     assert v.hard_stop_sim and v.hard_stop_model
     assert any("hard stop reached" in e for e in v.explanations)
     stop = next(r for r in v.rows if r["quantity"] == "time to full stop")
@@ -256,7 +261,7 @@ def test_verify_says_when_the_hard_stop_is_reached(req, spec):
 def verified(req, rec):
     from arq_bench.springs.verify import verify
 
-    return verify(req, rec.design.spring, duration_s=5.0)
+    return verify(req, rec.design.spring, duration_s=IMPACT_ONLY_S)
 
 
 @pytest.fixture(scope="module")
@@ -264,8 +269,7 @@ def verified_spec_spring(req, spec):
     # The spec's own spring, below the speed at which it reaches the hard stop.
     from arq_bench.springs.verify import verify
 
-    return verify(design.replace(req, speed_m_s=1.8),
-                  Spring(spec.springs.stiffness_n_m, spec.springs.damping_n_s_m, spec.springs.preload_n))
+    return verify(design.replace(req, speed_m_s=1.8), Spring.of_spec(spec))
 
 
 def test_verify_explains_every_difference_beyond_the_tolerance(verified):
@@ -303,7 +307,7 @@ def test_verify_agrees_with_the_rig_within_10_percent_for_the_spec_spring_below_
         assert abs(r["diff_spec_cage"]) <= TOLERANCE, r["quantity"]
 
 
-def test_verify_measures_both_sides_alike(verified, verified_spec_spring):
+def test_verify_measures_both_sides_alike(verified, verified_spec_spring, spec):
     for v in (verified, verified_spec_spring):
         stop = next(r for r in v.rows if r["quantity"] == "time to full stop")
         ret = next(r for r in v.rows if r["quantity"] == "return time")
@@ -318,8 +322,10 @@ def test_verify_measures_both_sides_alike(verified, verified_spec_spring):
         # The spec cage is the geometry's spheres with the spec's per-point contact: the tip first,
         # and as deep into the wall the model and the rig engage the same spheres
         sc = v.spec_cage
-        assert sc["first_points"] == 1 and sc["gaps_m"][1] == pytest.approx(5.15e-3, abs=0.01e-3)
-        assert sc["per_point_damping_n_s_m"] == 15.0 and sc["per_point_stiffness_n_m"] == 600.0
+        ring = sorted({round(p[0], 12) for p in design.spec_cage_points(spec)})[1]  # the spheres beside the tip
+        assert sc["first_points"] == 1 and sc["gaps_m"][1] == pytest.approx(ring)
+        assert (sc["per_point_damping_n_s_m"], sc["per_point_stiffness_n_m"]) == (spec.contact.damping_n_s_m,
+                                                                                 spec.contact.stiffness_n_m)
         assert sc["engaged_points_max"] == rig["points_max"]
         # The rig arrives level, in steady flight at the target speed
         assert abs(rig["tilt_at_contact_deg"]) < 3.0 and rig["peak_rate_rad_s"] < 1.0
@@ -341,6 +347,15 @@ def test_write_puts_the_spring_into_a_copy_and_regenerates_the_urdf(tmp_path, ca
     assert "arq-bench springs size --speed 2.2" in new.provenance["springs.preload_n"].note
     assert (tmp_path / "urdf" / "proto.urdf").exists()
     assert "wrote" in capsys.readouterr().out
+
+
+def test_the_provenance_note_names_every_option_that_shaped_the_spring():
+    import argparse
+
+    from arq_bench.springs.cli import _options_of
+
+    opts = _options_of(argparse.Namespace(speed=2.2, contact="two_arms", spec_cage=True, zeta=None))
+    assert opts == ["--speed", "2.2", "--contact", "two_arms", "--spec-cage"]  # (--spec-cage was left out)
 
 
 @pytest.mark.parametrize("argv,field", [
@@ -396,7 +411,7 @@ def test_sizing_on_the_spec_cage_is_proved_by_the_rig(spec, capsys):
     assert out["spring"]["stiffness_n_m"] == pytest.approx(rec.design.spring.stiffness_n_m)
     peak = rec.design.per_arm["peak_compression_m"]
     assert peak <= (1 - req.stroke_margin) * req.stroke_m + 1e-9
-    v = verify(req, rec.design.spring, duration_s=5.0)
+    v = verify(req, rec.design.spring, duration_s=IMPACT_ONLY_S)
     assert not v.hard_stop_sim and v.agrees_spec_cage
     q = next(r for r in v.rows if r["quantity"] == "peak compression")
     assert abs(q["simulated"] / peak - 1) <= TOLERANCE
