@@ -28,17 +28,16 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import ArqError
-from ..files import read_text, write_atomic
 from ..rigs.outcome import succeeded
 from ..rigs.run import Prototype, campaign_config, campaign_name, campaign_trials, run_scenario_campaign
 from ..rigs.scenario import load_scenario
 from ..spec import load_spec
+from ..spec.writer import rewrite_numbers
 from ..stamp import MODEL_SECTIONS
 from ..workspace import Workspace, urdf_dir_for
 from .envelope import Axis, run_envelope
@@ -261,42 +260,10 @@ def _value_of(spec, dotted: str) -> float:
     return float(node)
 
 
-def write_best(study_obj: Study, values: dict, out_path: Path, command: str) -> Path:
-    """Write the best candidate as a new spec beside the base: the base's text with the changed
-    numbers' lines rewritten (``source = "derived"``, the note names the command), validated
-    before it is written."""
-    out_path = Path(out_path)
-    if out_path.exists():
-        raise ArqError(f"--write {out_path}: already exists; give a new name")
-    lines = read_text(study_obj.base_path).splitlines(keepends=True)
-    section = None
-    done = set()
-    for i, line in enumerate(lines):
-        m = re.match(r"\s*\[([^\]]+)\]\s*(#.*)?$", line)
-        if m:
-            section = m.group(1).strip()
-            continue
-        for dotted, value in values.items():
-            sec, key = dotted.rsplit(".", 1)
-            if section == sec and re.match(rf"\s*{re.escape(key)}\s*=", line):
-                indent = re.match(r"\s*", line).group(0)
-                eol = "\n" if line.endswith("\n") else ""
-                note = f"{command}: the best of the search".replace('"', "'")
-                lines[i] = f'{indent}{key} = {{ value = {float(value)!r}, source = "derived", note = "{note}" }}{eol}'
-                done.add(dotted)
-    missing = sorted(set(values) - done)
-    if missing:
-        raise ArqError(f"--write: {study_obj.base_path} has no line of its own for {', '.join(missing)} "
-                       "(only section.key numbers written on one line can be written back)")
-    text = "".join(lines)
-    tmp = out_path.with_name(f".{out_path.name}.check.toml")
-    write_atomic(tmp, text.encode())
-    try:
-        load_spec(tmp)
-    finally:
-        tmp.unlink()
-    write_atomic(out_path, text.encode())
-    return out_path
+def write_best(study: Study, values: dict, out_path: Path, command: str) -> Path:
+    """Write the best candidate as a new spec made from the base: its changed numbers' lines
+    rewritten (``source = "derived"``, the note names the command), validated before it is written."""
+    return rewrite_numbers(study.base_path, values, "derived", f"{command}: the best of the search", out=out_path)
 
 
 def summary(study: Study, opt) -> dict:
