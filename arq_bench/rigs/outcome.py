@@ -71,6 +71,14 @@ class TrialSummary:
     peak_deceleration_m_s2: float = 0.0
     vehicle_speed_after_hit_m_s: float | None = None
     detected_by: str | None = None  # whose event was first: "hall", "imu", or the IMU as the Hall's fallback
+    # The drop (arq_bench/rigs/probes.py DropImpact): the centre body's acceleration is what an
+    # accelerometer on it reads, averaged over each physics step.
+    first_contact_part: str | None = None  # what met the floor first: "cage 1".."cage 4" or "body"
+    first_impact_peak_acc_m_s2: float | None = None  # centre body, from first contact until the body touches
+    peak_body_acc_m_s2: float = 0.0  # centre body, from first contact to the end
+    body_touchdown_speed_m_s: float | None = None  # the centre body's speed into the floor when it first touches
+    peak_stop_impulse_n_s: float = 0.0  # largest hard-stop impulse in one physics step (the preload's F0 dt at rest)
+    end_tilt_deg: float | None = None  # tilt at the end of the trial (over 90: landed upside down)
     channel_faults: dict = field(default_factory=dict)  # Hall channels refused: arm -> first time, reason
     overload: str = ""
     outcome: str = ""
@@ -151,9 +159,6 @@ class HoverWatch:
 
 SETTLE_AFTER_FLOOR_S = 0.3
 """A trial that touched the floor is decided this long after (the tumble's last loads)."""
-SETTLE_AFTER_DROP_S = 0.5
-"""A drop is decided this long after its first touch of the floor (the bounces: the impact's loads
-peak within its first 50 ms)."""
 NO_CONTACT_MARGIN_S = 2.0
 """An approach that has not touched its obstacle this long after the planned contact never will."""
 
@@ -164,11 +169,14 @@ def decided(s: TrialSummary, limits: Limits, t: float, time_limit_s: float, hold
     predicate the trial loop checks at every state read): an overload is final; a hover held long
     enough is a recovery; the floor touched (and the tumble over) is a fall; past the time limit
     without a hover the trial is stuck (or undetected); an approach long past its planned contact
-    never touched; a drop has landed and settled."""
+    never touched. A drop runs its whole duration: what it is for (the loads of the impacts after
+    the first, as the spin the first one gave brings the centre body and the other cages down; the
+    tilt it comes to rest at) is still to come when its first overload or its first landing is
+    over (docs/fidelity.md, "The drop rig")."""
+    if s.rig == "drop":
+        return False
     if s.peak_stop_force_n > limits.stop_n or s.peak_cage_force_n > limits.cage_n:
         return True
-    if s.rig == "drop":
-        return s.contact_time_s is not None and t > s.contact_time_s + SETTLE_AFTER_DROP_S
     if s.hover_again_s is not None:
         return True
     if s.touched_floor and t > s.floor_time_s + SETTLE_AFTER_FLOOR_S:
