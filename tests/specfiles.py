@@ -9,6 +9,18 @@ from pathlib import Path
 from arq_bench.cli import main
 from arq_bench.workspace import MARKER, default_spec_path
 
+EFFECTS = ("imu_clipping", "gyro_attitude", "gyro_lowpass", "ekf_odometry", "mocap_link", "motor_electrical",
+           "rotor_drag")
+"""The spec's [fidelity] switches (the paper ARQ has them all on)."""
+
+
+def effects_off(overrides: dict | None = None):
+    """The paper ARQ with every [fidelity] effect off (the base model the tests of each part pin
+    down), and any further dotted overrides (e.g. one effect back on)."""
+    from arq_bench.spec import load_spec
+
+    return load_spec(None, {**{f"fidelity.{k}": False for k in EFFECTS}, **(overrides or {})})
+
 
 def edit_spec(tmp_path: Path, *substitutions: tuple[str, str], name: str = "proto.toml") -> Path:
     """A copy of the paper ARQ's spec in tmp_path/cad with regex substitutions applied (each must

@@ -86,10 +86,11 @@ SPEC_CASES = [
      "rotors.spin: [1, 1, -1, -1] with arms at [-45.0, 45.0, 135.0, -135.0] deg cannot control yaw"),
     ("spins_three_to_one", [_value("spin", SPINS, "[1.0, 1.0, 1.0, -1.0]")],
      "rotors.spin: [1, 1, 1, -1]: hovering without turning needs rotor 1 at zero or negative thrust"),
-    ("cage_below_propellers", [_value("cage_band_centre_z_m", "0.008", "-0.03")],
-     "geometry.cage_band_centre_z_m: the cage band (-50.0 to -10.0 mm) does not cover the propeller plane"),
+    ("cage_below_propellers", [_value("cage_band_centre_z_m", "0.026", "-0.03")],
+     "geometry.cage_band_centre_z_m: the cage band (-37.5 to -22.5 mm) does not cover the propeller plane"),
     ("propeller_in_centre_body", [_value("body_plate_size_m", "[0.090, 0.090]", "[0.12, 0.12]"),
-                                  _value("prop_height_m", "0.026", "0.01")],
+                                  _value("prop_height_m", "0.026", "0.01"),
+                                  _value("cage_band_centre_z_m", "0.026", "0.01")],
      "geometry.prop_height_m: the propeller disc of arm 1 cuts into the centre body"),
     # Lumped components.
     ("battery_outside_frame", [_value("position_m", BATTERY_AT, "[0.25, 0.0, -0.0365]")],
@@ -99,7 +100,7 @@ SPEC_CASES = [
     ("on_arm_not_per_arm", [(r"^\[components.adc_board\]$", '[components.adc_board]\non = "arm"')],
      'components.adc_board.on: on = "arm" needs per_arm = true'),
     ("too_heavy_to_lift", [_value("mass_kg", "0.299", "4.0")],
-     "components: the components, the parts of given mass and the jigs alone weigh 4.72 kg, more than the rotors "
+     "components: the components, the parts of given mass and the jigs alone weigh 4.8 kg, more than the rotors "
      "lift at the PWM cap (2.84 kg"),
     # The parts of an arm.
     ("hall_beyond_joint", [_value("hall_radius_m", "0.068", "0.09")], "geometry.hall_radius_m: the Hall sensor"),

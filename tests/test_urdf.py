@@ -7,6 +7,7 @@ import math
 import shutil
 import subprocess
 import sys
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
@@ -255,3 +256,44 @@ def test_vehicle_mass_properties_match_the_loaded_links(built):
     assert body.mass == pytest.approx(mass, rel=1e-7)
     np.testing.assert_allclose(np.array(body.com) + base_pos, com, atol=1e-7)
     np.testing.assert_allclose(body.inertia_matrix, inertia, rtol=1e-5, atol=1e-9)
+
+
+# -- the cage band (issue 14: derived from the geometry, not from the outcome) -------------------------
+
+def _edge_reaches_the_disc(spec, band_top_m: float, tilt_rad: float) -> bool:
+    """Whether a straight edge met at ``tilt`` that passes just over the band's top reaches the
+    propeller disc where the cage is closest to it: sampled edge paths, each falling tan(tilt) per
+    metre it travels inwards from the band's outer face to the disc's rim."""
+    g, d = spec.geometry, spec.dimensions
+    gap = g.cage_prop_clearance_m + g.cage_wall_m
+    disc_top = g.prop_height_m + d.propeller_thickness_m / 2
+    for k in range(1, 200):
+        z_over_band = band_top_m + k * 1e-4  # passes above the band, by 0.1 to 20 mm
+        if z_over_band - gap * math.tan(tilt_rad) <= disc_top:
+            return True
+    return False
+
+
+def test_the_cage_band_is_centred_on_the_propeller_plane():
+    g = load_spec().geometry
+    assert g.cage_band_centre_z_m == g.prop_height_m
+
+
+def test_the_cage_band_is_the_shortest_that_covers_the_disc_up_to_the_controllers_tilt_limit():
+    spec = load_spec()
+    g = spec.geometry
+    top = g.cage_band_centre_z_m + g.cage_band_height_m / 2
+    tilts = [math.radians(spec.control.max_tilt_deg) * k / 50 for k in range(51)]
+    assert not any(_edge_reaches_the_disc(spec, top, t) for t in tilts)
+    assert _edge_reaches_the_disc(spec, top - 0.0005, tilts[-1])  # half a millimetre less would not
+
+
+def test_the_collision_spheres_are_as_tall_as_the_band_and_centred_on_it():
+    g = load_spec().geometry
+    root = ET.parse(REPO / "urdf" / "arq.urdf").getroot()
+    arm = next(link for link in root.iter("link") if link.get("name") == "arm_1")
+    spheres = [c for c in arm.iter("collision") if c.find("geometry/sphere") is not None]
+    assert len(spheres) == 13
+    for c in spheres:
+        assert float(c.find("geometry/sphere").get("radius")) == pytest.approx(g.cage_band_height_m / 2)
+        assert float(c.find("origin").get("xyz").split()[2]) == pytest.approx(g.cage_band_centre_z_m)

@@ -5,6 +5,12 @@ diameter or a ladder of another seed; ``arq-bench urdf build`` writes the defaul
 Frames: the floor's top face is z = 0; the wall's and the ladder's contact face is the plane
 x = 0 of their own frame, facing -x; the pole's axis is the z axis of its frame.
 Static obstacles have zero mass (PyBullet fixes them in place).
+
+Friction. Bullet combines the lateral friction of two touching bodies by their product. A
+friction coefficient belongs to the pair (nylon cage on a painted wall), and the spec states it
+once, as ``contact.friction`` on the cage; every obstacle therefore carries a lateral friction of
+exactly :data:`NEUTRAL_FRICTION`, so that the product the engine applies is the spec's number
+(left at PyBullet's default of 0.5 it halved it).
 """
 
 from __future__ import annotations
@@ -14,6 +20,9 @@ import numpy as np
 DEFAULT_POLE_DIAMETER_M = 0.300  # the paper's cylinder of 300 mm diameter
 HITTER_MASS_KG = 1.5
 HITTER_SIZE_M = (0.10, 0.40, 0.30)
+NEUTRAL_FRICTION = 1.0
+"""The lateral friction of every obstacle: the neutral factor of Bullet's product of frictions."""
+_CONTACT = f'    <contact><lateral_friction value="{NEUTRAL_FRICTION:g}"/></contact>\n'
 
 
 def _urdf(name: str, links: str) -> str:
@@ -35,6 +44,7 @@ def _box_link(name: str, size, xyz, mass: float = 0.0, rgba: str = "0.6 0.6 0.6 
         f"    <inertial>{origin}<mass value=\"{mass:.6g}\"/>{inertia}</inertial>\n"
         f'    <visual>{origin}{geom}<material name="{name}_m"><color rgba="{rgba}"/></material></visual>\n'
         f"    <collision>{origin}{geom}</collision>\n"
+        f"{_CONTACT}"
         "  </link>\n"
     )
 
@@ -61,6 +71,7 @@ def pole_urdf(diameter_m: float = DEFAULT_POLE_DIAMETER_M, height_m: float = 3.0
         '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>\n'
         f'    <visual>{origin}{geom}<material name="pole_m"><color rgba="0.3 0.5 0.7 1"/></material></visual>\n'
         f"    <collision>{origin}{geom}</collision>\n"
+        f"{_CONTACT}"
         "  </link>\n"
     )
     return _urdf("pole", link)

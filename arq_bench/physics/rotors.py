@@ -14,6 +14,18 @@ motors are a property of the prototype, not of whatever it carries. The drag tor
 is ``-spin * c_f * T`` about the rotor axis: a propeller turning counter-clockwise seen from
 above (spin +1) pushes the body clockwise.
 
+Electric motors (``fidelity.motor_electrical``, :class:`ElectricRotors`). In place of the
+first-order lag, each rotor is a DC machine (brushless motor and ESC: back-EMF and torque constant
+``K = 60 / (2 pi KV)``, winding resistance ``R``) turning its propeller (inertia ``J``, drag torque
+``c_f k_f omega^2``) from a battery of open-circuit voltage ``V_oc`` and internal resistance
+``R_b``: ``J omega' = K i - c_f k_f omega^2`` with ``i = (d V_bus - K omega) / R`` and
+``V_bus = V_oc - R_b sum(d_i i_i)``. The ESC's duty ``d`` is the one that holds the speed the
+command asks for (the same linear thrust model) at the bus voltage of all four rotors at the cap,
+so that the cap is the paper's thrust-to-weight 2 when all four are there; the command 1 is that
+duty, the PWM cap. An ESC with active braking lets the current reverse (it brakes a rotor it
+slows); without, ``i >= 0`` and a rotor slows under its propeller's drag alone. Near hover the
+linearised time constant is ``J / (2 c_f k_f omega + K^2 / R)`` (about the first-order model's).
+
 Per-step work is plain float arithmetic on four rotors; this module knows nothing of PyBullet.
 """
 
@@ -116,3 +128,107 @@ class Rotors:
     def speed_fractions(self) -> list[float]:
         m = self.model.omega_max
         return [w / m for w in self.omega]
+
+
+@dataclass(frozen=True)
+class ElectricMotor:
+    """The constants of the electric motor model (see the module docstring), from the spec."""
+
+    k_e: float  # V s/rad = N m/A
+    resistance_ohm: float
+    inertia_kg_m2: float
+    c_q: float  # N m per (rad/s)^2: the propeller's drag torque
+    v_open_v: float
+    r_battery_ohm: float
+    v_cap_v: float  # bus voltage with all four rotors at the cap, steady
+    braking: bool
+
+    @staticmethod
+    def from_spec(spec: PrototypeSpec, model: RotorModel) -> ElectricMotor:
+        r = spec.rotors
+        k_e = 60.0 / (2.0 * math.pi * r.motor_kv_rpm_per_v)
+        c_q = model.c_f * model.k_f
+        motor = ElectricMotor(k_e, r.motor_resistance_ohm, r.rotor_inertia_kg_m2, c_q, r.battery_voltage_v,
+                              r.battery_resistance_ohm, r.battery_voltage_v, r.esc_active_braking)
+        v_cap = motor.cap_bus_voltage(model.omega_cap, len(model.spin))
+        return ElectricMotor(k_e, r.motor_resistance_ohm, r.rotor_inertia_kg_m2, c_q, r.battery_voltage_v,
+                             r.battery_resistance_ohm, v_cap, r.esc_active_braking)
+
+    def current_a(self, omega: float) -> float:
+        """The winding current that holds ``omega`` against the propeller, steady."""
+        return self.c_q * omega * omega / self.k_e
+
+    def motor_voltage_v(self, omega: float) -> float:
+        """The voltage across the motor that holds ``omega``, steady."""
+        return self.k_e * omega + self.resistance_ohm * self.current_a(omega)
+
+    def cap_bus_voltage(self, omega_cap: float, n: int) -> float:
+        """The bus voltage with ``n`` rotors held at ``omega_cap``: the root of
+        ``V^2 - V_oc V + n R_b V_m i = 0`` near ``V_oc`` (the battery delivers ``n d i``, ``d = V_m / V``);
+        NaN when the battery cannot hold them there."""
+        vm, i = self.motor_voltage_v(omega_cap), self.current_a(omega_cap)
+        disc = self.v_open_v ** 2 - 4.0 * n * self.r_battery_ohm * vm * i
+        return 0.5 * (self.v_open_v + math.sqrt(disc)) if disc >= 0.0 else math.nan
+
+    def duty(self, omega: float) -> float:
+        """The ESC duty that holds ``omega`` at the cap's bus voltage."""
+        return self.motor_voltage_v(omega) / self.v_cap_v
+
+    def time_constant_s(self, omega: float) -> float:
+        """The linearised time constant of the speed at ``omega`` (fixed duty and bus voltage)."""
+        return self.inertia_kg_m2 / (2.0 * self.c_q * omega + self.k_e * self.k_e / self.resistance_ohm)
+
+
+class ElectricRotors(Rotors):
+    """The four rotors as DC motors on one sagging battery (``fidelity.motor_electrical``).
+
+    Written out for the four rotors (it runs at every physics step): the back-EMF's damping is
+    taken implicitly (``omega' = (w + h (K v / R - c_q w^2)) / (1 + h K^2 / R)``, ``h = dt / J``:
+    the electrical pole is stiff at a propeller's small inertia); a rotor whose current would
+    reverse without a braking ESC coasts explicitly under its propeller's drag."""
+
+    def __init__(self, model: RotorModel, motor: ElectricMotor, dt: float, initial_thrust_n: float = 0.0,
+                 positions_xy: tuple[tuple[float, float], ...] | None = None):
+        super().__init__(model, dt, initial_thrust_n, positions_xy)
+        self.motor = motor
+        k, r = motor.k_e, motor.resistance_ohm
+        self._h = h = dt / motor.inertia_kg_m2
+        self._gain = h * k / r  # per volt applied
+        self._drag = h * motor.c_q
+        self._implicit = 1.0 / (1.0 + h * k * k / r)
+        # The duty for a command u: (K w + R c_q w^2 / K) / V_cap with w = w_cap sqrt(u).
+        cap, v = model.omega_cap, motor.v_cap_v
+        self._duty_a, self._duty_b = k * cap / v, r * motor.c_q * cap * cap / (k * v)
+        w0 = self.omega[0]
+        self._duty = [motor.duty(w0) if w0 > 0.0 else 0.0] * 4
+        # The bus at the start: the battery's current for four rotors held at w0 at that duty.
+        self.bus_v = motor.v_open_v - motor.r_battery_ohm * 4 * self._duty[0] * motor.current_a(w0)
+        self.currents = [motor.current_a(w0)] * 4
+
+    def command(self, u) -> None:
+        """Set the duties for normalized commands (clipped to [0, 1], NaN treated as 0; 1 = the PWM cap)."""
+        a, b, sqrt = self._duty_a, self._duty_b, math.sqrt
+        u0, u1, u2, u3 = (min(1.0, x) if x > 0.0 else 0.0 for x in u)
+        self._duty = [a * sqrt(u0) + b * u0, a * sqrt(u1) + b * u1, a * sqrt(u2) + b * u2, a * sqrt(u3) + b * u3]
+
+    def _rotor(self, w: float, v: float) -> tuple[float, float]:
+        """One rotor's next speed and its winding current at the applied voltage ``v``."""
+        m = self.motor
+        k, r = m.k_e, m.resistance_ohm
+        if v - k * w >= 0.0 or m.braking:
+            w = (w + self._gain * v - self._drag * w * w) * self._implicit
+            return (w if w > 0.0 else 0.0), (v - k * w) / r
+        return w - self._drag * w * w, 0.0
+
+    def step(self) -> None:
+        v_bus, rotor = self.bus_v, self._rotor
+        d0, d1, d2, d3 = self._duty
+        w0, i0 = rotor(self.omega[0], d0 * v_bus)
+        w1, i1 = rotor(self.omega[1], d1 * v_bus)
+        w2, i2 = rotor(self.omega[2], d2 * v_bus)
+        w3, i3 = rotor(self.omega[3], d3 * v_bus)
+        self.omega = [w0, w1, w2, w3]
+        self.currents = [i0, i1, i2, i3]
+        m = self.motor
+        self.bus_v = m.v_open_v - m.r_battery_ohm * (d0 * i0 + d1 * i1 + d2 * i2 + d3 * i3)
+        self.wrench = self.net_wrench(self._positions)

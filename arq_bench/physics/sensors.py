@@ -1,11 +1,20 @@
 """What the robot's estimators are given: motion capture, PX4's attitude estimate, the IMU.
 
 * Motion capture (VICON over Wi-Fi): position and velocity of the body, sampled at
-  ``mocap_rate_hz``, with Gaussian noise, delivered ``mocap_latency_s`` later.
+  ``mocap_rate_hz``, with Gaussian noise, delivered ``mocap_latency_s`` later. With
+  ``fidelity.mocap_link`` the Wi-Fi link adds to each sample's latency an exponential delay of
+  mean ``mocap_jitter_s``, delivers in order (a TCP stream: a late sample holds back the ones
+  behind it) and loses runs of samples: each run starts with the probability that makes
+  ``mocap_dropout_fraction`` of the samples lost, and lasts a geometric number of samples of mean
+  ``mocap_dropout_burst`` (a two-state Gilbert channel).
 * PX4 attitude estimate (EKF2 fusing the IMU): the true attitude rotated by a small random
-  error and the body rates plus noise, available at every inner-loop tick.
+  error and the body rates plus noise, available at every inner-loop tick (the rates through
+  PX4's gyro low-pass with ``fidelity.gyro_lowpass``; for a gyro-integrated estimate see
+  :mod:`arq_bench.physics.estimators`).
 * IMU: specific force (acceleration minus gravity, in the body frame) and body rates, at
-  ``imu.rate_hz``, with white noise and a constant bias per trial drawn from the seed.
+  ``imu.rate_hz``, with white noise and a constant bias per trial drawn from the seed; with
+  ``fidelity.imu_clipping`` each axis saturates at the full scale PX4 programs
+  (``imu.accel_range_m_s2``, ``imu.gyro_range_rad_s``).
 
 All noise comes from one seeded stream per sensor (:class:`NormalStream`), so the same seed
 gives the same samples and switching one sensor's noise off does not shift another's.
@@ -77,7 +86,8 @@ class NormalStream:
 
 
 class Mocap:
-    """Motion capture with a fixed latency: samples wait in a queue until they arrive."""
+    """Motion capture with a latency: samples wait in a queue until they arrive (over the Wi-Fi
+    link of ``fidelity.mocap_link``: jittered, in order, runs of them lost)."""
 
     def __init__(self, spec: PrototypeSpec, seed: int = 0, noise: bool = True):
         o = spec.odometry
@@ -88,13 +98,35 @@ class Mocap:
         self._normal = NormalStream(seed, "mocap")
         self.queue: collections.deque[MocapSample] = collections.deque()
         """The samples in flight, oldest first (the step loop looks at the first every step)."""
+        self.link = spec.fidelity.mocap_link
+        if self.link:
+            # Gilbert channel: P(start a run) = f / (L (1 - f)), P(end a run) = 1 / L, so that the
+            # stationary share of lost samples is f and a run lasts L samples on average.
+            f, burst = o.mocap_dropout_fraction, o.mocap_dropout_burst
+            self._p_end = 1.0 / burst
+            self._p_start = min(1.0, f / (burst * (1.0 - f))) if f > 0.0 else 0.0
+            self._jitter = o.mocap_jitter_s
+            self._uniform = np.random.default_rng([seed, *b"mocap link"])
+            self._lost = False
+            self._last_arrival = -math.inf
+            self.lost = 0
+            """Samples the link has lost so far."""
 
     def sample(self, t: float, position, velocity) -> None:
         e = self._normal.take(6)
         sp, sv = self._sp, self._sv
         p = (position[0] + sp * e[0], position[1] + sp * e[1], position[2] + sp * e[2])
         v = (velocity[0] + sv * e[3], velocity[1] + sv * e[4], velocity[2] + sv * e[5])
-        self.queue.append(MocapSample(t, t + self._latency, p, v))
+        arrival = t + self._latency
+        if self.link:
+            u_loss, u_jitter = self._uniform.random(2).tolist()  # (100 Hz: two draws cost less than a block)
+            self._lost = u_loss >= self._p_end if self._lost else u_loss < self._p_start
+            if self._lost:
+                self.lost += 1
+                return
+            arrival = max(arrival - self._jitter * math.log(1.0 - u_jitter), self._last_arrival)
+            self._last_arrival = arrival
+        self.queue.append(MocapSample(t, arrival, p, v))
 
     def arrived(self, t: float) -> MocapSample | None:
         """The newest sample that has arrived by ``t`` (older ones are dropped), if any."""
@@ -106,13 +138,19 @@ class Mocap:
 
 
 class AttitudeEstimate:
-    """PX4's attitude and body-rate estimate: the truth with small noise (quaternions wxyz)."""
+    """PX4's attitude and body-rate estimate: the truth with small noise (quaternions wxyz); the
+    rates through PX4's gyro low-pass with ``fidelity.gyro_lowpass``."""
 
     def __init__(self, spec: PrototypeSpec, seed: int = 0, noise: bool = True):
         o = spec.odometry
         self._sa = o.attitude_noise_rad if noise else 0.0
         self._sr = o.rate_noise_rad_s if noise else 0.0
         self._normal = NormalStream(seed, "attitude")
+        self._lowpass = None
+        if spec.fidelity.gyro_lowpass:
+            from .estimators import RateLowPass
+
+            self._lowpass = RateLowPass(spec.rates.inner_loop_hz, spec.imu.gyro_cutoff_hz)
 
     def estimate(self, quat_wxyz, rates):
         e = self._normal.take(6)
@@ -126,11 +164,15 @@ class AttitudeEstimate:
             bx, by, bz = ex * k, ey * k, ez * k
             quat_wxyz = (aw * k - ax * bx - ay * by - az * bz, aw * bx + ax * k + ay * bz - az * by,
                          aw * by - ax * bz + ay * k + az * bx, aw * bz + ax * by - ay * bx + az * k)
-        return quat_wxyz, (rates[0] + sr * e[0], rates[1] + sr * e[1], rates[2] + sr * e[2])
+        rates = (rates[0] + sr * e[0], rates[1] + sr * e[1], rates[2] + sr * e[2])
+        if self._lowpass is not None:
+            rates = self._lowpass.apply(rates)
+        return quat_wxyz, rates
 
 
 class Imu:
-    """Accelerometer and gyro with white noise and a per-trial constant bias."""
+    """Accelerometer and gyro with white noise and a per-trial constant bias, saturating at their
+    full scale with ``fidelity.imu_clipping``."""
 
     def __init__(self, spec: PrototypeSpec, seed: int = 0, noise: bool = True):
         i = spec.imu
@@ -140,6 +182,18 @@ class Imu:
         self._ba = tuple(k * n(i.accel_bias_m_s2) for _ in range(3))
         self._bg = tuple(k * n(i.gyro_bias_rad_s) for _ in range(3))
         self._na, self._ng = k * i.accel_noise_m_s2, k * i.gyro_noise_rad_s
+        self.clipping = spec.fidelity.imu_clipping
+        self._fa, self._fg = i.accel_range_m_s2, i.gyro_range_rad_s
+        self.clipped = 0
+        """Samples with an axis at its full scale so far."""
+
+    @property
+    def accel_bias(self) -> tuple[float, float, float]:
+        return self._ba
+
+    @property
+    def gyro_bias(self) -> tuple[float, float, float]:
+        return self._bg
 
     def sample(self, t: float, accel_world, rotation_rows, rates) -> ImuSample:
         """``accel_world``: the body's acceleration; ``rotation_rows``: R (body to world) as rows."""
@@ -151,5 +205,13 @@ class Imu:
              r[0][2] * ax + r[1][2] * ay + r[2][2] * az)
         e = self._normal.take(6)
         na, ng, ba, bg = self._na, self._ng, self._ba, self._bg
-        return ImuSample(t, (f[0] + ba[0] + na * e[0], f[1] + ba[1] + na * e[1], f[2] + ba[2] + na * e[2]),
-                         (rates[0] + bg[0] + ng * e[3], rates[1] + bg[1] + ng * e[4], rates[2] + bg[2] + ng * e[5]))
+        fm = (f[0] + ba[0] + na * e[0], f[1] + ba[1] + na * e[1], f[2] + ba[2] + na * e[2])
+        wm = (rates[0] + bg[0] + ng * e[3], rates[1] + bg[1] + ng * e[4], rates[2] + bg[2] + ng * e[5])
+        if self.clipping:
+            fa, fg = self._fa, self._fg
+            fc = (min(fa, max(-fa, fm[0])), min(fa, max(-fa, fm[1])), min(fa, max(-fa, fm[2])))
+            wc = (min(fg, max(-fg, wm[0])), min(fg, max(-fg, wm[1])), min(fg, max(-fg, wm[2])))
+            if fc != fm or wc != wm:
+                self.clipped += 1
+            fm, wm = fc, wc
+        return ImuSample(t, fm, wm)

@@ -4,13 +4,18 @@
 are due, in the schedule's order, then steps the world:
 
 * ``imu``        sample the IMU (acceleration from the change of velocity over its period);
+                 PX4's estimators of ``[fidelity]`` (``gyro_attitude``, ``ekf_odometry``) take
+                 every sample, the software only while it reads the IMU;
 * ``hall``       sample the four Hall channels (200 Hz); the reading is queued and delivered
                  when its UART delay has passed;
-* ``mocap``      sample motion capture; delivered after its latency;
+* ``mocap``      sample motion capture; delivered after its latency (to PX4's local position
+                 estimate with ``fidelity.ekf_odometry``, whose published estimate the software
+                 gets instead);
 * deliveries     readings whose arrival time has come go to the software, oldest first;
 * ``setpoint``   the companion computer's tick (50 Hz: planner and geometric controller);
 * ``inner_loop`` PX4's attitude and rate loop with the attitude estimate; it returns the four
-                 normalized motor commands the world applies until the next tick.
+                 normalized motor commands the world applies until the next tick (and the
+                 world's rotor drag of ``fidelity.rotor_drag`` is set from the state read there).
 
 The flight software is anything with the methods of :class:`FlightSoftware`; it is handed only
 what the real robot's software gets. Noise comes from per-sensor streams seeded by the trial
@@ -25,6 +30,7 @@ from collections.abc import Sequence
 from typing import Protocol
 
 from ..spec import PrototypeSpec
+from .estimators import GyroAttitudeEstimate, LocalPositionEstimate
 from .hall import HallChain, HallFault, HallReading
 from .sensors import ARRIVAL_SLACK_S, AttitudeEstimate, Imu, ImuSample, Mocap, MocapSample
 from .world import VehicleState, World
@@ -58,7 +64,12 @@ class Simulation:
         self.hall = HallChain(spec, seed=seed, faults=hall_faults, noise=noise)
         self.mocap = Mocap(spec, seed=seed, noise=noise)
         self.imu = Imu(spec, seed=seed, noise=noise)
-        self.attitude = AttitudeEstimate(spec, seed=seed, noise=noise)
+        fid = spec.fidelity
+        self.attitude = (GyroAttitudeEstimate(spec, self.imu.gyro_bias, world.state().quaternion_wxyz)
+                         if fid.gyro_attitude else AttitudeEstimate(spec, seed=seed, noise=noise))
+        self.local_position = LocalPositionEstimate(spec, self.imu.accel_bias) if fid.ekf_odometry else None
+        self._estimators_read_imu = fid.gyro_attitude or fid.ekf_odometry
+        self._drag = fid.rotor_drag
         self._hall_queue: collections.deque[HallReading] = collections.deque()
         self._mocap_queue = self.mocap.queue
         self._imu_prev_velocity: tuple[float, float, float] | None = None
@@ -87,7 +98,7 @@ class Simulation:
         n, t = w.steps, w.t
         state = None
         imu, hall, mocap, setpoint, inner = self._due[n % self._cycle]
-        if imu and getattr(sw, "uses_imu", True):
+        if imu and (self._estimators_read_imu or getattr(sw, "uses_imu", True)):
             state = w.state()
             v = state.velocity
             p = self._imu_prev_velocity
@@ -96,7 +107,11 @@ class Simulation:
                 p = p or v
                 k = 1.0 / self._imu_dt
                 accel = ((v[0] - p[0]) * k, (v[1] - p[1]) * k, (v[2] - p[2]) * k)
-                sw.on_imu(self.imu.sample(t, accel, state.rotation_rows, state.rates_body))
+                sample = self.imu.sample(t, accel, state.rotation_rows, state.rates_body)
+                if self._estimators_read_imu:
+                    self._estimators_on_imu(sample, state)
+                if getattr(sw, "uses_imu", True):
+                    sw.on_imu(sample)
                 self.calls["imu"] += 1
             self._imu_last = n
         if hall:
@@ -112,8 +127,16 @@ class Simulation:
         while hq and hq[0].t_arrival_s <= t_arrived:
             sw.on_hall(hq.popleft())
         mq = self._mocap_queue
+        lp = self.local_position
         if mq and mq[0].t_arrival_s <= t_arrived:
-            sw.on_mocap(self.mocap.arrived(t))
+            if lp is None:
+                sw.on_mocap(self.mocap.arrived(t))
+            elif lp.started:
+                lp.fuse(self.mocap.arrived(t))
+        if lp is not None:
+            box = lp.outbox
+            if box and box[0].t_arrival_s <= t_arrived:
+                sw.on_mocap(lp.arrived(t))
         if setpoint:
             sw.setpoint_tick(t)
             self.calls["setpoint"] += 1
@@ -121,9 +144,22 @@ class Simulation:
             state = state or w.state()
             q, rates = self.attitude.estimate(state.quaternion_wxyz, state.rates_body)
             w.command(sw.inner_loop_tick(t, q, rates))
+            if self._drag:
+                w.set_rotor_drag(state)
             self.calls["inner_loop"] += 1
         w.step()
         return state
+
+    def _estimators_on_imu(self, sample: ImuSample, state: VehicleState) -> None:
+        """PX4's estimators take an IMU sample (the local position starts on the truth at its first)."""
+        att, lp = self.attitude, self.local_position
+        if isinstance(att, GyroAttitudeEstimate):
+            att.on_imu(sample, state.quaternion_wxyz)
+        if lp is not None:
+            if lp.started:
+                lp.on_imu(sample, state.rotation_rows)
+            else:
+                lp.start(sample.t_s, state.position, state.velocity)
 
     def run(self, duration_s: float, on_step=None) -> None:
         """Run for ``duration_s``; ``on_step(sim, state_or_None)`` is called after every step."""

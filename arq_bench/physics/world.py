@@ -14,6 +14,13 @@ the joint coordinate, which multiplies a zero axial component). The world theref
 the net rotor wrench to the base in two calls per step, with each rotor's moment arm moved in
 by its arm's compression: thrust moves with the arm, at a fraction of the cost of four
 forces on four links (tests/physics/test_world.py checks the equivalence).
+
+Rotor drag (``fidelity.rotor_drag``). Each rotor pushes back against the air's velocity in its
+plane, ``f_i = -k_d omega_i v_perp`` (body frame; Faessler, Franchi & Scaramuzza 2018, per rotor as
+in RotorPy), at the rotor: so it also pitches the body (the rotors sit above the centre of mass).
+:meth:`World.set_rotor_drag` sets it from a state read (the step loop does at every inner-loop
+tick), and every step applies it with the thrust until the next, as the motor commands are held;
+the velocity the rotors see is the base's (the body's turning adds a few per cent at the rotors).
 """
 
 from __future__ import annotations
@@ -34,7 +41,7 @@ from .arm import CompliantArms
 from .client import connect, load_urdf, pb
 from .contacts import Contact, from_pybullet
 from .free_flight import FreeFlightBody, _vehicle_inertia
-from .rotors import RotorModel, Rotors
+from .rotors import ElectricMotor, ElectricRotors, RotorModel, Rotors
 from .schedule import Schedule
 
 GRAVITY = GRAVITY_M_S2
@@ -164,9 +171,16 @@ class World:
                                self.body, self._links[f"arm_{i + 1}"], physicsClientId=c)[2] == pb.JOINT_PRISMATIC]
         self._configure_contact()
         self._measure_geometry()
-        self.rotors = Rotors(RotorModel.from_spec(spec), self.dt,
-                             initial_thrust_n=self.mass_kg * GRAVITY / spec.arm_count if hover_start else 0.0,
-                             positions_xy=self._rotor_xy)  # (its wrench: rotors at their nominal places)
+        model = RotorModel.from_spec(spec)
+        thrust0 = self.mass_kg * GRAVITY / spec.arm_count if hover_start else 0.0
+        # (The rotors' own wrench: rotors at their nominal places.)
+        self.rotors = (ElectricRotors(model, ElectricMotor.from_spec(spec, model), self.dt, thrust0, self._rotor_xy)
+                       if spec.fidelity.motor_electrical else
+                       Rotors(model, self.dt, initial_thrust_n=thrust0, positions_xy=self._rotor_xy))
+        self._drag_k = spec.rotors.drag_coefficient_kg_rad if spec.fidelity.rotor_drag else 0.0
+        self.rotor_drag: tuple | None = None
+        """The rotors' drag force and its moment about the base's centre of mass (base inertial frame),
+        as last set by :meth:`set_rotor_drag`; None: none."""
         # The arms' spring-damper-hard-stop model (it also switches off PyBullet's damping on
         # the whole body and its joint motors and limits).
         self.arms = CompliantArms(c, self.body, self.arm_joints, spec.springs, spec.geometry.stroke_m, dt=self.dt)
@@ -335,7 +349,8 @@ class World:
     def cage_friction(self, obstacle: int) -> float:
         """The friction coefficient PyBullet applies between a cage and ``obstacle`` (a body id):
         Bullet combines two bodies' lateral friction by their product, so it is the spec's
-        ``contact.friction`` times the obstacle's own (PyBullet's default 0.5 unless its URDF sets one)."""
+        ``contact.friction`` times the obstacle's own: 1 for the obstacles arq-bench builds
+        (``model/obstacles.py``), so the spec's number; PyBullet's default 0.5 for a URDF that sets none."""
         arm = next(j for n, j in self._links.items() if n.startswith("arm_"))
         mine = pb.getDynamicsInfo(self.body, arm, physicsClientId=self.client)[1]
         return mine * pb.getDynamicsInfo(obstacle, -1, physicsClientId=self.client)[1]
@@ -354,12 +369,34 @@ class World:
         """Normalized motor commands in [0, 1] (1 = PWM cap)."""
         self.rotors.command(u)
 
+    def set_rotor_drag(self, state: VehicleState) -> None:
+        """Set the rotors' drag from a state read (held until the next call; see the module docstring)."""
+        k = self._drag_k
+        if k == 0.0:
+            return
+        r, v = state.rotation_rows, state.velocity
+        # The base's velocity in the body frame, and each rotor's in-plane share of it.
+        vx = r[0][0] * v[0] + r[1][0] * v[1] + r[2][0] * v[2]
+        vy = r[0][1] * v[0] + r[1][1] * v[1] + r[2][1] * v[2]
+        ri = self._inertial_rows  # inertial -> body; a body vector b is sum_j ri[j][k] b_j in the inertial frame
+        ux, uy, uz = (ri[0][0] * vx + ri[1][0] * vy, ri[0][1] * vx + ri[1][1] * vy, ri[0][2] * vx + ri[1][2] * vy)
+        # Each rotor's force is -k w_i u: the sum is -k (sum w_i) u, its moment (sum w_i p_i) x (-k u).
+        w0, w1, w2, w3 = self.rotors.omega
+        (p0x, p0y, p0z), (p1x, p1y, p1z), (p2x, p2y, p2z), (p3x, p3y, p3z) = self._rotor_p
+        sx = w0 * p0x + w1 * p1x + w2 * p2x + w3 * p3x
+        sy = w0 * p0y + w1 * p1y + w2 * p2y + w3 * p3y
+        sz = w0 * p0z + w1 * p1z + w2 * p2z + w3 * p3z
+        gx, gy, gz = -k * ux, -k * uy, -k * uz
+        s = w0 + w1 + w2 + w3
+        self.rotor_drag = ((s * gx, s * gy, s * gz), (sy * gz - sz * gy, sz * gx - sx * gz, sx * gy - sy * gx))
+
     def _apply_rotor_wrench(self, h: float | None = None) -> None:
         """Net thrust along body z and the rotor moments, on the base, in one or two calls.
 
         The roll and pitch moments of the thrusts are made by applying the net thrust at its
         centre of thrust (a force along z at (x, y) has moment (y F, -x F, 0)); a second call
-        adds the yaw (drag) torque when there is any."""
+        adds the yaw (drag) torque when there is any. With rotor drag, the force and the moment
+        about the centre of mass go in two calls."""
         rot = self.rotors
         if self.compression_active:  # each thrust moved in along its arm by the compression
             total, mx, my, yaw = rot.net_wrench([(x - q * ax, y - q * ay) for (x, y), (ax, ay), q in
@@ -368,6 +405,15 @@ class World:
             total, mx, my, yaw = rot.wrench
         c, b = self.client, self.body
         zx, zy, zz = self._z_in_inertial
+        if self.rotor_drag is not None and self._inertial_is_body:
+            (dfx, dfy, dfz), (dmx, dmy, dmz) = self.rotor_drag
+            force, moment = (dfx, dfy, total + dfz), (mx + dmx, my + dmy, yaw + dmz)
+            if self.free:
+                self._ff.apply(force, moment)
+                return
+            pb.applyExternalForce(b, -1, force, (0.0, 0.0, 0.0), pb.LINK_FRAME, c)
+            pb.applyExternalTorque(b, -1, moment, pb.LINK_FRAME, c)
+            return
         if self._inertial_is_body:
             at = (-my / total, mx / total, 0.0) if total > 0.0 else (0.0, 0.0, 0.0)
             pb.applyExternalForce(b, -1, (0.0, 0.0, total), at, pb.LINK_FRAME, c)
@@ -384,6 +430,10 @@ class World:
             ty += t * (pz * zx - px * zz)
             tz += t * (px * zy - py * zx)
         force, moment = (zx * total, zy * total, zz * total), (tx + zx * yaw, ty + zy * yaw, tz + zz * yaw)
+        if self.rotor_drag is not None:
+            (dfx, dfy, dfz), (dmx, dmy, dmz) = self.rotor_drag
+            force = (force[0] + dfx, force[1] + dfy, force[2] + dfz)
+            moment = (moment[0] + dmx, moment[1] + dmy, moment[2] + dmz)
         if self.free:
             self._ff.apply(force, moment)
             return
@@ -413,7 +463,7 @@ class World:
     def _free_step(self) -> None:
         """One step of the rigid free-flight body: the arms are on their stops, so the thrusts act
         at the nominal rotor positions (the rotors' own wrench)."""
-        if self._inertial_is_body:
+        if self._inertial_is_body and self.rotor_drag is None:
             self._ff.step_thrust(*self.rotors.wrench)
         else:
             self._apply_rotor_wrench()

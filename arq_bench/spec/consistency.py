@@ -145,6 +145,26 @@ def _battery_count(spec: PrototypeSpec) -> None:
 def _thrust(spec: PrototypeSpec) -> None:
     if spec.rotors.thrust_cap_to_weight > spec.rotors.max_thrust_to_weight:
         raise FieldError("rotors.thrust_cap_to_weight", "the PWM cap cannot exceed the maximum thrust")
+    if spec.fidelity.motor_electrical:
+        _motors_reach_the_cap(spec)
+
+
+def _motors_reach_the_cap(spec: PrototypeSpec) -> None:
+    """With electric motors, the battery must hold every rotor at the PWM cap's speed with a duty of
+    at most 1 (the same steady state as ``physics/rotors.py``'s ``ElectricMotor``)."""
+    r = spec.rotors
+    t_max, t_cap = spec.rotor_thrust_limits_n
+    k_f = t_max / r.max_speed_rad_s ** 2
+    omega = math.sqrt(t_cap / k_f)
+    k = 60.0 / (2.0 * math.pi * r.motor_kv_rpm_per_v)
+    current = r.torque_to_thrust_m * t_cap / k
+    v_motor = k * omega + r.motor_resistance_ohm * current
+    disc = r.battery_voltage_v ** 2 - 4.0 * spec.arm_count * r.battery_resistance_ohm * v_motor * current
+    v_bus = 0.5 * (r.battery_voltage_v + math.sqrt(disc)) if disc >= 0.0 else 0.0
+    if v_bus < v_motor:
+        raise FieldError("rotors.battery_voltage_v", f"the motors need {v_motor:.2f} V each at the PWM cap "
+                         f"({omega:.0f} rad/s, {current:.1f} A), more than the battery holds with all of them "
+                         f"there ({v_bus:.2f} V): raise the voltage or the KV, or lower the resistances")
 
 
 # -- arms, rotors and cages around the body -------------------------------------------------------

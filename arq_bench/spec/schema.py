@@ -263,6 +263,26 @@ class Rotors:
         "m", gt=0, plausible=(0.001, 0.1), why="drag torque per newton of thrust: about 0.005-0.05 m"))
     motor_time_constant_s: float = field(metadata=num(
         "s", gt=0, plausible=(0.002, 0.2), why="a micro motor (a few ms) to a 15-inch prop (about 0.1 s)"))
+    # (Added with the [fidelity] switches: a spec that leaves one out gets the paper ARQ's value;
+    # the effect it belongs to is off unless [fidelity] turns it on.)
+    drag_coefficient_kg_rad: float = field(default=9.3e-5, metadata=num(
+        "N/((rad/s)(m/s))", ge=0, plausible=(0, 1e-2),
+        why="linear rotor drag per rotor: none, to about 1e-3 for a slow 15-inch prop"))
+    """Rotor drag (``fidelity.rotor_drag``): each rotor pushes back ``k_d omega v`` against the
+    air's velocity in its plane (Faessler, Franchi & Scaramuzza 2018; RotorPy's per-rotor form)."""
+    motor_kv_rpm_per_v: float = field(default=2450.0, metadata=num(
+        "rpm/V", gt=0, plausible=(100, 20000), why="a 15-inch lifter motor (about 150 KV) to a micro motor"))
+    motor_resistance_ohm: float = field(default=0.045, metadata=num(
+        "ohm", gt=0, plausible=(0.005, 5), why="phase-to-phase winding resistance of brushless motors"))
+    rotor_inertia_kg_m2: float = field(default=8.0e-6, metadata=num(
+        "kg m^2", gt=0, plausible=(1e-8, 1e-3), why="a micro rotor to a 15-inch propeller with its bell"))
+    battery_voltage_v: float = field(default=11.1, metadata=num(
+        "V", gt=0, plausible=(3, 60), why="1S to 14S lithium packs"))
+    battery_resistance_ohm: float = field(default=0.015, metadata=num(
+        "ohm", ge=0, plausible=(0, 1), why="a pack's internal resistance with its leads"))
+    esc_active_braking: bool = True
+    """The ESC drives the motor both ways (BLHeli's damped light, complementary PWM): it brakes a
+    rotor it slows down. Without, a rotor slows only under its propeller's drag."""
 
 
 @dataclass(frozen=True)
@@ -320,6 +340,29 @@ class Odometry:
     mocap_velocity_noise_m_s: float = field(metadata=num("m/s", ge=0, plausible=(0, 0.5), why=NOISE))
     attitude_noise_rad: float = field(metadata=num("rad", ge=0, plausible=(0, 0.1), why=NOISE))
     rate_noise_rad_s: float = field(metadata=num("rad/s", ge=0, plausible=(0, 0.5), why=NOISE))
+    # (Added with the [fidelity] switches: a spec that leaves one out gets the paper ARQ's value.)
+    mocap_jitter_s: float = field(default=0.003, metadata=num(
+        "s", ge=0, plausible=(0, 0.1), why="the spread of a wireless link's latency: ms, up to 0.1 s when congested"))
+    """Mean of the exponential extra latency of each motion-capture sample (``fidelity.mocap_link``)."""
+    mocap_dropout_fraction: float = field(default=0.01, metadata=num(
+        "", ge=0, lt=1, plausible=(0, 0.5), why="a share of the samples lost on the link"))
+    mocap_dropout_burst: float = field(default=3.0, metadata=num(
+        "samples", ge=1, plausible=(1, 1000), why="losses come one at a time to in outages of seconds"))
+    """Mean length of a run of lost samples (``fidelity.mocap_link``)."""
+    local_position_rate_hz: float = field(default=30.0, metadata=num(
+        "Hz", gt=0, plausible=(1, 1000), why="MAVLink position streams at 1-250 Hz"))
+    """Rate at which PX4's local position estimate reaches the companion (``fidelity.ekf_odometry``)."""
+    mavlink_delay_s: float = field(default=0.003, metadata=num(
+        "s", ge=0, plausible=(0, 0.1), why="a serial link and its driver: ms"))
+    ekf_accel_noise_m_s2: float = field(default=0.35, metadata=num(
+        "m/s^2", gt=0, plausible=(0.01, 1), why="PX4's EKF2_ACC_NOISE range"))
+    ekf_position_noise_m: float = field(default=0.1, metadata=num(
+        "m", gt=0, plausible=(0.001, 1), why="PX4's EKF2_EVP_NOISE: a mm-level motion capture to a metre"))
+    attitude_aiding_time_s: float = field(default=0.5, metadata=num(
+        "s", gt=0, plausible=(0.01, 100), why="how fast an attitude filter trusts its aiding over the gyro"))
+    """Time constant with which the gyro-integrated attitude (``fidelity.gyro_attitude``) is pulled
+    back to what PX4's aiding (accelerometer tilt through the velocity fusion, the motion capture's
+    heading) says."""
 
 
 @dataclass(frozen=True)
@@ -330,6 +373,16 @@ class Imu:
     accel_bias_m_s2: float = field(metadata=num("m/s^2", ge=0, plausible=(0, 2), why=NOISE))
     gyro_noise_rad_s: float = field(metadata=num("rad/s", ge=0, plausible=(0, 0.2), why=NOISE))
     gyro_bias_rad_s: float = field(metadata=num("rad/s", ge=0, plausible=(0, 0.2), why=NOISE))
+    # (Added with the [fidelity] switches: a spec that leaves one out gets the paper ARQ's value.)
+    accel_range_m_s2: float = field(default=156.9, metadata=num(
+        "m/s^2", gt=0, plausible=(19, 3000), why="MEMS accelerometers measure +-2 g to +-300 g"))
+    """Full scale of the accelerometer (``fidelity.imu_clipping``): a reading saturates there."""
+    gyro_range_rad_s: float = field(default=34.907, metadata=num(
+        "rad/s", gt=0, plausible=(2, 100), why="MEMS gyros measure +-125 to +-4000 deg/s"))
+    gyro_cutoff_hz: float = field(default=30.0, metadata=num(
+        "Hz", gt=0, plausible=(5, 1000), why="flight controllers low-pass the gyro at 20-200 Hz"))
+    """Cut-off of the second-order Butterworth low-pass on the rates the rate loop sees
+    (``fidelity.gyro_lowpass``)."""
 
 
 @dataclass(frozen=True)
@@ -412,6 +465,31 @@ class Rigid:
 
 
 @dataclass(frozen=True)
+class Fidelity:
+    """Switches for the physical effects that the base model leaves out (docs/fidelity.md). Each
+    defaults to off, so that a spec written before them flies as it did; their parameters sit in
+    the sections they belong to ([imu], [odometry], [rotors])."""
+
+    imu_clipping: bool = False
+    """The accelerometer and the gyro saturate at ``imu.accel_range_m_s2`` / ``imu.gyro_range_rad_s``."""
+    gyro_attitude: bool = False
+    """PX4's attitude estimate integrates the (clipped, noisy, biased) gyro, pulled back to the
+    truth with ``odometry.attitude_aiding_time_s``; off: the truth plus small noise."""
+    gyro_lowpass: bool = False
+    """The rate loop sees the rates through PX4's low-pass at ``imu.gyro_cutoff_hz``."""
+    ekf_odometry: bool = False
+    """The companion's position and velocity are PX4's local position estimate (the IMU integrated,
+    the motion capture fused), streamed at ``odometry.local_position_rate_hz``; off: the motion
+    capture itself, velocity included."""
+    mocap_link: bool = False
+    """The motion capture's Wi-Fi link adds jitter and loses runs of samples."""
+    motor_electrical: bool = False
+    """The motors as DC machines fed by ESCs from a battery that sags; off: a first-order lag."""
+    rotor_drag: bool = False
+    """The rotors' linear drag against the air's velocity in their plane."""
+
+
+@dataclass(frozen=True)
 class PrototypeSpec:
     """One prototype, validated and immutable. Everything else reads from it."""
 
@@ -433,6 +511,7 @@ class PrototypeSpec:
     detection: Detection
     recovery: Recovery
     rigid: Rigid
+    fidelity: Fidelity = field(default_factory=Fidelity)
     # Filled by the loader, not read from the TOML file:
     source_path: str = field(default="", metadata={"internal": True})
     provenance: Mapping[str, Provenance] = field(

@@ -363,10 +363,10 @@ def test_manual_substepping_gives_the_same_numbers_as_step():
 def _presser(cid: int, body: int, joint: int, push: float):
     """apply_forces(h) pressing the arm in along its joint axis with a constant force (N), as a
     cage pressed by an obstacle pushes it."""
-    axis = pb.getJointInfo(body, joint, physicsClientId=cid)[13]  # joint axis, link frame
+    axis = pb.getJointInfo(body, joint, physicsClientId=cid)[13]  # joint axis, in the link's inertial frame
 
     def press(h):
-        orn = pb.getLinkState(body, joint, physicsClientId=cid)[5]
+        orn = pb.getLinkState(body, joint, physicsClientId=cid)[1]  # (the axis is in the inertial frame)
         rows = pb.getMatrixFromQuaternion(orn)
         d = [sum(rows[3 * r + j] * axis[j] for j in range(3)) for r in range(3)]  # +q, world frame
         com = pb.getLinkState(body, joint, physicsClientId=cid)[0]

@@ -124,3 +124,99 @@ def test_anything_but_four_rotors_is_refused(model, kw):
 
     with pytest.raises(ValueError, match="four rotors"):
         Rotors(dataclasses.replace(model, spin=(1.0, -1.0, 1.0)), 0.001)
+
+
+# -- fidelity: the electric motors --------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def electric():
+    from arq_bench.physics.rotors import ElectricMotor
+
+    spec = load_spec(None, {"fidelity.motor_electrical": True})
+    model = RotorModel.from_spec(spec)
+    return spec, model, ElectricMotor.from_spec(spec, model)
+
+
+def _electric_rotors(electric, dt=1e-4, thrust=PAPER_MASS_KG * G / 4):
+    from arq_bench.physics.rotors import ElectricRotors
+
+    _, model, motor = electric
+    return ElectricRotors(model, motor, dt, initial_thrust_n=thrust)
+
+
+def _run(rotors, seconds, dt):
+    for _ in range(round(seconds / dt)):
+        rotors.step()
+
+
+def test_electric_motors_at_the_pwm_cap_make_twice_the_weight_on_the_sagging_battery(electric):
+    spec, model, motor = electric
+    dt = 1e-4
+    rotors = _electric_rotors(electric, dt)
+    rotors.command([1.0] * 4)
+    _run(rotors, 1.0, dt)
+    assert sum(rotors.thrusts()) / (PAPER_MASS_KG * G) == pytest.approx(PAPER_CAP_THRUST_TO_WEIGHT, rel=1e-6)
+    # The bus sags by the battery's resistance times the current it delivers (duty times the winding current).
+    r = spec.rotors
+    i_bus = sum(d * i for d, i in zip(rotors._duty, rotors.currents))
+    assert rotors.bus_v == pytest.approx(r.battery_voltage_v - r.battery_resistance_ohm * i_bus, rel=1e-12)
+    assert rotors.bus_v < r.battery_voltage_v - 0.3
+
+
+def test_near_hover_the_electric_motor_responds_as_a_first_order_lag_of_its_linearised_time_constant(electric):
+    """A small duty step: the speed's step response against 1 - exp(-t / tau), tau = J / (2 c_q w + K^2 / R)
+    (the linearisation; the battery held still by a zero resistance)."""
+    from arq_bench.physics.rotors import ElectricMotor, ElectricRotors
+
+    spec, model, _ = electric
+    stiff = load_spec(None, {"fidelity.motor_electrical": True, "rotors.battery_resistance_ohm": 0.0})
+    motor = ElectricMotor.from_spec(stiff, model)
+    dt = 1e-5
+    rotors = ElectricRotors(model, motor, dt, initial_thrust_n=PAPER_MASS_KG * G / 4)
+    w0 = rotors.omega[0]
+    rotors._duty = [d * 1.01 for d in rotors._duty]  # a 1 % step in the duty
+    trace = []
+    for _ in range(round(0.2 / dt)):
+        rotors.step()
+        trace.append(rotors.omega[0] - w0)
+    final = trace[-1]
+    tau = motor.time_constant_s(w0)
+    k = round(tau / dt)
+    assert trace[k - 1] / final == pytest.approx(1 - math.exp(-1), abs=0.005)
+    assert tau == pytest.approx(spec.rotors.motor_time_constant_s, rel=0.01)  # (the spec's note: 20.0 ms)
+
+
+def test_without_braking_a_rotor_cut_off_slows_under_its_propellers_drag_alone(electric):
+    """J w' = -c_q w^2 has the closed form w(t) = w0 / (1 + c_q w0 t / J)."""
+    from arq_bench.physics.rotors import ElectricMotor, ElectricRotors
+
+    spec, model, _ = electric
+    free = load_spec(None, {"fidelity.motor_electrical": True, "rotors.esc_active_braking": False})
+    motor = ElectricMotor.from_spec(free, model)
+    dt = 1e-5
+    rotors = ElectricRotors(model, motor, dt, initial_thrust_n=PAPER_MASS_KG * G / 4)
+    w0 = rotors.omega[0]
+    rotors.command([0.0] * 4)
+    _run(rotors, 0.1, dt)
+    expected = w0 / (1 + motor.c_q * w0 * 0.1 / motor.inertia_kg_m2)
+    assert rotors.omega[0] == pytest.approx(expected, rel=1e-3)
+    assert rotors.currents == [0.0] * 4
+
+
+def test_with_braking_a_rotor_cut_off_slows_faster_than_its_propeller_alone_would(electric):
+    dt = 1e-5
+    rotors = _electric_rotors(electric, dt)
+    w0 = rotors.omega[0]
+    rotors.command([0.0] * 4)
+    _run(rotors, 0.02, dt)
+    _, _, motor = electric
+    coasting = w0 / (1 + motor.c_q * w0 * 0.02 / motor.inertia_kg_m2)
+    assert rotors.omega[0] < 0.6 * coasting
+    assert all(i < 0.0 for i in rotors.currents)  # the ESC drives the current backwards
+
+
+def test_a_battery_that_cannot_hold_the_cap_is_refused_with_one_line(tmp_path):
+    from arq_bench.spec import SpecError
+
+    with pytest.raises(SpecError, match="rotors.battery_voltage_v: the motors need"):
+        load_spec(None, {"fidelity.motor_electrical": True, "rotors.battery_voltage_v": 5.0})

@@ -3,16 +3,16 @@
 from __future__ import annotations
 
 import pytest
+from specfiles import effects_off
 
 from arq_bench.physics.schedule import Schedule
 from arq_bench.physics.sim import Simulation
 from arq_bench.physics.world import GRAVITY, World
-from arq_bench.spec import load_spec
 
 
 @pytest.fixture(scope="module")
 def spec():
-    return load_spec()
+    return effects_off()  # (the loop's own timing: the mocap delivered as it is, the base sensors)
 
 
 class OpenLoopHover:

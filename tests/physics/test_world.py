@@ -7,11 +7,11 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
+from specfiles import effects_off
 
 from arq_bench.physics.client import pb
 from arq_bench.physics.rotors import RotorModel
 from arq_bench.physics.world import GRAVITY, World
-from arq_bench.spec import load_spec
 
 REPO = Path(__file__).resolve().parents[2]
 PAPER_DROP_HEIGHT_M = 1.8
@@ -20,7 +20,7 @@ PAPER_DROP_SPEED_M_S = 5.94  # sqrt(2 g 1.8)
 
 @pytest.fixture(scope="module")
 def spec():
-    return load_spec()
+    return effects_off()  # (the base rotors and wrench; rotor drag is tested below with its switch)
 
 
 def hover_command(world: World) -> list[float]:
@@ -237,3 +237,58 @@ def test_the_general_rotor_wrench_equals_the_aligned_one(spec):
     (p0, q0), (p1, q1) = runs
     assert max(abs(a - b) for a, b in zip(p0, p1)) < 1e-6
     assert max(abs(a - b) for a, b in zip(q0, q1)) < 1e-6
+
+
+# -- fidelity: rotor drag and the wall's friction ----------------------------------------------------
+
+def test_rotor_drag_is_minus_k_omega_v_in_the_rotor_plane_at_each_rotor():
+    """Against the formula, summed rotor by rotor, the moment by numpy's cross product."""
+    import numpy as np
+
+    drag = effects_off({"fidelity.rotor_drag": True})
+    with World(drag, start_position=(0, 0, 1.0), start_yaw=0.4) as world:
+        pb.resetBaseVelocity(world.body, (2.0, -1.0, 0.5), (0, 0, 0), physicsClientId=world.client)
+        state = world.state()
+        world.set_rotor_drag(state)
+        force, moment = world.rotor_drag
+        r = np.array(state.rotation_rows)
+        v_body = r.T @ np.array(state.velocity)
+        v_plane = np.array([v_body[0], v_body[1], 0.0])
+        k = drag.rotors.drag_coefficient_kg_rad
+        forces = [-k * w * v_plane for w in world.rotors.omega]
+        np.testing.assert_allclose(force, sum(forces), rtol=1e-12)
+        np.testing.assert_allclose(moment, sum(np.cross(p, f) for p, f in zip(world._rotor_p, forces)),
+                                   rtol=1e-12, atol=1e-15)
+        assert moment[1] < 0.0  # moving forward, the drag above the centre of mass pitches the nose up
+
+
+def test_without_the_switch_there_is_no_rotor_drag(spec):
+    with World(spec, start_position=(0, 0, 1.0)) as world:
+        world.set_rotor_drag(world.state())
+        assert world.rotor_drag is None
+
+
+def test_rotor_drag_slows_a_level_vehicle_as_exp_minus_d_t():
+    """Level, hover thrust, moving along x: v(t) = v0 exp(-D t), D = k_d sum(omega) / m (over 60 ms,
+    before the drag's own pitching moment tilts the thrust by more than a few mrad)."""
+    drag = effects_off({"fidelity.rotor_drag": True})
+    with World(drag, variant="rigid", start_position=(0, 0, 1.0)) as world:
+        world.command(hover_command(world))
+        pb.resetBaseVelocity(world.body, (3.0, 0.0, 0.0), (0, 0, 0), physicsClientId=world.client)
+        d = drag.rotors.drag_coefficient_kg_rad * sum(world.rotors.omega) / world.mass_kg
+        for _ in range(60):
+            world.set_rotor_drag(world.state())
+            world.step()
+        v = world.state().velocity[0]
+    assert 3.0 - v == pytest.approx(3.0 * (1 - math.exp(-d * 0.06)), rel=0.03)
+
+
+@pytest.mark.parametrize("obstacle", ["floor.urdf", "wall.urdf", "pole.urdf", "ladder.urdf", "hitter.urdf"])
+def test_the_friction_between_a_cage_and_an_obstacle_is_the_specs(spec, obstacle):
+    """Bullet multiplies the two bodies' frictions; the obstacles carry 1, so the cage's is the pair's."""
+    from arq_bench.physics.world import Obstacle, obstacle_urdf
+    from arq_bench.workspace import packaged
+
+    urdf = obstacle_urdf(packaged().urdf_dir, obstacle)
+    with World(spec, obstacles=(Obstacle(urdf, (2.0, 0.0, 0.0)),), floor=False) as world:
+        assert world.cage_friction(world.obstacles[0]) == pytest.approx(spec.contact.friction)

@@ -417,8 +417,11 @@ def test_verify_explains_every_difference_beyond_the_tolerance(verified):
         if r["diff"] is not None and not r["within"]:
             assert any(r["quantity"] in e for e in v.explanations)
     assert any(e.startswith("cage:") for e in v.explanations)
-    # The rig arrives level now: the rotation is reported as absent, not as a reason.
-    assert any("arrived level" in e for e in v.explanations) and not any("rotated" in e for e in v.explanations)
+    # The rig arrives pitched towards the wall by the rotors' drag (fidelity.rotor_drag: about 4 deg at
+    # 2.58 m/s), so the rotation is reported, with the tilt it touched at.
+    tilt = v.rig_contact["tilt_at_contact_deg"]
+    assert 3.0 < tilt < 7.0
+    assert any("rotated" in e and f"touched tilted {tilt:.0f} deg" in e for e in v.explanations)
 
 
 def test_verify_agrees_with_the_rig_within_10_percent_without_the_hard_stop(verified):
@@ -466,8 +469,9 @@ def test_verify_measures_both_sides_alike(verified, verified_spec_spring, spec):
         assert (sc["per_point_damping_n_s_m"], sc["per_point_stiffness_n_m"]) == (spec.contact.damping_n_s_m,
                                                                                  spec.contact.stiffness_n_m)
         assert sc["engaged_points_max"] == rig["points_max"]
-        # The rig arrives level, in steady flight at the target speed
-        assert abs(rig["tilt_at_contact_deg"]) < 3.0 and rig["peak_rate_rad_s"] < 1.0
+        # The rig arrives in steady flight at the target speed, pitched only by the rotors' drag
+        # (fidelity.rotor_drag: about 4 deg at 2.58 m/s), and hardly turns in the impact
+        assert abs(rig["tilt_at_contact_deg"]) < 7.0 and rig["peak_rate_rad_s"] < 1.0
         assert v.contact_speed_m_s == pytest.approx(v.speed_m_s, rel=0.02)
 
 
@@ -523,7 +527,9 @@ def test_every_subcommand_has_json(tmp_path, capsys):
     assert main(["springs", "size", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["feasible"]
     trace = tmp_path / "trace.csv"
-    r = impact_response(ImpactChain(1.32, 0.098, 12000.0, 15.0, 4.0, 4400.0, 0.012), 2.0)
+    req = request_from_spec(load_spec())  # (identify reads the spec's masses: the trace must be of them)
+    r = impact_response(ImpactChain(req.vehicle_mass_kg - req.sliding_mass_kg, req.sliding_mass_kg, 12000.0, 15.0,
+                                     4.0, 4400.0, 0.012), 2.0)
     t = np.arange(0.0, r.t[-1], 0.002)
     np.savetxt(trace, np.c_[t, np.interp(t, r.t, r.q)], delimiter=",", header="t_s,q_m", comments="")
     assert main(["springs", "identify", "--trace", str(trace), "--speed", "2.0", "--cage-stiffness", "4400",
@@ -571,31 +577,37 @@ def verified_two_arms(spec):
     return verify(req, recommend(req, suggest=False).design.spring, duration_s=IMPACT_ONLY_TWO_ARMS_S)
 
 
-def test_two_arm_verify_agrees_with_the_rig_on_its_wall_friction(verified_two_arms):
-    """The rig's wall: the cage's contact.friction 0.5 times the wall's PyBullet default 0.5.
-    (Measured: 5.04 mm predicted, 5.15 mm in the rig, -2 %, -1 %, +0 %; on a frictionless wall
-    +1 %, -3 %, +5 %. Without the sliding parts' motion along the wall and its friction the
-    spec cage missed the rig by +41 % in compression.)"""
+def test_two_arm_verify_agrees_with_the_rig_on_its_wall_friction(verified_two_arms, spec):
+    """The rig's wall: the cage's contact.friction, 0.5 (the obstacles carry 1, the neutral factor
+    of Bullet's product). (Measured: 3.11 mm predicted, 3.17 mm in the rig, -2 %, -2 %, -0 %.
+    Without the sliding parts' motion along the wall and its friction the spec cage missed the rig
+    by +41 % in compression.)"""
     from arq_bench.springs.verify import TOLERANCE
 
     v = verified_two_arms
-    assert v.spec_cage["friction"] == pytest.approx(0.25)
-    assert v.rig_contact["friction_share"] == pytest.approx(0.25, abs=0.03)  # the cages slide, mostly
+    assert v.spec_cage["friction"] == pytest.approx(spec.contact.friction)
+    assert v.rig_contact["friction_share"] == pytest.approx(spec.contact.friction, abs=0.03)  # they slide, mostly
     assert not v.hard_stop_sim and not v.hard_stop_model and v.agrees_spec_cage
     for r in v.rows[:3]:
         assert abs(r["diff_spec_cage"]) <= TOLERANCE, r["quantity"]
 
 
-def test_two_arm_verify_agrees_with_the_rig_on_a_frictionless_wall(spec):
-    from arq_bench.springs.verify import TOLERANCE, verify
+def test_on_a_frictionless_wall_the_cage_above_the_centre_of_mass_pitches_the_body_and_verify_says_so(spec):
+    """With nothing to hold the cages on the wall, the contact on the band (centred on the propeller
+    plane, 29 mm above the centre of mass; 15 mm as the drag-pitched approach meets the wall) pitches
+    the body during the impact; the model, moving in a line, misses the rig, and verify names the
+    rotation. (Measured: 10.8 rad/s, +4 %, -12 %, +22 %; with every fidelity effect off 13.5 rad/s.
+    With the band 12 mm above the centre of mass it agreed, +1 %, -3 %, +5 %: the friction of any
+    real wall holds the cages, see docs/fidelity.md.)"""
+    from arq_bench.springs.verify import verify
 
     req = request_from_spec(spec, contact="two_arms")
     v = verify(req, recommend(req, suggest=False).design.spring, duration_s=IMPACT_ONLY_TWO_ARMS_S,
                spec_overrides={"contact.friction": 0.0})
     assert v.spec_cage["friction"] == 0.0 and v.rig_contact["friction_share"] == 0.0
-    assert not v.hard_stop_sim and v.agrees_spec_cage
-    for r in v.rows[:3]:
-        assert abs(r["diff_spec_cage"]) <= TOLERANCE, r["quantity"]
+    assert not v.hard_stop_sim and not v.agrees_spec_cage
+    assert v.rig_contact["peak_rate_rad_s"] > 5.0
+    assert any(e.startswith("the body rotated") for e in v.explanations)
 
 
 def test_verify_exits_1_where_the_prediction_misses_the_rig(capsys):

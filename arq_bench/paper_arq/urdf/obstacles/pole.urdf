@@ -4,5 +4,6 @@
     <inertial><origin xyz="0 0 1.5" rpy="0 0 0"/><mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>
     <visual><origin xyz="0 0 1.5" rpy="0 0 0"/><geometry><cylinder radius="0.15" length="3"/></geometry><material name="pole_m"><color rgba="0.3 0.5 0.7 1"/></material></visual>
     <collision><origin xyz="0 0 1.5" rpy="0 0 0"/><geometry><cylinder radius="0.15" length="3"/></geometry></collision>
+    <contact><lateral_friction value="1"/></contact>
   </link>
 </robot>

@@ -1,0 +1,65 @@
+"""The fidelity effects in closed loop: what the flying robot shows of each, against closed forms."""
+
+from __future__ import annotations
+
+import math
+import statistics
+
+import pytest
+from scipy.optimize import brentq
+from specfiles import effects_off
+
+from arq_bench.rigs.scenario import load_scenario
+from arq_bench.rigs.trial import run_trial
+from arq_bench.spec.schema import GRAVITY_M_S2
+
+NOMINAL = {"variation.speed_rel": 0.0, "variation.yaw_deg": 0.0, "variation.lateral_m": 0.0,
+           "variation.sensor_noise": False, "trials.duration_s": 4.9}
+
+
+def _cruise(spec):
+    """The thrust's tilt towards the motion (rad) and the speed at every inner-loop tick of the
+    last 0.8 s of the nominal one-arm wall approach (the cruise; the contact is at 4.38 s)."""
+    tilt, speed = [], []
+
+    def probe(world):
+        if world.steps % 2 == 0 and 3.55 <= world.t < 4.35:  # (the loop's own reads: no side effect)
+            st = world.state()
+            r, v = st.rotation_rows, st.velocity
+            sp = math.hypot(v[0], v[1])
+            tilt.append(math.asin((r[0][2] * v[0] + r[1][2] * v[1]) / sp))
+            speed.append(sp)
+
+    run_trial(load_scenario("wall_one_arm", NOMINAL), 0, spec=spec, record=False, on_step=probe, free_flight=True)
+    return tilt, speed
+
+
+def _tilt_against_drag(spec, v: float) -> float:
+    """The steady cruise at v against the rotors' drag: thrust T along body z tilted by theta,
+    drag k_d sum(omega) v cos(theta) in the rotor plane, sum(omega) = 4 sqrt(T / (4 k_f)):
+    T sin = D cos^2 and T cos + D cos sin = m g; theta from the first with T from the second."""
+    r = spec.rotors
+    m = spec.reference.total_mass_kg
+    k_f = r.max_thrust_to_weight * m * GRAVITY_M_S2 / 4 / r.max_speed_rad_s ** 2
+    k_d = r.drag_coefficient_kg_rad
+
+    def residual(theta):
+        # T from the vertical balance by fixed-point (D depends on T through the rotor speeds).
+        t = m * GRAVITY_M_S2 / math.cos(theta)
+        for _ in range(50):
+            d = k_d * 4 * math.sqrt(t / (4 * k_f)) * v
+            t = (m * GRAVITY_M_S2 - d * math.cos(theta) * math.sin(theta)) / math.cos(theta)
+        return t * math.sin(theta) - d * math.cos(theta) ** 2
+
+    return brentq(residual, 0.0, 0.5)
+
+
+def test_cruising_against_rotor_drag_the_robot_tilts_as_the_force_balance_says():
+    """The approach still swings by about a degree after its run-up; the same run without drag
+    swings the same way, so the drag's tilt is the difference of the two (averaged over the cruise)."""
+    drag = effects_off({"fidelity.rotor_drag": True})
+    with_drag, speed = _cruise(drag)
+    without, _ = _cruise(effects_off())
+    extra = statistics.fmean(a - b for a, b in zip(with_drag, without))
+    assert extra == pytest.approx(_tilt_against_drag(drag, statistics.fmean(speed)), rel=0.05)
+    assert math.degrees(extra) > 3.0  # (4.4 deg at 2.55 m/s: the drag is no rounding error)
