@@ -20,7 +20,7 @@ def run_build(capsys, spec, tmp_path):
 
 CASES = [
     ("malformed_toml", [(r"^\[springs\]$", "[springs")], "not valid TOML"),
-    ("wrong_type", [(r"stiffness_n_m = \{ value = 10500.0", 'stiffness_n_m = { value = "stiff"')],
+    ("wrong_type", [(r"stiffness_n_m = \{ value = 12000.0", 'stiffness_n_m = { value = "stiff"')],
      "springs.stiffness_n_m: must be a number, got a string"),
     ("missing_field", [(r"^preload_n = .*$", "")], "springs.preload_n: missing"),
     ("negative_mass", [(r"value = 0.0372,", "value = -0.0372,")],

@@ -36,7 +36,7 @@ REASON = ', beyond_plausible = "a test of the reason"'
 
 SPEC_CASES = [
     # Each number outside its plausible range (the cases first).
-    ("stiffness_1e30", [_value("stiffness_n_m", "10500.0", "1e30")], "springs.stiffness_n_m: implausible"),
+    ("stiffness_1e30", [_value("stiffness_n_m", "12000.0", "1e30")], "springs.stiffness_n_m: implausible"),
     ("density_1e-9", [_value("onyx = { density_kg_m3", "1200.0", "1e-9")], "materials.onyx.density_kg_m3: implausible"),
     ("propeller_1e-12_m", [_value("propeller_thickness_m", "0.004", "1e-12")],
      "dimensions.propeller_thickness_m: implausible"),
@@ -48,18 +48,18 @@ SPEC_CASES = [
     ("physics_100_hz", [_value("physics_hz", "1000.0", "100.0")], "rates.physics_hz: implausible"),
     ("adc_4_bits", [_value("adc_bits", "10", "4")], "hall.adc_bits: implausible"),
     ("stroke_1_m", [_value("stroke_m", "0.012", "1.0")], "geometry.stroke_m: implausible"),
-    ("stiffness_nan", [_value("stiffness_n_m", "10500.0", "nan")], "springs.stiffness_n_m: must be finite"),
-    ("stiffness_inf", [_value("stiffness_n_m", "10500.0", "inf")], "springs.stiffness_n_m: must be finite"),
+    ("stiffness_nan", [_value("stiffness_n_m", "12000.0", "nan")], "springs.stiffness_n_m: must be finite"),
+    ("stiffness_inf", [_value("stiffness_n_m", "12000.0", "inf")], "springs.stiffness_n_m: must be finite"),
     ("half_angle_closed_ring", [_value("cage_arc_half_angle_deg", "120.0", "180.0")],
      "geometry.cage_arc_half_angle_deg: out of range: must be less than 180"),
     # The reason: a string that says something; never a way past the bounds or the cross-field checks.
-    ("reason_empty", [_value("stiffness_n_m", "10500.0", "4e5", ', beyond_plausible = " "')],
+    ("reason_empty", [_value("stiffness_n_m", "12000.0", "4e5", ', beyond_plausible = " "')],
      "springs.stiffness_n_m.beyond_plausible: must be a string giving the reason"),
-    ("reason_not_a_string", [_value("stiffness_n_m", "10500.0", "4e5", ", beyond_plausible = true")],
+    ("reason_not_a_string", [_value("stiffness_n_m", "12000.0", "4e5", ", beyond_plausible = true")],
      "springs.stiffness_n_m.beyond_plausible: must be a string giving the reason"),
-    ("reason_misspelt", [_value("stiffness_n_m", "10500.0", "4e5", ', beyond_plausibe = "x"')],
+    ("reason_misspelt", [_value("stiffness_n_m", "12000.0", "4e5", ', beyond_plausibe = "x"')],
      "springs.stiffness_n_m.beyond_plausibe: unknown key"),
-    ("reason_past_the_bounds", [_value("stiffness_n_m", "10500.0", "-5.0", REASON)], "springs.stiffness_n_m: negative"),
+    ("reason_past_the_bounds", [_value("stiffness_n_m", "12000.0", "-5.0", REASON)], "springs.stiffness_n_m: negative"),
     ("reason_past_the_frame", [_value("position_m", BATTERY_AT, "[1000.0, 0.0, -0.0365]", REASON)],
      "components.battery.position_m: the box reaches 1000068 mm from the body centre, beyond the cage tips"),
     # Rates.
@@ -277,13 +277,13 @@ def test_every_number_of_the_spec_has_a_plausible_range_inside_its_bounds_with_i
 def test_the_paper_arq_loads_with_every_number_inside_its_plausible_range():
     spec = load_spec(default_spec_path())
     assert spec.name == "ARQ" and spec.beyond_plausible == {}
-    assert spec.springs.stiffness_n_m == 10500.0 and spec.hall.rate_hz == 200.0
+    assert spec.springs.stiffness_n_m == 12000.0 and spec.hall.rate_hz == 200.0
 
 
 def test_a_number_beyond_its_range_needs_a_reason_and_with_one_loads(tmp_path):
     with pytest.raises(SpecError, match="springs.stiffness_n_m: implausible"):
-        load_spec(edit_spec(tmp_path, _value("stiffness_n_m", "10500.0", "4e5"), name="bare.toml"))
-    spec = load_spec(edit_spec(tmp_path, _value("stiffness_n_m", "10500.0", "4e5", REASON), name="reasoned.toml"))
+        load_spec(edit_spec(tmp_path, _value("stiffness_n_m", "12000.0", "4e5"), name="bare.toml"))
+    spec = load_spec(edit_spec(tmp_path, _value("stiffness_n_m", "12000.0", "4e5", REASON), name="reasoned.toml"))
     assert spec.springs.stiffness_n_m == 4e5
     assert spec.beyond_plausible == {"springs.stiffness_n_m": "a test of the reason"}
     assert spec.provenance["springs.stiffness_n_m"].beyond_plausible == "a test of the reason"
@@ -309,7 +309,7 @@ def test_a_reason_beside_a_number_changes_neither_the_values_hash_nor_the_urdf_s
 
 
 def test_a_command_line_override_keeps_the_files_reason_for_that_number(tmp_path):
-    reasoned = edit_spec(tmp_path, _value("stiffness_n_m", "10500.0", "4e5", REASON))
+    reasoned = edit_spec(tmp_path, _value("stiffness_n_m", "12000.0", "4e5", REASON))
     assert load_spec(reasoned, {"springs.stiffness_n_m": 5e5}).springs.stiffness_n_m == 5e5
     with pytest.raises(SpecError, match="springs.stiffness_n_m: implausible"):
         load_spec(overrides={"springs.stiffness_n_m": 5e5})

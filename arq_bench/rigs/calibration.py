@@ -37,8 +37,8 @@ from ..springs.identify import series_estimate  # the one implementation (re-exp
 from .scenario import load_scenario
 from .trial import run_trial
 
-STIFFNESS_GRID_N_M = (9000.0, 10500.0, 12000.0)
-CONTACT_GRID_N_M = (300.0, 450.0, 600.0, 800.0)
+STIFFNESS_GRID_N_M = (9000.0, 10500.0, 12000.0, 13500.0, 15000.0)
+CONTACT_GRID_N_M = (450.0, 600.0, 800.0, 1000.0, 1200.0)
 __all__ = ["calibrate", "series_estimate"]
 
 

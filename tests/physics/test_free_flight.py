@@ -76,8 +76,14 @@ def test_the_general_wrench_branch_moves_the_rigid_body_alike(spec):
 
 def test_the_vehicle_is_handed_back_before_it_touches_the_wall(monkeypatch):
     """The rigid body has no collision shape: a hand-back too late would fly through the wall.
-    Against a reference with no clearance check at all (every step asks PyBullet for contacts)."""
+    Against a reference with no clearance check at all (every step asks PyBullet for contacts).
+    The robot's own physics only (rotor drag included: it acts in the rigid body's step too); the
+    onboard estimators' effects are off, as they feed the two runs' 1e-9 s differences back
+    through the controller (every effect on: 1.4e-6 s apart at contact, rotor drag alone 2.6e-7 s)."""
     from arq_bench.physics import world as world_mod
+    from specfiles import effects_off
+
+    spec = effects_off({"fidelity.rotor_drag": True})
 
     scenario = load_scenario("wall_one_arm", {"variation.speed_rel": 0.0, "variation.yaw_deg": 0.0,
                                               "variation.lateral_m": 0.0, "trials.duration_s": 7.5})
@@ -89,10 +95,10 @@ def test_the_vehicle_is_handed_back_before_it_touches_the_wall(monkeypatch):
         worlds.append(self)
 
     monkeypatch.setattr(world_mod.World, "__init__", keep)
-    free = run_trial(scenario, 0, record=False).summary
+    free = run_trial(scenario, 0, spec=spec, record=False).summary
     assert worlds[-1].free_steps > 3000  # the approach flew as one rigid body
     monkeypatch.setattr(world_mod.World, "_update_clearance", lambda self, pos, vel: None)  # never clear
-    art = run_trial(scenario, 0, record=False).summary
+    art = run_trial(scenario, 0, spec=spec, record=False).summary
     assert worlds[-1].free_steps == 0
     assert free.contact_time_s == pytest.approx(art.contact_time_s, abs=1e-6)  # (the same step; its depth to 1 µm)
     assert free.contact_speed_m_s == pytest.approx(art.contact_speed_m_s, rel=1e-5)

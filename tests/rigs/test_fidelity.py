@@ -14,24 +14,27 @@ from arq_bench.rigs.trial import run_trial
 from arq_bench.spec.schema import GRAVITY_M_S2
 
 NOMINAL = {"variation.speed_rel": 0.0, "variation.yaw_deg": 0.0, "variation.lateral_m": 0.0,
-           "variation.sensor_noise": False, "trials.duration_s": 4.9}
+           "variation.sensor_noise": False, "trials.warm_start": False}
 
 
 def _cruise(spec):
     """The thrust's tilt towards the motion (rad) and the speed at every inner-loop tick of the
-    last 0.8 s of the nominal one-arm wall approach (the cruise; the contact is at 4.38 s)."""
-    tilt, speed = [], []
+    last 0.8 s of the nominal one-arm wall approach's cruise (from its full run-up), up to 50 ms
+    before the contact."""
+    ticks = []
 
     def probe(world):
-        if world.steps % 2 == 0 and 3.55 <= world.t < 4.35:  # (the loop's own reads: no side effect)
+        if world.steps % 2 == 0 and world.t > 1.0:  # (the loop's own reads: no side effect)
             st = world.state()
             r, v = st.rotation_rows, st.velocity
             sp = math.hypot(v[0], v[1])
-            tilt.append(math.asin((r[0][2] * v[0] + r[1][2] * v[1]) / sp))
-            speed.append(sp)
+            ticks.append((world.t, math.asin((r[0][2] * v[0] + r[1][2] * v[1]) / sp), sp))
 
-    run_trial(load_scenario("wall_one_arm", NOMINAL), 0, spec=spec, record=False, on_step=probe, free_flight=True)
-    return tilt, speed
+    scenario = load_scenario("wall_one_arm", NOMINAL)
+    out = run_trial(scenario, 0, spec=spec, record=False, on_step=probe, free_flight=True).summary
+    assert out.contact_time_s > 0.85 + 1.0
+    cruise = [(a, sp) for t, a, sp in ticks if out.contact_time_s - 0.85 <= t < out.contact_time_s - 0.05]
+    return [a for a, _ in cruise], [sp for _, sp in cruise]
 
 
 def _tilt_against_drag(spec, v: float) -> float:
