@@ -77,13 +77,14 @@ def test_the_general_wrench_branch_moves_the_rigid_body_alike(spec):
 def test_the_vehicle_is_handed_back_before_it_touches_the_wall(monkeypatch):
     """The rigid body has no collision shape: a hand-back too late would fly through the wall.
     Against a reference with no clearance check at all (every step asks PyBullet for contacts).
-    The robot's own physics only (rotor drag included: it acts in the rigid body's step too); the
-    onboard estimators' effects are off, as they feed the two runs' 1e-9 s differences back
-    through the controller (every effect on: 1.4e-6 s apart at contact, rotor drag alone 2.6e-7 s)."""
+    On the base model: the [fidelity] effects feed the two runs' rounding-level differences back
+    through the controller (every effect on: 1.4e-6 s apart at contact; rotor drag alone, which
+    reads the velocity of a base whose held arms move by micrometres in the articulated run,
+    2.6e-7 s, and 0.16 % on a compression 0.2 mm short of the stop)."""
     from arq_bench.physics import world as world_mod
     from specfiles import effects_off
 
-    spec = effects_off({"fidelity.rotor_drag": True})
+    spec = effects_off()
 
     scenario = load_scenario("wall_one_arm", {"variation.speed_rel": 0.0, "variation.yaw_deg": 0.0,
                                               "variation.lateral_m": 0.0, "trials.duration_s": 7.5})

@@ -385,13 +385,13 @@ IMPACT_ONLY_TWO_ARMS_S = 8.0
 
 
 def test_verify_says_when_the_hard_stop_is_reached(req, spec):
+    """The spec's spring at 3 m/s bottoms (calibrated to the paper's C_B 0.97 at 2.58 m/s, it
+    comes within 0.3 mm of the stop there)."""
     from arq_bench.springs.verify import verify
 
-    v = verify(req, Spring.of_spec(spec), duration_s=IMPACT_ONLY_S)
+    v = verify(design.replace(req, speed_m_s=3.0), Spring.of_spec(spec), duration_s=IMPACT_ONLY_S)
     assert v.hard_stop_sim and v.hard_stop_model
     assert any("hard stop reached" in e for e in v.explanations)
-    stop = next(r for r in v.rows if r["quantity"] == "time to full stop")
-    assert stop["within"]  # the calibration point: the stop time still matches
 
 
 @pytest.fixture(scope="module")
@@ -538,11 +538,16 @@ def test_every_subcommand_has_json(tmp_path, capsys):
 
 
 def test_verify_json_and_exit_status(capsys):
-    # The default spring bottoms on the hard stop: reported, not a failure of the comparison.
+    # The calibration point: the default spring at 2.58 m/s stops short of the hard stop, and the
+    # rig and the model agree on it (the time to full stop among the rows within the tolerance).
     assert main(["springs", "verify", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["hard_stop_reached_sim"] and [r["quantity"] for r in out["rows"]][:3] == [
-        "peak compression", "time to full stop", "return time"]
+    assert not out["hard_stop_reached_sim"] and out["agrees"]
+    assert [r["quantity"] for r in out["rows"]][:3] == ["peak compression", "time to full stop", "return time"]
+    assert next(r for r in out["rows"] if r["quantity"] == "time to full stop")["within"]
+    # At 3 m/s it bottoms: reported, not a failure of the comparison.
+    assert main(["springs", "verify", "--speed", "3.0", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["hard_stop_reached_sim"]
 
 
 def test_sizing_on_the_spec_cage_is_proved_by_the_rig(spec, capsys):
