@@ -42,9 +42,10 @@ def _workspace(args):
 
 
 def _prototype(args, ws, scenario=None):
+    """The prototype a command flies (``--spec``), drawn per trial with ``--uncertain``."""
     from .rigs.run import Prototype
 
-    return Prototype.of(ws, scenario, getattr(args, "spec", None))
+    return Prototype.of(ws, scenario, getattr(args, "spec", None), uncertain=getattr(args, "uncertain", False))
 
 
 def _cmd_init(args) -> int:
@@ -154,7 +155,7 @@ def _cmd_validate(args) -> int:
     from .rigs.run import Prototype
 
     ws = _workspace(args)
-    prototype = _prototype(args, ws)
+    prototype = Prototype.of(ws, spec=args.spec)
     baseline = Prototype.of(ws, spec=args.baseline) if args.baseline else None
     out = _report_dir(args, ws, prototype)
     if args.fresh and (out / "results.sqlite").exists():
@@ -163,7 +164,7 @@ def _cmd_validate(args) -> int:
             if p.exists():
                 p.unlink()
     results = run_validation(out, prototype, ws, quick=args.quick, workers=args.workers, scheduler=args.scheduler,
-                             progress=not args.no_progress, baseline=baseline)
+                             progress=not args.no_progress, baseline=baseline, uncertain=args.uncertain)
     rows = results["rows"]
     from .report.compare import compare_rows
 
@@ -175,6 +176,9 @@ def _cmd_validate(args) -> int:
         return 0
     for name, r in rows.items():
         line = f"{r['title']:45s} {r['successes']}/{r['trials']}  {verdicts[name]['verdict']}"
+        if args.uncertain:
+            u = results["uncertain"]["rows"][name]
+            line += f"   (uncertain: {u['successes']}/{u['trials']})"
         if baseline is not None:
             b = results["baseline"]["rows"][name]
             line += f"   ({baseline.name}: {b['successes']}/{b['trials']})"
@@ -210,7 +214,8 @@ def _cmd_rig_run(args) -> int:
                           "outcomes": summary.outcomes, "ran": summary.ran, "resumed": summary.resumed,
                           "trials": [{"key": r["key"], "seed": r["seed"], "outcome": r["outcome"],
                                       "conditions": r["result"].get("conditions"),
-                                      "summary": r["result"].get("summary"), "error": r["result"].get("error")}
+                                      "summary": r["result"].get("summary"), "error": r["result"].get("error"),
+                                      **({"draw": r["result"]["draw"]} if "draw" in r["result"] else {})}
                                      for r in records]}, indent=2))
         return 0
     print(summary)
@@ -225,9 +230,16 @@ def _cmd_rig_run(args) -> int:
               f"stop {_num(s.get('full_stop_after_contact_s'), 1e3, '.0f')} ms, "
               f"hover again {_num(s.get('hover_again_s'))} s, "
               f"max tilt {_num(s.get('max_tilt_deg'), fmt='.0f')} deg")
-    mass = next((r["result"]["conditions"].get("vehicle_mass_kg") for r in records if r["outcome"] != "error"), None)
-    flown = f"{prototype.spec.name} ({_rel(prototype.spec.source_path)}" + (
-        f", {mass * 1e3:.0f} g)" if mass else ")")
+    masses = [r["result"]["conditions"].get("vehicle_mass_kg") for r in records if r["outcome"] != "error"]
+    masses = [m for m in masses if m]
+    grams = "" if not masses else f", {min(masses) * 1e3:.0f} g" if max(masses) - min(masses) < 5e-4 else (
+        f", {min(masses) * 1e3:.0f}-{max(masses) * 1e3:.0f} g")
+    flown = f"{prototype.spec.name} ({_rel(prototype.spec.source_path)}{grams})"
+    if prototype.uncertain:
+        from .uncertainty import uncertain_numbers
+
+        flown += (f" under uncertainty: {len(uncertain_numbers(prototype.spec))} numbers drawn per trial "
+                  "(--json shows each draw)")
     print(f"flown: {flown}; results in {_rel(db)} (campaign {name!r})")
     return 0
 
@@ -276,6 +288,12 @@ def _cmd_envelope(args) -> int:
 
 def _project_arg(p) -> None:
     p.add_argument("--project", metavar="DIR", help="the workspace (default: found from the current directory up)")
+
+
+def _uncertain_arg(p, what: str = "") -> None:
+    p.add_argument("--uncertain", action="store_true", help=what or (
+        "draw every toleranced number of the prototype per trial, from the trial's seed (tolerances as written, "
+        "else the defaults by source: arq_bench/spec/tolerance.py), and store the draw with the trial"))
 
 
 def _spec_arg(p, what: str = "prototype spec") -> None:
@@ -329,6 +347,8 @@ def build_parser() -> argparse.ArgumentParser:
     _spec_arg(v, "the prototype to validate")
     _project_arg(v)
     v.add_argument("--baseline", metavar="SPEC", help="a second prototype, put beside the first row by row")
+    _uncertain_arg(v, "also fly every row with the prototype's toleranced numbers drawn per trial, beside the "
+                      "nominal rows")
     v.add_argument("--quick", action="store_true", help="2 trials per row: a first look")
     v.add_argument("--out", type=output_dir, help="report directory (default: the workspace's results/report/, or "
                                  "results/report-NAME/ for a spec other than the default)")
@@ -346,6 +366,7 @@ def build_parser() -> argparse.ArgumentParser:
     _spec_arg(r, "the prototype to fly (default: the scenario's vehicle.spec, else the workspace's default)")
     _project_arg(r)
     r.add_argument("--trials", type=schema_field(Trials, "count"), help="number of trials (default: the scenario's)")
+    _uncertain_arg(r)
     r.add_argument("--set", action="append", metavar="SECTION.FIELD=VALUE",
                    help="override a scenario field, e.g. conditions.speed_m_s=2.0 (repeatable)")
     r.add_argument("--db", type=output_file, help="results database (default: the workspace's results/rigs.sqlite)")
@@ -363,6 +384,7 @@ def build_parser() -> argparse.ArgumentParser:
     _spec_arg(e, "the prototype to fly")
     _project_arg(e)
     e.add_argument("--target", type=real(gt=0, le=1), default=0.95, help="success rate a cell must meet (0.95)")
+    _uncertain_arg(e)
     e.add_argument("--trials", type=schema_field(Trials, "count"), help="trials per cell (default: the scenario's)")
     e.add_argument("--adaptive", action="store_true",
                    help="find the limit speed by bisection, deciding each cell with as few trials as its verdict needs")

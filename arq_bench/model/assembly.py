@@ -79,11 +79,26 @@ class Collision:
 
 
 @dataclass(frozen=True)
+class Solid:
+    """One solid a link's mass is made of, in the link's frame, with the spec fields that govern
+    it: ``mass_field`` its mass (a density, a part's or a component's mass), ``position_field`` its
+    place (a component's position, turned by ``yaw`` into the link frame; "" for none). The URDF
+    records them so that a draw of those fields can be applied to the loaded model exactly
+    (:mod:`arq_bench.uncertainty`)."""
+
+    mass: MassProperties
+    mass_field: str = ""
+    position_field: str = ""
+    yaw: float = 0.0
+
+
+@dataclass(frozen=True)
 class Link:
     name: str
     mass: MassProperties
     visuals: tuple[Visual, ...] = ()
     collisions: tuple[Collision, ...] = ()
+    solids: tuple[Solid, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -141,46 +156,49 @@ def build_assembly(spec: PrototypeSpec, variant: str = "compliant",
     yaws = [float(np.radians(a)) for a in g.arm_angles_deg]
     j = lay.joint_x
 
-    base_bodies: list[MassProperties] = []
+    base_bodies: list[Solid] = []
     base_visuals: list[Visual] = []
-    arm_bodies: list[MassProperties] = []  # in the arm link frame, identical for every arm
+    arm_bodies: list[Solid] = []  # in the arm link frame, identical for every arm
     arm_visuals: list[Visual] = []
     for name, part in parts.items():
+        governs = _part_mass_field(spec, name)
         if part.carrier == "base":
-            base_bodies.append(part.mass)
+            base_bodies.append(Solid(part.mass, governs))
             base_visuals.append(Visual(name, (0.0, 0.0, 0.0), 0.0, COLOURS[name], mesh_part=name))
         elif part.carrier == "base_per_arm":
             for i, yaw in enumerate(yaws):
-                base_bodies.append(part.mass.moved(rotation_z(yaw), (0, 0, 0)))
+                base_bodies.append(Solid(part.mass.moved(rotation_z(yaw), (0, 0, 0)), governs))
                 base_visuals.append(Visual(f"{name}_{i + 1}", (0.0, 0.0, 0.0), yaw, COLOURS[name],
                                            mesh_part=name))
         else:
-            arm_bodies.append(part.mass.moved(np.eye(3), (-j, 0.0, 0.0)))
+            arm_bodies.append(Solid(part.mass.moved(np.eye(3), (-j, 0.0, 0.0)), governs))
             arm_visuals.append(Visual(name, (-j, 0.0, 0.0), 0.0, COLOURS[name], mesh_part=name))
 
     for cname, comp in spec.components.items():
         if comp.battery and variant.endswith("no_battery"):
             continue
         colour = COLOURS["battery" if comp.battery else "component"]
+        mass_field, place = f"components.{cname}.mass_kg", f"components.{cname}.position_m"
         if not comp.per_arm:
-            base_bodies.append(_box_body(comp.mass_kg, comp.size_m, comp.position_m))
+            base_bodies.append(Solid(_box_body(comp.mass_kg, comp.size_m, comp.position_m), mass_field, place))
             base_visuals.append(Visual(cname, comp.position_m, 0.0, colour, box=comp.size_m))
         elif comp.on == "arm":
             xyz = (comp.position_m[0] - j, comp.position_m[1], comp.position_m[2])
-            arm_bodies.append(_box_body(comp.mass_kg, comp.size_m, xyz))
+            arm_bodies.append(Solid(_box_body(comp.mass_kg, comp.size_m, xyz), mass_field, place))
             arm_visuals.append(Visual(cname, xyz, 0.0, colour, box=comp.size_m))
         else:
             for i, yaw in enumerate(yaws):
                 xyz = _rot(yaw, comp.position_m)
-                base_bodies.append(_box_body(comp.mass_kg, comp.size_m, comp.position_m).moved(
-                    rotation_z(yaw), (0, 0, 0)))
+                base_bodies.append(Solid(_box_body(comp.mass_kg, comp.size_m, comp.position_m).moved(
+                    rotation_z(yaw), (0, 0, 0)), mass_field, place, yaw))
                 base_visuals.append(Visual(f"{cname}_{i + 1}", xyz, yaw, colour, box=comp.size_m))
     rigid = variant.startswith("rigid")
     if rigid:
         jig_mass = spec.rigid.jig_mass_kg / len(yaws)
         for i, yaw in enumerate(yaws):
             xyz = _rot(yaw, (j, 0.0, 0.0))
-            base_bodies.append(_box_body(jig_mass, JIG_SIZE_M, (j, 0, 0)).moved(rotation_z(yaw), (0, 0, 0)))
+            base_bodies.append(Solid(_box_body(jig_mass, JIG_SIZE_M, (j, 0, 0)).moved(rotation_z(yaw), (0, 0, 0)),
+                                     "rigid.jig_mass_kg"))
             base_visuals.append(Visual(f"jig_{i + 1}", xyz, yaw, COLOURS["jig"], box=JIG_SIZE_M))
 
     base_collisions = [
@@ -192,13 +210,14 @@ def build_assembly(spec: PrototypeSpec, variant: str = "compliant",
             base_collisions.append(Collision(cname, "box", comp.size_m, comp.position_m))
     arm_collisions = _arm_collisions(spec)
 
-    links = [Link("base", combine(base_bodies), tuple(base_visuals), tuple(base_collisions))]
+    links = [Link("base", combine(b.mass for b in base_bodies), tuple(base_visuals), tuple(base_collisions),
+                  tuple(base_bodies))]
     joints = []
-    arm_mass = combine(arm_bodies)
+    arm_mass = combine(b.mass for b in arm_bodies)
     stroke = g.stroke_m
     for i, yaw in enumerate(yaws):
         n = i + 1
-        links.append(Link(f"arm_{n}", arm_mass, tuple(arm_visuals), arm_collisions))
+        links.append(Link(f"arm_{n}", arm_mass, tuple(arm_visuals), arm_collisions, tuple(arm_bodies)))
         joints.append(Joint(
             f"arm_joint_{n}", "fixed" if rigid else "prismatic", "base", f"arm_{n}",
             _rot(yaw, (j, 0.0, 0.0)), yaw, axis=(-1.0, 0.0, 0.0), lower=0.0, upper=stroke,
@@ -215,6 +234,14 @@ def build_assembly(spec: PrototypeSpec, variant: str = "compliant",
 
     part_masses = {name: p.mass.mass for name, p in parts.items()}
     return Assembly(spec.name, variant, tuple(links), tuple(joints), parts, part_masses)
+
+
+def _part_mass_field(spec: PrototypeSpec, name: str) -> str:
+    """The spec field a part's mass follows: its given mass, else its material's density."""
+    part = getattr(spec.parts, name)
+    if part.mass_kg is not None:
+        return f"parts.{name}.mass_kg"
+    return f"materials.{part.material}.density_kg_m3" if part.material else ""
 
 
 def cage_spheres(spec: PrototypeSpec) -> tuple[float, float, tuple[float, ...]]:

@@ -2,8 +2,10 @@
 
 Each URDF records, in a comment, the SHA-256 of everything it was made from (the parsed spec,
 the user's mesh files, the variant and the generator's own source), plus the masses and
-inertias it holds. ``build`` compares that digest with the inputs of today: a URDF whose
-digest matches is left alone; ``check`` only reports.
+inertias it holds and what each link's mass is made of (``inertial_contributions``: every solid
+with the spec fields that govern its mass and place, its mass, centre of mass and inertia).
+``build`` compares that digest with the inputs of today: a URDF whose digest matches is left
+alone; ``check`` only reports.
 """
 
 from __future__ import annotations
@@ -41,7 +43,20 @@ def metadata_of(assembly: Assembly, digest: str) -> dict:  # noqa: F821 (typing 
             for link in assembly.links
             if link.name == "base" or link.name.startswith("arm_")
         },
+        # What each link's mass is made of, so that a draw of the spec fields that govern a solid
+        # can be applied to the loaded model without a rebuild (arq_bench/uncertainty.py).
+        "inertial_contributions": {
+            link.name: [_solid(s) for s in link.solids] for link in assembly.links if link.solids
+        },
     }
+
+
+def _solid(solid) -> dict:
+    m = solid.mass
+    i = m.inertia
+    return {"mass_field": solid.mass_field, "position_field": solid.position_field, "yaw": solid.yaw,
+            "mass_kg": m.mass, "com_m": list(m.com),
+            "inertia_kg_m2": [i[0][0], i[0][1], i[0][2], i[1][1], i[1][2], i[2][2]]}
 
 
 def describe_changes(old: dict | None, new: dict) -> list[str]:

@@ -19,6 +19,7 @@ forces on four links (tests/physics/test_world.py checks the equivalence).
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,7 +29,8 @@ from ..files import write_atomic
 from ..model.frames import fixed_frames
 from ..spec import PrototypeSpec
 from ..spec.schema import GRAVITY_M_S2
-from ..stamp import fresh_urdf
+from ..stamp import fresh_urdf, read_metadata
+from ..uncertainty import Draw, link_inertials, urdf_mass_properties
 from ..workspace import urdf_dir_for
 from .arm import CompliantArms
 from .client import connect, load_urdf, pb
@@ -85,24 +87,35 @@ def _quat_rows(x, y, z, w):
             (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)))
 
 
-def load_without_frames(urdf: Path, frames: set[str], client: int, position, yaw: float) -> int:
+def load_without_frames(urdf: Path, frames: set[str], client: int, position, yaw: float,
+                        inertials: dict | None = None) -> int:
     """Load a URDF without the given fixed frame links (from a copy with mesh paths made absolute,
-    written once per content: see :func:`_frameless_copy`)."""
-    return load_urdf(_frameless_copy(Path(urdf), frames), client, basePosition=position,
-                     baseOrientation=pb.getQuaternionFromEuler((0, 0, yaw)))
+    written once per content: see :func:`_frameless_copy`); ``inertials`` (link name to
+    :class:`~arq_bench.cad.mass.MassProperties`) replace those links' ``<inertial>`` in the copy."""
+    path = _frameless_copy(Path(urdf), frames, inertials)
+    try:
+        return load_urdf(path, client, basePosition=position, baseOrientation=pb.getQuaternionFromEuler((0, 0, yaw)))
+    finally:
+        if inertials:  # one trial's robot: not kept
+            Path(path).unlink(missing_ok=True)
 
 
-def _frameless_copy(urdf: Path, frames: set[str]) -> str:
+def _frameless_copy(urdf: Path, frames: set[str], inertials: dict | None = None) -> str:
     """The copy's path, named by what it is made from (the file's place and bytes, the frames
-    left out) and kept (a few tens of kB; a forked worker never runs atexit), so that it is
-    written once and PyBullet, which remembers a file by its path, never reads a stale one."""
+    left out, the inertials put in) and kept (a few tens of kB; a forked worker never runs atexit),
+    so that it is written once and PyBullet, which remembers a file by its path, never reads a
+    stale one. A copy with ``inertials`` (a drawn robot, one per trial) is named for this process
+    too, for its loader to delete once loaded."""
+    import os
     import tempfile
     import xml.etree.ElementTree as ET
 
     text = urdf.read_bytes()
+    drawn = json.dumps({k: [m.mass, m.com, m.inertia] for k, m in sorted((inertials or {}).items())})
     digest = hashlib.sha1(str(urdf.resolve()).encode() + b"\0" + text + b"\0"
-                          + "\0".join(sorted(frames)).encode()).hexdigest()[:16]
-    path = Path(tempfile.gettempdir()) / "arq_bench_urdf" / f"{urdf.stem}_{digest}.urdf"
+                          + "\0".join(sorted(frames)).encode() + b"\0" + drawn.encode()).hexdigest()[:16]
+    owner = f"_{os.getpid()}" if inertials else ""
+    path = Path(tempfile.gettempdir()) / "arq_bench_urdf" / f"{urdf.stem}_{digest}{owner}.urdf"
     if path.exists():
         return str(path)
     root = ET.fromstring(text)
@@ -112,6 +125,10 @@ def _frameless_copy(urdf: Path, frames: set[str]) -> str:
         root.remove(joint)
     for mesh in root.iter("mesh"):
         mesh.set("filename", str((urdf.parent / mesh.get("filename")).resolve()))
+    if inertials:
+        from ..uncertainty import set_inertials
+
+        set_inertials(root, inertials)
     write_atomic(path, ET.tostring(root, encoding="unicode").encode())  # (parallel workers may race)
     return str(path)
 
@@ -122,14 +139,22 @@ class World:
     def __init__(self, spec: PrototypeSpec, variant: str = "compliant", urdf_dir: str | Path | None = None,
                  obstacles: tuple[Obstacle, ...] = (), start_position=(0.0, 0.0, 1.0), start_yaw: float = 0.0,
                  physics_hz: float | None = None, gui: bool = False, floor: bool = True,
-                 hover_start: bool = True, free_flight: bool = False):
+                 hover_start: bool = True, free_flight: bool = False, draw: Draw | None = None):
+        # Under uncertainty the robot flown is the draw's (its spec, and its masses in the
+        # URDF's inertials); the URDF, and the software's model, are the nominal spec's.
+        self.model_spec = spec
+        if draw is not None:
+            if draw.nominal.canonical_json != spec.canonical_json:
+                raise ValueError("World: the draw is of another spec")
+            spec = draw.spec
         self.spec = spec
+        self.draw = draw
         self.schedule = Schedule.from_spec(spec, physics_hz)
         self.dt = self.schedule.dt_s
         self.t = 0.0
         self.steps = 0
         self.urdf_dir = urdf_dir = Path(urdf_dir) if urdf_dir else urdf_dir_for(spec.source_path)
-        urdf = fresh_urdf(spec, variant, urdf_dir)
+        urdf = fresh_urdf(self.model_spec, variant, urdf_dir)
         self._ctx = connect(gui, reuse=True)
         self.client = c = self._ctx.__enter__()
         pb.setPhysicsEngineParameter(fixedTimeStep=self.dt, deterministicOverlappingPairs=1,
@@ -148,7 +173,9 @@ class World:
         # putting each arm's mass at its joint.)
         self.urdf = urdf
         self.frames = fixed_frames(urdf)
-        self.body = load_without_frames(urdf, set(self.frames), c, start_position, start_yaw)
+        self._inertials = link_inertials(read_metadata(urdf) or {}, draw.nominal, draw.values) if (
+            draw is not None and draw.inertial) else {}
+        self.body = load_without_frames(urdf, set(self.frames), c, start_position, start_yaw, self._inertials)
         self._links = {pb.getJointInfo(self.body, j, physicsClientId=c)[12].decode(): j
                        for j in range(pb.getNumJoints(self.body, physicsClientId=c))}
         self.arm_joints = [self._links[f"arm_{i + 1}"] for i in range(spec.arm_count)
@@ -334,12 +361,23 @@ class World:
 
     def mass_properties(self):
         """Mass (kg) and inertia about the centre of mass in the body frame (3x3, kg m²) of the
-        vehicle as loaded, arms at full length: what the onboard controller is given."""
+        vehicle as loaded, arms at full length."""
         import numpy as np
 
         mass, _, inertia_bif = _vehicle_inertia(self.client, self.body)
         r = np.array(self._inertial_rows)  # inertial -> body
         return mass, r @ inertia_bif @ r.T
+
+    def model_mass_properties(self):
+        """The mass (kg) and inertia (body frame, about the centre of mass) the onboard controller
+        is given: the nominal URDF's. They are the loaded robot's unless a draw changed its masses
+        (the software is configured from the model, not from the robot drawn)."""
+        if not self._inertials:
+            return self.mass_properties()
+        import xml.etree.ElementTree as ET
+
+        mp = urdf_mass_properties(ET.parse(self.urdf).getroot(), exclude=set(self.frames))
+        return mp.mass, mp.inertia_matrix
 
     # -- stepping -------------------------------------------------------------------------
     def command(self, u) -> None:

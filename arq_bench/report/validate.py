@@ -149,21 +149,30 @@ def validate_prototype(prototype: Prototype, workspace: Workspace, store: Result
 def _describe(prototype: Prototype) -> dict:
     """What the report says of a prototype: its name, file, values hash and mass as built."""
     meta = read_metadata(prototype.urdf_dir / variant_filename(prototype.name, "compliant")) or {}
-    return {"name": prototype.spec.name, "spec": prototype.name, "spec_path": prototype.spec.source_path,
-            "spec_sha": prototype.digest, "total_mass_kg": meta.get("total_mass_kg")}
+    out = {"name": prototype.spec.name, "spec": prototype.name, "spec_path": prototype.spec.source_path,
+           "spec_sha": prototype.digest, "total_mass_kg": meta.get("total_mass_kg")}
+    if prototype.uncertain:
+        from ..uncertainty import tolerance_digest, uncertain_numbers
+
+        out["uncertain"] = {"numbers_drawn": len(uncertain_numbers(prototype.spec)),
+                            "tolerances_sha": tolerance_digest(prototype.spec)}
+    return out
 
 
 def run_validation(out_dir: Path, prototype: Prototype | None = None, workspace: Workspace | None = None,
                    quick: bool = False, workers: int | None = None, scheduler: str | None = None, progress=True,
-                   rows=ROWS, baseline: Prototype | None = None) -> dict:
+                   rows=ROWS, baseline: Prototype | None = None, uncertain: bool = False) -> dict:
     """Validate a prototype (default: the workspace's default spec; workspace default: the
     packaged paper ARQ) and write the report directory; return the results. With ``baseline``,
     a second prototype's rows go beside each row of the first (both campaigns in one database,
-    each resumed on its own)."""
+    each resumed on its own). With ``uncertain``, the same rows flown by the prototype under
+    uncertainty (each trial's robot drawn from the spec's tolerances, the same seeds) go beside
+    its nominal rows (``results["uncertain"]``)."""
     workspace = workspace or packaged()
     prototype = prototype or Prototype.of(workspace)
+    drawn = prototype.under_uncertainty() if uncertain else None
     out_dir = Path(out_dir)
-    for p in (prototype, baseline):  # refuse what cannot run before anything is written
+    for p in (prototype, drawn, baseline):  # refuse what cannot run before anything is written
         if p is not None:
             for row in rows:
                 p.check_built(load_scenario(row.scenario, row.overrides, workspace).vehicle.variant)
@@ -172,6 +181,9 @@ def run_validation(out_dir: Path, prototype: Prototype | None = None, workspace:
     with ResultStore(out_dir / "results.sqlite") as store:
         results = {"generator": f"arq-bench {__version__}", "quick": quick,
                    **validate_prototype(prototype, workspace, store, quick, workers, scheduler, progress, rows)}
+        if drawn is not None:
+            results["uncertain"] = validate_prototype(drawn, workspace, store, quick, workers, scheduler, progress,
+                                                      rows)
         if baseline is not None:
             results["baseline"] = validate_prototype(baseline, workspace, store, quick, workers, scheduler,
                                                      progress, rows)

@@ -172,10 +172,11 @@ def write_report(out_dir: Path, results: dict, snapshots: bool = True) -> None:
         collision_snapshots(feat, out_dir / "snapshots_wall_one_arm.png")
         figures.append(("Snapshots of a one-arm wall collision", "snapshots_wall_one_arm.png"))
     comparisons = compare_rows(results)
-    public = {k: v for k, v in results.items() if k not in ("rows", "baseline")}
+    public = {k: v for k, v in results.items() if k not in ("rows", "baseline", "uncertain")}
     public["rows"] = _public_rows(rows)
-    if "baseline" in results:
-        public["baseline"] = {**results["baseline"], "rows": _public_rows(results["baseline"]["rows"])}
+    for other in ("uncertain", "baseline"):
+        if other in results:
+            public[other] = {**results[other], "rows": _public_rows(results[other]["rows"])}
     public["comparison"] = comparisons
     _write_text(out_dir / "results.json", json.dumps(public, indent=2, default=_json_default))
     _write_text(out_dir / "report.md", render_markdown(results, comparisons, figures))
@@ -230,41 +231,60 @@ def _rate(r: dict) -> str:
     return f"{r['successes']}/{r['trials']} ({lo:.2f}–{hi:.2f})"
 
 
-BASELINE_FIGURES = (("intensity", 1.0, "", 2), ("full_stop_after_contact_s", 1e3, " ms", 0),
-                    ("peak_cage_force_n", 1.0, " N", 0), ("peak_stop_force_n", 1.0, " N", 0),
-                    ("max_tilt_deg", 1.0, "°", 0))
-"""The figures the baseline table puts side by side: key, scale, unit, digits."""
+SIDE_BY_SIDE_FIGURES = (("intensity", 1.0, "", 2, "C_B"), ("full_stop_after_contact_s", 1e3, " ms", 0, "full stop"),
+                        ("peak_cage_force_n", 1.0, " N", 0, "peak cage load"),
+                        ("peak_stop_force_n", 1.0, " N", 0, "peak hard-stop load"),
+                        ("max_tilt_deg", 1.0, "°", 0, "largest tilt"))
+"""The figures the side-by-side tables (baseline, uncertainty) show: key, scale, unit, digits, heading."""
+MASS_FIGURE = ("vehicle_mass_kg", 1e3, " g", 0, "vehicle mass flown")
+
+
+def _side_by_side(rows: dict, other: dict, figures=SIDE_BY_SIDE_FIGURES) -> list[str]:
+    """Table lines: each row of ``rows`` beside the same row of ``other``, cell by cell."""
+    lines = ["| experiment | success (95 % CI) | " + " | ".join(f[4] for f in figures) + " |",
+             "|---|---|" + "---|" * len(figures)]
+    for name, r in rows.items():
+        o = other.get(name)
+        if o is None:
+            continue
+        cells = [f"{_rate(r)} / {_rate(o)}"]
+        for key, scale, unit, digits, _ in figures:
+            cells.append(f"{_fmt(r['stats'].get(key), scale, unit, digits)} / "
+                         f"{_fmt(o['stats'].get(key), scale, unit, digits)}")
+        lines.append(f"| {r['title']} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def _baseline_table(results: dict) -> list[str]:
     """Each row of the prototype beside the same row of the baseline prototype."""
     base = results["baseline"]
     a, b = results["prototype"], base["prototype"]
-    lines = ["", f"## {a['name']} ({a['spec']}) against the baseline {b['name']} ({b['spec']})", "",
-             f"The same rows, seeds and criterion flown by both prototypes: {a['spec']} ({_mass(a)}values hash "
-             f"`{a['spec_sha']}`) and {b['spec']} ({_mass(b)}values hash `{b['spec_sha']}`). Each cell: "
-             f"{a['spec']} / {b['spec']}.", "",
-             "| experiment | success (95 % CI) | C_B | full stop | peak cage load | peak hard-stop load "
-             "| largest tilt |",
-             "|---|---|---|---|---|---|---|"]
-    for name, r in results["rows"].items():
-        other = base["rows"].get(name)
-        if other is None:
-            continue
-        cells = [f"{_rate(r)} / {_rate(other)}"]
-        for key, scale, unit, digits in BASELINE_FIGURES:
-            cells.append(f"{_fmt(r['stats'].get(key), scale, unit, digits)} / "
-                         f"{_fmt(other['stats'].get(key), scale, unit, digits)}")
-        lines.append(f"| {r['title']} | " + " | ".join(cells) + " |")
-    return lines
+    return ["", f"## {a['name']} ({a['spec']}) against the baseline {b['name']} ({b['spec']})", "",
+            f"The same rows, seeds and criterion flown by both prototypes: {a['spec']} ({_mass(a)}values hash "
+            f"`{a['spec_sha']}`) and {b['spec']} ({_mass(b)}values hash `{b['spec_sha']}`). Each cell: "
+            f"{a['spec']} / {b['spec']}.", "", *_side_by_side(results["rows"], base["rows"])]
+
+
+def _uncertain_table(results: dict) -> list[str]:
+    """Each row of the prototype, nominal, beside the same row flown under model uncertainty."""
+    u = results["uncertain"]
+    drawn = u["prototype"].get("uncertain", {})
+    return ["", "## Under model uncertainty", "",
+            f"The same rows, seeds and criterion, each trial's robot drawn: every one of the "
+            f"{drawn.get('numbers_drawn', '?')} toleranced numbers of {u['prototype']['spec']} uniformly within its "
+            "± tolerance (as written, else the default of its source: arq_bench/spec/tolerance.py; tolerances hash "
+            f"`{drawn.get('tolerances_sha', '?')}`), from the trial's seed; the masses and centres of mass through "
+            "the URDF's inertials, the shape nominal, the onboard software configured from the nominal spec. "
+            f"Campaign `{u['campaign']}`; each trial's draw is stored with it. Each cell: nominal / uncertain.", "",
+            *_side_by_side(results["rows"], u["rows"], (*SIDE_BY_SIDE_FIGURES, MASS_FIGURE))]
 
 
 def render_markdown(results: dict, comparisons: dict, figures) -> str:
     rows = results["rows"]
     paper = results["paper"]
     proto = results["prototype"]
-    trials = sum(r["trials"] for r in rows.values()) + sum(r["trials"] for r in
-                                                            results.get("baseline", {}).get("rows", {}).values())
+    trials = sum(r["trials"] for part in ({"rows": rows}, results.get("baseline", {}), results.get("uncertain", {}))
+                 for r in part.get("rows", {}).values())
     lines = [
         f"# arq-bench validation of {proto['name']} ({proto['spec']}): the paper's experiments in simulation",
         "",
@@ -298,6 +318,8 @@ def render_markdown(results: dict, comparisons: dict, figures) -> str:
                 f" ({paper_speed} m/s)" if paper_speed else "")
         lines.append(f"| {r['title']} | {paper_rate} | {r['successes']}/{r['trials']} ({lo:.2f}–{hi:.2f}) | "
                      f"{outcomes} | {speed} | {intensity} | {stop} | {hover} | {c['verdict']} |")
+    if "uncertain" in results:
+        lines += _uncertain_table(results)
     if "baseline" in results:
         lines += _baseline_table(results)
     lines += ["", "## Row by row: where the simulation agrees with the paper, and where not, and why", ""]

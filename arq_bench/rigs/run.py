@@ -3,7 +3,9 @@
 ``trial_task`` is the module-level function a worker process (or a Dask worker) calls; all it
 gets is a :class:`~arq_bench.campaign.TrialSpec`: the scenario file, its overrides, the
 prototype (its spec file and the folder of its URDFs), the trial's seed and its drawn
-variation. It returns the trial's summary, its outcome and, for the first trial of each
+variation, and, when its robot is not the nominal one, that it is drawn from the seed
+(``uncertain``) or which numbers are set (``numbers``: a sensitivity study's sample point). It
+returns the trial's summary, its outcome, the draw it flew and, for the first trial of each
 campaign, the time series the report plots.
 
 A campaign checks before it starts what every trial would need (the URDFs built and current,
@@ -12,6 +14,7 @@ the approach long enough), so that bad input is refused with one line and nothin
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 from dataclasses import dataclass
@@ -21,6 +24,7 @@ from ..campaign import ResultStore, TrialSpec, run_campaign, seeded_trials
 from ..errors import ArqError
 from ..spec import PrototypeSpec, load_spec
 from ..stamp import fresh_urdf
+from ..uncertainty import check_drawable, tolerance_digest, trial_draw
 from ..workspace import Workspace, package_sources_digest, urdf_dir_for
 from .scenario import Scenario, load_scenario, to_raw
 from .trial import check_duration, draw_variation, planned_contact_s, run_trial
@@ -28,10 +32,12 @@ from .trial import check_duration, draw_variation, planned_contact_s, run_trial
 
 @dataclass(frozen=True)
 class Prototype:
-    """The robot a campaign flies: its spec and the folder its URDFs were built into."""
+    """The robot a campaign flies: its spec and the folder its URDFs were built into; with
+    ``uncertain``, every trial flies a robot drawn from the spec's tolerances (:mod:`arq_bench.uncertainty`)."""
 
     spec: PrototypeSpec
     urdf_dir: Path
+    uncertain: bool = False
 
     @property
     def name(self) -> str:
@@ -44,18 +50,25 @@ class Prototype:
 
     @classmethod
     def of(cls, workspace: Workspace, scenario: Scenario | None = None, spec: str | Path | None = None,
-           overrides: dict | None = None) -> Prototype:
+           overrides: dict | None = None, uncertain: bool = False) -> Prototype:
         """The prototype a command flies: ``spec`` (``--spec``: a name in the workspace's cad/ or a
-        path), else the scenario's ``vehicle.spec``, else the workspace's default."""
+        path), else the scenario's ``vehicle.spec``, else the workspace's default; ``uncertain``
+        (``--uncertain``): drawn per trial."""
         ref = spec or (scenario.vehicle.spec if scenario is not None else "") or None
         path = workspace.spec_path(ref)
         loaded = load_spec(path, overrides)
-        return cls(loaded, urdf_dir_for(path))
+        return cls(loaded, urdf_dir_for(path), uncertain)
+
+    def under_uncertainty(self) -> Prototype:
+        """The same prototype, its robot drawn per trial."""
+        return dataclasses.replace(self, uncertain=True)
 
     def check_built(self, variant: str) -> None:
         """Refuse (one line) a variant whose URDF is missing or stale, or obstacle models that are
         not the ones this version of arq-bench generates."""
         fresh_urdf(self.spec, variant, self.urdf_dir)
+        if self.uncertain:
+            check_drawable(self.spec)
         from ..model.obstacles import obstacle_files
 
         for name, text in obstacle_files().items():
@@ -74,11 +87,14 @@ def trial_task(spec: TrialSpec) -> dict:
     p = spec.params
     scenario = load_scenario(p["scenario"], p.get("overrides") or {})
     proto = load_spec(p["spec"])
+    draw = trial_draw(proto, spec.seed, bool(p.get("uncertain")), p.get("numbers"))
     result = run_trial(scenario, spec.seed, spec=proto, urdf_dir=p["urdf_dir"], record=bool(p.get("record")),
-                       variation=p.get("variation"))
+                       variation=p.get("variation"), draw=draw)
     out = result.as_dict()
     out["outcome"] = result.summary.outcome
     out["variation"] = p.get("variation")
+    if draw is not None:
+        out["draw"] = draw.as_record()
     if p.get("record"):
         out["series"] = result.series
     return out
@@ -93,6 +109,8 @@ def campaign_trials(scenario: Scenario, overrides: dict, prototype: Prototype,
     n = count or scenario.trials.count
     base = {"scenario": str(Path(scenario.source_path).resolve()), "overrides": overrides,
             "spec": str(Path(prototype.spec.source_path).resolve()), "urdf_dir": str(prototype.urdf_dir.resolve())}
+    if prototype.uncertain:
+        base["uncertain"] = True
     trials = seeded_trials(scenario.trials.seed, n, lambda i, rng: {
         **base, "record": i == 0, "variation": draw_variation(scenario, rng)})
     # Before any worker starts: the slowest approach must reach its obstacle within the trial.
@@ -121,9 +139,13 @@ def code_digest() -> str:
 
 def campaign_config(scenario: Scenario, overrides: dict, prototype: Prototype) -> dict:
     """What a stored trial must have been run with to be reused on resume. (Not the trial count:
-    trial i is the same whatever the count, so a campaign can be extended.)"""
-    return {"scenario": scenario.name, "overrides": overrides, "scenario_sha": scenario_digest(scenario),
-            "spec": prototype.name, "spec_sha": prototype.digest, "code": code_digest()}
+    trial i is the same whatever the count, so a campaign can be extended.) Under uncertainty, the
+    tolerances drawn from (their hash) too."""
+    config = {"scenario": scenario.name, "overrides": overrides, "scenario_sha": scenario_digest(scenario),
+              "spec": prototype.name, "spec_sha": prototype.digest, "code": code_digest()}
+    if prototype.uncertain:
+        config["uncertain"] = tolerance_digest(prototype.spec)
+    return config
 
 
 def campaign_name(stem: str, prototype: Prototype, config: dict) -> str:
@@ -131,7 +153,7 @@ def campaign_name(stem: str, prototype: Prototype, config: dict) -> str:
     configuration, so that the campaigns of several prototypes (or of one spec before and after
     an edit) sit side by side in one database and a rerun of the same one resumes it."""
     h = hashlib.sha256(json.dumps(config, sort_keys=True).encode()).hexdigest()[:8]
-    return f"{stem}/{prototype.name}-{h}"
+    return f"{stem}/{prototype.name}{'-uncertain' if prototype.uncertain else ''}-{h}"
 
 
 def run_scenario_campaign(name: str | None, scenario: Scenario, overrides: dict, store: ResultStore,

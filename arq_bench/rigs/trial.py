@@ -24,6 +24,7 @@ from ..physics.hall import HallFault, bench_calibration
 from ..physics.sim import Simulation
 from ..physics.world import Obstacle, World, obstacle_urdf
 from ..spec import PrototypeSpec, load_spec
+from ..uncertainty import Draw
 from ..workspace import urdf_dir_for
 from .flight import OnboardFlight
 from .mission import Approach
@@ -181,7 +182,8 @@ def check_duration(scenario: Scenario, t_contact: float, speed: float) -> None:
 
 def run_trial(scenario: Scenario, seed: int, spec: PrototypeSpec | None = None,
               workdir: str | Path | None = None, record: bool = True, variation: dict | None = None,
-              on_step=None, free_flight: bool | None = None, urdf_dir: str | Path | None = None) -> TrialResult:
+              on_step=None, free_flight: bool | None = None, urdf_dir: str | Path | None = None,
+              draw: Draw | None = None) -> TrialResult:
     """Run one trial of a scenario with a seed; deterministic for a given (scenario, seed).
 
     ``variation`` (speed_m_s, yaw_deg, lateral_m) is drawn from the seed when not given (a
@@ -191,7 +193,9 @@ def run_trial(scenario: Scenario, seed: int, spec: PrototypeSpec | None = None,
     ``free_flight``: step the vehicle as one rigid body while nothing is near (default: yes, unless
     ``on_step`` is given, which may read the articulated body at any step; a callback that reads
     it only near a contact, as the snapshots do, may pass True and get the campaign's numbers).
-    ``urdf_dir``: where the spec's URDFs are (default: its workspace's ``urdf/``)."""
+    ``urdf_dir``: where the spec's URDFs are (default: its workspace's ``urdf/``).
+    ``draw``: fly the robot of this draw of ``spec`` (:mod:`arq_bench.uncertainty`) instead of
+    the nominal one; the onboard software stays configured from ``spec``."""
     spec = spec or load_spec()
     workdir = Path(workdir) if workdir else OBSTACLE_DIR
     urdf_dir = Path(urdf_dir) if urdf_dir else urdf_dir_for(spec.source_path)
@@ -202,9 +206,9 @@ def run_trial(scenario: Scenario, seed: int, spec: PrototypeSpec | None = None,
     if free_flight is None:
         free_flight = on_step is None
     world = World(spec, variant=variant, urdf_dir=urdf_dir, obstacles=tuple(obstacles), start_position=start,
-                  start_yaw=yaw, hover_start=scenario.rig != "drop", free_flight=free_flight)
+                  start_yaw=yaw, hover_start=scenario.rig != "drop", free_flight=free_flight, draw=draw)
     try:
-        return _run(scenario, seed, spec, world, mission, info, record, on_step)
+        return _run(scenario, seed, world.spec, world, mission, info, record, on_step)
     finally:
         world.close()
 
@@ -212,8 +216,8 @@ def run_trial(scenario: Scenario, seed: int, spec: PrototypeSpec | None = None,
 def _run(scenario, seed, spec, world, mission, info, record, on_step) -> TrialResult:
     cond = scenario.conditions
     rig = scenario.rig
-    mass, inertia = world.mass_properties()
-    params = from_spec(spec, mass, inertia)
+    mass, inertia = world.model_mass_properties()
+    params = from_spec(world.model_spec, mass, inertia)
     calibration = _calibration_of(spec)
     flight = OnboardFlight(params, mission, calibration, scenario.vehicle.detector,
                            scenario.vehicle.recovery, spec.imu.rate_hz, motors=rig != "drop")
@@ -363,6 +367,8 @@ def _calibration_of(spec: PrototypeSpec):
     """The bench calibration of a spec's Hall chain, once per process."""
     key = spec.canonical_json
     if key not in _CALIBRATIONS:
+        if len(_CALIBRATIONS) >= 64:  # (drawn robots: one each)
+            _CALIBRATIONS.clear()
         _CALIBRATIONS[key] = bench_calibration(spec)
     return _CALIBRATIONS[key]
 

@@ -8,6 +8,11 @@ A number outside its plausible range (``schema.py``) needs a reason written besi
 
     stiffness_n_m = { value = 4e5, source = "assumed", beyond_plausible = "a 20 kg lifter" }
 
+and may carry a tolerance, relative or in its unit (``tolerance.py``: the defaults by source, and
+the numbers that are never drawn)::
+
+    damping_n_s_m = { value = 15.0, source = "assumed", tolerance = 0.5 }
+
 Anything that does not fit the schema (a wrong type, a missing or unknown key, a value out of
 its bounds or, without a reason, out of its plausible range) or does not fit together
 (``consistency.py``: rates, arms, rotors, cages, components) raises :class:`SpecError` naming
@@ -29,6 +34,7 @@ from ..errors import ArqError
 from ..files import read_text
 from .consistency import check_consistency
 from .schema import BEYOND_PLAUSIBLE, SOURCES, FieldError, PrototypeSpec, Provenance
+from .tolerance import TOLERANCE, TOLERANCE_ABS, Tolerance, never_drawn
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -50,7 +56,8 @@ def load_spec(path: str | Path | None = None, overrides: dict[str, Any] | None =
     overrides
         Dotted field paths to replace values in the file before validation, e.g.
         ``{"springs.stiffness_n_m": 5000.0}``. An overridden number's provenance becomes
-        ``assumed`` with the note "command-line override".
+        ``assumed`` with the note "command-line override" (its reason to go beyond the plausible
+        range is kept, its written tolerance is not: the new value has the default of its source).
 
     Returns
     -------
@@ -101,9 +108,9 @@ def _load(path: Path, text: str, overrides: dict[str, Any] | None) -> PrototypeS
 
 
 def _values_only(node: Any) -> Any:
-    """The parsed file without provenance: what the model is built from. Notes and the reasons
-    for going beyond a plausible range don't count: the same values make the same URDF and fly the
-    same trials, whatever is written beside them."""
+    """The parsed file without provenance: what the model is built from. Notes, the reasons
+    for going beyond a plausible range and the tolerances don't count: the same values make the
+    same URDF and fly the same nominal trials, whatever is written beside them."""
     if isinstance(node, dict):
         if "value" in node and set(node) <= _NUMBER_KEYS:
             return node["value"]
@@ -111,7 +118,7 @@ def _values_only(node: Any) -> Any:
     return node
 
 
-_NUMBER_KEYS = {"value", "source", "note", BEYOND_PLAUSIBLE}
+_NUMBER_KEYS = {"value", "source", "note", BEYOND_PLAUSIBLE, TOLERANCE, TOLERANCE_ABS}
 
 
 def _apply_override(raw: dict, dotted: str, value: Any, path: Path) -> None:
@@ -207,8 +214,32 @@ def _convert(tp: Any, raw: Any, where: str, meta: typing.Mapping, provenance: di
             raise FieldError(where, f"value must be a list of numbers, got {_kind(value)}")
         if "length" in meta and len(value) != meta["length"]:
             raise FieldError(where, f"must have {meta['length']} entries, got {len(value)}")
-        return tuple(_number(args[0], v, f"{where}[{i}]", meta, plausible) for i, v in enumerate(value))
-    return _number(tp, value, where, meta, plausible)
+        out = tuple(_number(args[0], v, f"{where}[{i}]", meta, plausible) for i, v in enumerate(value))
+        kind = args[0]
+    else:
+        out = _number(tp, value, where, meta, plausible)
+        kind = tp
+    tol = provenance[where].tolerance if provenance is not None else None
+    if tol is not None:
+        _check_tolerance(tol, out, kind, where, meta, plausible)
+    return out
+
+
+def _check_tolerance(tol: Tolerance, value, kind: type, where: str, meta: typing.Mapping, plausible: bool) -> None:
+    """A written tolerance must be drawable: not on a whole number, and every value it reaches
+    within the field's bounds (and its plausible range, unless the number is let beyond it)."""
+    key = _join(where, TOLERANCE if tol.relative is not None else TOLERANCE_ABS)
+    if kind is int:
+        raise FieldError(key, "a whole number is never drawn")
+    unit = f" {meta['unit']}" if meta.get("unit") else ""
+    for v in value if isinstance(value, tuple) else (value,):
+        h = tol.half_width(v)
+        for end in (v - h, v + h):
+            try:
+                _number(float, end, key, meta, plausible)
+            except FieldError as exc:
+                raise FieldError(key, f"{tol.describe(meta.get('unit', ''))} reaches {end:g}{unit}: "
+                                 f"{exc.reason.split(' (')[0]}") from None
 
 
 def _unwrap(raw: Any, where: str, provenance: dict) -> Any:
@@ -219,8 +250,8 @@ def _unwrap(raw: Any, where: str, provenance: dict) -> Any:
         )
     extra = set(raw) - _NUMBER_KEYS
     if extra:
-        raise FieldError(_join(where, sorted(extra)[0]),
-                         f"unknown key (expected value, source, note, {BEYOND_PLAUSIBLE})")
+        raise FieldError(_join(where, sorted(extra)[0]), f"unknown key (expected value, source, note, "
+                         f"{BEYOND_PLAUSIBLE}, {TOLERANCE}, {TOLERANCE_ABS})")
     if "value" not in raw:
         raise FieldError(_join(where, "value"), "missing")
     source = raw.get("source")
@@ -234,8 +265,26 @@ def _unwrap(raw: Any, where: str, provenance: dict) -> Any:
     reason = raw.get(BEYOND_PLAUSIBLE, "")
     if not isinstance(reason, str) or (BEYOND_PLAUSIBLE in raw and not reason.strip()):
         raise FieldError(_join(where, BEYOND_PLAUSIBLE), "must be a string giving the reason")
-    provenance[where] = Provenance(source, note, reason.strip())
+    provenance[where] = Provenance(source, note, reason.strip(), _tolerance(raw, where))
     return raw["value"]
+
+
+def _tolerance(raw: dict, where: str) -> Tolerance | None:
+    """The tolerance written in a number's table (None if none is)."""
+    given = [k for k in (TOLERANCE, TOLERANCE_ABS) if k in raw]
+    if not given:
+        return None
+    if len(given) > 1:
+        raise FieldError(_join(where, TOLERANCE_ABS), f"give {TOLERANCE} (relative) or {TOLERANCE_ABS} (in the "
+                         "field's unit), not both")
+    key = given[0]
+    t = raw[key]
+    if isinstance(t, bool) or not isinstance(t, (int, float)) or not math.isfinite(t) or t < 0:
+        raise FieldError(_join(where, key), f"must be a finite number of at least 0, got {t!r}")
+    why = never_drawn(where)
+    if why:
+        raise FieldError(_join(where, key), f"this number is never drawn ({why})")
+    return Tolerance(relative=float(t)) if key == TOLERANCE else Tolerance(absolute=float(t))
 
 
 def _number(tp: Any, value: Any, where: str, meta: typing.Mapping, plausible: bool = True) -> float | int:

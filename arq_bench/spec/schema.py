@@ -31,6 +31,8 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Literal
 
+from .tolerance import Tolerance
+
 GRAVITY_M_S2 = 9.81
 """Standard gravity, the one value every part of the bench uses."""
 
@@ -475,3 +477,6 @@ class Provenance:
     note: str = ""
     beyond_plausible: str = ""
     """The reason given for a value outside the field's plausible range ("" if none was needed)."""
+    tolerance: Tolerance | None = None
+    """The tolerance written for it (``tolerance`` or ``tolerance_abs``; None: the default of its
+    source applies, :mod:`arq_bench.spec.tolerance`)."""

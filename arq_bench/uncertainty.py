@@ -1,0 +1,343 @@
+"""Model uncertainty: every toleranced number of a spec, drawn per trial from the trial's seed.
+
+A trial *under uncertainty* flies a robot whose toleranced numbers (:mod:`arq_bench.spec.tolerance`:
+written, or the default of their source) are each drawn uniformly within their ± tolerance, from a
+stream of the trial's seed and the number's name alone (the same seed gives the same draw; adding
+a tolerance elsewhere changes no other number's draw). A :class:`Draw` is those numbers; it is
+stored with the trial and flown in two ways:
+
+* the numbers the URDF's links are made of (:data:`~arq_bench.spec.tolerance.INERTIAL_FIELDS`:
+  materials' densities, parts' and components' masses, components' positions, the jigs) change
+  the links' masses, centres of mass and inertias. The URDF records what each link is made of
+  (its metadata's ``inertial_contributions``: each solid with the spec fields that govern its
+  mass and its place, its mass, centre of mass and inertia), so a draw is applied to the loaded
+  model by recombining them (:func:`link_inertials`, the parallel-axis theorem), exactly, without
+  rebuilding the URDF. The shape (geometry, collision shapes, dimensions) stays nominal;
+* every other drawn number is a spec override (:attr:`Draw.spec`): springs, contact, rotors,
+  Hall chain, odometry, IMU, limits. They leave the URDF as it is.
+
+The onboard software stays configured from the nominal spec and the nominal URDF (its mass,
+inertia and rotor constants, :meth:`arq_bench.physics.world.World.model_mass_properties`), as a
+real robot's software is configured from its model; the bench calibration of the Hall chain is
+measured on the drawn robot, as it would be on a real one.
+
+A :class:`Draw` may also be given its numbers (``values``), as the sensitivity study sets them
+at its sample points.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import hashlib
+import json
+import math
+import zlib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from .errors import ArqError
+from .spec import PrototypeSpec, load_spec
+from .spec.tolerance import INERTIAL_FIELDS, Tolerance, default_tolerance, matches
+
+STREAM = b"uncertainty"
+"""Mixed into each draw's seed, so that the draws are independent of the trial's other streams
+(its variation, its sensor noise)."""
+
+Value = float | tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class Uncertain:
+    """One toleranced number of a spec: where it is, its value, its tolerance and where it acts."""
+
+    field: str
+    value: Value
+    tolerance: Tolerance
+    source: str
+    unit: str
+
+    @property
+    def inertial(self) -> bool:
+        """Whether it is one of the numbers the URDF's links are made of."""
+        return matches(self.field, INERTIAL_FIELDS)
+
+    @property
+    def entries(self) -> tuple[float, ...]:
+        return self.value if isinstance(self.value, tuple) else (self.value,)
+
+    def bounds(self) -> list[tuple[float, float]]:
+        """The interval each entry is drawn from."""
+        return [(v - self.tolerance.half_width(v), v + self.tolerance.half_width(v)) for v in self.entries]
+
+    def at(self, entries) -> Value:
+        """This number with the given entries (a float for a scalar)."""
+        entries = [float(e) for e in entries]
+        return tuple(entries) if isinstance(self.value, tuple) else entries[0]
+
+
+def _field_meta(spec: PrototypeSpec, where: str) -> tuple[Any, dict]:
+    """The value of a dotted field of the spec and its schema metadata."""
+    node: Any = spec
+    meta: dict = {}
+    for key in where.split("."):
+        if dataclasses.is_dataclass(node):
+            f = next(f for f in dataclasses.fields(node) if f.name == key)
+            meta = dict(f.metadata)
+            node = getattr(node, key)
+        else:
+            node = node[key]
+    return node, meta
+
+
+def number(spec: PrototypeSpec, where: str) -> Value:
+    """The value of the number at a dotted field path (``components.battery.mass_kg``)."""
+    value = _field_meta(spec, where)[0]
+    return tuple(float(v) for v in value) if isinstance(value, tuple) else float(value)
+
+
+_NUMBERS: dict[int, tuple[PrototypeSpec, tuple[Uncertain, ...]]] = {}
+
+
+def _uncertain_numbers(spec: PrototypeSpec) -> tuple[Uncertain, ...]:
+    out = []
+    for where, prov in spec.provenance.items():
+        value, meta = _field_meta(spec, where)
+        if value is None or isinstance(value, int):
+            continue  # whole numbers are never drawn (the loader refuses a tolerance on one)
+        tol = prov.tolerance or default_tolerance(where, prov.source)
+        if tol is None:
+            continue
+        value = tuple(float(v) for v in value) if isinstance(value, tuple) else float(value)
+        if tol.default:
+            tol = _fitted(tol, value, meta, plausible=not prov.beyond_plausible, where=where)
+        if all(tol.half_width(v) == 0.0 for v in (value if isinstance(value, tuple) else (value,))):
+            continue
+        out.append(Uncertain(where, value, tol, prov.source, meta.get("unit", "")))
+    return tuple(sorted(out, key=lambda u: u.field))
+
+
+def uncertain_numbers(spec: PrototypeSpec) -> tuple[Uncertain, ...]:
+    """Every number of the spec that is drawn under uncertainty, by field path.
+
+    A default tolerance that would take a number past its bounds or its plausible range is
+    narrowed, symmetrically, to the widest that keeps it inside (a written one that would is
+    refused when the spec is loaded)."""
+    hit = _NUMBERS.get(id(spec))
+    if hit is None or hit[0] is not spec:
+        if len(_NUMBERS) >= 32:
+            _NUMBERS.clear()
+        hit = _NUMBERS[id(spec)] = (spec, _uncertain_numbers(spec))  # (the spec kept: its id is not reused)
+    return hit[1]
+
+
+def _fitted(tol: Tolerance, value: Value, meta: dict, plausible: bool, where: str) -> Tolerance:
+    """The widest tolerance not beyond ``tol`` that keeps every entry inside its limits."""
+    lows = [meta[k] for k in ("gt", "ge") if k in meta]
+    highs = [meta[k] for k in ("lt", "le") if k in meta]
+    if plausible and "plausible" in meta:
+        lows.append(meta["plausible"][0])
+        highs.append(meta["plausible"][1])
+    strict = ("gt" in meta or "lt" in meta)
+    scale = 1.0
+    for v in value if isinstance(value, tuple) else (value,):
+        h = tol.half_width(v)
+        if h == 0.0:
+            continue
+        room = min([v - lo for lo in lows] + [hi - v for hi in highs] + [h])
+        if room < h:
+            scale = min(scale, max(room, 0.0) / h * (1 - 1e-9 if strict else 1.0))
+    if scale == 1.0:
+        return tol
+    if tol.relative is not None:
+        return Tolerance(relative=tol.relative * scale, default=True)
+    return Tolerance(absolute=tol.absolute * scale, default=True)
+
+
+def tolerance_digest(spec: PrototypeSpec) -> str:
+    """A short hash of what is drawn and how far: a campaign under uncertainty is tied to it."""
+    table = [(u.field, u.tolerance.relative, u.tolerance.absolute) for u in uncertain_numbers(spec)]
+    return hashlib.sha256(json.dumps(table).encode()).hexdigest()[:16]
+
+
+def draw_values(spec: PrototypeSpec, seed: int) -> dict[str, Value]:
+    """Each toleranced number of ``spec`` drawn uniformly within its ± tolerance, from ``seed``."""
+    import numpy as np
+
+    out: dict[str, Value] = {}
+    for u in uncertain_numbers(spec):
+        rng = np.random.default_rng([int(seed), *STREAM, zlib.crc32(u.field.encode())])
+        unit = rng.uniform(-1.0, 1.0, len(u.entries))
+        out[u.field] = u.at(v + u.tolerance.half_width(v) * float(x) for v, x in zip(u.entries, unit))
+    return out
+
+
+@dataclass(frozen=True)
+class Draw:
+    """The numbers of one trial's robot that differ from the nominal spec.
+
+    Attributes
+    ----------
+    nominal
+        The spec as written (what the URDF was built from and the software is configured from).
+    values
+        Field path to the drawn (or set) value: a float, or a tuple for a vector.
+    """
+
+    nominal: PrototypeSpec
+    values: Mapping[str, Value]
+
+    def __post_init__(self) -> None:
+        known = {u.field for u in uncertain_numbers(self.nominal)} | set(self.nominal.provenance)
+        for where in self.values:
+            if where not in known:
+                raise ArqError(f"{self.nominal.source_path}: {where}: no such number in the spec")
+
+    @property
+    def inertial(self) -> dict[str, Value]:
+        """The drawn numbers the URDF's links are made of."""
+        return {k: v for k, v in self.values.items() if matches(k, INERTIAL_FIELDS)}
+
+    @functools.cached_property
+    def spec(self) -> PrototypeSpec:
+        """The spec of the robot flown: the nominal one with every drawn number in it, checked
+        like any spec (bounds, plausible ranges, the checks across fields)."""
+        path = self.nominal.source_path
+        if load_spec(path).canonical_json != self.nominal.canonical_json:
+            raise ArqError(f"{path}: a draw is made of the spec as its file says (it was loaded with overrides, "
+                           "or the file changed)")
+        overrides = {k: list(v) if isinstance(v, tuple) else v for k, v in self.values.items()}
+        try:
+            return load_spec(path, overrides)
+        except ArqError as exc:
+            raise ArqError(f"the drawn robot does not fit together ({exc}); narrow the tolerances of the numbers "
+                           "it names") from None
+
+    def as_record(self) -> dict[str, Any]:
+        """The draw as stored with a trial (JSON: vectors as lists)."""
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in sorted(self.values.items())}
+
+
+def trial_draw(spec: PrototypeSpec, seed: int, uncertain: bool = False,
+               numbers: Mapping[str, Any] | None = None) -> Draw | None:
+    """The draw a trial flies: every toleranced number drawn from ``seed`` (``uncertain``), then
+    ``numbers`` set as given (a sensitivity study's sample point); None when neither changes
+    anything (the nominal robot)."""
+    values: dict[str, Value] = draw_values(spec, seed) if uncertain else {}
+    for k, v in (numbers or {}).items():
+        values[k] = tuple(float(x) for x in v) if isinstance(v, (list, tuple)) else float(v)
+    return Draw(spec, values) if values else None
+
+
+def check_drawable(spec: PrototypeSpec) -> None:
+    """Refuse (one line) a spec whose drawn robots could not fit together: the robot with every
+    toleranced number at the low end of its range, and at the high end, must load."""
+    for side in (0, 1):
+        corner = {u.field: u.at(b[side] for b in u.bounds()) for u in uncertain_numbers(spec)}
+        if corner:
+            _ = Draw(spec, corner).spec
+
+
+# -- the URDF's inertials under a draw ------------------------------------------------------------
+
+def _rz(yaw: float):
+    import numpy as np
+
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _inertia_matrix(six) -> list[list[float]]:
+    ixx, ixy, ixz, iyy, iyz, izz = six
+    return [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]
+
+
+def link_inertials(metadata: dict, nominal: PrototypeSpec, values: Mapping[str, Value]) -> dict:
+    """The links whose mass properties a draw changes, each recombined from the solids it is made
+    of (the URDF metadata's ``inertial_contributions``): a solid whose mass field is drawn keeps its
+    shape and centre of mass and scales its mass and inertia by the drawn/nominal ratio (for a
+    density, by the density's ratio); one whose place is drawn moves by the drawn offset (turned by
+    the yaw it was placed with). Returns ``{link name: MassProperties}`` (only the changed links)."""
+    import numpy as np
+
+    from .cad.mass import MassProperties, combine
+
+    contributions = metadata.get("inertial_contributions")
+    if contributions is None:
+        raise ArqError("the URDF records no inertial contributions (built by an older arq-bench); run "
+                       "`arq-bench urdf build`")
+    wanted = {k: v for k, v in values.items() if matches(k, INERTIAL_FIELDS)}
+    out = {}
+    for link, solids in contributions.items():
+        bodies, changed = [], False
+        for c in solids:
+            mass, com = c["mass_kg"], np.asarray(c["com_m"], dtype=float)
+            inertia = np.asarray(_inertia_matrix(c["inertia_kg_m2"]), dtype=float)
+            field = c.get("mass_field", "")
+            if field in wanted:
+                ratio = float(wanted[field]) / float(number(nominal, field))
+                mass, inertia, changed = mass * ratio, inertia * ratio, True
+            place = c.get("position_field", "")
+            if place in wanted:
+                delta = np.subtract(wanted[place], number(nominal, place))
+                com, changed = com + _rz(c.get("yaw", 0.0)) @ delta, True
+            bodies.append(MassProperties.of(mass, com, inertia))
+        if changed:
+            out[link] = combine(bodies)
+    return out
+
+
+def set_inertials(root, inertials: Mapping) -> None:
+    """Write mass properties into the ``<inertial>`` of the named links of a URDF tree."""
+    for el in root.findall("link"):
+        mp = inertials.get(el.get("name"))
+        if mp is None:
+            continue
+        inertial = el.find("inertial")
+        inertial.find("origin").set("xyz", " ".join(repr(float(v)) for v in mp.com))
+        inertial.find("mass").set("value", repr(float(mp.mass)))
+        i = mp.inertia
+        for key, (r, c) in zip(("ixx", "ixy", "ixz", "iyy", "iyz", "izz"),
+                               ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))):
+            inertial.find("inertia").set(key, repr(float(i[r][c])))
+
+
+def urdf_mass_properties(root, exclude: set[str] = frozenset()):
+    """Mass, centre of mass and inertia about it (body frame) of a URDF tree's links at rest
+    (every joint at zero, yaw-only joint origins as the generator writes them), without the
+    links in ``exclude``: :class:`~arq_bench.cad.mass.MassProperties`."""
+    import numpy as np
+
+    from .cad.mass import MassProperties, combine
+
+    joints = {j.find("child").get("link"): j for j in root.findall("joint")}
+    placed: dict[str, tuple] = {}
+
+    def place(link: str):
+        if link not in placed:
+            joint = joints.get(link)
+            if joint is None:
+                placed[link] = (np.eye(3), np.zeros(3))
+            else:
+                r_parent, t_parent = place(joint.find("parent").get("link"))
+                origin = joint.find("origin")
+                xyz = np.array([float(v) for v in origin.get("xyz", "0 0 0").split()])
+                yaw = float(origin.get("rpy", "0 0 0").split()[2])
+                placed[link] = (r_parent @ _rz(yaw), t_parent + r_parent @ xyz)
+        return placed[link]
+
+    bodies = []
+    for el in root.findall("link"):
+        name = el.get("name")
+        inertial = el.find("inertial")
+        if name in exclude or inertial is None:
+            continue
+        com = [float(v) for v in inertial.find("origin").get("xyz").split()]
+        i = inertial.find("inertia")
+        six = [float(i.get(k)) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")]
+        r, t = place(name)
+        bodies.append(MassProperties.of(float(inertial.find("mass").get("value")), com,
+                                        _inertia_matrix(six)).moved(r, t))
+    return combine(bodies)
+
