@@ -266,7 +266,8 @@ def _cmd_envelope(args) -> int:
         print(json.dumps(env.as_dict(), indent=2))
         return 0
     names = [a.name for a in env.axes]
-    print(f"envelope of {env.scenario} flown by {prototype.name}, target {env.target:g}, "
+    print(f"envelope of {env.scenario} flown by {prototype.name}{' under uncertainty' if prototype.uncertain else ''}, "
+          f"target {env.target:g}, "
           f"{env.trials_per_cell} trials a cell{' (adaptive)' if env.adaptive else ''}")
     print("  " + "  ".join(f"{n:>18s}" for n in names) + "   success (95 % CI)   limiting")
     for c in env.cells:
@@ -286,6 +287,59 @@ def _cmd_envelope(args) -> int:
     return 0
 
 
+SENSITIVITY_ROWS = 15
+"""The ranked numbers the sensitivity command prints (all of them are in sensitivity.json)."""
+
+
+def _cmd_sensitivity(args) -> int:
+    from .campaign import ResultStore
+    from .rigs.scenario import load_scenario, parse_override
+    from .studies.sensitivity import OUTCOMES, run_sensitivity, write_sensitivity
+
+    ws = _workspace(args)
+    overrides = dict(parse_override(o) for o in args.set or [])
+    scenario = load_scenario(args.scenario, overrides, ws)
+    prototype = _prototype(args, ws, scenario)
+    prototype.check_built(scenario.vehicle.variant)
+    out = Path(args.out) if args.out else ws.results_dir / f"sensitivity-{scenario.name}-{prototype.name}"
+    db = Path(args.db) if args.db else ws.results_dir / "rigs.sqlite"
+    with ResultStore(db) as store:
+        result = run_sensitivity(args.scenario, prototype, ws, store, overrides, params=args.params,
+                                 method=args.method, trials=args.trials, trajectories=args.trajectories,
+                                 samples=args.samples, keep=args.keep, workers=args.workers,
+                                 scheduler=args.scheduler, progress=not args.no_progress)
+    written = write_sensitivity(result, out)
+    if args.json:
+        print(json.dumps(result.as_dict(), indent=2))
+        return 0
+    m = result.screening
+    shown = [o for o in OUTCOMES if o.key in m.indices]
+    print(f"sensitivity of {result.scenario} flown by {prototype.name}: Morris screening of {len(m.factors)} "
+          f"toleranced numbers, {m.points} points x {result.trials_per_point} trials (campaign {m.campaign!r})")
+    print("score: mu* / the outcome's standard deviation over the design, the largest over the outcomes")
+    print(f"  {'':4s}{'number':44s}{'tolerance':>11s}{'score':>7s}" + "".join(f"{o.short:>10s}" for o in shown))
+    for rank, f in enumerate(m.ranking()[:SENSITIVITY_ROWS], 1):
+        cells = "".join(f"{m.indices[o.key][f.field]['share']:>10.2f}" for o in shown)
+        print(f"  {rank:<4d}{f.field:44s}{f.tolerance:>11s}{m.score(f.field):>7.2f}{cells}")
+    if len(m.factors) > SENSITIVITY_ROWS:
+        print(f"  ... {len(m.factors) - SENSITIVITY_ROWS} more in sensitivity.json")
+    for key, why in m.skipped.items():
+        print(f"  (not ranked on {key}: {why})")
+    if result.sobol is not None:
+        s = result.sobol
+        shown = [o for o in OUTCOMES if o.key in s.indices]
+        print(f"Sobol' indices of the {len(s.factors)} numbers that survived, {s.points} points "
+              f"(campaign {s.campaign!r}); each cell S1 / ST")
+        print(f"  {'number':44s}" + "".join(f"{o.label:>20s}" for o in shown))
+        for f in s.ranking():
+            cells = "".join(f"{s.indices[o.key][f.field]['S1']:>11.2f} /{s.indices[o.key][f.field]['ST']:>6.2f} "
+                            for o in shown)
+            print(f"  {f.field:44s}{cells}")
+    print(f"measure first: {', '.join(f.field for f in (result.sobol or m).ranking()[:3])}; "
+          f"wrote {', '.join(_rel(p) for p in written)}; campaigns in {_rel(db)}")
+    return 0
+
+
 def _project_arg(p) -> None:
     p.add_argument("--project", metavar="DIR", help="the workspace (default: found from the current directory up)")
 
@@ -302,7 +356,7 @@ def _spec_arg(p, what: str = "prototype spec") -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .cliargs import output_dir, output_file, real, scheduler_address, schema_field, whole
+    from .cliargs import globs, output_dir, output_file, power_of_two, real, scheduler_address, schema_field, whole
     from .rigs.scenario import Trials
     from .stamp import VARIANTS
 
@@ -399,6 +453,34 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--json", action="store_true", help="envelope.json on stdout")
     e.add_argument("--no-progress", action="store_true", help="no progress bars")
     e.set_defaults(func=_cmd_envelope)
+
+    sn = sub.add_parser("sensitivity", help="rank the toleranced numbers of a prototype by their effect on a "
+                       "scenario's outcomes (SALib: Morris screening, Sobol' on the survivors)")
+    sn.add_argument("scenario", help="a scenario of the workspace (wall_one_arm, pole, ...) or a .toml")
+    sn.add_argument("--params", type=globs, metavar="GLOB,...",
+                   help="vary only the toleranced numbers whose field matches, e.g. 'springs.*,contact.*' "
+                        "(default: every one)")
+    sn.add_argument("--method", choices=("morris", "sobol"), default="morris",
+                   help="morris: screening (default); sobol: the screening, then Sobol' indices on its survivors")
+    _spec_arg(sn, "the prototype whose numbers are varied")
+    _project_arg(sn)
+    sn.add_argument("--trials", type=schema_field(Trials, "count"), default=2,
+                   help="seeded trials per sample point (default 2; the same seeds at every point)")
+    sn.add_argument("--trajectories", type=whole(2, 1000), default=4,
+                   help="Morris trajectories: (numbers + 1) points each (default 4)")
+    sn.add_argument("--samples", type=power_of_two(4, 65536), default=32,
+                   help="Sobol' base sample, a power of two: samples x (survivors + 2) points (default 32)")
+    sn.add_argument("--keep", type=whole(1, 50), default=4, help="at most this many survivors go to Sobol' (4)")
+    sn.add_argument("--set", action="append", metavar="SECTION.FIELD=VALUE",
+                   help="override a scenario field at every point (repeatable)")
+    sn.add_argument("-o", "--out", type=output_dir, help="folder for sensitivity.json and sensitivity.png (default: "
+                   "results/sensitivity-SCENARIO-SPEC/)")
+    sn.add_argument("--db", type=output_file, help="results database (default: the workspace's results/rigs.sqlite)")
+    sn.add_argument("--workers", type=whole(1, 1024), help="local worker processes (default: all cores)")
+    sn.add_argument("--scheduler", type=scheduler_address, help="tcp://HOST:PORT of a Dask distributed scheduler")
+    sn.add_argument("--json", action="store_true", help="sensitivity.json on stdout")
+    sn.add_argument("--no-progress", action="store_true", help="no progress bars")
+    sn.set_defaults(func=_cmd_sensitivity)
 
     from .springs.cli import add_parser as add_springs_parser
 

@@ -70,6 +70,24 @@ def schema_field(cls: type, name: str):
     return parse
 
 
+def power_of_two(lo: int, hi: int):
+    """A power of two in [lo, hi] (a Sobol' sequence's sample size)."""
+    def parse(text: str) -> int:
+        value = whole(lo, hi)(text)
+        if value & (value - 1):
+            _fail(f"must be a power of two (Sobol' sampling), got {value}")
+        return value
+    return parse
+
+
+def globs(text: str) -> list[str]:
+    """A comma-separated list of field globs (``springs.*,contact.*``), none of them empty."""
+    items = [t.strip() for t in text.split(",")]
+    if not all(items):
+        _fail(f"expected GLOB[,GLOB...] such as springs.*,contact.*, got {text!r}")
+    return items
+
+
 def scheduler_address(text: str) -> str:
     """``tcp://HOST:PORT`` of a Dask scheduler (its form; whether it answers is the campaign's to find)."""
     scheme, sep, rest = text.partition("://")

@@ -280,7 +280,8 @@ def run_envelope(scenario_ref: str, axes: list[Axis], prototype: Prototype, work
         cells += [c for c in column if c.trials]
         limits.append(_limit(fixed, speed, column))
     return Envelope(base.name, {"spec": prototype.name, "spec_path": prototype.spec.source_path,
-                                "spec_sha": prototype.digest}, axes, target, n, adaptive, cells, limits)
+                                "spec_sha": prototype.digest, "uncertain": prototype.uncertain},
+                    axes, target, n, adaptive, cells, limits)
 
 
 def _speed_axis(axes: list[Axis], along: str | None) -> Axis | None:
@@ -414,7 +415,7 @@ def _figure(env: Envelope, path: Path) -> None:
             ax.set_ylabel("success rate")
             ax.legend(fontsize=8)
         ax.set_xlabel(speed.field)
-        title = f"{env.scenario}, {env.prototype['spec']}"
+        title = f"{env.scenario}, {env.prototype['spec']}{' (uncertain)' if env.prototype.get('uncertain') else ''}"
         if fixed_panel:
             title += " | " + ", ".join(f"{k.rsplit('.', 1)[-1]}={v}" for k, v in fixed_panel.items())
         ax.set_title(title, fontsize=9)

@@ -1,0 +1,404 @@
+"""``arq-bench sensitivity``: which toleranced numbers of a prototype move its outcomes, ranked.
+
+The *factors* are the spec's toleranced numbers (:func:`arq_bench.uncertainty.uncertain_numbers`:
+written tolerances, else the defaults by source), or those whose field matches ``--params``
+globs (``springs.*,contact.*``), each over its ± tolerance; a vector (a component's position) is
+one factor whose entries move together (a SALib *group*). The design comes from SALib:
+
+* ``morris``: Morris screening (``trajectories`` x (factors + 1) points on a 4-level grid). Per
+  factor and outcome, mu* is the mean absolute change of the outcome when the number crosses its
+  whole tolerance range (SALib's elementary effects in the unit range); divided by the outcome's
+  spread over the design (its standard deviation) it is comparable across outcomes. A factor's
+  score is its largest such share: the ranking, what to measure first;
+* ``sobol``: the screening, then Sobol' indices (first order S1 and total ST, Saltelli's sampling,
+  ``samples`` x (factors + 2) points) on the few numbers that survive it (score at least
+  :data:`SURVIVE_SHARE` of the best, at most ``keep``).
+
+Outcomes (:data:`OUTCOMES`): the success rate and the continuous ones a designer reads (peak
+cage and hard-stop load, largest tilt, C_B, stop time). Each sample point is a few seeded
+trials of the scenario with those numbers set (the same seeds at every point: differences
+between points are the numbers'), the other numbers nominal. All the points of one design are
+one campaign of the results database (keys ``POINT/TRIAL``, the point named by a hash of its
+numbers): one pool of workers and one progress bar serve hundreds of points, a killed study
+resumes trial by trial, and a later design that visits the same point reuses it.
+
+The evaluation is a plain function of the points (:class:`CampaignEvaluator` for campaigns), so
+the plumbing can be checked on analytic functions with known indices.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import statistics
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..campaign import TrialSpec, run_campaign
+from ..campaign.store import to_json
+from ..errors import ArqError
+from ..rigs.outcome import succeeded
+from ..rigs.run import Prototype, campaign_config, campaign_name, campaign_trials, trial_task
+from ..rigs.scenario import load_scenario
+from ..spec.tolerance import matches
+from ..uncertainty import uncertain_numbers
+from ..workspace import Workspace
+
+LEVELS = 4
+"""Morris grid levels (the usual 4: steps of two thirds of the range)."""
+SURVIVE_SHARE = 0.1
+"""A factor survives the screening when its score is at least this share of the best one."""
+
+
+@dataclass(frozen=True)
+class Outcome:
+    key: str  # a trial summary field, or "success"
+    label: str
+    short: str  # a table column's heading
+    unit: str = ""
+
+
+OUTCOMES = (Outcome("success", "success rate", "success"), Outcome("peak_cage_force_n", "peak cage load", "cage", "N"),
+            Outcome("peak_stop_force_n", "peak hard-stop load", "hard stop", "N"),
+            Outcome("max_tilt_deg", "largest tilt", "tilt", "deg"), Outcome("intensity", "C_B", "C_B"),
+            Outcome("full_stop_after_contact_s", "stop time", "stop time", "s"))
+"""What each sample point is measured by."""
+
+
+@dataclass(frozen=True)
+class Factor:
+    """One number varied: its field, nominal value and the range of each entry."""
+
+    field: str
+    nominal: tuple[float, ...]
+    lows: tuple[float, ...]
+    highs: tuple[float, ...]
+    vector: bool = False
+    tolerance: str = ""
+
+    def value(self, entries) -> float | list[float]:
+        entries = [float(e) for e in entries]
+        return entries if self.vector else entries[0]
+
+
+def factors_of(spec, patterns: Sequence[str] | None = None) -> list[Factor]:
+    """The toleranced numbers of a spec as factors, those matching ``patterns`` if given (each
+    pattern must match one: a pattern that matches nothing is a typo, refused in one line)."""
+    numbers = uncertain_numbers(spec)
+    if patterns:
+        for p in patterns:
+            if not any(matches(u.field, [p]) for u in numbers):
+                raise ArqError(f"--params {p}: matches none of the {len(numbers)} toleranced numbers of "
+                               f"{Path(spec.source_path).name} (e.g. {', '.join(u.field for u in numbers[:3])})")
+        numbers = [u for u in numbers if matches(u.field, patterns)]
+    out = []
+    for u in numbers:
+        bounds = u.bounds()
+        out.append(Factor(u.field, u.entries, tuple(b[0] for b in bounds), tuple(b[1] for b in bounds),
+                          isinstance(u.value, tuple), u.tolerance.describe(u.unit)))
+    if not out:
+        raise ArqError(f"{spec.source_path}: no toleranced number to vary")
+    return out
+
+
+def problem(factors: Sequence[Factor]) -> dict:
+    """The SALib problem: one variable per entry, the entries of a vector in one group."""
+    names, bounds, groups = [], [], []
+    for f in factors:
+        for i, (lo, hi) in enumerate(zip(f.lows, f.highs)):
+            names.append(f"{f.field}[{i}]" if f.vector else f.field)
+            # A zero-width entry (a coordinate without tolerance): SALib needs lo < hi.
+            bounds.append([lo, hi] if hi > lo else [lo, lo + 1e-12])
+            groups.append(f.field)
+    return {"num_vars": len(names), "names": names, "bounds": bounds, "groups": groups}
+
+
+def point_numbers(factors: Sequence[Factor], row) -> dict:
+    """One sample point (a row of SALib's matrix) as spec numbers, ``field -> value``."""
+    out, k = {}, 0
+    for f in factors:
+        n = len(f.nominal)
+        out[f.field] = f.value(row[k:k + n])
+        k += n
+    return out
+
+
+def point_key(numbers: dict) -> str:
+    """A sample point's name: a hash of its numbers."""
+    return hashlib.sha256(to_json(numbers).encode()).hexdigest()[:12]
+
+
+Evaluator = Callable[[Sequence[Factor], list[dict]], list[dict]]
+"""``evaluate(factors, points) -> outcomes``: for each point (``field -> value``) a dict
+``outcome key -> value`` (None where the point has none)."""
+
+
+def _matrix(values: list[dict], key: str):
+    import numpy as np
+
+    column = [v.get(key) for v in values]
+    if any(c is None or not math.isfinite(c) for c in column):
+        return None, sum(c is None or not math.isfinite(c) for c in column)
+    return np.asarray(column, dtype=float), 0
+
+
+@dataclass
+class Screening:
+    """What one design found, per factor and outcome."""
+
+    method: str
+    factors: list[Factor]
+    points: int
+    campaign: str = ""
+    indices: dict = field(default_factory=dict)  # outcome -> field -> {mu_star, mu_star_conf, sigma, share} or S1/ST
+    skipped: dict = field(default_factory=dict)  # outcome -> why
+
+    def score(self, name: str) -> float:
+        """A factor's largest share of an outcome's spread (Morris) or total index (Sobol)."""
+        key = "share" if self.method == "morris" else "ST"
+        return max((per[name][key] for per in self.indices.values() if name in per), default=0.0)
+
+    def ranking(self) -> list[Factor]:
+        return sorted(self.factors, key=lambda f: (-self.score(f.field), f.field))
+
+    def survivors(self, keep: int) -> list[Factor]:
+        ranked = self.ranking()
+        best = self.score(ranked[0].field) if ranked else 0.0
+        if best <= 0.0:
+            return []
+        return [f for f in ranked if self.score(f.field) >= SURVIVE_SHARE * best][:keep]
+
+    def as_dict(self) -> dict:
+        return {"method": self.method, "points": self.points, "campaign": self.campaign,
+                "ranking": [{"field": f.field, "tolerance": f.tolerance, "nominal": f.value(f.nominal),
+                             "range": [f.value(f.lows), f.value(f.highs)], "score": self.score(f.field),
+                             "indices": {o: per[f.field] for o, per in self.indices.items() if f.field in per}}
+                            for f in self.ranking()],
+                "skipped_outcomes": self.skipped}
+
+
+def morris(factors: Sequence[Factor], evaluate: Evaluator, trajectories: int, seed: int) -> Screening:
+    """Morris screening of ``factors``; see the module docstring."""
+    from SALib.analyze import morris as analyze
+    from SALib.sample import morris as sample
+
+    prob = problem(factors)
+    x = sample.sample(prob, trajectories, num_levels=LEVELS, seed=seed)
+    points = [point_numbers(factors, row) for row in x]
+    values = evaluate(factors, points)
+    result = Screening("morris", list(factors), len(points))
+    for outcome in OUTCOMES:
+        y, missing = _matrix(values, outcome.key)
+        if y is None:
+            result.skipped[outcome.key] = f"no value at {missing} of {len(points)} points"
+            continue
+        spread = float(y.std())
+        if spread == 0.0:
+            result.skipped[outcome.key] = "the same at every point"
+            continue
+        si = analyze.analyze(prob, x, y, num_levels=LEVELS, seed=seed)
+        result.indices[outcome.key] = {
+            name: {"mu_star": float(ms), "mu_star_conf": float(conf),
+                   "sigma": float(sd) if math.isfinite(sd) else None,  # (SALib has none for a vector's group)
+                   "share": float(ms) / spread,
+                   "share_conf": float(conf) / spread}
+            for name, ms, conf, sd in zip(si["names"], si["mu_star"], si["mu_star_conf"], si["sigma"])}
+    return result
+
+
+def sobol(factors: Sequence[Factor], evaluate: Evaluator, samples: int, seed: int) -> Screening:
+    """Sobol' first-order and total indices of ``factors`` (Saltelli's sampling, no second order)."""
+    from SALib.analyze import sobol as analyze
+    from SALib.sample import sobol as sample
+
+    prob = problem(factors)
+    x = sample.sample(prob, samples, calc_second_order=False, seed=seed)
+    points = [point_numbers(factors, row) for row in x]
+    values = evaluate(factors, points)
+    result = Screening("sobol", list(factors), len(points))
+    for outcome in OUTCOMES:
+        y, missing = _matrix(values, outcome.key)
+        if y is None:
+            result.skipped[outcome.key] = f"no value at {missing} of {len(points)} points"
+            continue
+        if float(y.std()) == 0.0:
+            result.skipped[outcome.key] = "the same at every point"
+            continue
+        si = analyze.analyze(prob, y, calc_second_order=False, seed=seed + 1)  # (SALib ignores a seed of 0)
+        names = list(dict.fromkeys(prob["groups"]))
+        result.indices[outcome.key] = {
+            name: {"S1": float(s1), "S1_conf": float(c1), "ST": float(st), "ST_conf": float(ct)}
+            for name, s1, c1, st, ct in zip(names, si["S1"], si["S1_conf"], si["ST"], si["ST_conf"])}
+    return result
+
+
+def point_outcomes(records: list[dict]) -> dict:
+    """A sample point's outcomes from its stored trials: the success rate and the mean of each
+    continuous outcome over the trials that have it (trials that ended in an error are left out)."""
+    done = [r for r in records if r["outcome"] != "error"]
+    out: dict = {"trials": len(done), "errors": len(records) - len(done)}
+    out["success"] = statistics.fmean(succeeded(r["outcome"]) for r in done) if done else None
+    for o in OUTCOMES[1:]:
+        vals = [r["result"]["summary"].get(o.key) for r in done]
+        vals = [v for v in vals if v is not None and math.isfinite(v)]
+        out[o.key] = statistics.fmean(vals) if vals else None
+    return out
+
+
+class CampaignEvaluator:
+    """Evaluates sample points as seeded trials of a scenario, all the points of one design in one
+    campaign (see the module docstring)."""
+
+    def __init__(self, scenario_ref: str, prototype: Prototype, workspace: Workspace, store, overrides: dict,
+                 trials: int, workers=None, scheduler=None, progress=True):
+        self.scenario = load_scenario(scenario_ref, overrides, workspace)
+        self.overrides, self.prototype, self.store = overrides, prototype, store
+        self.trials, self.workers, self.scheduler, self.progress = trials, workers, scheduler, progress
+        self.campaigns: list[str] = []
+        self.base = campaign_trials(self.scenario, overrides, prototype, trials)  # refuses what cannot run
+
+    def __call__(self, factors: Sequence[Factor], points: list[dict]) -> list[dict]:
+        config = {**campaign_config(self.scenario, self.overrides, self.prototype),
+                  "sensitivity": {"factors": [[f.field, list(f.lows), list(f.highs)] for f in factors],
+                                  "trials_per_point": self.trials}}
+        name = campaign_name(f"sensitivity/{self.scenario.name}", self.prototype, config)
+        keys = [point_key(p) for p in points]
+        specs = {}
+        for key, numbers in zip(keys, points):
+            for t in self.base:
+                k = f"{key}/{t.key}"
+                if k not in specs:  # (a Morris design may visit a point twice)
+                    specs[k] = TrialSpec(k, t.seed, {**t.params, "record": False, "numbers": numbers})
+        run_campaign(name, list(specs.values()), trial_task, self.store, workers=self.workers,
+                     scheduler=self.scheduler, progress=self.progress, config=config)
+        self.campaigns.append(name)
+        by_point: dict[str, list] = {}
+        for r in self.store.results(name):
+            if r["key"] in specs:
+                by_point.setdefault(r["key"].split("/", 1)[0], []).append(r)
+        return [point_outcomes(by_point.get(k, [])) for k in keys]
+
+
+@dataclass
+class Sensitivity:
+    """What :func:`run_sensitivity` found."""
+
+    scenario: str
+    prototype: dict
+    trials_per_point: int
+    screening: Screening
+    sobol: Screening | None = None
+
+    def as_dict(self) -> dict:
+        return {"scenario": self.scenario, "prototype": self.prototype, "trials_per_point": self.trials_per_point,
+                "outcomes": {o.key: {"label": o.label, "unit": o.unit} for o in OUTCOMES},
+                "morris": self.screening.as_dict(), "sobol": self.sobol.as_dict() if self.sobol else None}
+
+
+def run_sensitivity(scenario_ref: str, prototype: Prototype, workspace: Workspace, store, overrides: dict | None = None,
+                    params: Sequence[str] | None = None, method: str = "morris", trials: int = 2,
+                    trajectories: int = 4, samples: int = 32, keep: int = 4, workers=None, scheduler=None,
+                    progress=True, evaluate: Evaluator | None = None) -> Sensitivity:
+    """Rank the toleranced numbers of ``prototype`` by their effect on a scenario's outcomes.
+
+    Parameters
+    ----------
+    scenario_ref
+        A scenario of the workspace by name, or a path.
+    params
+        Globs of the fields to vary (default: every toleranced number).
+    method
+        ``"morris"`` (screening) or ``"sobol"`` (the screening, then Sobol' indices on its survivors).
+    trials
+        Seeded trials per sample point.
+    trajectories
+        Morris trajectories (points: trajectories x (factors + 1)).
+    samples
+        Sobol' base sample (points: samples x (survivors + 2)); a power of two.
+    keep
+        At most this many survivors go on to Sobol'.
+    evaluate
+        The evaluator (default: campaigns of the scenario, :class:`CampaignEvaluator`).
+    """
+    if method not in ("morris", "sobol"):
+        raise ArqError(f"--method {method}: expected morris or sobol")
+    overrides = dict(overrides or {})
+    if prototype.uncertain:
+        raise ArqError("sensitivity: the study sets the numbers itself; fly the nominal prototype")
+    factors = factors_of(prototype.spec, params)
+    evaluator = evaluate or CampaignEvaluator(scenario_ref, prototype, workspace, store, overrides, trials, workers,
+                                              scheduler, progress)
+    scenario = load_scenario(scenario_ref, overrides, workspace)
+    seed = scenario.trials.seed
+    screening = morris(factors, evaluator, trajectories, seed)
+    result = Sensitivity(scenario.name, {"spec": prototype.name, "spec_path": prototype.spec.source_path,
+                                         "spec_sha": prototype.digest}, trials, screening)
+    campaigns = getattr(evaluator, "campaigns", None)
+    if campaigns:
+        screening.campaign = campaigns[-1]
+    if method == "sobol":
+        survivors = screening.survivors(keep)
+        if not survivors:
+            raise ArqError("sensitivity --method sobol: no number moved any outcome in the screening")
+        result.sobol = sobol(survivors, evaluator, samples, seed)
+        if campaigns:
+            result.sobol.campaign = campaigns[-1]
+    return result
+
+
+def write_sensitivity(result: Sensitivity, out_dir: Path) -> list[Path]:
+    """sensitivity.json and sensitivity.png into ``out_dir``; the paths written."""
+    from ..files import write_atomic
+
+    out_dir = Path(out_dir)
+    json_path = out_dir / "sensitivity.json"
+    write_atomic(json_path, json.dumps(result.as_dict(), indent=2).encode())
+    fig_path = out_dir / "sensitivity.png"
+    _figure(result, fig_path)
+    return [json_path, fig_path]
+
+
+FIGURE_FACTORS = 15
+"""The figure shows the best-ranked numbers, at most this many."""
+
+
+def _figure(result: Sensitivity, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    panels = [(result.screening, "share", "share_conf", "Morris mu* / outcome's sd (its tolerance range)")]
+    if result.sobol is not None:
+        panels.append((result.sobol, "ST", "ST_conf", "Sobol' total index ST (S1 hatched)"))
+    rows = min(FIGURE_FACTORS, len(result.screening.factors))
+    fig, axes = plt.subplots(1, len(panels), figsize=(7.5 * len(panels), 1.5 + 0.45 * rows), squeeze=False)
+    for ax, (screen, key, conf, title) in zip(axes[0], panels):
+        ranked = screen.ranking()[:FIGURE_FACTORS]
+        outcomes = [o for o in OUTCOMES if o.key in screen.indices]
+        height = 0.8 / max(len(outcomes), 1)
+        y = np.arange(len(ranked))
+        for k, o in enumerate(outcomes):
+            per = screen.indices[o.key]
+            vals = [per[f.field][key] for f in ranked]
+            err = [per[f.field][conf] for f in ranked]
+            pos = y + (k - (len(outcomes) - 1) / 2) * height
+            ax.barh(pos, vals, height=height, xerr=err, label=o.label, capsize=2)
+            if key == "ST":
+                ax.barh(pos, [per[f.field]["S1"] for f in ranked], height=height, fill=False, hatch="//",
+                        edgecolor="k", linewidth=0.5)
+        ax.set_yticks(y, [f"{f.field} ({f.tolerance})" for f in ranked], fontsize=7)
+        ax.invert_yaxis()
+        ax.set_xlabel(title)
+        ax.grid(axis="x", alpha=0.3)
+        ax.legend(fontsize=7, loc="lower right")
+        ax.set_title(f"{result.scenario}, {result.prototype['spec']}: what to measure first "
+                     f"({screen.points} points x {result.trials_per_point} trials)", fontsize=9)
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(tmp, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    tmp.replace(path)
