@@ -293,14 +293,16 @@ SENSITIVITY_ROWS = 15
 
 def _cmd_sensitivity(args) -> int:
     from .campaign import ResultStore
+    from .rigs.run import campaign_trials
     from .rigs.scenario import load_scenario, parse_override
-    from .studies.sensitivity import OUTCOMES, run_sensitivity, write_sensitivity
+    from .studies.sensitivity import OUTCOMES, factors_of, run_sensitivity, write_sensitivity
 
     ws = _workspace(args)
     overrides = dict(parse_override(o) for o in args.set or [])
     scenario = load_scenario(args.scenario, overrides, ws)
     prototype = _prototype(args, ws, scenario)
-    prototype.check_built(scenario.vehicle.variant)
+    factors_of(prototype.spec, args.params)  # refuse what cannot run before the database is opened
+    campaign_trials(scenario, overrides, prototype, args.trials)
     out = Path(args.out) if args.out else ws.results_dir / f"sensitivity-{scenario.name}-{prototype.name}"
     db = Path(args.db) if args.db else ws.results_dir / "rigs.sqlite"
     with ResultStore(db) as store:

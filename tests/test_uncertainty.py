@@ -1,0 +1,165 @@
+"""Tolerances and draws: written or by default, refused where they cannot be drawn, drawn
+reproducibly from the seed within their ± range, and flown (the drawn spec)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from scipy.stats import kstest
+from specfiles import edit_spec
+
+from arq_bench.errors import ArqError
+from arq_bench.spec import SpecError, load_spec
+from arq_bench.spec.tolerance import DEFAULT_POSITION_TOLERANCE_M, DEFAULT_TOLERANCE, default_tolerance
+from arq_bench.uncertainty import Draw, check_drawable, draw_values, number, trial_draw, uncertain_numbers
+
+
+@pytest.fixture(scope="module")
+def spec():
+    return load_spec()
+
+
+def _tolerances(spec) -> dict:
+    return {u.field: u for u in uncertain_numbers(spec)}
+
+
+def test_a_number_without_a_tolerance_gets_the_default_of_its_source(spec):
+    u = _tolerances(spec)
+    # One number of each source, with what cad/arq.toml says of it.
+    for field, source in (("springs.damping_n_s_m", "assumed"), ("springs.stiffness_n_m", "calibrated"),
+                          ("hall.magnet_remanence_t", "datasheet"), ("rotors.max_thrust_to_weight", "paper"),
+                          ("components.battery.mass_kg", "derived")):
+        assert spec.provenance[field].source == source and spec.provenance[field].tolerance is None
+        assert u[field].tolerance.relative == DEFAULT_TOLERANCE[source], field
+    assert DEFAULT_TOLERANCE == {"paper": 0.02, "datasheet": 0.05, "derived": 0.05, "calibrated": 0.10,
+                                 "assumed": 0.30}
+    # A place has an absolute default (a relative spread of a zero coordinate would be none).
+    place = u["components.battery.position_m"].tolerance
+    assert place.relative is None and place.absolute == DEFAULT_POSITION_TOLERANCE_M["assumed"] == 0.005
+    assert u["components.battery.position_m"].bounds()[2] == pytest.approx((-0.0415, -0.0315))
+
+
+def test_the_software_the_shape_the_schedule_and_whole_numbers_are_exact_by_default(spec):
+    drawn = set(_tolerances(spec))
+    for field in ("control.k_x", "detection.threshold", "recovery.max_velocity_m_s", "rates.physics_hz",
+                  "geometry.stroke_m", "dimensions.motor_radius_m", "components.battery.size_m",
+                  "reference.total_mass_kg", "rotors.spin", "hall.rate_hz", "imu.rate_hz", "odometry.mocap_rate_hz",
+                  "hall.adc_bits", "detection.samples_after_max"):
+        assert field in spec.provenance and field not in drawn, field
+    assert default_tolerance("control.k_x", "datasheet") is None
+    # The rest of the spec's numbers are drawn: 56 of the paper ARQ's.
+    assert len(drawn) == 56
+    assert {"springs.stiffness_n_m", "contact.stiffness_n_m", "materials.nylon.density_kg_m3",
+            "parts.motor.mass_kg", "rigid.jig_mass_kg", "rotors.thrust_cap_to_weight"} <= drawn
+
+
+def test_a_written_tolerance_replaces_the_default_and_leaves_the_values_hash(tmp_path, spec):
+    path = edit_spec(tmp_path, (r'(damping_n_s_m = \{ value = 15.0, source = "assumed")(, note = "oil damper)',
+                                r'\1, tolerance = 0.5\2'),
+                     (r'(position_m = \{ value = \[0.0, 0.0, -0.0365\], source = "assumed")',
+                      r'\1, tolerance_abs = 0.002'),
+                     (r'(k_x = \{ value = \[12.0, 12.0, 16.0\], source = "assumed")', r'\1, tolerance = 0.1'))
+    mine = load_spec(path)
+    assert mine.canonical_json == spec.canonical_json
+    u = _tolerances(mine)
+    assert u["springs.damping_n_s_m"].tolerance.relative == 0.5 and not u["springs.damping_n_s_m"].tolerance.default
+    assert u["springs.damping_n_s_m"].bounds() == [(7.5, 22.5)]
+    assert u["components.battery.position_m"].tolerance.absolute == 0.002
+    # A software number with a written tolerance is drawn (the designer asked for it).
+    assert u["control.k_x"].bounds()[2] == pytest.approx((14.4, 17.6))
+
+
+@pytest.mark.parametrize("edit,says", [
+    ((r'(stiffness_n_m = \{ value = 10500.0, source = "calibrated")', r'\1, tolerance = 0.1, tolerance_abs = 5'),
+     "springs.stiffness_n_m.tolerance_abs: give tolerance (relative) or tolerance_abs"),
+    ((r'(stiffness_n_m = \{ value = 10500.0, source = "calibrated")', r'\1, tolerance = -0.1'),
+     "springs.stiffness_n_m.tolerance: must be a finite number of at least 0"),
+    ((r'(stiffness_n_m = \{ value = 10500.0, source = "calibrated")', r'\1, tolerance = "10 %"'),
+     "springs.stiffness_n_m.tolerance: must be a finite number of at least 0"),
+    ((r'(stiffness_n_m = \{ value = 10500.0, source = "calibrated")', r'\1, tolerance = 1.0'),
+     "springs.stiffness_n_m.tolerance: ±100 % reaches 0 N/m: out of range: must be greater than 0"),
+    ((r'(output_max_v = \{ value = 4.7, source = "datasheet")', r'\1, tolerance_abs = 4.5'),
+     "hall.output_max_v.tolerance_abs: ±4.5 V reaches 0.2 V: implausible for a multirotor of this class"),
+    ((r'(adc_bits = \{ value = 10, source = "datasheet")', r'\1, tolerance = 0.1'),
+     "hall.adc_bits.tolerance: a whole number is never drawn"),
+    ((r'(stroke_m = \{ value = 0.012, source = "assumed")', r'\1, tolerance = 0.1'),
+     "geometry.stroke_m.tolerance: this number is never drawn (the robot's shape"),
+    ((r'(rate_hz = \{ value = 200.0, source = "paper")', r'\1, tolerance = 0.1'),
+     "hall.rate_hz.tolerance: this number is never drawn (a rate of the multi-rate schedule"),
+    ((r'(spin = \{ value = \[1.0, -1.0, 1.0, -1.0\], source = "assumed")', r'\1, tolerance = 0.1'),
+     "rotors.spin.tolerance: this number is never drawn (a direction"),
+    ((r'(stiffness_n_m = \{ value = 10500.0, source = "calibrated")', r'\1, tolerence = 0.1'),
+     "springs.stiffness_n_m.tolerence: unknown key"),
+])
+def test_a_tolerance_that_cannot_be_drawn_is_refused_when_the_spec_is_loaded(tmp_path, edit, says):
+    with pytest.raises(SpecError) as err:
+        load_spec(edit_spec(tmp_path, edit))
+    assert says in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_default_tolerance_is_narrowed_to_stay_inside_the_range_of_its_field():
+    # An assumed restitution of 0.8 would reach 1.04 at +-30 %; the plausible range ends at 0.9.
+    u = _tolerances(load_spec(overrides={"contact.restitution": 0.8}))["contact.restitution"]
+    lo, hi = u.bounds()[0]
+    assert hi == pytest.approx(0.9) and lo == pytest.approx(0.7) and u.tolerance.default
+
+
+def test_draws_are_reproducible_from_the_seed_and_within_each_tolerance(spec):
+    numbers = uncertain_numbers(spec)
+    first = draw_values(spec, 12345)
+    assert draw_values(spec, 12345) == first
+    assert draw_values(spec, 12346) != first
+    assert set(first) == {u.field for u in numbers}
+    seeds = range(300)
+    draws = [draw_values(spec, s) for s in seeds]
+    for u in numbers:
+        for i, (lo, hi) in enumerate(u.bounds()):
+            if hi == lo:
+                continue
+            x = np.array([d[u.field][i] if isinstance(u.value, tuple) else d[u.field] for d in draws])
+            assert x.min() >= lo and x.max() <= hi, u.field
+            # Uniform over the range: 300 draws fill it (Kolmogorov-Smirnov against U(lo, hi)).
+            assert kstest((x - lo) / (hi - lo), "uniform").pvalue > 1e-4, u.field
+    # Each number has its own stream: two numbers' draws are not the same unit draw.
+    a = np.array([d["springs.stiffness_n_m"] for d in draws])
+    b = np.array([d["springs.damping_n_s_m"] for d in draws])
+    assert abs(np.corrcoef(a, b)[0, 1]) < 0.2
+
+
+def test_a_numbers_draw_does_not_depend_on_which_other_numbers_are_toleranced(tmp_path, spec):
+    path = edit_spec(tmp_path, (r'(damping_n_s_m = \{ value = 15.0, source = "assumed")(, note = "oil damper)',
+                                r'\1, tolerance = 0\2'))
+    other = load_spec(path)
+    assert "springs.damping_n_s_m" not in draw_values(other, 7)
+    mine, theirs = draw_values(spec, 7), draw_values(other, 7)
+    assert theirs["springs.stiffness_n_m"] == mine["springs.stiffness_n_m"]
+
+
+def test_the_drawn_spec_holds_the_draw_and_the_nominal_numbers_elsewhere(spec):
+    draw = trial_draw(spec, 99, uncertain=True)
+    flown = draw.spec
+    for field, value in draw.values.items():
+        assert number(flown, field) == pytest.approx(value, rel=0, abs=0), field
+    assert flown.control == spec.control and flown.geometry == spec.geometry
+    assert flown.canonical_json != spec.canonical_json
+    assert json.loads(json.dumps(draw.as_record())) == draw.as_record()
+    # Set numbers on top of a draw, or alone; nothing asked: the nominal robot.
+    assert trial_draw(spec, 99, numbers={"springs.preload_n": 5.0}).values == {"springs.preload_n": 5.0}
+    assert trial_draw(spec, 99) is None
+    with pytest.raises(ArqError, match="springs.nosuch: no such number"):
+        Draw(spec, {"springs.nosuch": 1.0})
+
+
+def test_a_robot_whose_drawn_numbers_could_not_fit_together_is_refused_in_one_line(tmp_path):
+    # The PWM cap at 4.5 x the weight, the maximum thrust 4.58 +- 0.2: a drawn robot can have a
+    # cap above its maximum thrust.
+    path = edit_spec(tmp_path, (r'(max_thrust_to_weight = \{ value = 4.58, source = "paper")',
+                                r'\1, tolerance_abs = 0.2'),
+                     (r'thrust_cap_to_weight = \{ value = 2.0, source = "paper"',
+                      'thrust_cap_to_weight = { value = 4.5, source = "paper", tolerance = 0'))
+    with pytest.raises(ArqError) as err:
+        check_drawable(load_spec(path))
+    assert "the drawn robot does not fit together" in str(err.value) and "thrust_cap_to_weight" in str(err.value)
+    check_drawable(load_spec())
