@@ -295,7 +295,7 @@ def _cmd_sensitivity(args) -> int:
     from .campaign import ResultStore
     from .rigs.run import campaign_trials
     from .rigs.scenario import load_scenario, parse_override
-    from .studies.sensitivity import OUTCOMES, factors_of, run_sensitivity, write_sensitivity
+    from .studies.sensitivity import NOISE, OUTCOMES, factors_of, run_sensitivity, write_sensitivity
 
     ws = _workspace(args)
     overrides = dict(parse_override(o) for o in args.set or [])
@@ -318,10 +318,11 @@ def _cmd_sensitivity(args) -> int:
     shown = [o for o in OUTCOMES if o.key in m.indices]
     print(f"sensitivity of {result.scenario} flown by {prototype.name}: Morris screening of {len(m.factors)} "
           f"toleranced numbers, {m.points} points x {result.trials_per_point} trials (campaign {m.campaign!r})")
-    print("score: mu* / the outcome's standard deviation over the design, the largest over the outcomes")
+    print("score: an outcome's change across the number's tolerance range (Morris mu*) in units of the noise floor "
+          f"({NOISE}: what re-seeding the trials does), the largest over the outcomes; below 1: not told from noise")
     print(f"  {'':4s}{'number':44s}{'tolerance':>11s}{'score':>7s}" + "".join(f"{o.short:>10s}" for o in shown))
     for rank, f in enumerate(m.ranking()[:SENSITIVITY_ROWS], 1):
-        cells = "".join(f"{m.indices[o.key][f.field]['share']:>10.2f}" for o in shown)
+        cells = "".join(f"{m.indices[o.key][f.field]['score']:>10.2f}" for o in shown)
         print(f"  {rank:<4d}{f.field:44s}{f.tolerance:>11s}{m.score(f.field):>7.2f}{cells}")
     if len(m.factors) > SENSITIVITY_ROWS:
         print(f"  ... {len(m.factors) - SENSITIVITY_ROWS} more in sensitivity.json")
@@ -337,7 +338,8 @@ def _cmd_sensitivity(args) -> int:
             cells = "".join(f"{s.indices[o.key][f.field]['S1']:>11.2f} /{s.indices[o.key][f.field]['ST']:>6.2f} "
                             for o in shown)
             print(f"  {f.field:44s}{cells}")
-    print(f"measure first: {', '.join(f.field for f in (result.sobol or m).ranking()[:3])}; "
+    first = [f.field for f in (result.sobol or m).ranking() if f.field != NOISE][:3]
+    print(f"measure first: {', '.join(first)}; "
           f"wrote {', '.join(_rel(p) for p in written)}; campaigns in {_rel(db)}")
     return 0
 

@@ -7,12 +7,20 @@ one factor whose entries move together (a SALib *group*). The design comes from 
 
 * ``morris``: Morris screening (``trajectories`` x (factors + 1) points on a 4-level grid). Per
   factor and outcome, mu* is the mean absolute change of the outcome when the number crosses its
-  whole tolerance range (SALib's elementary effects in the unit range); divided by the outcome's
-  spread over the design (its standard deviation) it is comparable across outcomes. A factor's
-  score is its largest such share: the ranking, what to measure first;
+  whole tolerance range (SALib's elementary effects in the unit range);
 * ``sobol``: the screening, then Sobol' indices (first order S1 and total ST, Saltelli's sampling,
-  ``samples`` x (factors + 2) points) on the few numbers that survive it (score at least
-  :data:`SURVIVE_SHARE` of the best, at most ``keep``).
+  ``samples`` x (factors + 2) points) on the few numbers that survive it.
+
+A trial's outcome also moves with its seed (sensor noise, the seeded variation of speed, yaw and
+offset), and on a chaotic outcome (the largest tilt during a recovery) a change too small to
+matter moves it as much as a new seed does. So the study varies one more factor, :data:`NOISE`:
+which of four sets of seeds a point's trials fly. Its mu* is the *noise floor*, what re-seeding
+alone does. A factor's score on an outcome is its mu* in units of that floor (over the outcome's
+standard deviation across the design where re-seeding moves it not at all); its score is the
+largest over the outcomes, the ranking is by it, and a number scoring below 1 cannot be told
+from noise. The survivors that go to Sobol' score above 1 and at least :data:`SURVIVE_SHARE` of
+the best, at most ``keep`` of them; the noise factor goes along, its ST the share of the
+variance that is noise.
 
 Outcomes (:data:`OUTCOMES`): the success rate and the continuous ones a designer reads (peak
 cage and hard-stop load, largest tilt, C_B, stop time). Each sample point is a few seeded
@@ -32,6 +40,7 @@ import hashlib
 import json
 import math
 import statistics
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -48,6 +57,11 @@ from ..workspace import Workspace
 
 LEVELS = 4
 """Morris grid levels (the usual 4: steps of two thirds of the range)."""
+NOISE = "(trial seeds)"
+"""The pseudo-factor that re-seeds a point's trials (its value in [0, 1] picks one of
+:data:`NOISE_SETS` sets of seeds): its mu* is the noise floor."""
+NOISE_SETS = 4
+"""Sets of seeds the noise factor picks from: one per Morris level."""
 SURVIVE_SHARE = 0.1
 """A factor survives the screening when its score is at least this share of the best one."""
 
@@ -81,6 +95,9 @@ class Factor:
     def value(self, entries) -> float | list[float]:
         entries = [float(e) for e in entries]
         return entries if self.vector else entries[0]
+
+
+NOISE_FACTOR = Factor(NOISE, (0.5,), (0.0,), (1.0,), tolerance="re-seeded")
 
 
 def factors_of(spec, patterns: Sequence[str] | None = None) -> list[Factor]:
@@ -152,23 +169,31 @@ class Screening:
     factors: list[Factor]
     points: int
     campaign: str = ""
-    indices: dict = field(default_factory=dict)  # outcome -> field -> {mu_star, mu_star_conf, sigma, share} or S1/ST
+    indices: dict = field(default_factory=dict)  # outcome -> field -> Morris mu_star, score, ... or Sobol' S1, ST
     skipped: dict = field(default_factory=dict)  # outcome -> why
 
     def score(self, name: str) -> float:
-        """A factor's largest share of an outcome's spread (Morris) or total index (Sobol)."""
-        key = "share" if self.method == "morris" else "ST"
+        """Morris: a factor's largest mu* in units of the noise floor (over an outcome's standard
+        deviation where the floor is 0); Sobol': its largest total index."""
+        key = "score" if self.method == "morris" else "ST"
         return max((per[name][key] for per in self.indices.values() if name in per), default=0.0)
 
     def ranking(self) -> list[Factor]:
         return sorted(self.factors, key=lambda f: (-self.score(f.field), f.field))
 
+    @property
+    def noise_floor(self) -> bool:
+        """Whether the design had the noise factor (and re-seeding moved some outcome)."""
+        return any(per.get(NOISE, {}).get("mu_star", 0.0) > 0.0 for per in self.indices.values())
+
     def survivors(self, keep: int) -> list[Factor]:
-        ranked = self.ranking()
+        """The numbers that stand out: above the noise floor, and at least SURVIVE_SHARE of the best."""
+        ranked = [f for f in self.ranking() if f.field != NOISE]
         best = self.score(ranked[0].field) if ranked else 0.0
         if best <= 0.0:
             return []
-        return [f for f in ranked if self.score(f.field) >= SURVIVE_SHARE * best][:keep]
+        floor = 1.0 if self.noise_floor else 0.0
+        return [f for f in ranked if self.score(f.field) > floor and self.score(f.field) >= SURVIVE_SHARE * best][:keep]
 
     def as_dict(self) -> dict:
         return {"method": self.method, "points": self.points, "campaign": self.campaign,
@@ -199,12 +224,14 @@ def morris(factors: Sequence[Factor], evaluate: Evaluator, trajectories: int, se
             result.skipped[outcome.key] = "the same at every point"
             continue
         si = analyze.analyze(prob, x, y, num_levels=LEVELS, seed=seed)
+        names = list(si["names"])
+        noise = float(si["mu_star"][names.index(NOISE)]) if NOISE in names else 0.0
+        unit = noise if noise > 0.0 else spread  # (re-seeding moved it not at all: its spread)
         result.indices[outcome.key] = {
             name: {"mu_star": float(ms), "mu_star_conf": float(conf),
                    "sigma": float(sd) if math.isfinite(sd) else None,  # (SALib has none for a vector's group)
-                   "share": float(ms) / spread,
-                   "share_conf": float(conf) / spread}
-            for name, ms, conf, sd in zip(si["names"], si["mu_star"], si["mu_star_conf"], si["sigma"])}
+                   "score": float(ms) / unit, "score_conf": float(conf) / unit}
+            for name, ms, conf, sd in zip(names, si["mu_star"], si["mu_star_conf"], si["sigma"])}
     return result
 
 
@@ -226,7 +253,9 @@ def sobol(factors: Sequence[Factor], evaluate: Evaluator, samples: int, seed: in
         if float(y.std()) == 0.0:
             result.skipped[outcome.key] = "the same at every point"
             continue
-        si = analyze.analyze(prob, y, calc_second_order=False, seed=seed + 1)  # (SALib ignores a seed of 0)
+        with warnings.catch_warnings():  # (a constant outcome is reported as such above; a constant subset is no news)
+            warnings.filterwarnings("ignore", message="Constant values encountered")
+            si = analyze.analyze(prob, y, calc_second_order=False, seed=seed + 1)  # (SALib ignores a seed of 0)
         names = list(dict.fromkeys(prob["groups"]))
         result.indices[outcome.key] = {
             name: {"S1": float(s1), "S1_conf": float(c1), "ST": float(st), "ST_conf": float(ct)}
@@ -257,7 +286,11 @@ class CampaignEvaluator:
         self.overrides, self.prototype, self.store = overrides, prototype, store
         self.trials, self.workers, self.scheduler, self.progress = trials, workers, scheduler, progress
         self.campaigns: list[str] = []
-        self.base = campaign_trials(self.scenario, overrides, prototype, trials)  # refuses what cannot run
+        # The trials of a point, for each set of seeds the noise factor picks (set 0: the scenario's).
+        seed = self.scenario.trials.seed
+        self.seed_sets = [campaign_trials(load_scenario(scenario_ref, {**overrides, "trials.seed": seed + k},
+                                                        workspace), overrides, prototype, trials)
+                          for k in range(NOISE_SETS)]  # (refuses what cannot run)
 
     def __call__(self, factors: Sequence[Factor], points: list[dict]) -> list[dict]:
         config = {**campaign_config(self.scenario, self.overrides, self.prototype),
@@ -266,8 +299,10 @@ class CampaignEvaluator:
         name = campaign_name(f"sensitivity/{self.scenario.name}", self.prototype, config)
         keys = [point_key(p) for p in points]
         specs = {}
-        for key, numbers in zip(keys, points):
-            for t in self.base:
+        for key, point in zip(keys, points):
+            numbers = {k: v for k, v in point.items() if k != NOISE}
+            seeds = self.seed_sets[min(int(point.get(NOISE, 0.0) * NOISE_SETS), NOISE_SETS - 1)]
+            for t in seeds:
                 k = f"{key}/{t.key}"
                 if k not in specs:  # (a Morris design may visit a point twice)
                     specs[k] = TrialSpec(k, t.seed, {**t.params, "record": False, "numbers": numbers})
@@ -327,7 +362,7 @@ def run_sensitivity(scenario_ref: str, prototype: Prototype, workspace: Workspac
     overrides = dict(overrides or {})
     if prototype.uncertain:
         raise ArqError("sensitivity: the study sets the numbers itself; fly the nominal prototype")
-    factors = factors_of(prototype.spec, params)
+    factors = [*factors_of(prototype.spec, params), NOISE_FACTOR]
     evaluator = evaluate or CampaignEvaluator(scenario_ref, prototype, workspace, store, overrides, trials, workers,
                                               scheduler, progress)
     scenario = load_scenario(scenario_ref, overrides, workspace)
@@ -341,8 +376,8 @@ def run_sensitivity(scenario_ref: str, prototype: Prototype, workspace: Workspac
     if method == "sobol":
         survivors = screening.survivors(keep)
         if not survivors:
-            raise ArqError("sensitivity --method sobol: no number moved any outcome in the screening")
-        result.sobol = sobol(survivors, evaluator, samples, seed)
+            raise ArqError("sensitivity --method sobol: no number stood out of the noise in the screening")
+        result.sobol = sobol([*survivors, NOISE_FACTOR], evaluator, samples, seed)
         if campaigns:
             result.sobol.campaign = campaigns[-1]
     return result
@@ -371,7 +406,8 @@ def _figure(result: Sensitivity, path: Path) -> None:
     import matplotlib.pyplot as plt
     import numpy as np
 
-    panels = [(result.screening, "share", "share_conf", "Morris mu* / outcome's sd (its tolerance range)")]
+    unit = "the noise floor (re-seeding)" if result.screening.noise_floor else "the outcome's sd"
+    panels = [(result.screening, "score", "score_conf", f"Morris mu* (across the tolerance range) / {unit}")]
     if result.sobol is not None:
         panels.append((result.sobol, "ST", "ST_conf", "Sobol' total index ST (S1 hatched)"))
     rows = min(FIGURE_FACTORS, len(result.screening.factors))
@@ -390,6 +426,9 @@ def _figure(result: Sensitivity, path: Path) -> None:
             if key == "ST":
                 ax.barh(pos, [per[f.field]["S1"] for f in ranked], height=height, fill=False, hatch="//",
                         edgecolor="k", linewidth=0.5)
+        if key == "score" and screen.noise_floor:
+            ax.axvline(1.0, color="k", linestyle="--", linewidth=1)
+            ax.text(1.0, -0.6, " noise floor", fontsize=7, va="bottom")
         ax.set_yticks(y, [f"{f.field} ({f.tolerance})" for f in ranked], fontsize=7)
         ax.invert_yaxis()
         ax.set_xlabel(title)

@@ -13,7 +13,7 @@ from arq_bench.cli import main
 from arq_bench.errors import ArqError
 from arq_bench.rigs.run import Prototype
 from arq_bench.spec import load_spec
-from arq_bench.studies.sensitivity import Factor, factors_of, morris, run_sensitivity, sobol
+from arq_bench.studies.sensitivity import NOISE, NOISE_SETS, Factor, factors_of, morris, run_sensitivity, sobol
 from arq_bench.uncertainty import uncertain_numbers
 from arq_bench.workspace import packaged
 
@@ -82,32 +82,44 @@ def test_the_specs_toleranced_numbers_are_the_factors_a_vector_one_of_them(built
 
 def test_a_stand_in_evaluator_of_spec_numbers_is_ranked_through_the_whole_study(built):
     """Every toleranced number of the ARQ a factor; an evaluator that only the battery's height
-    (three times as much) and the absorber's stiffness move: the ranking and the survivors say so."""
+    (three times as much), the absorber's stiffness and, less than the noise of re-seeding, its
+    preload move: the ranking, the noise floor and the survivors say so."""
     ws = packaged(built)
     proto = Prototype.of(ws, spec=built / "cad" / "arq.toml")
+    noise = (0.0, 1.0, -0.6, 0.4)  # by set of seeds: mu* of re-seeding 0.6 / (2/3) = 0.9
 
     def stand_in(factors, points):
-        assert {f.field for f in factors} <= set(points[0])
+        assert {f.field for f in factors} == set(points[0])  # (the numbers not varied: nominal)
         return [{"success": (p["springs.stiffness_n_m"] - 10500) / 1050
-                 + 3 * (p["components.battery.position_m"][2] + 0.0365) / 0.005} for p in points]
+                 + 3 * (p["components.battery.position_m"][2] + 0.0365) / 0.005
+                 + 0.7 * (p.get("springs.preload_n", 4.0) - 4.0) / 2.4
+                 + noise[min(int(p[NOISE] * NOISE_SETS), NOISE_SETS - 1)]} for p in points]
 
     result = run_sensitivity("wall_one_arm", proto, ws, None, method="sobol", trajectories=6, samples=256, keep=3,
                              evaluate=stand_in)
     m = result.screening
-    assert m.points == 6 * (56 + 1)
+    assert m.points == 6 * (56 + 1 + 1)
     per = m.indices["success"]
-    # mu*: the whole range of each (2 x 1050 N/m and 2 x 5 mm) times its slope.
+    # mu*: the whole range of each (2 x 1050 N/m, 2 x 5 mm, 2 x 1.2 N) times its slope; scores in units
+    # of the noise's mu*.
+    assert per[NOISE]["mu_star"] == pytest.approx(0.9, rel=1e-6)
     assert per["components.battery.position_m"]["mu_star"] == pytest.approx(6.0, rel=1e-6)
     assert per["springs.stiffness_n_m"]["mu_star"] == pytest.approx(2.0, rel=1e-6)
-    assert [f.field for f in m.ranking()[:2]] == ["components.battery.position_m", "springs.stiffness_n_m"]
-    assert max(per[f.field]["mu_star"] for f in m.ranking()[2:]) < 1e-9
+    assert per["springs.preload_n"]["mu_star"] == pytest.approx(0.7, rel=1e-6)
+    assert m.score("springs.stiffness_n_m") == pytest.approx(2.0 / 0.9, rel=1e-6)
+    ranked = [f.field for f in m.ranking()]
+    assert ranked[:4] == ["components.battery.position_m", "springs.stiffness_n_m", NOISE, "springs.preload_n"]
+    assert max(per[f]["mu_star"] for f in ranked[4:]) < 1e-9
+    # The preload is a tenth of the best, but below the noise: it does not survive.
+    assert m.score("springs.preload_n") >= 0.1 * m.score(ranked[0])
+    assert [f.field for f in m.survivors(keep=3)] == ["components.battery.position_m", "springs.stiffness_n_m"]
     s = result.sobol
-    assert [f.field for f in s.factors] == ["components.battery.position_m", "springs.stiffness_n_m"]
-    # Var 3^2 x (1/3) against 1 x (1/3) for uniform inputs: S1 = 0.9 and 0.1, no interaction.
+    assert [f.field for f in s.factors] == ["components.battery.position_m", "springs.stiffness_n_m", NOISE]
+    # Variances 3, 1/3 and 0.34 (the four noise values): S1 0.817, 0.091, 0.093; no interaction.
     got = s.indices["success"]
-    assert got["components.battery.position_m"]["S1"] == pytest.approx(0.9, abs=0.05)
-    assert got["springs.stiffness_n_m"]["S1"] == pytest.approx(0.1, abs=0.05)
-    assert got["springs.stiffness_n_m"]["ST"] == pytest.approx(0.1, abs=0.05)
+    for name, share in (("components.battery.position_m", 0.817), ("springs.stiffness_n_m", 0.091), (NOISE, 0.093)):
+        assert got[name]["S1"] == pytest.approx(share, abs=0.05), name
+        assert got[name]["ST"] == pytest.approx(share, abs=0.05), name
 
 
 CHEAP = ["--set", "conditions.run_up_m=1.0", "--set", "conditions.cruise_m=0.3", "--set", "trials.duration_s=4.5"]
@@ -122,10 +134,11 @@ def test_the_command_runs_the_study_on_the_rig_stores_its_points_and_resumes(tmp
     assert main(argv) == 0
     data = json.loads(capsys.readouterr().out)
     ranking = data["morris"]["ranking"]
-    assert {r["field"] for r in ranking} == {"springs.stiffness_n_m", "springs.damping_n_s_m", "springs.preload_n",
-                                             "springs.hard_stop_load_limit_n"}
-    assert data["morris"]["points"] == 2 * 5 and data["sobol"]["points"] == 4 * (len(data["sobol"]["ranking"]) + 2)
-    assert 1 <= len(data["sobol"]["ranking"]) <= 2
+    springs = {"springs.stiffness_n_m", "springs.damping_n_s_m", "springs.preload_n", "springs.hard_stop_load_limit_n"}
+    assert {r["field"] for r in ranking} == springs | {NOISE}
+    assert data["morris"]["points"] == 2 * 6 and data["sobol"]["points"] == 4 * (len(data["sobol"]["ranking"]) + 2)
+    sobol_fields = [r["field"] for r in data["sobol"]["ranking"]]
+    assert NOISE in sobol_fields and 2 <= len(sobol_fields) <= 3  # (at most --keep 2 survivors, and the noise)
     assert [r["score"] for r in ranking] == sorted((r["score"] for r in ranking), reverse=True)
     out = tmp_path / "ws" / "results" / "sensitivity-wall_one_arm-arq"
     assert (out / "sensitivity.png").stat().st_size > 10_000
@@ -134,10 +147,12 @@ def test_the_command_runs_the_study_on_the_rig_stores_its_points_and_resumes(tmp
     with ResultStore(tmp_path / "ws" / "results" / "rigs.sqlite") as store:
         records = store.results(data["morris"]["campaign"])
         finished = {r["key"]: r["finished"] for r in records}
-    assert len(records) == 10
+    assert len(records) == 12
     for r in records:
-        assert r["result"]["draw"] == {k: r["params"]["numbers"][k] for k in sorted(r["params"]["numbers"])}
-        assert set(r["params"]["numbers"]) == {x["field"] for x in ranking}
+        assert r["result"]["draw"] == r["params"]["numbers"]
+        assert set(r["params"]["numbers"]) == springs
+    # The noise factor re-seeds: the points fly more than one set of seeds.
+    assert len({r["seed"] for r in records}) > 1
     # Again: every point is stored, nothing runs twice, the same answer.
     assert main(argv) == 0
     assert json.loads(capsys.readouterr().out) == data
