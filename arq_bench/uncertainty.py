@@ -39,7 +39,7 @@ from typing import Any
 
 from .errors import ArqError
 from .spec import PrototypeSpec, load_spec
-from .spec.tolerance import INERTIAL_FIELDS, Tolerance, default_tolerance, matches
+from .spec.tolerance import INERTIAL_FIELDS, Tolerance, default_tolerance, matches, never_drawn
 
 STREAM = b"uncertainty"
 """Mixed into each draw's seed, so that the draws are independent of the trial's other streams
@@ -111,7 +111,7 @@ def _uncertain_numbers(spec: PrototypeSpec) -> tuple[Uncertain, ...]:
             continue
         value = tuple(float(v) for v in value) if isinstance(value, tuple) else float(value)
         if tol.default:
-            tol = _fitted(tol, value, meta, plausible=not prov.beyond_plausible, where=where)
+            tol = _fitted(tol, value, meta, plausible=not prov.beyond_plausible)
         if all(tol.half_width(v) == 0.0 for v in (value if isinstance(value, tuple) else (value,))):
             continue
         out.append(Uncertain(where, value, tol, prov.source, meta.get("unit", "")))
@@ -132,7 +132,7 @@ def uncertain_numbers(spec: PrototypeSpec) -> tuple[Uncertain, ...]:
     return hit[1]
 
 
-def _fitted(tol: Tolerance, value: Value, meta: dict, plausible: bool, where: str) -> Tolerance:
+def _fitted(tol: Tolerance, value: Value, meta: dict, plausible: bool) -> Tolerance:
     """The widest tolerance not beyond ``tol`` that keeps every entry inside its limits."""
     lows = [meta[k] for k in ("gt", "ge") if k in meta]
     highs = [meta[k] for k in ("lt", "le") if k in meta]
@@ -189,10 +189,13 @@ class Draw:
     values: Mapping[str, Value]
 
     def __post_init__(self) -> None:
-        known = {u.field for u in uncertain_numbers(self.nominal)} | set(self.nominal.provenance)
         for where in self.values:
-            if where not in known:
+            if where not in self.nominal.provenance:
                 raise ArqError(f"{self.nominal.source_path}: {where}: no such number in the spec")
+            why = never_drawn(where) or ("a whole number" if isinstance(_field_meta(self.nominal, where)[0], int)
+                                         else "")
+            if why:
+                raise ArqError(f"{self.nominal.source_path}: {where}: cannot be drawn or set for a trial ({why})")
 
     @property
     def inertial(self) -> dict[str, Value]:
@@ -232,11 +235,34 @@ def trial_draw(spec: PrototypeSpec, seed: int, uncertain: bool = False,
 
 def check_drawable(spec: PrototypeSpec) -> None:
     """Refuse (one line) a spec whose drawn robots could not fit together: the robot with every
-    toleranced number at the low end of its range, and at the high end, must load."""
+    toleranced number at the low end of its range, and at the high end, must load. (A quick check
+    of the coarsest misfits; :func:`check_drawn_robots` checks the robots a campaign will fly.)"""
     for side in (0, 1):
         corner = {u.field: u.at(b[side] for b in u.bounds()) for u in uncertain_numbers(spec)}
         if corner:
             _ = Draw(spec, corner).spec
+
+
+_CHECKED: dict[int, tuple[PrototypeSpec, set]] = {}
+
+
+def check_drawn_robots(spec: PrototypeSpec, seeds) -> None:
+    """Refuse (one line, naming the seed) a campaign under uncertainty one of whose trials would fly
+    a robot that does not fit together (a check across fields fails for its draw), before any of
+    them runs; each seed is checked once per process."""
+    entry = _CHECKED.get(id(spec))
+    if entry is None or entry[0] is not spec:
+        if len(_CHECKED) >= 32:
+            _CHECKED.clear()
+        entry = _CHECKED[id(spec)] = (spec, set())  # (the spec kept: its id is not reused)
+    for seed in seeds:
+        if seed in entry[1]:
+            continue
+        try:
+            _ = Draw(spec, draw_values(spec, seed)).spec
+        except ArqError as exc:
+            raise ArqError(f"the trial of seed {seed}: {exc}") from None
+        entry[1].add(seed)
 
 
 # -- the URDF's inertials under a draw ------------------------------------------------------------

@@ -8,8 +8,9 @@ import json
 import numpy as np
 import pytest
 from scipy.stats import kstest
-from specfiles import edit_spec
+from specfiles import edit_spec, refused
 
+from arq_bench.cli import main
 from arq_bench.errors import ArqError
 from arq_bench.spec import SpecError, load_spec
 from arq_bench.spec.tolerance import DEFAULT_POSITION_TOLERANCE_M, DEFAULT_TOLERANCE, default_tolerance
@@ -80,7 +81,7 @@ def test_a_written_tolerance_replaces_the_default_and_leaves_the_values_hash(tmp
      "springs.stiffness_n_m.tolerance: must be a finite number of at least 0"),
     ((r'(stiffness_n_m = \{ value = 10500.0, source = "calibrated")', r'\1, tolerance = 1.0'),
      "springs.stiffness_n_m.tolerance: ±100 % reaches 0 N/m: out of range: must be greater than 0"),
-    ((r'(output_max_v = \{ value = 4.7, source = "datasheet")', r'\1, tolerance_abs = 4.5'),
+    ((r'(output_max_v = \{ value = 4.7, source = "datasheet"), tolerance_abs = 0.05', r'\1, tolerance_abs = 4.5'),
      "hall.output_max_v.tolerance_abs: ±4.5 V reaches 0.2 V: implausible for a multirotor of this class"),
     ((r'(adc_bits = \{ value = 10, source = "datasheet")', r'\1, tolerance = 0.1'),
      "hall.adc_bits.tolerance: a whole number is never drawn"),
@@ -150,6 +151,11 @@ def test_the_drawn_spec_holds_the_draw_and_the_nominal_numbers_elsewhere(spec):
     assert trial_draw(spec, 99) is None
     with pytest.raises(ArqError, match="springs.nosuch: no such number"):
         Draw(spec, {"springs.nosuch": 1.0})
+    # The shape is the URDF's and stays nominal; a whole number is never drawn.
+    with pytest.raises(ArqError, match="geometry.stroke_m: cannot be drawn or set for a trial \\(the robot's shape"):
+        Draw(spec, {"geometry.stroke_m": 0.015})
+    with pytest.raises(ArqError, match="hall.adc_bits: cannot be drawn or set for a trial \\(a whole number"):
+        Draw(spec, {"hall.adc_bits": 12})
 
 
 def test_a_robot_whose_drawn_numbers_could_not_fit_together_is_refused_in_one_line(tmp_path):
@@ -163,3 +169,16 @@ def test_a_robot_whose_drawn_numbers_could_not_fit_together_is_refused_in_one_li
         check_drawable(load_spec(path))
     assert "the drawn robot does not fit together" in str(err.value) and "thrust_cap_to_weight" in str(err.value)
     check_drawable(load_spec())
+
+
+def test_a_campaign_one_of_whose_drawn_robots_would_not_fit_is_refused_before_it_runs(tmp_path, capsys):
+    # The Hall sensor's highest output 4.8-5.0 V, its supply 4.9-5.1 V: both ends of every range fit,
+    # but some draws put the output above the supply.
+    ws = tmp_path / "ws"
+    assert main(["init", str(ws)]) == 0
+    path = edit_spec(ws, (r'(output_max_v = \{ value = )4.7(, source = "datasheet"), tolerance_abs = 0.05',
+                          r'\g<1>4.9\2, tolerance_abs = 0.1'))
+    check_drawable(load_spec(path))
+    assert main(["urdf", "build", "--spec", str(path)]) == 0
+    refused(ws, capsys, ["rig", "run", "wall_one_arm", "--spec", str(path), "--trials", "40", "--uncertain"],
+            "hall.output_max_v: output swing must satisfy min < max <= supply")

@@ -5,6 +5,12 @@ deterministic engine settings, PyBullet's default damping switched off (it quiet
 flying body), the cage's contact parameters, the rotors, and the compliant arms. It knows
 nothing of the onboard software: it takes normalized motor commands and gives back states.
 
+Under model uncertainty it flies a drawn robot (``draw``, :mod:`arq_bench.uncertainty`): the
+drawn spec for everything the physics reads, and the drawn masses, centres of mass and inertias
+written into the ``<inertial>`` of its frame-less copy of the URDF before loading; the URDF
+itself (and its shape) is the nominal spec's, and :meth:`World.model_mass_properties` gives the
+nominal model's mass properties, which the onboard software is configured from.
+
 Rotor wrench. The thrust of each rotor acts on its sliding arm at the rotor frame, along body
 z, and the drag torque about body z. A prismatic joint along a horizontal arm transmits every
 force component across the arm axis and every torque, and thrust has no component along the

@@ -123,7 +123,7 @@ def validate_prototype(prototype: Prototype, workspace: Workspace, store: Result
     trials, config, scenarios = [], {"rows": {}}, {}
     for row in rows:
         scenario = load_scenario(row.scenario, row.overrides, workspace)
-        n = QUICK_TRIALS if quick else (row.trials or scenario.trials.count)
+        n = _count(row, scenario, quick)
         scenarios[row.name] = scenario
         config["rows"][row.name] = {**campaign_config(scenario, row.overrides, prototype), "trials": n}
         for t in campaign_trials(scenario, row.overrides, prototype, n):
@@ -144,6 +144,11 @@ def validate_prototype(prototype: Prototype, workspace: Workspace, store: Result
         out["paper"][row.name] = _paper(scenarios[row.name])
         out["criteria"][row.name] = dataclasses.asdict(scenarios[row.name].criterion)
     return out
+
+
+def _count(row: Row, scenario, quick: bool) -> int:
+    """A row's trials: its own count, else its scenario's; two in quick mode."""
+    return QUICK_TRIALS if quick else (row.trials or scenario.trials.count)
 
 
 def _describe(prototype: Prototype) -> dict:
@@ -175,7 +180,10 @@ def run_validation(out_dir: Path, prototype: Prototype | None = None, workspace:
     for p in (prototype, drawn, baseline):  # refuse what cannot run before anything is written
         if p is not None:
             for row in rows:
-                p.check_built(load_scenario(row.scenario, row.overrides, workspace).vehicle.variant)
+                scenario = load_scenario(row.scenario, row.overrides, workspace)
+                p.check_built(scenario.vehicle.variant)
+                if p.uncertain:  # (and every robot it will draw)
+                    campaign_trials(scenario, row.overrides, p, _count(row, scenario, quick))
     out_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     with ResultStore(out_dir / "results.sqlite") as store:

@@ -24,7 +24,7 @@ from ..campaign import ResultStore, TrialSpec, run_campaign, seeded_trials
 from ..errors import ArqError
 from ..spec import PrototypeSpec, load_spec
 from ..stamp import fresh_urdf
-from ..uncertainty import check_drawable, tolerance_digest, trial_draw
+from ..uncertainty import check_drawable, check_drawn_robots, tolerance_digest, trial_draw
 from ..workspace import Workspace, package_sources_digest, urdf_dir_for
 from .scenario import Scenario, load_scenario, to_raw
 from .trial import check_duration, draw_variation, planned_contact_s, run_trial
@@ -104,7 +104,8 @@ def campaign_trials(scenario: Scenario, overrides: dict, prototype: Prototype,
                     count: int | None = None) -> list[TrialSpec]:
     """The seeded trials of a scenario flown by a prototype: variation drawn per trial, the first
     one recorded. Refuses (one line) what could not run: URDFs missing or stale, an approach that
-    would not reach its obstacle within the trial."""
+    would not reach its obstacle within the trial, under uncertainty a drawn robot that does not
+    fit together."""
     prototype.check_built(scenario.vehicle.variant)
     n = count or scenario.trials.count
     base = {"scenario": str(Path(scenario.source_path).resolve()), "overrides": overrides,
@@ -113,6 +114,8 @@ def campaign_trials(scenario: Scenario, overrides: dict, prototype: Prototype,
         base["uncertain"] = True
     trials = seeded_trials(scenario.trials.seed, n, lambda i, rng: {
         **base, "record": i == 0, "variation": draw_variation(scenario, rng)})
+    if prototype.uncertain:  # every robot drawn must fit together
+        check_drawn_robots(prototype.spec, [t.seed for t in trials])
     # Before any worker starts: the slowest approach must reach its obstacle within the trial.
     slowest = min((t.params["variation"] for t in trials), key=lambda v: v["speed_m_s"], default=None)
     if slowest is not None:

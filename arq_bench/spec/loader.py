@@ -21,7 +21,9 @@ the field and the reason, so that the command line can print one line and exit n
 
 from __future__ import annotations
 
+import copy
 import dataclasses
+import functools
 import json
 import math
 import sys
@@ -85,11 +87,22 @@ def load_spec(path: str | Path | None = None, overrides: dict[str, Any] | None =
 _LOADED: dict = {}
 
 
-def _load(path: Path, text: str, overrides: dict[str, Any] | None) -> PrototypeSpec:
+@functools.lru_cache(maxsize=8)
+def _parsed(path: Path, text: str) -> dict:
+    """The file's TOML, parsed once per text (drawn robots load the same file with other overrides)."""
     try:
-        raw = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(f"{path}: not valid TOML ({exc})") from None
+
+
+@functools.cache
+def _hints(cls: type) -> dict:
+    return typing.get_type_hints(cls)
+
+
+def _load(path: Path, text: str, overrides: dict[str, Any] | None) -> PrototypeSpec:
+    raw = copy.deepcopy(_parsed(path, text))
     for dotted, value in (overrides or {}).items():
         _apply_override(raw, dotted, value, path)
     provenance: dict[str, Provenance] = {}
@@ -155,7 +168,7 @@ def build_dataclass(cls: type, table: Any, where: str = "", provenance: dict | N
 def _build(cls: type, table: Any, where: str, provenance: dict | None) -> dict:
     if not isinstance(table, dict):
         raise FieldError(where, f"must be a table, got {_kind(table)}")
-    hints = typing.get_type_hints(cls)
+    hints = _hints(cls)
     fields = [f for f in dataclasses.fields(cls) if not f.metadata.get("internal")]
     names = {f.name for f in fields}
     for key in table:

@@ -52,7 +52,7 @@ from ..rigs.outcome import succeeded
 from ..rigs.run import Prototype, campaign_config, campaign_name, campaign_trials, trial_task
 from ..rigs.scenario import load_scenario
 from ..spec.tolerance import matches
-from ..uncertainty import uncertain_numbers
+from ..uncertainty import Draw, uncertain_numbers
 from ..workspace import Workspace
 
 LEVELS = 4
@@ -301,6 +301,10 @@ class CampaignEvaluator:
         specs = {}
         for key, point in zip(keys, points):
             numbers = {k: v for k, v in point.items() if k != NOISE}
+            try:  # every point's robot must fit together before any is flown
+                _ = Draw(self.prototype.spec, numbers).spec
+            except ArqError as exc:
+                raise ArqError(f"sensitivity: the point {key}: {exc}") from None
             seeds = self.seed_sets[min(int(point.get(NOISE, 0.0) * NOISE_SETS), NOISE_SETS - 1)]
             for t in seeds:
                 k = f"{key}/{t.key}"
