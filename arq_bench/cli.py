@@ -320,10 +320,14 @@ def _cmd_sensitivity(args) -> int:
           f"toleranced numbers, {m.points} points x {result.trials_per_point} trials (campaign {m.campaign!r})")
     print("score: an outcome's change across the number's tolerance range (Morris mu*) in units of the noise floor "
           f"({NOISE}: what re-seeding the trials does), the largest over the outcomes; below 1: not told from noise")
-    print(f"  {'':4s}{'number':44s}{'tolerance':>11s}{'score':>7s}" + "".join(f"{o.short:>10s}" for o in shown))
+    print(f"  {'':4s}{'number':44s}{'tolerance':>11s}{'score':>7s}" + "".join(f"{o.short:>10s}" for o in shown)
+          + "   moves (mu*) most")
     for rank, f in enumerate(m.ranking()[:SENSITIVITY_ROWS], 1):
         cells = "".join(f"{m.indices[o.key][f.field]['score']:>10.2f}" for o in shown)
-        print(f"  {rank:<4d}{f.field:44s}{f.tolerance:>11s}{m.score(f.field):>7.2f}{cells}")
+        top = max(shown, key=lambda o: m.indices[o.key][f.field]["score"], default=None)
+        most = "" if top is None else (f"   {top.label} {m.indices[top.key][f.field]['mu_star']:.3g}"
+                                       f"{' ' + top.unit if top.unit else ''}")
+        print(f"  {rank:<4d}{f.field:44s}{f.tolerance:>11s}{m.score(f.field):>7.2f}{cells}{most}")
     if len(m.factors) > SENSITIVITY_ROWS:
         print(f"  ... {len(m.factors) - SENSITIVITY_ROWS} more in sensitivity.json")
     for key, why in m.skipped.items():

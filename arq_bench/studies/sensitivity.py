@@ -437,7 +437,8 @@ def _figure(result: Sensitivity, path: Path) -> None:
         ax.invert_yaxis()
         ax.set_xlabel(title)
         ax.grid(axis="x", alpha=0.3)
-        ax.legend(fontsize=7, loc="lower right")
+        if outcomes:
+            ax.legend(fontsize=7, loc="lower right")
         ax.set_title(f"{result.scenario}, {result.prototype['spec']}: what to measure first "
                      f"({screen.points} points x {result.trials_per_point} trials)", fontsize=9)
     tmp = path.with_name(f".{path.name}.tmp.png")
