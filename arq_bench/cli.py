@@ -335,11 +335,11 @@ def _cmd_sensitivity(args) -> int:
     if result.sobol is not None:
         s = result.sobol
         shown = [o for o in OUTCOMES if o.key in s.indices]
-        print(f"Sobol' indices of the {len(s.factors)} numbers that survived, {s.points} points "
-              f"(campaign {s.campaign!r}); each cell S1 / ST")
-        print(f"  {'number':44s}" + "".join(f"{o.label:>20s}" for o in shown))
+        print(f"Sobol' indices of the {len(s.factors) - 1} numbers that stood out, and of the noise: {s.points} "
+              f"points (campaign {s.campaign!r}); each cell S1 / ST")
+        print(f"  {'number':44s}" + "".join(f"{o.short:>14s}" for o in shown))
         for f in s.ranking():
-            cells = "".join(f"{s.indices[o.key][f.field]['S1']:>11.2f} /{s.indices[o.key][f.field]['ST']:>6.2f} "
+            cells = "".join(f"{s.indices[o.key][f.field]['S1']:>8.2f} /{s.indices[o.key][f.field]['ST']:>5.2f}"
                             for o in shown)
             print(f"  {f.field:44s}{cells}")
     first = [f.field for f in (result.sobol or m).ranking() if f.field != NOISE][:3]

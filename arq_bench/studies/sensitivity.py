@@ -41,9 +41,10 @@ import json
 import math
 import statistics
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from ..campaign import TrialSpec, run_campaign
 from ..campaign.store import to_json
@@ -152,13 +153,20 @@ Evaluator = Callable[[Sequence[Factor], list[dict]], list[dict]]
 ``outcome key -> value`` (None where the point has none)."""
 
 
-def _matrix(values: list[dict], key: str):
+def _columns(values: list[dict], skipped: dict) -> Iterator[tuple[Outcome, Any]]:
+    """Each outcome's values over the points (a numpy array), except the outcomes some point has
+    no value of or that are the same at every point (said in ``skipped``)."""
     import numpy as np
 
-    column = [v.get(key) for v in values]
-    if any(c is None or not math.isfinite(c) for c in column):
-        return None, sum(c is None or not math.isfinite(c) for c in column)
-    return np.asarray(column, dtype=float), 0
+    for outcome in OUTCOMES:
+        column = [v.get(outcome.key) for v in values]
+        missing = sum(c is None or not math.isfinite(c) for c in column)
+        if missing:
+            skipped[outcome.key] = f"no value at {missing} of {len(values)} points"
+        elif min(column) == max(column):
+            skipped[outcome.key] = "the same at every point"
+        else:
+            yield outcome, np.asarray(column, dtype=float)
 
 
 @dataclass
@@ -214,15 +222,8 @@ def morris(factors: Sequence[Factor], evaluate: Evaluator, trajectories: int, se
     points = [point_numbers(factors, row) for row in x]
     values = evaluate(factors, points)
     result = Screening("morris", list(factors), len(points))
-    for outcome in OUTCOMES:
-        y, missing = _matrix(values, outcome.key)
-        if y is None:
-            result.skipped[outcome.key] = f"no value at {missing} of {len(points)} points"
-            continue
+    for outcome, y in _columns(values, result.skipped):
         spread = float(y.std())
-        if spread == 0.0:
-            result.skipped[outcome.key] = "the same at every point"
-            continue
         si = analyze.analyze(prob, x, y, num_levels=LEVELS, seed=seed)
         names = list(si["names"])
         noise = float(si["mu_star"][names.index(NOISE)]) if NOISE in names else 0.0
@@ -245,14 +246,7 @@ def sobol(factors: Sequence[Factor], evaluate: Evaluator, samples: int, seed: in
     points = [point_numbers(factors, row) for row in x]
     values = evaluate(factors, points)
     result = Screening("sobol", list(factors), len(points))
-    for outcome in OUTCOMES:
-        y, missing = _matrix(values, outcome.key)
-        if y is None:
-            result.skipped[outcome.key] = f"no value at {missing} of {len(points)} points"
-            continue
-        if float(y.std()) == 0.0:
-            result.skipped[outcome.key] = "the same at every point"
-            continue
+    for outcome, y in _columns(values, result.skipped):
         with warnings.catch_warnings():  # (a constant outcome is reported as such above; a constant subset is no news)
             warnings.filterwarnings("ignore", message="Constant values encountered")
             si = analyze.analyze(prob, y, calc_second_order=False, seed=seed + 1)  # (SALib ignores a seed of 0)
@@ -411,12 +405,15 @@ def _figure(result: Sensitivity, path: Path) -> None:
     import numpy as np
 
     unit = "the noise floor (re-seeding)" if result.screening.noise_floor else "the outcome's sd"
-    panels = [(result.screening, "score", "score_conf", f"Morris mu* (across the tolerance range) / {unit}")]
+    panels = [(result.screening, "score", "score_conf", f"Morris mu* (across the tolerance range) / {unit}",
+               "what to measure first")]
     if result.sobol is not None:
-        panels.append((result.sobol, "ST", "ST_conf", "Sobol' total index ST (S1 hatched)"))
+        panels.append((result.sobol, "ST", "ST_conf", "Sobol' total index ST (S1 hatched)", "Sobol' on the survivors"))
     rows = min(FIGURE_FACTORS, len(result.screening.factors))
-    fig, axes = plt.subplots(1, len(panels), figsize=(7.5 * len(panels), 1.5 + 0.45 * rows), squeeze=False)
-    for ax, (screen, key, conf, title) in zip(axes[0], panels):
+    fig, axes = plt.subplots(1, len(panels), figsize=(8.5 * len(panels), 1.5 + 0.45 * rows), squeeze=False,
+                             layout="constrained")
+    colour = {o.key: f"C{i}" for i, o in enumerate(OUTCOMES)}  # (the same in both panels)
+    for ax, (screen, key, conf, title, what) in zip(axes[0], panels):
         ranked = screen.ranking()[:FIGURE_FACTORS]
         outcomes = [o for o in OUTCOMES if o.key in screen.indices]
         height = 0.8 / max(len(outcomes), 1)
@@ -426,7 +423,7 @@ def _figure(result: Sensitivity, path: Path) -> None:
             vals = [per[f.field][key] for f in ranked]
             err = [per[f.field][conf] for f in ranked]
             pos = y + (k - (len(outcomes) - 1) / 2) * height
-            ax.barh(pos, vals, height=height, xerr=err, label=o.label, capsize=2)
+            ax.barh(pos, vals, height=height, xerr=err, label=o.label, capsize=2, color=colour[o.key])
             if key == "ST":
                 ax.barh(pos, [per[f.field]["S1"] for f in ranked], height=height, fill=False, hatch="//",
                         edgecolor="k", linewidth=0.5)
@@ -439,7 +436,7 @@ def _figure(result: Sensitivity, path: Path) -> None:
         ax.grid(axis="x", alpha=0.3)
         if outcomes:
             ax.legend(fontsize=7, loc="lower right")
-        ax.set_title(f"{result.scenario}, {result.prototype['spec']}: what to measure first "
+        ax.set_title(f"{result.scenario}, {result.prototype['spec']}: {what} "
                      f"({screen.points} points x {result.trials_per_point} trials)", fontsize=9)
     tmp = path.with_name(f".{path.name}.tmp.png")
     path.parent.mkdir(parents=True, exist_ok=True)
