@@ -318,15 +318,17 @@ def _cmd_sensitivity(args) -> int:
     shown = [o for o in OUTCOMES if o.key in m.indices]
     print(f"sensitivity of {result.scenario} flown by {prototype.name}: Morris screening of {len(m.factors)} "
           f"toleranced numbers, {m.points} points x {result.trials_per_point} trials (campaign {m.campaign!r})")
-    print("score: an outcome's change across the number's tolerance range (Morris mu*) in units of the noise floor "
-          f"({NOISE}: what re-seeding the trials does), the largest over the outcomes; below 1: not told from noise")
+    print("score: an outcome's change across the number's tolerance range (Morris mu*, the low end of its 95 % "
+          f"interval) in units of the noise floor ({NOISE}: what re-seeding the trials does), the largest over the "
+          "outcomes; below 1: not told from noise")
     print(f"  {'':4s}{'number':44s}{'tolerance':>11s}{'score':>7s}" + "".join(f"{o.short:>10s}" for o in shown)
           + "   moves (mu*) most")
     for rank, f in enumerate(m.ranking()[:SENSITIVITY_ROWS], 1):
         cells = "".join(f"{m.indices[o.key][f.field]['score']:>10.2f}" for o in shown)
         top = max(shown, key=lambda o: m.indices[o.key][f.field]["score"], default=None)
-        most = "" if top is None else (f"   {top.label} {m.indices[top.key][f.field]['mu_star']:.3g}"
-                                       f"{' ' + top.unit if top.unit else ''}")
+        best = m.indices[top.key][f.field] if top is not None else None
+        most = "" if best is None else (f"   {top.label} {best['mu_star']:.3g} ± {best['mu_star_conf']:.2g}"
+                                        f"{' ' + top.unit if top.unit else ''}")
         print(f"  {rank:<4d}{f.field:44s}{f.tolerance:>11s}{m.score(f.field):>7.2f}{cells}{most}")
     if len(m.factors) > SENSITIVITY_ROWS:
         print(f"  ... {len(m.factors) - SENSITIVITY_ROWS} more in sensitivity.json")

@@ -231,6 +231,7 @@ class World:
                                     for j in range(pb.getNumJoints(b, physicsClientId=c)))
         # Base inertial frame relative to the body (URDF base) frame.
         self._inertial_offset = dyn[3]
+        self._inertial_orn = dyn[4]
         self._inertial_rows = _quat_rows(*dyn[4])
         self._inertial_inv_orn = pb.invertTransform((0, 0, 0), dyn[4])[1]
         self._inertial_is_body = max(abs(v) for v in dyn[4][:3]) < 1e-12
@@ -458,14 +459,19 @@ class World:
         self.free_steps += 1
 
     def place(self, position, orientation_xyzw=None, rpy=None) -> None:
-        """Put the vehicle's base (its inertial frame) at a pose, at rest: a rig setting up its
-        start. The orientation is a quaternion (x, y, z, w), or roll, pitch and yaw (rad).
-        The clearance check starts again from there."""
+        """Put the vehicle at rest with its base's centre of mass at ``position`` and its body at
+        an orientation: a rig setting up its start. The orientation is the body's (as
+        :meth:`state` reads it), a quaternion (x, y, z, w) or roll, pitch and yaw (rad); where
+        PyBullet turned the base's inertial frame to its principal axes (a drawn robot's masses
+        off the symmetric places), that frame is set turned from the body as loaded. The clearance
+        check starts again from there."""
         if self.free:
             self._leave_free_flight()
         c, b = self.client, self.body
         if orientation_xyzw is None:
             orientation_xyzw = pb.getQuaternionFromEuler(rpy)
+        if not self._inertial_is_body:
+            orientation_xyzw = pb.multiplyTransforms((0, 0, 0), orientation_xyzw, (0, 0, 0), self._inertial_orn)[1]
         pb.resetBasePositionAndOrientation(b, position, orientation_xyzw, physicsClientId=c)
         pb.resetBaseVelocity(b, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), physicsClientId=c)
         self._clear_until = -1

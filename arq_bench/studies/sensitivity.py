@@ -15,7 +15,9 @@ A trial's outcome also moves with its seed (sensor noise, the seeded variation o
 offset), and on a chaotic outcome (the largest tilt during a recovery) a change too small to
 matter moves it as much as a new seed does. So the study varies one more factor, :data:`NOISE`:
 which of four sets of seeds a point's trials fly. Its mu* is the *noise floor*, what re-seeding
-alone does. A factor's score on an outcome is its mu* in units of that floor (over the outcome's
+alone does. A factor's score on an outcome is the low end of its mu*'s 95 % bootstrap interval
+(what the design is sure of: a few trajectories give a heavy-tailed outcome, a load that a late
+second impact doubles now and then, a wide interval) in units of that floor (of the outcome's
 standard deviation across the design where re-seeding moves it not at all); its score is the
 largest over the outcomes, the ranking is by it, and a number scoring below 1 cannot be told
 from noise. The survivors that go to Sobol' score above 1 and at least :data:`SURVIVE_SHARE` of
@@ -28,7 +30,8 @@ trials of the scenario with those numbers set (the same seeds at every point: di
 between points are the numbers'), the other numbers nominal. All the points of one design are
 one campaign of the results database (keys ``POINT/TRIAL``, the point named by a hash of its
 numbers): one pool of workers and one progress bar serve hundreds of points, a killed study
-resumes trial by trial, and a later design that visits the same point reuses it.
+resumes trial by trial, and a larger design of the same numbers reuses what is stored (SALib's
+designs with more trajectories, or more samples, begin with the smaller ones' points).
 
 The evaluation is a plain function of the points (:class:`CampaignEvaluator` for campaigns), so
 the plumbing can be checked on analytic functions with known indices.
@@ -181,8 +184,8 @@ class Screening:
     skipped: dict = field(default_factory=dict)  # outcome -> why
 
     def score(self, name: str) -> float:
-        """Morris: a factor's largest mu* in units of the noise floor (over an outcome's standard
-        deviation where the floor is 0); Sobol': its largest total index."""
+        """Morris: a factor's largest low end of its mu*'s interval, in units of the noise floor (of
+        an outcome's standard deviation where the floor is 0); Sobol': its largest total index."""
         key = "score" if self.method == "morris" else "ST"
         return max((per[name][key] for per in self.indices.values() if name in per), default=0.0)
 
@@ -231,7 +234,8 @@ def morris(factors: Sequence[Factor], evaluate: Evaluator, trajectories: int, se
         result.indices[outcome.key] = {
             name: {"mu_star": float(ms), "mu_star_conf": float(conf),
                    "sigma": float(sd) if math.isfinite(sd) else None,  # (SALib has none for a vector's group)
-                   "score": float(ms) / unit, "score_conf": float(conf) / unit}
+                   "ratio": float(ms) / unit, "ratio_conf": float(conf) / unit,
+                   "score": max(float(ms) - float(conf), 0.0) / unit}
             for name, ms, conf, sd in zip(names, si["mu_star"], si["mu_star_conf"], si["sigma"])}
     return result
 
@@ -405,8 +409,8 @@ def _figure(result: Sensitivity, path: Path) -> None:
     import numpy as np
 
     unit = "the noise floor (re-seeding)" if result.screening.noise_floor else "the outcome's sd"
-    panels = [(result.screening, "score", "score_conf", f"Morris mu* (across the tolerance range) / {unit}",
-               "what to measure first")]
+    panels = [(result.screening, "ratio", "ratio_conf", f"Morris mu* (across the tolerance range) / {unit}, "
+               "95 % interval", "what to measure first")]
     if result.sobol is not None:
         panels.append((result.sobol, "ST", "ST_conf", "Sobol' total index ST (S1 hatched)", "Sobol' on the survivors"))
     rows = min(FIGURE_FACTORS, len(result.screening.factors))
@@ -427,7 +431,7 @@ def _figure(result: Sensitivity, path: Path) -> None:
             if key == "ST":
                 ax.barh(pos, [per[f.field]["S1"] for f in ranked], height=height, fill=False, hatch="//",
                         edgecolor="k", linewidth=0.5)
-        if key == "score" and screen.noise_floor:
+        if key == "ratio" and screen.noise_floor:
             ax.axvline(1.0, color="k", linestyle="--", linewidth=1)
             ax.text(1.0, -0.6, " noise floor", fontsize=7, va="bottom")
         ax.set_yticks(y, [f"{f.field} ({f.tolerance})" for f in ranked], fontsize=7)

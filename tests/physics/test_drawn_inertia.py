@@ -112,3 +112,17 @@ def test_a_draw_of_numbers_outside_the_urdf_leaves_its_inertials_alone(spec):
         assert world.mass_properties()[0] == nominal.mass_properties()[0]
         assert world.arms.f0 == 5.5
         assert pb.getDynamicsInfo(world.body, world.arm_joints[0], physicsClientId=world.client)[1] == 0.4
+
+
+def test_a_drawn_robot_is_placed_at_the_body_attitude_asked_though_its_principal_axes_turn(spec):
+    # The battery off centre: PyBullet turns the base's inertial frame to its principal axes.
+    draw = Draw(spec, {"components.battery.position_m": (0.005, -0.005, -0.0315)})
+    with World(spec, start_position=START, floor=False, draw=draw) as world:
+        assert not world._inertial_is_body
+        world.place((0.0, 0.0, 2.0), rpy=(0.0, 0.0, 0.3))
+        r = world.state().rotation_rows
+        # (PyBullet keeps the pose to about 1e-8 rad; the inertial frame is turned by about a degree)
+        assert r[2][2] == pytest.approx(1.0, abs=1e-12)  # level
+        assert math.atan2(r[1][0], r[0][0]) == pytest.approx(0.3, abs=1e-7)
+        world.place((0.0, 0.0, 2.0), rpy=(0.2, -0.1, 0.0))
+        assert world.state().rotation_rows[2][2] == pytest.approx(math.cos(0.2) * math.cos(0.1), abs=1e-7)
