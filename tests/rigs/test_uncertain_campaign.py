@@ -82,3 +82,20 @@ def test_validate_puts_the_rows_under_uncertainty_beside_the_nominal_ones(ws):
     data = json.loads((out / "results.json").read_text())
     assert data["uncertain"]["prototype"]["uncertain"]["numbers_drawn"] == 56
     assert data["uncertain"]["rows"]["wall_one_arm"]["trials"] == 2
+
+
+def test_an_envelope_under_uncertainty_flies_drawn_robots_in_its_cells(ws):
+    from arq_bench.studies.envelope import Axis, run_envelope
+
+    workspace = Workspace(ws)
+    proto = Prototype.of(workspace, uncertain=True)
+    cheap = {k: float(v) for k, v in (s.split("=") for s in CHEAP[1::2])}
+    with ResultStore(ws / "results" / "envelope.sqlite") as store:
+        env = run_envelope("wall_one_arm", [Axis.parse("conditions.speed_m_s=2.5")], proto, workspace, store, cheap,
+                           trials=2, progress=False)
+        (cell,) = env.cells
+        records = store.results(cell.campaign)
+    assert env.prototype["uncertain"] is True and "-uncertain-" in cell.campaign
+    assert [r["result"]["draw"] for r in records] == [
+        {k: list(v) if isinstance(v, tuple) else v for k, v in draw_values(proto.spec, r["seed"]).items()}
+        for r in records]
