@@ -36,7 +36,7 @@ from ..model.frames import fixed_frames
 from ..spec import PrototypeSpec
 from ..spec.schema import GRAVITY_M_S2
 from ..stamp import fresh_urdf, read_metadata
-from ..uncertainty import Draw, link_inertials, urdf_mass_properties
+from ..uncertainty import Draw, link_inertials, set_inertials, urdf_mass_properties
 from ..workspace import urdf_dir_for
 from .arm import CompliantArms
 from .client import connect, load_urdf, pb
@@ -132,8 +132,6 @@ def _frameless_copy(urdf: Path, frames: set[str], inertials: dict | None = None)
     for mesh in root.iter("mesh"):
         mesh.set("filename", str((urdf.parent / mesh.get("filename")).resolve()))
     if inertials:
-        from ..uncertainty import set_inertials
-
         set_inertials(root, inertials)
     write_atomic(path, ET.tostring(root, encoding="unicode").encode())  # (parallel workers may race)
     return str(path)
@@ -154,7 +152,6 @@ class World:
                 raise ValueError("World: the draw is of another spec")
             spec = draw.spec
         self.spec = spec
-        self.draw = draw
         self.schedule = Schedule.from_spec(spec, physics_hz)
         self.dt = self.schedule.dt_s
         self.t = 0.0
