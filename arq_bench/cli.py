@@ -42,9 +42,10 @@ def _workspace(args):
 
 
 def _prototype(args, ws, scenario=None):
+    """The prototype a command flies (``--spec``), drawn per trial with ``--uncertain``."""
     from .rigs.run import Prototype
 
-    return Prototype.of(ws, scenario, getattr(args, "spec", None))
+    return Prototype.of(ws, scenario, getattr(args, "spec", None), uncertain=getattr(args, "uncertain", False))
 
 
 def _cmd_init(args) -> int:
@@ -154,7 +155,7 @@ def _cmd_validate(args) -> int:
     from .rigs.run import Prototype
 
     ws = _workspace(args)
-    prototype = _prototype(args, ws)
+    prototype = Prototype.of(ws, spec=args.spec)
     baseline = Prototype.of(ws, spec=args.baseline) if args.baseline else None
     out = _report_dir(args, ws, prototype)
     if args.fresh and (out / "results.sqlite").exists():
@@ -163,7 +164,7 @@ def _cmd_validate(args) -> int:
             if p.exists():
                 p.unlink()
     results = run_validation(out, prototype, ws, quick=args.quick, workers=args.workers, scheduler=args.scheduler,
-                             progress=not args.no_progress, baseline=baseline)
+                             progress=not args.no_progress, baseline=baseline, uncertain=args.uncertain)
     rows = results["rows"]
     from .report.compare import compare_rows
 
@@ -175,6 +176,9 @@ def _cmd_validate(args) -> int:
         return 0
     for name, r in rows.items():
         line = f"{r['title']:45s} {r['successes']}/{r['trials']}  {verdicts[name]['verdict']}"
+        if args.uncertain:
+            u = results["uncertain"]["rows"][name]
+            line += f"   (uncertain: {u['successes']}/{u['trials']})"
         if baseline is not None:
             b = results["baseline"]["rows"][name]
             line += f"   ({baseline.name}: {b['successes']}/{b['trials']})"
@@ -210,7 +214,8 @@ def _cmd_rig_run(args) -> int:
                           "outcomes": summary.outcomes, "ran": summary.ran, "resumed": summary.resumed,
                           "trials": [{"key": r["key"], "seed": r["seed"], "outcome": r["outcome"],
                                       "conditions": r["result"].get("conditions"),
-                                      "summary": r["result"].get("summary"), "error": r["result"].get("error")}
+                                      "summary": r["result"].get("summary"), "error": r["result"].get("error"),
+                                      **({"draw": r["result"]["draw"]} if "draw" in r["result"] else {})}
                                      for r in records]}, indent=2))
         return 0
     print(summary)
@@ -236,9 +241,16 @@ def _cmd_rig_run(args) -> int:
               f"stop {_num(s.get('full_stop_after_contact_s'), 1e3, '.0f')} ms, "
               f"hover again {_num(s.get('hover_again_s'))} s, "
               f"max tilt {_num(s.get('max_tilt_deg'), fmt='.0f')} deg")
-    mass = next((r["result"]["conditions"].get("vehicle_mass_kg") for r in records if r["outcome"] != "error"), None)
-    flown = f"{prototype.spec.name} ({_rel(prototype.spec.source_path)}" + (
-        f", {mass * 1e3:.0f} g)" if mass else ")")
+    masses = [r["result"]["conditions"].get("vehicle_mass_kg") for r in records if r["outcome"] != "error"]
+    masses = [m for m in masses if m]
+    grams = "" if not masses else f", {min(masses) * 1e3:.0f} g" if max(masses) - min(masses) < 5e-4 else (
+        f", {min(masses) * 1e3:.0f}-{max(masses) * 1e3:.0f} g")
+    flown = f"{prototype.spec.name} ({_rel(prototype.spec.source_path)}{grams})"
+    if prototype.uncertain:
+        from .uncertainty import uncertain_numbers
+
+        flown += (f" under uncertainty: {len(uncertain_numbers(prototype.spec))} numbers drawn per trial "
+                  "(--json shows each draw)")
     print(f"flown: {flown}; results in {_rel(db)} (campaign {name!r})")
     return 0
 
@@ -265,7 +277,8 @@ def _cmd_envelope(args) -> int:
         print(json.dumps(env.as_dict(), indent=2))
         return 0
     names = [a.name for a in env.axes]
-    print(f"envelope of {env.scenario} flown by {prototype.name}, target {env.target:g}, "
+    print(f"envelope of {env.scenario} flown by {prototype.name}{' under uncertainty' if prototype.uncertain else ''}, "
+          f"target {env.target:g}, "
           f"{env.trials_per_cell} trials a cell{' (adaptive)' if env.adaptive else ''}")
     print("  " + "  ".join(f"{n:>18s}" for n in names) + "   success (95 % CI)   limiting")
     for c in env.cells:
@@ -346,11 +359,77 @@ def _cmd_design_search(args) -> int:
               f"(baseline {w['baseline_held_out']})")
     print(f"wrote {_rel(study.folder / 'design.json')}, " + ", ".join(_rel(f) for f in figures)
           + f"; the study in {_rel(study.folder / 'optuna.sqlite')}, campaigns in {_rel(db)}")
+SENSITIVITY_ROWS = 15
+"""The ranked numbers the sensitivity command prints (all of them are in sensitivity.json)."""
+
+
+def _cmd_sensitivity(args) -> int:
+    from .campaign import ResultStore
+    from .rigs.run import campaign_trials
+    from .rigs.scenario import load_scenario, parse_override
+    from .studies.sensitivity import NOISE, OUTCOMES, factors_of, run_sensitivity, write_sensitivity
+
+    ws = _workspace(args)
+    overrides = dict(parse_override(o) for o in args.set or [])
+    scenario = load_scenario(args.scenario, overrides, ws)
+    prototype = _prototype(args, ws, scenario)
+    factors_of(prototype.spec, args.params)  # refuse what cannot run before the database is opened
+    campaign_trials(scenario, overrides, prototype, args.trials)
+    out = Path(args.out) if args.out else ws.results_dir / f"sensitivity-{scenario.name}-{prototype.name}"
+    db = Path(args.db) if args.db else ws.results_dir / "rigs.sqlite"
+    with ResultStore(db) as store:
+        result = run_sensitivity(args.scenario, prototype, ws, store, overrides, params=args.params,
+                                 method=args.method, trials=args.trials, trajectories=args.trajectories,
+                                 samples=args.samples, keep=args.keep, workers=args.workers,
+                                 scheduler=args.scheduler, progress=not args.no_progress)
+    written = write_sensitivity(result, out)
+    if args.json:
+        print(json.dumps(result.as_dict(), indent=2))
+        return 0
+    m = result.screening
+    shown = [o for o in OUTCOMES if o.key in m.indices]
+    print(f"sensitivity of {result.scenario} flown by {prototype.name}: Morris screening of {len(m.factors)} "
+          f"toleranced numbers, {m.points} points x {result.trials_per_point} trials (campaign {m.campaign!r})")
+    print("score: an outcome's change across the number's tolerance range (Morris mu*, the low end of its 95 % "
+          f"interval) in units of the noise floor ({NOISE}: what re-seeding the trials does), the largest over the "
+          "outcomes; below 1: not told from noise")
+    print(f"  {'':4s}{'number':44s}{'tolerance':>11s}{'score':>7s}" + "".join(f"{o.short:>10s}" for o in shown)
+          + "   moves (mu*) most")
+    for rank, f in enumerate(m.ranking()[:SENSITIVITY_ROWS], 1):
+        cells = "".join(f"{m.indices[o.key][f.field]['score']:>10.2f}" for o in shown)
+        top = max(shown, key=lambda o: m.indices[o.key][f.field]["score"], default=None)
+        best = m.indices[top.key][f.field] if top is not None else None
+        most = "" if best is None else (f"   {top.label} {best['mu_star']:.3g} ± {best['mu_star_conf']:.2g}"
+                                        f"{' ' + top.unit if top.unit else ''}")
+        print(f"  {rank:<4d}{f.field:44s}{f.tolerance:>11s}{m.score(f.field):>7.2f}{cells}{most}")
+    if len(m.factors) > SENSITIVITY_ROWS:
+        print(f"  ... {len(m.factors) - SENSITIVITY_ROWS} more in sensitivity.json")
+    for key, why in m.skipped.items():
+        print(f"  (not ranked on {key}: {why})")
+    if result.sobol is not None:
+        s = result.sobol
+        shown = [o for o in OUTCOMES if o.key in s.indices]
+        print(f"Sobol' indices of the {len(s.factors) - 1} numbers that stood out, and of the noise: {s.points} "
+              f"points (campaign {s.campaign!r}); each cell S1 / ST")
+        print(f"  {'number':44s}" + "".join(f"{o.short:>14s}" for o in shown))
+        for f in s.ranking():
+            cells = "".join(f"{s.indices[o.key][f.field]['S1']:>8.2f} /{s.indices[o.key][f.field]['ST']:>5.2f}"
+                            for o in shown)
+            print(f"  {f.field:44s}{cells}")
+    first = [f.field for f in (result.sobol or m).ranking() if f.field != NOISE][:3]
+    print(f"measure first: {', '.join(first)}; "
+          f"wrote {', '.join(_rel(p) for p in written)}; campaigns in {_rel(db)}")
     return 0
 
 
 def _project_arg(p) -> None:
     p.add_argument("--project", metavar="DIR", help="the workspace (default: found from the current directory up)")
+
+
+def _uncertain_arg(p, what: str = "") -> None:
+    p.add_argument("--uncertain", action="store_true", help=what or (
+        "draw every toleranced number of the prototype per trial, from the trial's seed (tolerances as written, "
+        "else the defaults by source: arq_bench/spec/tolerance.py), and store the draw with the trial"))
 
 
 def _spec_arg(p, what: str = "prototype spec") -> None:
@@ -359,7 +438,7 @@ def _spec_arg(p, what: str = "prototype spec") -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .cliargs import output_dir, output_file, real, scheduler_address, schema_field, whole
+    from .cliargs import globs, output_dir, output_file, power_of_two, real, scheduler_address, schema_field, whole
     from .rigs.scenario import Trials
     from .stamp import VARIANTS
 
@@ -404,6 +483,8 @@ def build_parser() -> argparse.ArgumentParser:
     _spec_arg(v, "the prototype to validate")
     _project_arg(v)
     v.add_argument("--baseline", metavar="SPEC", help="a second prototype, put beside the first row by row")
+    _uncertain_arg(v, "also fly every row with the prototype's toleranced numbers drawn per trial, beside the "
+                      "nominal rows")
     v.add_argument("--quick", action="store_true", help="2 trials per row: a first look")
     v.add_argument("--out", type=output_dir, help="report directory (default: the workspace's results/report/, or "
                                  "results/report-NAME/ for a spec other than the default)")
@@ -421,6 +502,7 @@ def build_parser() -> argparse.ArgumentParser:
     _spec_arg(r, "the prototype to fly (default: the scenario's vehicle.spec, else the workspace's default)")
     _project_arg(r)
     r.add_argument("--trials", type=schema_field(Trials, "count"), help="number of trials (default: the scenario's)")
+    _uncertain_arg(r)
     r.add_argument("--set", action="append", metavar="SECTION.FIELD=VALUE",
                    help="override a scenario field, e.g. conditions.speed_m_s=2.0 (repeatable)")
     r.add_argument("--db", type=output_file, help="results database (default: the workspace's results/rigs.sqlite)")
@@ -438,6 +520,7 @@ def build_parser() -> argparse.ArgumentParser:
     _spec_arg(e, "the prototype to fly")
     _project_arg(e)
     e.add_argument("--target", type=real(gt=0, le=1), default=0.95, help="success rate a cell must meet (0.95)")
+    _uncertain_arg(e)
     e.add_argument("--trials", type=schema_field(Trials, "count"), help="trials per cell (default: the scenario's)")
     e.add_argument("--adaptive", action="store_true",
                    help="find the limit speed by bisection, deciding each cell with as few trials as its verdict needs")
@@ -481,6 +564,33 @@ def build_parser() -> argparse.ArgumentParser:
     ds.add_argument("--json", action="store_true", help="the result as JSON on stdout")
     ds.add_argument("--no-progress", action="store_true", help="no progress bars")
     ds.set_defaults(func=_cmd_design_search)
+    sn = sub.add_parser("sensitivity", help="rank the toleranced numbers of a prototype by their effect on a "
+                       "scenario's outcomes (SALib: Morris screening, Sobol' on the survivors)")
+    sn.add_argument("scenario", help="a scenario of the workspace (wall_one_arm, pole, ...) or a .toml")
+    sn.add_argument("--params", type=globs, metavar="GLOB,...",
+                   help="vary only the toleranced numbers whose field matches, e.g. 'springs.*,contact.*' "
+                        "(default: every one)")
+    sn.add_argument("--method", choices=("morris", "sobol"), default="morris",
+                   help="morris: screening (default); sobol: the screening, then Sobol' indices on its survivors")
+    _spec_arg(sn, "the prototype whose numbers are varied")
+    _project_arg(sn)
+    sn.add_argument("--trials", type=schema_field(Trials, "count"), default=2,
+                   help="seeded trials per sample point (default 2; the same seeds at every point)")
+    sn.add_argument("--trajectories", type=whole(2, 1000), default=4,
+                   help="Morris trajectories: (numbers + 1) points each (default 4)")
+    sn.add_argument("--samples", type=power_of_two(4, 65536), default=32,
+                   help="Sobol' base sample, a power of two: samples x (survivors + 2) points (default 32)")
+    sn.add_argument("--keep", type=whole(1, 50), default=4, help="at most this many survivors go to Sobol' (4)")
+    sn.add_argument("--set", action="append", metavar="SECTION.FIELD=VALUE",
+                   help="override a scenario field at every point (repeatable)")
+    sn.add_argument("-o", "--out", type=output_dir, help="folder for sensitivity.json and sensitivity.png (default: "
+                   "results/sensitivity-SCENARIO-SPEC/)")
+    sn.add_argument("--db", type=output_file, help="results database (default: the workspace's results/rigs.sqlite)")
+    sn.add_argument("--workers", type=whole(1, 1024), help="local worker processes (default: all cores)")
+    sn.add_argument("--scheduler", type=scheduler_address, help="tcp://HOST:PORT of a Dask distributed scheduler")
+    sn.add_argument("--json", action="store_true", help="sensitivity.json on stdout")
+    sn.add_argument("--no-progress", action="store_true", help="no progress bars")
+    sn.set_defaults(func=_cmd_sensitivity)
 
     from .springs.cli import add_parser as add_springs_parser
 

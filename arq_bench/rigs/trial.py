@@ -19,6 +19,7 @@ from ..physics.hall import HallFault, bench_calibration
 from ..physics.sim import Simulation
 from ..physics.world import World
 from ..spec import PrototypeSpec, load_spec
+from ..uncertainty import Draw
 from ..workspace import urdf_dir_for
 from .flight import OnboardFlight
 from .kinds import rig_classes
@@ -78,7 +79,7 @@ def check_duration(scenario: Scenario, t_contact: float, speed: float) -> None:
 def run_trial(scenario: Scenario, seed: int, spec: PrototypeSpec | None = None,
               workdir: str | Path | None = None, record: bool = True, variation: dict | None = None,
               on_step=None, free_flight: bool | None = None, urdf_dir: str | Path | None = None,
-              stop_when_decided: bool | None = None) -> TrialResult:
+              stop_when_decided: bool | None = None, draw: Draw | None = None) -> TrialResult:
     """Run one trial of a scenario with a seed; deterministic for a given (scenario, seed).
 
     ``variation`` (:func:`draw_variation`'s: speed, yaw, lateral offset, the drop's roll and pitch) is
@@ -92,7 +93,9 @@ def run_trial(scenario: Scenario, seed: int, spec: PrototypeSpec | None = None,
     ``urdf_dir``: where the spec's URDFs are (default: its workspace's ``urdf/``).
     ``stop_when_decided``: end the trial as soon as its outcome is settled
     (:func:`~arq_bench.rigs.outcome.decided`) instead of at ``trials.duration_s`` (default: yes,
-    unless the trial is recorded for the report's plots or ``on_step`` watches every step)."""
+    unless the trial is recorded for the report's plots or ``on_step`` watches every step).
+    ``draw``: fly the robot of this draw of ``spec`` (:mod:`arq_bench.uncertainty`) instead of
+    the nominal one; the onboard software stays configured from ``spec``."""
     spec = spec or load_spec()
     urdf_dir = Path(urdf_dir) if urdf_dir else urdf_dir_for(spec.source_path)
     rig = make_rig(scenario, seed, spec, variation, urdf_dir, Path(workdir) if workdir else None)
@@ -104,9 +107,9 @@ def run_trial(scenario: Scenario, seed: int, spec: PrototypeSpec | None = None,
         stop_when_decided = not record and on_step is None
     world = World(spec, variant=scenario.vehicle.variant, urdf_dir=urdf_dir, obstacles=tuple(rig.obstacles),
                   start_position=rig.start, start_yaw=rig.yaw, hover_start=rig.hover_start, free_flight=free_flight,
-                  start_velocity=rig.start_velocity)
+                  start_velocity=rig.start_velocity, draw=draw)
     try:
-        return _run(scenario, seed, spec, world, rig, record, on_step, stop_when_decided)
+        return _run(scenario, seed, world.spec, world, rig, record, on_step, stop_when_decided)
     finally:
         world.close()
 
@@ -114,8 +117,8 @@ def run_trial(scenario: Scenario, seed: int, spec: PrototypeSpec | None = None,
 def _run(scenario: Scenario, seed: int, spec: PrototypeSpec, world: World, rig: Rig, record: bool,
          on_step, stop_when_decided: bool = False) -> TrialResult:
     """The trial loop: step the simulation, feed the probes the events they handle, then judge."""
-    mass, inertia = world.mass_properties()
-    params = from_spec(spec, mass, inertia)
+    mass, inertia = world.model_mass_properties()
+    params = from_spec(world.model_spec, mass, inertia)
     flight = OnboardFlight(params, rig.mission, _calibration_of(spec), scenario.vehicle.detector,
                            scenario.vehicle.recovery, spec.imu.rate_hz, motors=rig.motors)
     sim = Simulation(world, flight, seed=seed, noise=scenario.variation.sensor_noise,
@@ -223,6 +226,8 @@ def _calibration_of(spec: PrototypeSpec):
     """The bench calibration of a spec's Hall chain, once per process."""
     key = spec.canonical_json
     if key not in _CALIBRATIONS:
+        if len(_CALIBRATIONS) >= 64:  # (drawn robots: one each)
+            _CALIBRATIONS.clear()
         _CALIBRATIONS[key] = bench_calibration(spec)
     return _CALIBRATIONS[key]
 

@@ -81,8 +81,9 @@ def test_the_vehicle_is_handed_back_before_it_touches_the_wall(monkeypatch):
     through the controller (every effect on: 1.4e-6 s apart at contact; rotor drag alone, which
     reads the velocity of a base whose held arms move by micrometres in the articulated run,
     2.6e-7 s, and 0.16 % on a compression 0.2 mm short of the stop)."""
-    from arq_bench.physics import world as world_mod
     from specfiles import effects_off
+
+    from arq_bench.physics import world as world_mod
 
     spec = effects_off()
 
