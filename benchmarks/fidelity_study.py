@@ -17,6 +17,7 @@ specific force on one IMU axis and the largest body rate (both at the IMU's 500 
     python benchmarks/fidelity_study.py --only base,all    # some configurations
     python benchmarks/fidelity_study.py --workers 2 --out docs/fidelity
     python benchmarks/fidelity_study.py --cost             # what each effect costs a trial
+    python benchmarks/fidelity_study.py --pole             # the pole's C_B against friction and diameter
     python benchmarks/fidelity_study.py --only all --speeds 2.58 --trials 40 --out docs/fidelity/paper_speed
 
 Writes ``study.json`` (every trial's figures) and the figures into ``--out`` and prints the tables
@@ -59,6 +60,7 @@ class Config:
     label: str
     changes: dict = field(default_factory=dict)
     band: dict | None = None  # edits of the spec's cage band (None: the spec's own)
+    paper_plan: bool = False  # the recovery planned from the velocity at detection as the paper does
 
     @property
     def overrides(self) -> dict:
@@ -97,6 +99,13 @@ CONFIGS = (
     Config("all", "every effect on (the spec's default)", ALL_ON),
     Config("all_mavlink_16ms", "... MAVLink 16 ms later (an FTDI adapter's latency timer; sensitivity)",
            {**ALL_ON, "odometry.mavlink_delay_s": 0.016}),
+    Config("base_paper_plan", "base, the paper's plan (from the velocity at detection, into the wall too)",
+           paper_plan=True),
+    Config("ekf_paper_plan", "odometry: PX4 local position at 30 Hz, the paper's plan",
+           {"fidelity.ekf_odometry": True}, paper_plan=True),
+    Config("all_paper_plan", "every effect on, the paper's plan", ALL_ON, paper_plan=True),
+    Config("all_mavlink_16ms_paper_plan", "... MAVLink 16 ms later, the paper's plan",
+           {**ALL_ON, "odometry.mavlink_delay_s": 0.016}, paper_plan=True),
 )
 
 
@@ -129,27 +138,37 @@ def _workspace(band: dict, root: Path) -> Path:
 
 
 class _PlanStarts:
-    """Records the velocity each recovery plan starts from while in use (instrumentation of the
-    supervisor's planning step, for this study only: the trial summary does not carry it)."""
+    """Records the odometry's velocity at each recovery plan (what the paper's plan starts from)
+    while in use, and with ``paper_plan`` plans from it whole, as the paper does, instead of
+    leaving out its part into the obstacle (instrumentation of the supervisor's planning step, for
+    this study only: the trial summary does not carry it)."""
+
+    def __init__(self, paper_plan: bool = False):
+        self.paper_plan = paper_plan
 
     def __enter__(self):
-        from arq_bench.onboard.supervisor import RecoverySupervisor
+        from arq_bench.onboard import supervisor
 
         self.velocities: list = []
-        self._cls, self._orig = RecoverySupervisor, RecoverySupervisor._plan
-        starts, orig = self.velocities, self._orig
+        cls = supervisor.RecoverySupervisor
+        self._saved = (cls._plan, supervisor.away_from_obstacle)
+        starts, orig = self.velocities, cls._plan
 
         def _plan(sup, event):
             made = orig(sup, event)
             if made:
-                starts.append(tuple(sup.plan.reference(sup.plan.t_start).velocity))
+                starts.append(tuple(sup.odometry.velocity))
             return made
 
-        RecoverySupervisor._plan = _plan
+        cls._plan = _plan
+        if self.paper_plan:
+            supervisor.away_from_obstacle = lambda velocity, direction_rad: velocity
         return self
 
     def __exit__(self, *exc):
-        self._cls._plan = self._orig
+        from arq_bench.onboard import supervisor
+
+        supervisor.RecoverySupervisor._plan, supervisor.away_from_obstacle = self._saved
 
 
 def trial_task(args) -> dict:
@@ -159,7 +178,7 @@ def trial_task(args) -> dict:
     from arq_bench.spec import load_spec
     from arq_bench.spec.schema import GRAVITY_M_S2
 
-    name, spec_path, overrides, speed, index, seed, variation = args
+    name, spec_path, overrides, speed, index, seed, variation, paper_plan = args
     scenario = load_scenario("wall_one_arm", {"conditions.speed_m_s": speed})
     spec = load_spec(spec_path, overrides)
     period = round(spec.rates.physics_hz / spec.imu.rate_hz)
@@ -180,7 +199,7 @@ def trial_task(args) -> dict:
             peaks["w"].append((st.t_s, math.sqrt(sum(x * x for x in st.rates_body))))
         prev[0] = v
 
-    with _PlanStarts() as starts:
+    with _PlanStarts(paper_plan) as starts:
         result = run_trial(scenario, seed, spec=spec, record=True, variation=variation, on_step=probe,
                            free_flight=True)
     s, ser = result.summary, result.series
@@ -219,7 +238,7 @@ def plan(configs, spec_paths, speeds=SPEEDS) -> list[tuple]:
             path = spec_paths[c.name]
             proto = Prototype(load_spec(path, c.overrides), urdf_dir_for(path))
             for i, t in enumerate(campaign_trials(scenario, overrides, proto, n)):
-                tasks.append((c.name, str(path), c.overrides, speed, i, t.seed, t.params["variation"]))
+                tasks.append((c.name, str(path), c.overrides, speed, i, t.seed, t.params["variation"], c.paper_plan))
     return tasks
 
 
@@ -270,7 +289,7 @@ def summarize(rows: list[dict], configs, speeds=SPEEDS) -> list[dict]:
 
 def table(lines: list[dict]) -> str:
     head = ("| configuration | m/s | recovered | outcomes | tilt median / max ° | C_B | stop ms | "
-            "plan v0 > 0.3 m/s (median v0) | peak axis g | peak rate °/s |")
+            "odometry v into the wall at detection > 0.3 m/s (median) | peak axis g | peak rate °/s |")
     rows = [head, "|" + "---|" * 10]
     for ln in lines:
         outcomes = ", ".join(f"{k} {v}" for k, v in sorted(ln["outcomes"].items()) if k != "recovered") or "–"
@@ -289,7 +308,7 @@ def figures(lines: list[dict], rows: list[dict], out: Path) -> list[Path]:
     import matplotlib.pyplot as plt
 
     written = []
-    shown = ("main", "base", "ekf_odometry", "ekf_100hz", "mocap_30ms", "all", "all_mavlink_16ms")
+    shown = ("main", "base", "friction_005", "all", "all_paper_plan", "all_mavlink_16ms_paper_plan")
     fig, ax = plt.subplots(figsize=(7, 4))
     for k, name in enumerate(shown):
         pts = [(ln["speed"], ln["recovered"] / ln["trials"]) for ln in lines if ln["config"] == name]
@@ -311,7 +330,8 @@ def figures(lines: list[dict], rows: list[dict], out: Path) -> list[Path]:
     written.append(path)
 
     fig, ax = plt.subplots(figsize=(7, 4))
-    for name, colour in (("main", "tab:blue"), ("base", "tab:orange"), ("all", "tab:red")):
+    for name, colour in (("all", "tab:red"), ("all_paper_plan", "tab:blue"),
+                         ("all_mavlink_16ms_paper_plan", "tab:orange")):
         rs = [r for r in rows if r["config"] == name and r["plan_v0"] is not None]
         if rs:
             ok = [r for r in rs if r["outcome"] == "recovered"]
@@ -321,10 +341,10 @@ def figures(lines: list[dict], rows: list[dict], out: Path) -> list[Path]:
             ax.scatter([r["plan_v0"] for r in bad], [min(r["tilt_deg"], 95) for r in bad], c=colour, marker="x",
                        s=40, label=f"{name}: failed")
     ax.axvline(0.0, color="k", lw=0.8, ls=":")
-    ax.set_xlabel("recovery plan's start velocity towards the wall (m/s)")
+    ax.set_xlabel("odometry's velocity into the wall at detection (m/s)")
     ax.set_ylabel("largest tilt (deg, capped at 95)")
     ax.legend(fontsize=7)
-    ax.set_title("Why the one-arm wall fails: the plan starts towards the wall")
+    ax.set_title("The paper's plan from a velocity still into the wall")
     fig.tight_layout()
     path = out / "tilt_vs_plan_v0.png"
     fig.savefig(path, dpi=120)
@@ -380,6 +400,55 @@ def cost() -> list[tuple[str, float]]:
     return [(name, best[name]) for name, _ in specs]
 
 
+POLE_FRICTIONS = (0.1, 0.25, 0.5)
+POLE_DIAMETERS_M = (0.1, 0.3, 0.5)
+
+
+def pole_task(args) -> tuple:
+    """One trial of the pole scenario at a friction and a diameter: its C_B and outcome."""
+    from arq_bench.rigs.scenario import load_scenario
+    from arq_bench.rigs.trial import run_trial
+    from arq_bench.spec import load_spec
+
+    mu, diameter, seed, variation = args
+    scenario = load_scenario("pole", {"conditions.pole_diameter_m": diameter})
+    s = run_trial(scenario, seed, spec=load_spec(None, {"contact.friction": mu}), record=False,
+                  variation=variation).summary
+    return mu, diameter, s.intensity, s.outcome
+
+
+def pole(workers: int) -> str:
+    """The pole's intensity C_B (the paper: 0.20 on its 0.30 m pole) against the cage's friction
+    and the pole's diameter, over the scenario's trials (every [fidelity] effect on)."""
+    from arq_bench.rigs.run import Prototype, campaign_trials
+    from arq_bench.rigs.scenario import load_scenario
+    from arq_bench.spec import load_spec
+    from arq_bench.workspace import default_spec_path, urdf_dir_for
+
+    tasks = []
+    path = default_spec_path()
+    proto = Prototype(load_spec(path), urdf_dir_for(path))
+    for d in POLE_DIAMETERS_M:
+        scenario = load_scenario("pole", {"conditions.pole_diameter_m": d})
+        trials = campaign_trials(scenario, {"conditions.pole_diameter_m": d}, proto, scenario.trials.count)
+        for mu in POLE_FRICTIONS:
+            tasks += [(mu, d, t.seed, t.params["variation"]) for t in trials]
+    with Pool(workers) as pool:
+        rows = pool.map(pole_task, tasks)
+    out = ["| friction | " + " | ".join(f"C_B, pole {d:g} m" for d in POLE_DIAMETERS_M) + " |",
+           "|---|" + "---|" * len(POLE_DIAMETERS_M)]
+    for mu in POLE_FRICTIONS:
+        cells = []
+        for d in POLE_DIAMETERS_M:
+            got = [(c, o) for m, dd, c, o in rows if m == mu and dd == d and c is not None]
+            cb = [c for c, _ in got]
+            rec = sum(o == "recovered" for _, o in got)
+            cells.append(f"{statistics.fmean(cb):.2f} ± {statistics.pstdev(cb):.2f} ({rec}/{len(got)} recovered)"
+                         if cb else "–")
+        out.append(f"| {mu:g} | " + " | ".join(cells) + " |")
+    return "\n".join(out)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", default="", help="comma-separated configuration names (default: all)")
@@ -388,7 +457,13 @@ def main(argv=None) -> int:
     ap.add_argument("--speeds", default="", help="comma-separated speeds, m/s (default: 2.58, 3, 3.5, 4)")
     ap.add_argument("--trials", type=int, default=0, help="trials at every speed (default: 10 at 2.58, 8 beyond)")
     ap.add_argument("--cost", action="store_true", help="time a trial with each effect on instead")
+    ap.add_argument("--pole", action="store_true", help="the pole's C_B against friction and diameter instead")
+    ap.add_argument("--extend", action="store_true",
+                    help="keep --out's study.json trials of the configurations not run now (add configurations)")
     args = ap.parse_args(argv)
+    if args.pole:
+        print(pole(args.workers))
+        return 0
     if args.cost:
         rows = cost()
         base = rows[0][1]
@@ -425,6 +500,13 @@ def main(argv=None) -> int:
                 rows.append(row)
                 if k % 25 == 0 or k == len(tasks):
                     print(f"  {k}/{len(tasks)} ({time.time() - t0:.0f} s)", file=sys.stderr)
+    if args.extend and (args.out / "study.json").exists():
+        kept = [r for r in json.loads((args.out / "study.json").read_text())["trials"]
+                if r["config"] not in {c.name for c in configs} and r["config"] in {c.name for c in CONFIGS}]
+        rows += kept
+        ran = {c.name for c in configs} | {r["config"] for r in kept}
+        configs = [c for c in CONFIGS if c.name in ran]
+        names = [] if ran == {c.name for c in CONFIGS} else names
     rows.sort(key=lambda r: ([c.name for c in CONFIGS].index(r["config"]), r["speed"], r["index"]))
     lines = summarize(rows, configs, speeds)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -46,7 +46,7 @@ DEFAULT_TOLERANCE: dict[str, float] = {
     # A value fitted to a measured figure is as uncertain as the figure and the fit: the one-arm
     # wall stop (32 ms, given to the millisecond) and intensity (0.97, two digits) trade the
     # absorber's stiffness against the cage's contact stiffness, and the simulation meets them to
-    # 31.8 ms and 1.00; +-10 % of either moves the stop by about 1.5 ms.
+    # 31.6 ms and 0.972; +-10 % of either moves the stop by about 1.5 ms.
     "calibrated": 0.10,
     # An assumption is a reasonable value for the part, not a measurement: +-30 % (a factor of
     # 1.9 between the ends) is the spread between like parts of its class (oil dampers, motor
