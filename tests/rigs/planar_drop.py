@@ -7,28 +7,39 @@ and roll inertia of the locked robot, its cage spheres as circles at their y and
 centre body's box as four corners. The cage spheres touch the floor with the model's own contact
 law (a spring-damper per point, ``contact.stiffness_n_m`` and ``contact.damping_n_s_m``, the
 force never pulling), the centre body as a rigid, perfectly plastic contact (a velocity-level
-impulse per corner, no penetration recovery), both with Coulomb friction (Bullet multiplies the
-two bodies' coefficients: the spec's cage friction times the floor's 0.5, and the PyBullet
-default 0.5 for the centre body). Its own integrator: semi-implicit Euler at 5 µs.
+impulse per corner, no penetration recovery), both with Coulomb friction. Bullet multiplies the
+two bodies' coefficients, so each is the product the simulation has: the spec's cage friction
+times the floor's, and the centre body's times the floor's, the floor's and the centre body's
+read from the URDFs the world loads (PyBullet's default where one states none). Its own
+integrator: semi-implicit Euler at 5 µs.
 """
 
 from __future__ import annotations
 
 import math
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
-FLOOR_FRICTION = 0.5
-"""PyBullet's default lateral friction, which the floor and the centre body keep."""
+PYBULLET_DEFAULT_FRICTION = 0.5
+"""The lateral friction PyBullet gives a link whose URDF states none."""
+
+
+def urdf_friction(path: Path, link: str) -> float:
+    """The lateral friction a URDF states for ``link`` (its ``<contact><lateral_friction>``), or
+    PyBullet's default where it states none."""
+    el = ET.parse(path).getroot().find(f"./link[@name='{link}']/contact/lateral_friction")
+    return PYBULLET_DEFAULT_FRICTION if el is None else float(el.get("value"))
 
 
 @dataclass(frozen=True)
 class RollPlane:
     mass_kg: float
     inertia_kg_m2: float  # about body x, through the centre of mass
-    sphere_radius_m: float
-    circles: np.ndarray  # (n, 2): the cage spheres' centres (y, z) from the centre of mass
+    radii: np.ndarray  # (n,): each soft point's radius (a cage sphere's; 0 for a corner or a rim)
+    circles: np.ndarray  # (n, 2): the arms' soft points (y, z) from the centre of mass
     corners: np.ndarray  # (4, 2): the centre box's corners (y, z) from the centre of mass
     cage_k_n_m: float
     cage_c_n_s_m: float
@@ -43,35 +54,64 @@ class Bounce:
     roll_deg: float
 
 
+def _outline(kind: str, size, xyz, yaw: float) -> list[tuple[float, float, float, float]]:
+    """A collision shape (in its arm link's frame) as the points (x, y, z, radius) that can touch
+    a floor: a sphere's centre and radius, a box's eight corners, a cylinder's (axis z) two rims
+    at their extremes along the link's x and y."""
+    x, y, z = xyz
+    if kind == "sphere":
+        return [(x, y, z, size[0])]
+    c, s = math.cos(yaw), math.sin(yaw)
+    if kind == "box":
+        hx, hy, hz = (e / 2 for e in size)
+        return [(x + c * a * hx - s * b * hy, y + s * a * hx + c * b * hy, z + h * hz, 0.0)
+                for a in (-1, 1) for b in (-1, 1) for h in (-1, 1)]
+    r, half = size[0], size[1] / 2
+    return [(x + dx, y + dy, z + h * half, 0.0) for dx, dy in ((r, 0), (-r, 0), (0, r), (0, -r)) for h in (-1, 1)]
+
+
 def roll_plane_model(spec, variant: str = "rigid_no_battery", lowered_deg: float = -90.0) -> RollPlane:
     """The plane model of a variant of the robot (its arms at full length) for a tilt that lowers
     the body direction ``lowered_deg`` (-90°: a roll, lowering -y; an arm's angle: towards that
     arm). The robot is symmetric about that plane for either; its coordinate y is minus the
-    projection on the lowered direction, so a positive "roll" lowers it."""
-    from arq_bench.cad.parts import arm_layout
-    from arq_bench.model.assembly import cage_spheres, vehicle_mass_properties
+    projection on the lowered direction, so a positive "roll" lowers it.
+
+    Every collision shape of the arm links touches with the cage's contact law (PyBullet sets
+    contact parameters per link): the cage's spheres, and, reached once the soft cage has sunk
+    in, the motor's and the outer arm's."""
+    from arq_bench.model.assembly import build_assembly, vehicle_mass_properties
+    from arq_bench.stamp import fresh_urdf
+    from arq_bench.workspace import urdf_dir_for
 
     mp = vehicle_mass_properties(spec, variant)
     z0 = mp.com[2]
-    g, d = spec.geometry, spec.dimensions
+    d = spec.dimensions
     lo = math.radians(lowered_deg)
     ux, uy = math.cos(lo), math.sin(lo)
-    r, r_centre, angles = cage_spheres(spec)
-    x0 = arm_layout(spec).cage_centre_x
-    circles = []
-    for a in map(math.radians, g.arm_angles_deg):
-        for t in angles:
-            x, y = x0 + r_centre * math.cos(t), r_centre * math.sin(t)
-            bx, by = math.cos(a) * x - math.sin(a) * y, math.sin(a) * x + math.cos(a) * y
-            circles.append([-(ux * bx + uy * by), g.cage_band_centre_z_m - z0])
+    assembly = build_assembly(spec, variant)
+    mounts = {j.child: j for j in assembly.joints if j.parent == "base" and j.child.startswith("arm_")}
+    circles, radii = [], []
+    for link in assembly.links:
+        if link.name not in mounts:
+            continue
+        j = mounts[link.name]
+        c, s = math.cos(j.yaw), math.sin(j.yaw)
+        for shape in link.collisions:
+            for x, y, z, r in _outline(shape.kind, shape.size, shape.xyz, shape.yaw):
+                bx, by = j.xyz[0] + c * x - s * y, j.xyz[1] + s * x + c * y
+                circles.append([-(ux * bx + uy * by), j.xyz[2] + z - z0])
+                radii.append(r)
     hx, hy = (s / 2 for s in d.body_plate_size_m)
     hz = (d.body_plate_gap_m + 2 * d.body_plate_thickness_m) / 2
     corners = np.array([[-(ux * sx * hx + uy * sy * hy), sz * hz - z0]
                         for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
     axis = np.array([-uy, ux, 0.0])  # the tilt's axis: a positive turn about it lowers (ux, uy)
     c = spec.contact
-    return RollPlane(mp.mass, float(axis @ mp.inertia_matrix @ axis), r, np.array(circles), corners,
-                     c.stiffness_n_m, c.damping_n_s_m, c.friction * FLOOR_FRICTION, FLOOR_FRICTION * FLOOR_FRICTION)
+    urdf = urdf_dir_for(spec.source_path)
+    floor_mu = urdf_friction(urdf / "obstacles" / "floor.urdf", "floor")
+    body_mu = urdf_friction(fresh_urdf(spec, variant, urdf), "base") * floor_mu
+    return RollPlane(mp.mass, float(axis @ mp.inertia_matrix @ axis), np.array(radii), np.array(circles), corners,
+                     c.stiffness_n_m, c.damping_n_s_m, c.friction * floor_mu, body_mu)
 
 
 def _turned(points: np.ndarray, phi: float) -> np.ndarray:
@@ -85,14 +125,14 @@ def plastic_drop(m: RollPlane, roll_deg: float, v0_m_s: float = math.sqrt(2 * 9.
     """Drop the model tilted by ``roll_deg``, its lowest point on the floor, falling at ``v0_m_s``;
     its state ``t_end`` later."""
     phi = math.radians(roll_deg)
-    lowest = min((_turned(m.circles, phi)[:, 1] - m.sphere_radius_m).min(), _turned(m.corners, phi)[:, 1].min())
+    lowest = min((_turned(m.circles, phi)[:, 1] - m.radii).min(), _turned(m.corners, phi)[:, 1].min())
     z, vy, vz, om = -lowest, 0.0, -v0_m_s, 0.0
     inv_m, inv_i = 1.0 / m.mass_kg, 1.0 / m.inertia_kg_m2
     t = 0.0
     while t < t_end:
-        # Cage spheres: spring-damper per point, at the bottom of each circle.
+        # The arms' shapes: spring-damper per point, at the bottom of each circle.
         w = _turned(m.circles, phi)
-        ry, rz = w[:, 0], w[:, 1] - m.sphere_radius_m
+        ry, rz = w[:, 0], w[:, 1] - m.radii
         pen = -(z + rz)
         vpy, vpz = vy - om * rz, vz + om * ry
         fn = np.where(pen > 0.0, np.maximum(0.0, m.cage_k_n_m * pen - m.cage_c_n_s_m * vpz), 0.0)
@@ -125,7 +165,7 @@ def tip_over_rate(m: RollPlane, roll_deg: float) -> float:
     (+y) cage at roll ``roll_deg``, over that cage: its kinetic energy about the pivot,
     ½ (I + m d²) ω², must lift the centre of mass to the height d of the pivot's distance."""
     i = int(np.argmax(m.circles[:, 0]))
-    py, pz = m.circles[i, 0], m.circles[i, 1] - m.sphere_radius_m
+    py, pz = m.circles[i, 0], m.circles[i, 1] - m.radii[i]
     d = math.hypot(py, pz)
     phi = math.radians(roll_deg)
     height = -(math.sin(phi) * py + math.cos(phi) * pz)  # centre of mass above the pivot now
@@ -146,7 +186,7 @@ def penalty_drop(m: RollPlane, roll_deg: float, v0_m_s: float = math.sqrt(2 * 9.
     c = np.r_[np.full(nc, m.cage_c_n_s_m),
               np.full(len(m.corners), 2 * body_zeta * math.sqrt(body_k_n_m * m.mass_kg / 2))]
     mu = np.r_[np.full(nc, m.cage_mu), np.full(len(m.corners), m.body_mu)]
-    rad = np.r_[np.full(nc, m.sphere_radius_m), np.zeros(len(m.corners))]
+    rad = np.r_[m.radii, np.zeros(len(m.corners))]
     w = _turned(pts, phi)
     z, vy, vz, om = -(w[:, 1] - rad).min(), 0.0, -v0_m_s, 0.0
     t = 0.0

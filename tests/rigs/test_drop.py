@@ -130,7 +130,7 @@ def test_the_independent_reference_gives_the_closed_form_plastic_impact_at_one_p
     """A rigid body falling at v0 onto one corner d off its centre of mass, no friction:
     J = v0 / (1/m + d²/I), then v = -v0 + J/m and ω = d J / I."""
     m, inertia, d, v0 = 1.0, 0.01, 0.1, 5.0
-    model = RollPlane(m, inertia, 0.01, np.array([[0.0, 1.0]]), np.array([[d, 0.0]]), 600.0, 15.0, 0.0, 0.0)
+    model = RollPlane(m, inertia, np.array([0.01]), np.array([[0.0, 1.0]]), np.array([[d, 0.0]]), 600.0, 15.0, 0.0, 0.0)
     b = plastic_drop(model, 0.0, v0_m_s=v0, t_end=2e-4, gravity=0.0)
     j = v0 / (1 / m + d * d / inertia)
     assert b.vz == pytest.approx(-v0 + j / m, rel=1e-3)
