@@ -39,7 +39,7 @@ G = 9.81
 VARIANTS = (("compliant", "no_battery"), ("rigid", "rigid_no_battery"))
 ORIENTATIONS = (("level (the paper's figure)", (0.0, 0.0)),
                 ("roll 20° (two cages, issue 14)", (20.0, 0.0)),
-                *((f"{b}° towards arm 1", tilt_toward(b, -45.0)) for b in (15, 30, 45, 60, 90)))
+                *((f"{b}° towards arm 1", tilt_toward(b, -45.0)) for b in (15, 30, 35, 45, 60, 90)))
 
 
 def _workspace() -> Workspace:
@@ -61,8 +61,9 @@ def geometry() -> None:
           "and the share of a vertical floor force each arm's cage takes along its arm (axial_share)\n")
     print("| orientation (roll, pitch) | first | second | shares, arms 1-4 |")
     print("|---|---|---|---|")
-    cases = (("level", (0.0, 0.0)), ("roll 2°", (2.0, 0.0)), ("roll 20°", (20.0, 0.0)),
-             *((f"{b}° towards arm 1", tilt_toward(b, -45.0)) for b in (2, 15, 30, 45, 60, 90)))
+    cases = (("level", (0.0, 0.0)), ("roll 2°", (2.0, 0.0)), ("roll 8°", (8.0, 0.0)), ("roll 14°", (14.0, 0.0)),
+             ("roll 20°", (20.0, 0.0)),
+             *((f"{b}° towards arm 1", tilt_toward(b, -45.0)) for b in (2, 8, 15, 30, 35, 45, 60, 90)))
     for label, (roll, pitch) in cases:
         order = touch_order(spec, "no_battery", roll, pitch)
         shares = ", ".join(f"{round(axial_share(spec, roll, pitch, a), 2) + 0.0:.2f}" for a in range(1, 5))
@@ -131,15 +132,21 @@ def steps() -> None:
 
 def flip() -> None:
     spec = load_spec()
-    print("1. The flip's map: tilt 1.5 s after release (over 90°: upside down), roll-only drops\n")
+    print("1. The flip's map: tilt 1.5 s after release (over 90°: upside down), roll-only drops, with the world's "
+          "penetration recovery and PyBullet's default; the largest roll rate 30 ms after the first contact as a "
+          "share of the tip-over rate\n")
     rolls = range(12, 29)
-    print("| robot | physics | " + " | ".join(f"{r}°" for r in rolls) + " | upside down |")
-    print("|---|---|" + "---|" * (len(rolls) + 1))
-    for name, variant in VARIANTS:
-        for hz in (1000.0, 4000.0, 10000.0):
-            ends = [bounce(variant, r, hz)["end_tilt"] for r in rolls]
-            print(f"| {name} | {hz / 1e3:.0f} kHz | " + " | ".join(f"{e:.0f}" for e in ends)
-                  + f" | {sum(e > 90 for e in ends)}/{len(ends)} |", flush=True)
+    print("| contactERP | robot | physics | " + " | ".join(f"{r}°" for r in rolls) + " | upside down | rate / tip-over |")
+    print("|---|---|---|" + "---|" * (len(rolls) + 2))
+    for erp in (CONTACT_ERP, 0.2):
+        for name, variant in VARIANTS:
+            model = roll_plane_model(spec, variant)
+            for hz in (1000.0, 4000.0, 10000.0):
+                bs = [bounce(variant, r, hz, engine={"contactERP": erp}) for r in rolls]
+                ends = [b["end_tilt"] for b in bs]
+                share = max(abs(b["roll_rate"]) / tip_over_rate(model, b["roll_deg"]) for b in bs)
+                print(f"| {erp:g} | {name} | {hz / 1e3:.0f} kHz | " + " | ".join(f"{e:.0f}" for e in ends)
+                      + f" | {sum(e > 90 for e in ends)}/{len(ends)} | {share:.2f} |", flush=True)
     print(f"\n2. The bounce at roll 20°, {AFTER_S * 1e3:.0f} ms after the first contact, against the roll rate "
           "that tips the robot over its far cage (tests/rigs/planar_drop.py tip_over_rate)\n")
     print("| robot | physics | vertical velocity m/s | roll rate rad/s | tip-over rate rad/s | largest tilt ° |")

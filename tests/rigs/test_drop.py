@@ -23,14 +23,19 @@ def spec():
     return load_spec()
 
 
-def test_a_level_robot_reaches_lowest_with_its_centre_body_and_a_slight_roll_puts_two_cages_first(spec):
+def test_a_level_robot_reaches_lowest_with_its_centre_body_a_slight_roll_with_two_outer_arms_then_two_cages(spec):
+    """The cage band rides on the propeller plane, above the centre body's box and the outer arm's
+    box below the arm: rolled 8°, the two lowered arms' boxes reach lowest (4.4° is where they
+    pass the box's edge), and only past about 13° the cages beyond them."""
     level = touch_order(spec, "no_battery", 0.0, 0.0)
     assert level[0].part == "centre body"
     # The box's bottom against the cage band's (band centre minus half its height).
     g = spec.geometry
     assert level[0].height_m < g.cage_band_centre_z_m - g.cage_band_height_m / 2
-    rolled = [t.part for t in touch_order(spec, "no_battery", 3.0, 0.0)[:2]]
-    assert sorted(rolled) == ["cage 1", "cage 4"]  # the two arms on the -y side
+    slight = [t.part for t in touch_order(spec, "no_battery", 8.0, 0.0)[:2]]
+    assert sorted(slight) == ["outer arm 1", "outer arm 4"]  # the two arms on the -y side
+    rolled = [t.part for t in touch_order(spec, "no_battery", 20.0, 0.0)[:2]]
+    assert sorted(rolled) == ["cage 1", "cage 4"]
 
 
 @pytest.mark.parametrize("tilt", [15.0, 30.0, 60.0])
@@ -46,15 +51,18 @@ def test_the_drop_scenario_lands_on_the_lowered_arms_cage_and_drives_that_arm_in
     c = scenario.conditions
     first = touch_order(spec, scenario.vehicle.variant, c.drop_roll_deg, c.drop_pitch_deg)[0].part
     arm = int(first.split()[1])
-    # As testbench/drop.toml says: tilted 30° towards that arm, which takes half the floor force along itself.
+    # As testbench/drop.toml says: tilted 35° towards that arm, which takes sin 35° = 0.57 of the
+    # floor force along itself.
     assert first.startswith("cage")
-    assert axial_share(spec, c.drop_roll_deg, c.drop_pitch_deg, arm) == pytest.approx(math.sin(math.radians(30)),
+    assert axial_share(spec, c.drop_roll_deg, c.drop_pitch_deg, arm) == pytest.approx(math.sin(math.radians(35)),
                                                                                       abs=1e-3)
     s = drop_summary()
     assert s.first_contact_part == first
     q = s.max_compression_m
     stroke = spec.geometry.stroke_m
     assert 0.5 * stroke < q[arm - 1] < stroke  # most of its stroke, not bottomed
+    # The arms beside it stay level; the far one (pointing a few degrees up by then) goes in only
+    # when the centre body strikes the floor, stopped while the arm's own mass goes on (about 2 mm).
     assert all(x < 0.25 * q[arm - 1] for i, x in enumerate(q) if i != arm - 1)
 
 
@@ -121,10 +129,10 @@ def test_the_drops_roll_and_pitch_vary_within_their_half_widths_and_leave_the_ot
 
 
 # The rolled drop (issue 14: "dropped at 20° roll, the compliant robot flips upside down"): the
-# cages set the robot spinning, the centre body's two edges strike in turn, and the robot leaves
-# the floor upwards, compliant or rigid, as a rigid body does; PyBullet's penetration recovery
-# on the centre body's rigid contact added enough to that to throw it over its far cage
-# (docs/fidelity.md, "The drop rig").
+# cages, then the motors and outer arms behind them, set the robot spinning, the centre body's two
+# edges strike in turn, and the robot leaves the floor upwards, compliant or rigid, as a rigid
+# body does; PyBullet's penetration recovery on the centre body's rigid contact adds enough to
+# that to throw it over its far cage (docs/fidelity.md, "The drop rig").
 
 def test_the_independent_reference_gives_the_closed_form_plastic_impact_at_one_point():
     """A rigid body falling at v0 onto one corner d off its centre of mass, no friction:
@@ -155,13 +163,15 @@ def test_a_rolled_rigid_drop_bounces_up_as_the_rigid_body_reference_does(spec):
     assert sim["roll_rate"] == pytest.approx(ref.roll_rate, rel=0.08)
 
 
-def test_a_rolled_drop_bounces_alike_with_compliant_and_rigid_arms_on_the_same_step():
-    """At 10 kHz neither robot is sub-stepped differently from the other: the arms hardly move
-    (3 mm) and change the bounce by under 3 %; they are not what turned the robot over."""
+def test_a_rolled_drop_bounces_no_higher_and_rolls_no_faster_with_compliant_arms_than_with_rigid_ones():
+    """At 10 kHz neither robot is sub-stepped differently from the other. The low cages, then the
+    motors and outer arms on the same arm links, drive the arms in by about 2 mm; the absorbers
+    take energy out of the bounce (their dampers and inelastic stops) and give back at most what
+    their springs hold, 0.1 J against the bounce's 1.1 J: the arms are not what turns the robot over."""
     compliant = bounce("no_battery", 20.0, physics_hz=10000.0, duration_s=0.7)
     rigid = bounce("rigid_no_battery", 20.0, physics_hz=10000.0, duration_s=0.7)
-    assert compliant["vz"] == pytest.approx(rigid["vz"], rel=0.03)
-    assert compliant["roll_rate"] == pytest.approx(rigid["roll_rate"], rel=0.03)
+    assert 0.0 < compliant["vz"] < rigid["vz"]
+    assert abs(compliant["roll_rate"]) < abs(rigid["roll_rate"])
 
 
 @pytest.mark.parametrize("variant", ["no_battery", "rigid_no_battery"])
@@ -172,8 +182,11 @@ def test_a_drop_rolled_20_degrees_lands_right_side_up(spec, variant):
     assert b["max_tilt"] < 90.0 and b["end_tilt"] < 10.0
 
 
-def test_the_solvers_penetration_recovery_is_what_threw_the_rolled_drop_over():
-    """With PyBullet's recovery of a rigid contact's penetration at 0.2 a step, the same drop
-    leaves the floor spinning faster than the tip-over rate."""
-    b = bounce("rigid_no_battery", 20.0, engine={"contactERP": 0.2}, duration_s=0.7)
-    assert abs(b["roll_rate"]) > tip_over_rate(roll_plane_model(load_spec(), "rigid_no_battery"), b["roll_deg"])
+def test_the_solvers_penetration_recovery_is_what_throws_a_rolled_drop_over():
+    """Roll-only drops from 12° to 28°: with PyBullet's recovery of a rigid contact's penetration
+    at its default 0.2 a step, some end upside down; with the world's, none does."""
+    rolls = range(12, 29, 2)
+    default = [bounce("rigid_no_battery", r, engine={"contactERP": 0.2})["end_tilt"] for r in rolls]
+    world = [bounce("rigid_no_battery", r)["end_tilt"] for r in rolls]
+    assert any(t > 90.0 for t in default)
+    assert all(t < 10.0 for t in world)
