@@ -136,7 +136,8 @@ def flip() -> None:
           "penetration recovery and PyBullet's default; the largest roll rate 30 ms after the first contact as a "
           "share of the tip-over rate\n")
     rolls = range(12, 29)
-    print("| contactERP | robot | physics | " + " | ".join(f"{r}°" for r in rolls) + " | upside down | rate / tip-over |")
+    print("| contactERP | robot | physics | " + " | ".join(f"{r}°" for r in rolls)
+          + " | upside down | rate / tip-over |")
     print("|---|---|---|" + "---|" * (len(rolls) + 2))
     for erp in (CONTACT_ERP, 0.2):
         for name, variant in VARIANTS:
