@@ -2,12 +2,14 @@
 
 For a drop tilted about body x only, the ARQ is symmetric about its y-z plane (arms at ±45° and
 ±135°), so its motion is planar: y, z and the roll angle. This model keeps only what that motion
-needs, computed from the spec's numbers, not from PyBullet or the package's physics: the mass
-and roll inertia of the locked robot, its cage spheres as circles at their y and band height, the
-centre body's box as four corners. The cage spheres touch the floor with the model's own contact
-law (a spring-damper per point, ``contact.stiffness_n_m`` and ``contact.damping_n_s_m``, the
-force never pulling), the centre body as a rigid, perfectly plastic contact (a velocity-level
-impulse per corner, no penetration recovery), both with Coulomb friction. Bullet multiplies the
+needs, computed from the spec's numbers and the model's shapes, not from PyBullet or the
+package's physics: the mass and roll inertia of the locked robot, the collision shapes of its arm
+links (the cage spheres as circles, the motor's cylinder by its rims, the outer arm's box by its
+corners), the centre body's box by its corners. The arm links' shapes touch the floor with the
+model's own contact law (a spring-damper per point, ``contact.stiffness_n_m`` and
+``contact.damping_n_s_m``, the force never pulling), the centre body as a rigid, perfectly
+plastic contact (a velocity-level impulse per corner, no penetration recovery), both with
+Coulomb friction. Bullet multiplies the
 two bodies' coefficients, so each is the product the simulation has: the spec's cage friction
 times the floor's, and the centre body's times the floor's, the floor's and the centre body's
 read from the URDFs the world loads (PyBullet's default where one states none). Its own

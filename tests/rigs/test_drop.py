@@ -167,7 +167,7 @@ def test_a_rolled_drop_bounces_no_higher_and_rolls_no_faster_with_compliant_arms
     """At 10 kHz neither robot is sub-stepped differently from the other. The low cages, then the
     motors and outer arms on the same arm links, drive the arms in by about 2 mm; the absorbers
     take energy out of the bounce (their dampers and inelastic stops) and give back at most what
-    their springs hold, 0.1 J against the bounce's 1.1 J: the arms are not what turns the robot over."""
+    their springs hold, 0.1 J against about 1 J in the bounce: the arms are not what turns the robot over."""
     compliant = bounce("no_battery", 20.0, physics_hz=10000.0, duration_s=0.7)
     rigid = bounce("rigid_no_battery", 20.0, physics_hz=10000.0, duration_s=0.7)
     assert 0.0 < compliant["vz"] < rigid["vz"]
