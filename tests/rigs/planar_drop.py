@@ -9,11 +9,10 @@ corners), the centre body's box by its corners. The arm links' shapes touch the 
 model's own contact law (a spring-damper per point, ``contact.stiffness_n_m`` and
 ``contact.damping_n_s_m``, the force never pulling), the centre body as a rigid, perfectly
 plastic contact (a velocity-level impulse per corner, no penetration recovery), both with
-Coulomb friction. Bullet multiplies the
-two bodies' coefficients, so each is the product the simulation has: the spec's cage friction
-times the floor's, and the centre body's times the floor's, the floor's and the centre body's
-read from the URDFs the world loads (PyBullet's default where one states none). Its own
-integrator: semi-implicit Euler at 5 µs.
+Coulomb friction. Bullet multiplies the two bodies' coefficients, so each is the product the
+simulation has: the spec's cage friction times the floor's, and the centre body's times the
+floor's, the floor's and the centre body's read from the URDFs the world loads (PyBullet's
+default where one states none). Its own integrator: semi-implicit Euler at 5 µs.
 """
 
 from __future__ import annotations
