@@ -84,11 +84,12 @@ def test_the_robot_meets_the_floor_at_the_free_fall_speed_from_its_height_at_any
 
 def test_the_centre_bodys_first_impact_acceleration_does_not_grow_with_the_physics_rate():
     """Read over 1 ms whatever the step. Per step, the arm's return onto its outer stop (an
-    impulse) read 17 g at 1 kHz and 61 g at 4 kHz; over the window at most what a sliding window
-    catches more than the 1 kHz grid, which splits an impulse straddling two steps between them."""
+    impulse) read 17 g at 1 kHz and 61 g at 4 kHz (3.6 times). Over the window the reading has no
+    trend with the rate, only the scatter of where the window falls on the impact's few
+    impulses (measured at 1, 2, 4 and 8 kHz: 15.2, 14.0, 12.5 and 14.2 g, within 10 % of 14)."""
     slow = drop_summary().first_impact_peak_acc_m_s2
     fast = drop_summary(physics_hz=4000.0).first_impact_peak_acc_m_s2
-    assert 0.95 * slow < fast < 1.5 * slow
+    assert 0.8 * slow < fast < 1.25 * slow
 
 
 def test_the_hard_stops_impulse_is_the_same_at_1_and_2_khz_while_its_force_over_a_step_doubles():
