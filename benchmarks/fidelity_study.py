@@ -97,15 +97,19 @@ CONFIGS = (
                                                             "rotors.esc_active_braking": False}),
     Config("rotor_drag", "rotor drag", {"fidelity.rotor_drag": True}),
     Config("all", "every effect on (the spec's default)", ALL_ON),
-    Config("all_mavlink_16ms", "... MAVLink 16 ms later (an FTDI adapter's latency timer; sensitivity)",
+    Config("all_mavlink_16ms", "... MAVLink link at 16 ms, not 3 (an FTDI adapter's latency timer; sensitivity)",
            {**ALL_ON, "odometry.mavlink_delay_s": 0.016}),
     Config("base_paper_plan", "base, the paper's plan (from the velocity at detection, into the wall too)",
            paper_plan=True),
     Config("ekf_paper_plan", "odometry: PX4 local position at 30 Hz, the paper's plan",
            {"fidelity.ekf_odometry": True}, paper_plan=True),
     Config("all_paper_plan", "every effect on, the paper's plan", ALL_ON, paper_plan=True),
-    Config("all_mavlink_16ms_paper_plan", "... MAVLink 16 ms later, the paper's plan",
+    Config("all_mavlink_16ms_paper_plan", "... MAVLink link at 16 ms, the paper's plan",
            {**ALL_ON, "odometry.mavlink_delay_s": 0.016}, paper_plan=True),
+    Config("all_mavlink_8ms_paper_plan", "... MAVLink link at 8 ms, the paper's plan",
+           {**ALL_ON, "odometry.mavlink_delay_s": 0.008}, paper_plan=True),
+    Config("all_mavlink_12ms_paper_plan", "... MAVLink link at 12 ms, the paper's plan",
+           {**ALL_ON, "odometry.mavlink_delay_s": 0.012}, paper_plan=True),
 )
 
 
@@ -440,11 +444,13 @@ def pole(workers: int) -> str:
     for mu in POLE_FRICTIONS:
         cells = []
         for d in POLE_DIAMETERS_M:
-            got = [(c, o) for m, dd, c, o in rows if m == mu and dd == d and c is not None]
-            cb = [c for c, _ in got]
+            got = [(c, o) for m, dd, c, o in rows if m == mu and dd == d]
+            cb = [c for c, _ in got if c is not None]
             rec = sum(o == "recovered" for _, o in got)
-            cells.append(f"{statistics.fmean(cb):.2f} ± {statistics.pstdev(cb):.2f} ({rec}/{len(got)} recovered)"
-                         if cb else "–")
+            others = Counter(o for _, o in got if o != "recovered")
+            more = "".join(f", {k} {v}" for k, v in sorted(others.items()))
+            cells.append((f"{statistics.fmean(cb):.2f} ± {statistics.pstdev(cb):.2f}" if cb else "–")
+                         + f" ({rec}/{len(got)} recovered{more})")
         out.append(f"| {mu:g} | " + " | ".join(cells) + " |")
     return "\n".join(out)
 
@@ -458,6 +464,8 @@ def main(argv=None) -> int:
     ap.add_argument("--trials", type=int, default=0, help="trials at every speed (default: 10 at 2.58, 8 beyond)")
     ap.add_argument("--cost", action="store_true", help="time a trial with each effect on instead")
     ap.add_argument("--pole", action="store_true", help="the pole's C_B against friction and diameter instead")
+    ap.add_argument("--table", action="store_true",
+                    help="only the tables and figures of --out's study.json (no trials run)")
     ap.add_argument("--extend", action="store_true",
                     help="keep --out's study.json trials of the configurations not run now (add configurations)")
     args = ap.parse_args(argv)
@@ -482,6 +490,18 @@ def main(argv=None) -> int:
     from arq_bench.workspace import default_spec_path
 
     t0 = time.time()
+    if args.table:
+        rows = json.loads((args.out / "study.json").read_text())["trials"]
+        present = {r["config"] for r in rows}
+        configs = [c for c in CONFIGS if c.name in present]
+        got = sorted({r["speed"] for r in rows})
+        speeds = tuple((v, sum(1 for r in rows if r["speed"] == v and r["config"] == configs[0].name)) for v in got)
+        lines = summarize(rows, configs, speeds)
+        print(table(lines))
+        if tuple(v for v, _ in speeds) == tuple(v for v, _ in SPEEDS):
+            for path in figures(lines, rows, args.out):
+                print(f"wrote {path}", file=sys.stderr)
+        return 0
     with tempfile.TemporaryDirectory() as tmp:
         spec_paths, built = {}, {}
         for c in configs:

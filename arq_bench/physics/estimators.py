@@ -169,9 +169,17 @@ class LocalPositionEstimate:
         The prototype spec.
     accel_bias
         The accelerometer's bias this trial (body frame, m/s²).
+    phase
+        Where in its period the stream publishes first, as a share of the period (0: at the
+        start). The flight controller's clock has no relation to the collision's: a trial draws
+        it (the stream's 33 ms at 30 Hz otherwise puts every trial's collision at the same place
+        between two estimates, and the estimate the recovery plans from is then the same age in all).
     """
 
-    def __init__(self, spec: PrototypeSpec, accel_bias=(0.0, 0.0, 0.0)):
+    def __init__(self, spec: PrototypeSpec, accel_bias=(0.0, 0.0, 0.0), phase: float = 0.0):
+        if not 0.0 <= phase < 1.0:
+            raise ValueError("LocalPositionEstimate: phase must be in [0, 1)")
+        self._phase = phase
         o = spec.odometry
         self._dt = 1.0 / spec.imu.rate_hz
         self._q_nominal = o.ekf_accel_noise_m_s2 ** 2
@@ -202,7 +210,7 @@ class LocalPositionEstimate:
         self._cov = steady_covariance(self._dt, self._q_nominal, self._r, self._mocap_period)
         self.history.clear()
         self.history.append((t, self.p, self.v))
-        self._next_publish = t
+        self._next_publish = t + self._phase * self._period
         self.started = True
 
     def on_imu(self, sample: ImuSample, rotation_rows) -> None:

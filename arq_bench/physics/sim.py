@@ -29,6 +29,8 @@ import math
 from collections.abc import Sequence
 from typing import Protocol
 
+import numpy as np
+
 from ..spec import PrototypeSpec
 from .estimators import GyroAttitudeEstimate, LocalPositionEstimate
 from .hall import HallChain, HallFault, HallReading
@@ -67,7 +69,11 @@ class Simulation:
         fid = spec.fidelity
         self.attitude = (GyroAttitudeEstimate(spec, self.imu.gyro_bias, world.state().quaternion_wxyz)
                          if fid.gyro_attitude else AttitudeEstimate(spec, seed=seed, noise=noise))
-        self.local_position = LocalPositionEstimate(spec, self.imu.accel_bias) if fid.ekf_odometry else None
+        # The local position's stream starts at a phase of its own (the flight controller's clock
+        # is not the collision's), drawn from the seed, noise or not.
+        self.local_position = (LocalPositionEstimate(spec, self.imu.accel_bias,
+                                                     float(np.random.default_rng([seed, *b"stream phase"]).random()))
+                               if fid.ekf_odometry else None)
         self._estimators_read_imu = fid.gyro_attitude or fid.ekf_odometry
         self._drag = fid.rotor_drag
         self._hall_queue: collections.deque[HallReading] = collections.deque()

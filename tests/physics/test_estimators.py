@@ -183,3 +183,39 @@ def test_the_estimate_reaches_the_companion_at_the_mavlink_rate_after_its_delay(
     gaps = np.diff([s.t_sample_s for s in got])
     assert np.all(np.abs(gaps - 1.0 / rate) <= dt + 1e-9)  # on the rate's grid, to one IMU sample
     assert all(s.t_arrival_s - s.t_sample_s == pytest.approx(spec.odometry.mavlink_delay_s) for s in got)
+
+
+def test_the_stream_starts_at_its_phase_and_each_trial_draws_its_own():
+    """The first estimate is published phase x period after the start (then on that grid); the
+    simulation draws the phase from the trial's seed: the same for a seed, spread over the period
+    across seeds (a collision then meets estimates of every age, as a flight controller's clock
+    has no relation to it)."""
+    spec = _spec()
+    dt, period = 1.0 / spec.imu.rate_hz, 1.0 / spec.odometry.local_position_rate_hz
+    for phase in (0.0, 0.3, 0.9):
+        lp = LocalPositionEstimate(spec, phase=phase)
+        lp.start(0.0, (0.0, 0.0, 1.0), (0.0, 0.0, 0.0))
+        sent = []
+        for k in range(1, 60):
+            lp.on_imu(ImuSample(k * dt, (0.0, 0.0, G), (0.0, 0.0, 0.0)), LEVEL)
+            sent += [s.t_sample_s for s in lp.outbox if s.t_sample_s not in sent]
+        assert sent[0] == pytest.approx(max(dt, phase * period), abs=dt + 1e-9)
+        assert np.diff(sent) == pytest.approx([period] * (len(sent) - 1), abs=dt + 1e-9)
+    with pytest.raises(ValueError, match="phase"):
+        LocalPositionEstimate(spec, phase=1.0)
+
+    from arq_bench.physics.sim import Simulation
+    from arq_bench.physics.world import World
+
+    flown = effects_off({"fidelity.ekf_odometry": True})
+
+    def phase_of(seed):
+        world = World(flown)
+        try:
+            return Simulation(world, None, seed=seed).local_position._phase
+        finally:
+            world.close()
+
+    assert phase_of(3) == phase_of(3)
+    phases = [phase_of(s) for s in range(12)]
+    assert len(set(phases)) == 12 and min(phases) < 0.25 and max(phases) > 0.75
