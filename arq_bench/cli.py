@@ -317,7 +317,8 @@ def _cmd_design_search(args) -> int:
     with ResultStore(db) as store:
         study = Study(args.scenario, axes, args.objective, ws, store, base_spec=args.spec, base_overrides=overrides,
                       trials=args.trials, speeds=speeds, target=args.target, max_mass_gain=args.max_mass_gain,
-                      seed=args.seed, workers=args.workers, scheduler=args.scheduler, progress=not args.no_progress)
+                      seed=args.seed, workers=args.workers, scheduler=args.scheduler, progress=not args.no_progress,
+                      uncertain=args.uncertain)
         opt = study.run(args.budget)
         result = summary(study, opt)
         if args.write and result["best"] is not None:
@@ -555,6 +556,7 @@ def build_parser() -> argparse.ArgumentParser:
     ds.add_argument("--seed", type=whole(0), default=0, help="the sampler's seed (default 0)")
     ds.add_argument("--write", metavar="SPEC", help="save the best design as this new spec (cad/NAME.toml), build its "
                     "URDFs and measure it on seeds the search never saw")
+    _uncertain_arg(ds, "measure every candidate (and the held-out check) with its toleranced numbers drawn per trial")
     _spec_arg(ds, "the prototype to start from")
     _project_arg(ds)
     ds.add_argument("--set", action="append", metavar="SECTION.FIELD=VALUE", help="override a scenario field")

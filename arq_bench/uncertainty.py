@@ -180,13 +180,18 @@ class Draw:
     Attributes
     ----------
     nominal
-        The spec as written (what the URDF was built from and the software is configured from).
+        The spec as written (what the URDF was built from and the software is configured from),
+        loaded with ``base_overrides``.
     values
         Field path to the drawn (or set) value: a float, or a tuple for a vector.
+    base_overrides
+        The overrides the nominal spec was loaded with (a design candidate's numbers): the drawn
+        robot is the file with these, then the drawn numbers.
     """
 
     nominal: PrototypeSpec
     values: Mapping[str, Value]
+    base_overrides: Mapping[str, Any] = dataclasses.field(default_factory=dict)
 
     def __post_init__(self) -> None:
         for where in self.values:
@@ -207,10 +212,11 @@ class Draw:
         """The spec of the robot flown: the nominal one with every drawn number in it, checked
         like any spec (bounds, plausible ranges, the checks across fields)."""
         path = self.nominal.source_path
-        if load_spec(path).canonical_json != self.nominal.canonical_json:
-            raise ArqError(f"{path}: a draw is made of the spec as its file says (it was loaded with overrides, "
-                           "or the file changed)")
-        overrides = {k: list(v) if isinstance(v, tuple) else v for k, v in self.values.items()}
+        base = dict(self.base_overrides)
+        if load_spec(path, base).canonical_json != self.nominal.canonical_json:
+            raise ArqError(f"{path}: a draw is made of the spec as its file and its overrides say (it was loaded "
+                           "with other overrides, or the file changed)")
+        overrides = {**base, **{k: list(v) if isinstance(v, tuple) else v for k, v in self.values.items()}}
         try:
             return load_spec(path, overrides)
         except ArqError as exc:
@@ -222,34 +228,35 @@ class Draw:
         return {k: list(v) if isinstance(v, tuple) else v for k, v in sorted(self.values.items())}
 
 
-def trial_draw(spec: PrototypeSpec, seed: int, uncertain: bool = False,
-               numbers: Mapping[str, Any] | None = None) -> Draw | None:
+def trial_draw(spec: PrototypeSpec, seed: int, uncertain: bool = False, numbers: Mapping[str, Any] | None = None,
+               base_overrides: Mapping[str, Any] | None = None) -> Draw | None:
     """The draw a trial flies: every toleranced number drawn from ``seed`` (``uncertain``), then
     ``numbers`` set as given (a sensitivity study's sample point); None when neither changes
-    anything (the nominal robot)."""
+    anything (the nominal robot). ``base_overrides``: those ``spec`` was loaded with."""
     values: dict[str, Value] = draw_values(spec, seed) if uncertain else {}
     for k, v in (numbers or {}).items():
         values[k] = tuple(float(x) for x in v) if isinstance(v, (list, tuple)) else float(v)
-    return Draw(spec, values) if values else None
+    return Draw(spec, values, dict(base_overrides or {})) if values else None
 
 
-def check_drawable(spec: PrototypeSpec) -> None:
+def check_drawable(spec: PrototypeSpec, base_overrides: Mapping[str, Any] | None = None) -> None:
     """Refuse (one line) a spec whose drawn robots could not fit together: the robot with every
     toleranced number at the low end of its range, and at the high end, must load. (A quick check
-    of the coarsest misfits; :func:`check_drawn_robots` checks the robots a campaign will fly.)"""
+    of the coarsest misfits; :func:`check_drawn_robots` checks the robots a campaign will fly.)
+    ``base_overrides``: those ``spec`` was loaded with."""
     for side in (0, 1):
         corner = {u.field: u.at(b[side] for b in u.bounds()) for u in uncertain_numbers(spec)}
         if corner:
-            _ = Draw(spec, corner).spec
+            _ = Draw(spec, corner, dict(base_overrides or {})).spec
 
 
 _CHECKED: dict[int, tuple[PrototypeSpec, set]] = {}
 
 
-def check_drawn_robots(spec: PrototypeSpec, seeds) -> None:
+def check_drawn_robots(spec: PrototypeSpec, seeds, base_overrides: Mapping[str, Any] | None = None) -> None:
     """Refuse (one line, naming the seed) a campaign under uncertainty one of whose trials would fly
     a robot that does not fit together (a check across fields fails for its draw), before any of
-    them runs; each seed is checked once per process."""
+    them runs; each seed is checked once per process. ``base_overrides``: those ``spec`` was loaded with."""
     entry = _CHECKED.get(id(spec))
     if entry is None or entry[0] is not spec:
         if len(_CHECKED) >= 32:
@@ -259,7 +266,7 @@ def check_drawn_robots(spec: PrototypeSpec, seeds) -> None:
         if seed in entry[1]:
             continue
         try:
-            _ = Draw(spec, draw_values(spec, seed)).spec
+            _ = Draw(spec, draw_values(spec, seed), dict(base_overrides or {})).spec
         except ArqError as exc:
             raise ArqError(f"the trial of seed {seed}: {exc}") from None
         entry[1].add(seed)

@@ -69,7 +69,7 @@ class Prototype:
         not the ones this version of arq-bench generates."""
         fresh_urdf(self.spec, variant, self.urdf_dir)
         if self.uncertain:
-            check_drawable(self.spec)
+            check_drawable(self.spec, self.overrides)
         from ..model.obstacles import obstacle_files
 
         for name, text in obstacle_files().items():
@@ -88,7 +88,7 @@ def trial_task(spec: TrialSpec) -> dict:
     p = spec.params
     scenario = load_scenario(p["scenario"], p.get("overrides") or {})
     proto = load_spec(p["spec"], p.get("spec_overrides"))
-    draw = trial_draw(proto, spec.seed, bool(p.get("uncertain")), p.get("numbers"))
+    draw = trial_draw(proto, spec.seed, bool(p.get("uncertain")), p.get("numbers"), p.get("spec_overrides"))
     result = run_trial(scenario, spec.seed, spec=proto, urdf_dir=p["urdf_dir"], record=bool(p.get("record")),
                        variation=p.get("variation"), draw=draw)
     out = result.as_dict()
@@ -118,7 +118,7 @@ def campaign_trials(scenario: Scenario, overrides: dict, prototype: Prototype,
     trials = seeded_trials(scenario.trials.seed, n, lambda i, rng: {
         **base, "record": i == 0, "variation": draw_variation(scenario, rng)})
     if prototype.uncertain:  # every robot drawn must fit together
-        check_drawn_robots(prototype.spec, [t.seed for t in trials])
+        check_drawn_robots(prototype.spec, [t.seed for t in trials], prototype.overrides)
     # Before any worker starts: the slowest approach must reach its obstacle within the trial.
     slowest = min((t.params["variation"] for t in trials), key=lambda v: v["speed_m_s"], default=None)
     if slowest is not None:

@@ -95,7 +95,8 @@ class Study:
     def __init__(self, scenario_ref: str, axes: list[DesignAxis], objective: str, workspace: Workspace, store,
                  base_spec: str | Path | None = None, base_overrides: dict | None = None, trials: int = 10,
                  speeds: Axis | None = None, target: float = 0.95, max_mass_gain: float | None = None,
-                 seed: int = 0, workers: int | None = None, scheduler: str | None = None, progress=True):
+                 seed: int = 0, workers: int | None = None, scheduler: str | None = None, progress=True,
+                 uncertain: bool = False):
         if objective not in OBJECTIVES:
             raise ArqError(f"--objective {objective!r}: one of {', '.join(OBJECTIVES)}")
         if not axes:
@@ -110,6 +111,7 @@ class Study:
         self.base = load_spec(self.base_path)
         self.trials, self.target, self.max_mass_gain, self.seed = trials, target, max_mass_gain, seed
         self.workers, self.scheduler, self.progress = workers, scheduler, progress
+        self.uncertain = uncertain  # every candidate's trials fly robots drawn from its tolerances
         if objective == "limit-speed":
             if speeds is None:
                 v = self.scenario.conditions.speed_m_s
@@ -123,10 +125,12 @@ class Study:
         key = json.dumps({"scenario": self.scenario.name, "spec": self.base.canonical_json, "objective": objective,
                           "axes": [[a.field, a.low, a.high, a.log] for a in axes], "trials": trials,
                           "speeds": list(self.speeds.values) if self.speeds else None, "target": target,
-                          "overrides": self.base_overrides, "max_mass_gain": max_mass_gain}, sort_keys=True)
+                          "overrides": self.base_overrides, "max_mass_gain": max_mass_gain,
+                          **({"uncertain": True} if uncertain else {})}, sort_keys=True)
         self.name = f"design/{self.scenario.name}/{self.base_path.stem}/{objective}-" + \
             hashlib.sha256(key.encode()).hexdigest()[:8]
-        self.folder = workspace.results_dir / f"design-{self.scenario.name}-{self.base_path.stem}-{objective}"
+        self.folder = workspace.results_dir / (f"design-{self.scenario.name}-{self.base_path.stem}-{objective}"
+                                               + ("-uncertain" if uncertain else ""))
 
     # -- candidates -------------------------------------------------------------------------
     def _spec_of(self, values: dict):
@@ -141,13 +145,13 @@ class Study:
         """The candidate flown: its URDFs built into the study's folder when it changes the model."""
         spec = self._spec_of(values)
         if not any(k.split(".", 1)[0] in MODEL_SECTIONS for k in values):
-            return Prototype(spec, urdf_dir_for(self.base_path), dict(values))
+            return Prototype(spec, urdf_dir_for(self.base_path), dict(values), uncertain=self.uncertain)
         from ..model.urdf import build
 
         digest = hashlib.sha256(spec.canonical_json.encode()).hexdigest()[:12]
         urdf_dir = self.folder / f"urdf-{digest}"
         build(spec, urdf_dir, urdf_dir / "meshes")
-        return Prototype(spec, urdf_dir, dict(values))
+        return Prototype(spec, urdf_dir, dict(values), uncertain=self.uncertain)
 
     def mass_gain(self, prototype: Prototype) -> float:
         """The candidate's total mass (as built) over the baseline's, less one."""

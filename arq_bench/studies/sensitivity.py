@@ -300,7 +300,7 @@ class CampaignEvaluator:
         for key, point in zip(keys, points):
             numbers = {k: v for k, v in point.items() if k != NOISE}
             try:  # every point's robot must fit together before any is flown
-                _ = Draw(self.prototype.spec, numbers).spec
+                _ = Draw(self.prototype.spec, numbers, self.prototype.overrides).spec
             except ArqError as exc:
                 raise ArqError(f"sensitivity: the point {key}: {exc}") from None
             seeds = self.seed_sets[min(int(point.get(NOISE, 0.0) * NOISE_SETS), NOISE_SETS - 1)]

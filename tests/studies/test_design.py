@@ -76,3 +76,36 @@ def test_a_search_writes_the_best_design_and_a_killed_search_resumes(tmp_path, c
     assert out["written"]["held_out"] is not None
     for png in out["figures"]:
         assert Path(png).stat().st_size > 5_000
+
+
+def test_a_search_under_uncertainty_flies_each_candidate_drawn_per_trial(tmp_path, capsys):
+    """--uncertain: every candidate's campaign is an uncertain one (its name says so), each trial
+    flies the robot its seed draws (the spec with the candidate's numbers, then the draw), the
+    candidate's own numbers at the centre of their tolerances."""
+    from arq_bench.campaign import ResultStore
+    from arq_bench.spec.tolerance import DEFAULT_TOLERANCE
+    from arq_bench.uncertainty import draw_values
+
+    ws = tmp_path / "ws"
+    assert main(["init", str(ws)]) == 0
+    argv = ["design", "search", "wall_one_arm", "--project", str(ws), "--vary", "springs.stiffness_n_m=8000:16000",
+            "--objective", "success", "--trials", "2", "--budget", "2", "--workers", "1", "--no-progress",
+            "--uncertain", "--json", "--set", "conditions.run_up_m=1.0", "--set", "conditions.cruise_s=0.1"]
+    capsys.readouterr()
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert (ws / "results" / "design-wall_one_arm-arq-success-uncertain" / "design.json").exists()
+    with ResultStore(ws / "results" / "rigs.sqlite") as store:
+        names = [c["name"] for c in store.campaigns()]
+        assert names and all("-uncertain-" in n for n in names)
+        records = [r for n in names for r in store.results(n)]
+    assert len(records) == 4 and all(r["params"]["uncertain"] is True for r in records)
+    for r in records:  # each trial's draw is its seed's, about the candidate's own stiffness
+        k = r["params"]["spec_overrides"]["springs.stiffness_n_m"]
+        spec = load_spec(ws / "cad" / "arq.toml", {"springs.stiffness_n_m": k})
+        drawn = r["result"]["draw"]["springs.stiffness_n_m"]
+        assert drawn == draw_values(spec, r["seed"])["springs.stiffness_n_m"]
+        # (a number a candidate sets is an assumption of the design: the loader marks an override so)
+        assert spec.provenance["springs.stiffness_n_m"].source == "assumed"
+        assert 0.0 < abs(drawn / k - 1) <= DEFAULT_TOLERANCE["assumed"] + 1e-12
+    assert out["finished"] == 2 and out["refused"] == 0
