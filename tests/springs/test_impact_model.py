@@ -11,12 +11,9 @@ are the per-mutant tests of ``docs/mutation.md``.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
-from arq_bench.springs import model
 from arq_bench.springs.model import ImpactChain, impact_response
 
 SPEED = 2.58
