@@ -11,9 +11,14 @@ are the per-mutant tests of ``docs/mutation.md``.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
+import scipy.linalg
+from scipy.integrate import solve_ivp
 
+from arq_bench.springs import model
 from arq_bench.springs.model import ImpactChain, impact_response
 
 SPEED = 2.58
@@ -143,3 +148,120 @@ def test_momentum_along_the_impact_changes_by_the_cage_impulse_alone(chain):
     impulse = _cumulative_trapezoid(r.deflection, r.t)
     assert np.max(np.abs(m * (SPEED - r.v_com) - impulse)) <= 2e-3 * m * SPEED
     assert impulse[-1] == pytest.approx(m * SPEED * (1 + r.restitution), rel=2e-3)
+
+
+@pytest.mark.parametrize("norm", [0.3, 3.0, 30.0])
+def test_matrix_exponential_is_scipy_s_on_dense_matrices(norm):
+    """``_expm`` is ``exp(a)`` for any small dense matrix, not only the model's well-scaled pieces
+    (their spectral radius is 0.08 by the grid step), so its scaling and squaring is checked
+    on matrices whose norm needs it."""
+    rng = np.random.default_rng(7)
+    a = rng.normal(size=(6, 6))
+    a *= norm / np.abs(a).sum(axis=0).max()
+    ref = scipy.linalg.expm(a)
+    assert np.max(np.abs(model._expm(a) - ref)) <= 1e-12 * np.max(np.abs(ref))
+
+
+def _two_mass_frequencies(mb: float, ma: float, k: float, kc: float) -> list[float]:
+    """The undamped contact piece's natural frequencies: ``det(K - w^2 M) = 0`` for
+    ``M = diag(M_b, m_a)``, ``K = [[k, -k], [-k, k + k_c]]`` (body on the spring, the sliding part
+    between it and the cage)."""
+    a, b, c = mb * ma, -(k * ma + (k + kc) * mb), k * kc
+    disc = math.sqrt(b * b - 4 * a * c)
+    return [math.sqrt((-b - disc) / (2 * a)), math.sqrt((-b + disc) / (2 * a))]
+
+
+def test_undamped_contact_modes_are_the_two_mass_frequencies_slowest_first():
+    ch = ImpactChain(1.32, 0.098, 12000.0, 0.0, 4.0, 4400.0, 0.012)
+    got = model.modes(ch)["contact"]
+    want = _two_mass_frequencies(1.32, 0.098, 12000.0, 4400.0)
+    assert [w for w, _ in got] == pytest.approx(want, rel=1e-9)
+    assert [z for _, z in got] == pytest.approx([0.0, 0.0], abs=1e-9)
+
+
+@pytest.mark.parametrize("s", [0.0, 1.0], ids=["head-on", "sideways"])
+def test_free_mode_is_the_arm_on_its_reduced_mass_and_sideways_inertia(s):
+    """Off the obstacle the momentum ``M_b x_b' + m_a x_a'`` is kept; eliminating it from
+    ``T = M_b x_b'^2/2 + m_a (x_b' - q')^2/2 + m_a s^2 q'^2/2`` leaves ``q`` a mass-spring-damper
+    of mass ``m_a M_b / M + m_a s^2``; the two rigid-body poles are not modes."""
+    mb, ma, k, c = 1.32, 0.098, 12000.0, 15.0
+    mu = ma * mb / (mb + ma) + ma * s * s
+    wn, zeta = math.sqrt(k / mu), c / (2 * math.sqrt(k * mu))
+    m = model.modes(ImpactChain(mb, ma, k, c, 4.0, 4400.0, 0.012, sideways_ratio=s))
+    ((w, z),) = m["free"]
+    assert (w, z) == pytest.approx((wn, zeta), rel=1e-9)
+    assert (m["absorber"]["wn_rad_s"], m["absorber"]["zeta"]) == pytest.approx((wn, zeta), rel=1e-9)
+
+
+def test_overdamped_free_arm_has_two_real_modes_slowest_first():
+    """``mu r^2 + c r + k = 0`` with ``c^2 > 4 k mu``: two real roots, each a mode of damping ratio 1."""
+    mb, ma, k, c = 1.32, 0.098, 12000.0, 200.0
+    mu = ma * mb / (mb + ma)
+    disc = math.sqrt(c * c - 4 * k * mu)
+    roots = sorted([(c - disc) / (2 * mu), (c + disc) / (2 * mu)])
+    got = model.modes(ImpactChain(mb, ma, k, c, 4.0, 4400.0, 0.012))["free"]
+    assert [w for w, _ in got] == pytest.approx(roots, rel=1e-9)
+    assert [z for _, z in got] == pytest.approx([1.0, 1.0], rel=1e-9)
+
+
+def test_free_arm_return_overshoot_and_settling_are_the_second_order_step():
+    """The step response of ``1 / (mu s^2 + c s + k)``: overshoot ``exp(-zeta pi / sqrt(1 - zeta^2))``,
+    settling (within ``RETURN_TOLERANCE`` of the final value) read off the closed-form response on a
+    1 us grid."""
+    mb, ma, k, c = 1.32, 0.098, 12000.0, 15.0
+    mu = ma * mb / (mb + ma)
+    wn, z = math.sqrt(k / mu), c / (2 * math.sqrt(k * mu))
+    wd = wn * math.sqrt(1 - z * z)
+    t = np.arange(0.0, 0.2, 1e-6)
+    y = 1 - np.exp(-z * wn * t) * (np.cos(wd * t) + z / math.sqrt(1 - z * z) * np.sin(wd * t))
+    settle = t[np.flatnonzero(np.abs(y - 1) > model.RETURN_TOLERANCE)[-1]]
+    a = model.modes(ImpactChain(mb, ma, k, c, 4.0, 4400.0, 0.012))["absorber"]
+    assert a["overshoot_pct"] == pytest.approx(100 * math.exp(-z * math.pi / math.sqrt(1 - z * z)), rel=1e-3)
+    assert a["settling_time_s"] == pytest.approx(settle, rel=0.02)  # (step_info's own time grid)
+
+
+def test_return_transfer_function_has_unit_numerator_and_the_free_arm_s_denominator():
+    """Its DC gain is the spring's compliance ``1 / k``."""
+    ch = ImpactChain(1.32, 0.098, 12000.0, 15.0, 4.0, 4400.0, 0.012, sideways_ratio=1.0)
+    tf = model.absorber_return_tf(ch)
+    assert float(np.real(tf.dcgain())) == pytest.approx(1 / 12000.0, rel=1e-12)
+
+
+def _msd_direct(m: float, k: float, c: float, v: float) -> dict:
+    """``m x'' + c x' + k x = 0`` from ``x = 0, x' = v`` by solve_ivp, until ``k x + c x'`` returns to 0."""
+    def rhs(_t, y):
+        return [y[1], -(k * y[0] + c * y[1]) / m]
+
+    def peak(_t, y):
+        return y[1]
+
+    def off(_t, y):
+        return k * y[0] + c * y[1]
+
+    off.terminal, off.direction, peak.direction = True, -1, -1
+    sol = solve_ivp(rhs, (0.0, 10.0), [0.0, v], events=[peak, off], rtol=1e-11, atol=1e-14)
+    return {"peak_m": sol.y_events[0][0][0], "peak_time_s": sol.t_events[0][0],
+            "contact_duration_s": sol.t_events[1][0], "restitution": -sol.y_events[1][0][1] / v}
+
+
+@pytest.mark.parametrize("c", [4.0, 20.0, 60.0], ids=["underdamped", "critical", "overdamped"])
+def test_closed_form_matches_a_direct_integration(c):
+    """``m = 1, k = 100``: ``c = 20`` is exactly critical (``zeta`` computes to 1.0)."""
+    cf = model.msd_closed_form(1.0, 100.0, c, 1.5)
+    ref = _msd_direct(1.0, 100.0, c, 1.5)
+    for key in ("peak_m", "peak_time_s", "contact_duration_s", "restitution"):
+        assert cf[key] == pytest.approx(ref[key], rel=1e-6), key
+
+
+def test_first_crossing_interpolates_between_the_samples_around_it():
+    t = np.array([0.0, 1.0, 2.0, 3.0])
+    assert model.first_crossing(t, np.array([3.0, 1.0, -1.0, -3.0])) == pytest.approx(1.5)
+    assert model.first_crossing(t, np.array([3.0, 2.0, 1.0, 0.5]), 1.5) == pytest.approx(1.5)
+    assert model.first_crossing(t, np.array([-1.0, 1.0, 2.0, 3.0])) == 0.0  # already there
+    assert model.first_crossing(t, np.array([3.0, 2.0, 1.0, 0.5])) is None  # never
+
+
+def test_last_above_interpolates_to_the_sample_after_it():
+    t = np.array([0.0, 1.0, 2.0, 3.0, 4.0])
+    assert model.last_above(t, np.array([0.0, 2.0, 0.0, 4.0, 0.0]), 1.0) == pytest.approx(3.75)  # 4 -> 0 passes 1 three quarters on
+    assert model.last_above(t, np.array([0.0, 0.0, 0.0, 4.0, 3.0]), 1.0) == 4.0  # above to the end
