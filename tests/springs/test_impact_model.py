@@ -263,5 +263,24 @@ def test_first_crossing_interpolates_between_the_samples_around_it():
 
 def test_last_above_interpolates_to_the_sample_after_it():
     t = np.array([0.0, 1.0, 2.0, 3.0, 4.0])
-    assert model.last_above(t, np.array([0.0, 2.0, 0.0, 4.0, 0.0]), 1.0) == pytest.approx(3.75)  # 4 -> 0 passes 1 three quarters on
+    assert model.last_above(t, np.array([0.0, 2.0, 0.0, 4.0, 0.0]), 1.0) == pytest.approx(3.75)  # 4 -> 0: 1 at 3/4
     assert model.last_above(t, np.array([0.0, 0.0, 0.0, 4.0, 3.0]), 1.0) == 4.0  # above to the end
+
+
+def test_an_arm_held_on_its_outer_stop_is_the_whole_vehicle_on_the_cage():
+    """A preload no push reaches: ``M x'' = -k_c x`` from ``x' = v``, the arm never moving. Peak
+    cage force ``v sqrt(k_c M)``, peak deceleration ``v sqrt(k_c / M)``, the stop at a quarter
+    period, the cage gone at a half, the vehicle back at ``v``; the absorber's largest force is
+    its preload (the push passed to the body stays below it). Peaks are grid samples
+    (``|lambda| dt = 0.08``: within ``1 - cos 0.04`` of the top)."""
+    ch = ImpactChain(1.32, 0.098, 12000.0, 15.0, 1e4, 4400.0, 0.012)
+    m, kc, v = ch.total_mass_kg, 4400.0, 2.0
+    r = impact_response(ch, v)
+    assert r.peak_compression_m == 0.0 and r.return_time_s == 0.0 and not r.hard_stop_reached
+    assert r.peak_cage_force_n == pytest.approx(v * math.sqrt(kc * m), rel=1e-3)
+    assert r.peak_deceleration_m_s2 == pytest.approx(v * math.sqrt(kc / m), rel=1e-3)
+    assert r.peak_absorber_force_n == 1e4
+    assert r.full_stop_s == pytest.approx(math.pi / 2 * math.sqrt(m / kc), rel=1e-4)
+    assert r.com_full_stop_s == pytest.approx(math.pi / 2 * math.sqrt(m / kc), rel=1e-4)
+    assert r.contact_duration_s == pytest.approx(math.pi * math.sqrt(m / kc), rel=1e-6)
+    assert r.rebound_speed_m_s == pytest.approx(v, rel=1e-6)

@@ -27,6 +27,7 @@ from scipy.integrate import solve_ivp
 
 from arq_bench.spec import load_spec
 from arq_bench.springs.design import Spring, evaluate, recommend, request_from_spec
+from arq_bench.springs.model import ImpactChain, impact_response
 
 RETURN_SHARE = 0.02
 """The arm is back at nominal once its compression stays below 2 % of the stroke (the package's definition)."""
@@ -230,3 +231,15 @@ def test_friction_takes_compression_from_the_two_arm_impact(spec):
     args = (req.vehicle_mass_kg, req.sliding_mass_kg, 2, 45.0, 4336.0, 31.8, 5.2, req.cage_stiffness_n_m,
             req.stroke_m, req.speed_m_s)
     assert integrate(*args, mu=0.5)["peak_m"] < integrate(*args, mu=0.25)["peak_m"] < integrate(*args)["peak_m"]
+
+
+@pytest.mark.parametrize("share,reached", [(0.97, True), (1.03, False)], ids=["short", "long"])
+def test_the_hard_stop_is_reached_where_the_independent_integration_bottoms(share, reached):
+    """One arm head-on (the paper's 2.58 m/s wall), a stroke 3 % either side of the compression
+    the reference reaches with all the travel it wants."""
+    mass, m_a, k, c, f0, k_cage, v = 1.418, 0.098, 12000.0, 15.0, 4.0, 4400.0, 2.58
+    peak = integrate(mass, m_a, 1, 0.0, k, c, f0, k_cage, 1.0, v)["peak_m"]
+    ref = integrate(mass, m_a, 1, 0.0, k, c, f0, k_cage, share * peak, v)
+    r = impact_response(ImpactChain(mass - m_a, m_a, k, c, f0, k_cage, share * peak), v)
+    assert ref["hard_stop"] is reached and r.hard_stop_reached is reached
+    assert r.peak_compression_m == pytest.approx(min(share, 1.0) * peak, rel=1e-3)
