@@ -34,17 +34,30 @@ def _sliding_velocity(ch: ImpactChain, r) -> np.ndarray:
     return (ch.total_mass_kg * r.v_com - ch.body_mass_kg * r.v_b) / ch.sliding_mass_kg
 
 
+def _cage_energy(ch: ImpactChain, r, v_a: np.ndarray) -> np.ndarray:
+    """The energy the cage's springs hold, from its recorded force. One spring: its deflection is
+    the force less its damper's, over its stiffness, while it touches. Undamped points: the force
+    ``sum k_i (x_a - gap_i)+`` rises piecewise linearly with ``x_a`` (inverted on its breakpoints),
+    each point holding ``k_i (x_a - gap_i)+^2 / 2``."""
+    if not ch.cage_points:
+        x_a = np.where(r.deflection > 0.0, (r.deflection - ch.cage_damping_n_s_m * v_a) / ch.cage_stiffness_n_m, 0.0)
+        return 0.5 * ch.cage_stiffness_n_m * x_a ** 2
+    gap, k, c = (np.array(col) for col in zip(*ch.cage_points))
+    assert not c.any() and gap.min() == 0.0
+    knots = np.append(np.unique(gap), gap.max() + 1.0)
+    x_a = np.interp(r.deflection, [float(np.sum(k * np.maximum(x - gap, 0.0))) for x in knots], knots)
+    return 0.5 * np.sum(k[:, None] * np.maximum(x_a[None, :] - gap[:, None], 0.0) ** 2, axis=0)
+
+
 def _energy(ch: ImpactChain, r) -> np.ndarray:
     """Kinetic energy (the sliding part's motion across the impact included) plus the energy stored
-    in the absorber and in a single-spring cage, at each recorded sample. The cage's deflection
-    is its force less its damper's, over its stiffness, while it touches."""
+    in the absorber and in the cage, at each recorded sample."""
     v_a = _sliding_velocity(ch, r)
     rate = r.v_b - v_a
     kinetic = 0.5 * (ch.body_mass_kg * r.v_b ** 2 + ch.sliding_mass_kg * v_a ** 2
                      + ch.sliding_mass_kg * ch.sideways_ratio ** 2 * rate ** 2)
     absorber = ch.preload_n * r.q + 0.5 * ch.stiffness_n_m * r.q ** 2
-    x_a = np.where(r.deflection > 0.0, (r.deflection - ch.cage_damping_n_s_m * v_a) / ch.cage_stiffness_n_m, 0.0)
-    return kinetic + absorber + 0.5 * ch.cage_stiffness_n_m * x_a ** 2
+    return kinetic + absorber + _cage_energy(ch, r, v_a)
 
 
 def _dissipated_power(ch: ImpactChain, r) -> np.ndarray:
@@ -95,8 +108,9 @@ def test_a_lossless_chain_keeps_its_energy_but_at_the_stops(chain):
     assert stops >= 1  # the arm comes back onto its outer stop (and may bottom on the way)
 
 
-# Lossy chains whose cage force is continuous (a cage without damping, or points without it):
-# the trapezoid on the recorded samples is then second-order accurate.
+# Lossy chains: a damped single-spring cage, a rough wall where the arm sticks and slips, and
+# progressive cages (undamped points, whose force is continuous: the trapezoid on the recorded
+# samples is then second-order accurate).
 LOSSY = {
     "damped cage": ImpactChain(1.32, 0.098, 12000.0, 15.0, 4.0, 4400.0, 0.012, 30.0),
     "two arms, rough wall": ImpactChain(1.222, 0.196, 8672.0, 63.6, 14.7, 8800.0, 0.0085, sideways_ratio=1.0,
@@ -106,15 +120,15 @@ LOSSY = {
     "progressive cage": ImpactChain(1.32, 0.098, 9480.0, 47.0, 56.9, 4400.0, 0.012,
                                     cage_points=((0.0, 1500.0, 0.0), (0.003, 1500.0, 0.0), (0.003, 1500.0, 0.0),
                                                  (0.008, 3000.0, 0.0))),
+    "progressive cage, rough wall": ImpactChain(1.222, 0.196, 8672.0, 63.6, 14.7, 8800.0, 0.0085, sideways_ratio=1.0,
+                                                wall_friction=0.25,
+                                                cage_points=((0.0, 3000.0, 0.0), (0.002, 3000.0, 0.0),
+                                                             (0.002, 3000.0, 0.0), (0.005, 6000.0, 0.0))),
     "hard stop": ImpactChain(1.32, 0.098, 3000.0, 5.0, 4.0, 4400.0, 0.012),
 }
 
 
-SINGLE_SPRING_CAGE = {name: ch for name, ch in LOSSY.items() if not ch.cage_points}
-"""The lossy chains whose cage's stored energy can be read off its force (one spring)."""
-
-
-@pytest.mark.parametrize("chain", SINGLE_SPRING_CAGE.values(), ids=SINGLE_SPRING_CAGE.keys())
+@pytest.mark.parametrize("chain", LOSSY.values(), ids=LOSSY.keys())
 def test_energy_goes_only_to_the_dampers_the_wall_s_friction_and_the_stops(chain):
     """``E0 - E(t)`` is the work of the dampers and of friction (trapezoid on the samples, within
     5e-5 of the impact's energy a step and 5e-4 in all), plus a loss at each inelastic stop and,
