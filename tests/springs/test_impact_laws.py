@@ -115,3 +115,52 @@ def test_figures_agree_with_the_independent_integration_over_a_long_contact_piec
     assert r.peak_deceleration_m_s2 == pytest.approx(ref["decel_m_s2"], rel=1e-4)
     assert r.contact_duration_s == pytest.approx(ref["contact_s"], rel=1e-4)
     assert r.return_time_s == pytest.approx(ref["return_s"], rel=1e-4)
+
+
+def _held_runs(r, lo: float, hi: float) -> np.ndarray:
+    """Samples where the compression is the same as the sample before (the arm held), within ``(lo, hi]``."""
+    same = np.r_[False, r.q[1:] == r.q[:-1]]
+    return np.flatnonzero(same & (r.q > lo) & (r.q <= hi))
+
+
+ON_THE_STOP = {
+    "head-on": ImpactChain(1.32, 0.098, 40000.0, 10.0, 10.0, 4400.0, 0.012),
+    "sliding on a rough wall": ImpactChain(1.32, 0.098, 12000.0, 0.0, 20.0, 4400.0, 0.012, sideways_ratio=1.0,
+                                           wall_friction=0.3),
+}
+
+
+@pytest.mark.parametrize("chain", ON_THE_STOP.values(), ids=ON_THE_STOP.keys())
+def test_the_arm_leaves_its_outer_stop_when_the_push_reaches_the_preload_and_friction(chain):
+    """The held arm passes ``N M_b / M`` to the body; it gives way when that reaches ``F0 + mu s N``
+    (the sample at the switch is the first of the sliding piece, still at ``q = 0``)."""
+    r = impact_response(chain, SPEED)
+    i = np.flatnonzero(r.q > 0.0)[0] - 1
+    push = r.deflection[i] * chain.body_mass_kg / chain.total_mass_kg
+    assert push == pytest.approx(chain.preload_n + chain.friction_ratio * r.deflection[i], rel=1e-8)
+    assert np.all(r.deflection[:i] * chain.body_mass_kg / chain.total_mass_kg
+                  <= chain.preload_n + chain.friction_ratio * r.deflection[:i] + 1e-9)
+
+
+def test_the_arm_leaves_its_hard_stop_when_the_push_falls_to_the_spring_force_there():
+    ch = ImpactChain(1.32, 0.098, 3000.0, 5.0, 4.0, 4400.0, 0.012)
+    r = impact_response(ch, SPEED)
+    j = _held_runs(r, 0.0, ch.stroke_m)[-1]  # the last sample on the stop: the switch
+    push = r.deflection[j] * ch.body_mass_kg / ch.total_mass_kg
+    assert r.q[j] == ch.stroke_m and r.q[j + 1] < ch.stroke_m
+    assert push == pytest.approx(ch.preload_n + ch.stiffness_n_m * ch.stroke_m, rel=1e-8)
+
+
+def test_an_arm_held_by_the_wall_pushes_with_its_spring_and_slips_when_friction_cannot_hold_it():
+    """Held in mid-travel (``q' = 0``) the absorber's force is ``F0 + k q`` (no damper force); it
+    moves again where ``|N M_b / M - F0 - k q|`` reaches the friction's ``mu s N``."""
+    ch = ImpactChain(1.222, 0.196, 40000.0, 10.0, 1.0, 8800.0, 0.0085, sideways_ratio=1.0, wall_friction=0.5)
+    r = impact_response(ch, SPEED)
+    held = _held_runs(r, 0.0, ch.stroke_m * (1 - 1e-9))
+    assert held.size > 3
+    assert np.allclose(r.force[held], ch.preload_n + ch.stiffness_n_m * r.q[held], rtol=1e-12)
+    j = held[-1]
+    spring = ch.preload_n + ch.stiffness_n_m * r.q[j]
+    excess = abs(r.deflection[j] * ch.body_mass_kg / ch.total_mass_kg - spring)
+    assert excess == pytest.approx(ch.friction_ratio * r.deflection[j], rel=1e-6)
+
