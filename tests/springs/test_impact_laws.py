@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from test_impact_model import _dissipated_power, _energy, _on_a_stop
 from test_independent_integration import integrate
 
 from arq_bench.springs.model import ImpactChain, impact_response
@@ -101,13 +102,19 @@ def test_a_response_not_over_by_the_time_limit_has_no_end_figures():
     assert r.restitution is None and r.return_time_s is None
 
 
-LONG_PIECE = (1.418, 0.098, 40000.0, 10.0, 10.0, 4400.0, 0.02)
-"""(M, m_a, k, c, F0, k_c, stroke): a stiff spring on a soft cage, so the contact piece lasts
-more than one segment of the model's grid (400 steps of its fastest mode, about 1.2e-4 s)."""
+AGAINST_THE_REFERENCE = {
+    # (M, m_a, k, c, F0, k_c, stroke)
+    "long contact piece": (1.418, 0.098, 40000.0, 10.0, 10.0, 4400.0, 0.02),
+    "no preload": (1.418, 0.098, 12000.0, 15.0, 0.0, 4400.0, 0.02),
+}
+"""A stiff spring on a soft cage, whose contact piece lasts more than one segment of the model's
+grid (400 steps of its fastest mode); and an arm with no preload, whose return to the outer stop
+is only approached (the model counts it back within 2e-5 of the stroke)."""
 
 
-def test_figures_agree_with_the_independent_integration_over_a_long_contact_piece():
-    mass, m_a, k, c, f0, k_cage, stroke = LONG_PIECE
+@pytest.mark.parametrize("args", AGAINST_THE_REFERENCE.values(), ids=AGAINST_THE_REFERENCE.keys())
+def test_figures_agree_with_the_independent_integration(args):
+    mass, m_a, k, c, f0, k_cage, stroke = args
     ref = integrate(mass, m_a, 1, 0.0, k, c, f0, k_cage, stroke, SPEED)
     r = impact_response(ImpactChain(mass - m_a, m_a, k, c, f0, k_cage, stroke), SPEED)
     assert not ref["hard_stop"] and not r.hard_stop_reached
@@ -115,6 +122,22 @@ def test_figures_agree_with_the_independent_integration_over_a_long_contact_piec
     assert r.peak_deceleration_m_s2 == pytest.approx(ref["decel_m_s2"], rel=1e-4)
     assert r.contact_duration_s == pytest.approx(ref["contact_s"], rel=1e-4)
     assert r.return_time_s == pytest.approx(ref["return_s"], rel=1e-4)
+
+
+def test_friction_opposes_the_compression_rate_when_cage_points_engage_mid_slide():
+    """A progressive cage on a rough wall with a light preload: points engage while the arm slides
+    (the sense of ``q'`` taken from the state, not from a held piece). Energy changes only by the
+    dampers' and friction's work but at the inelastic stops (``test_impact_model``'s balance)."""
+    points = ((0.0, 3000.0, 0.0), (0.002, 3000.0, 0.0), (0.002, 3000.0, 0.0), (0.005, 6000.0, 0.0))
+    ch = ImpactChain(1.222, 0.196, 8672.0, 20.0, 1.0, 8800.0, 0.0085, sideways_ratio=1.0, wall_friction=0.25,
+                     cage_points=points)
+    r = impact_response(ch, SPEED)
+    assert r.pieces[1:3] == ["contact/1", "contact/2"]
+    e0 = 0.5 * ch.total_mass_kg * SPEED ** 2
+    p = _dissipated_power(ch, r)
+    balance = np.diff(_energy(ch, r)) + 0.5 * (p[1:] + p[:-1]) * np.diff(r.t)
+    stop = np.array([_on_a_stop(ch, r.q[i], r.q[i + 1]) for i in range(len(r.q) - 1)])
+    assert np.max(np.abs(balance[~stop])) <= 5e-5 * e0
 
 
 def _held_runs(r, lo: float, hi: float) -> np.ndarray:
