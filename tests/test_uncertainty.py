@@ -189,3 +189,19 @@ def test_a_campaign_one_of_whose_drawn_robots_would_not_fit_is_refused_before_it
     assert main(["urdf", "build", "--spec", str(path)]) == 0
     refused(ws, capsys, ["rig", "run", "wall_one_arm", "--spec", str(path), "--trials", "40", "--uncertain"],
             "hall.output_max_v: output swing must satisfy min < max <= supply")
+
+
+def test_an_overridden_number_keeps_the_files_tolerance(tmp_path):
+    """A candidate design's value of a number is the same part with another value: its spread is the
+    file's (written, or the default of the file's source), not an assumption's +-30 %; the software's
+    numbers and whole numbers stay exact."""
+    path = edit_spec(tmp_path, (r'(damping_n_s_m = \{ value = 15.0, source = "assumed")', r'\1, tolerance = 0.07'))
+    spec = load_spec(path, {"springs.stiffness_n_m": 9000.0, "springs.damping_n_s_m": 20.0,
+                            "components.battery.position_m": [0.0, 0.0, -0.03], "control.k_x": [10.0, 10.0, 14.0],
+                            "hall.adc_bits": 12})
+    u = _tolerances(spec)
+    assert u["springs.stiffness_n_m"].tolerance.relative == DEFAULT_TOLERANCE["calibrated"]
+    assert u["springs.damping_n_s_m"].tolerance.relative == 0.07
+    assert u["components.battery.position_m"].tolerance.absolute == DEFAULT_POSITION_TOLERANCE_M["assumed"]
+    assert "control.k_x" not in u and "hall.adc_bits" not in u
+    assert spec.provenance["springs.stiffness_n_m"].note == "command-line override"

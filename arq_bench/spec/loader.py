@@ -36,7 +36,7 @@ from ..errors import ArqError
 from ..files import read_text
 from .consistency import check_consistency
 from .schema import BEYOND_PLAUSIBLE, SOURCES, FieldError, PrototypeSpec, Provenance
-from .tolerance import TOLERANCE, TOLERANCE_ABS, Tolerance, never_drawn
+from .tolerance import TOLERANCE, TOLERANCE_ABS, Tolerance, default_tolerance, never_drawn
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -131,7 +131,10 @@ def _values_only(node: Any) -> Any:
     return node
 
 
-_NUMBER_KEYS = {"value", "source", "note", BEYOND_PLAUSIBLE, TOLERANCE, TOLERANCE_ABS}
+KEPT_DEFAULT = "__default_tolerance_kept__"
+"""Marks the tolerance an override carried over from its source's default: still a default (the
+draw narrows it to the field's range rather than the loader refusing it). Written by the loader."""
+_NUMBER_KEYS = {"value", "source", "note", BEYOND_PLAUSIBLE, TOLERANCE, TOLERANCE_ABS, KEPT_DEFAULT}
 
 
 def _apply_override(raw: dict, dotted: str, value: Any, path: Path) -> None:
@@ -146,10 +149,30 @@ def _apply_override(raw: dict, dotted: str, value: Any, path: Path) -> None:
         node[leaf] = {"value": value, "source": "assumed", "note": "command-line override"}
         if BEYOND_PLAUSIBLE in current:  # the file's reason covers a replacement for the same number
             node[leaf][BEYOND_PLAUSIBLE] = current[BEYOND_PLAUSIBLE]
+        # Another value of the same part keeps its spread: the file's tolerance, written or its
+        # source's default (a design candidate's stiffness is not less certain than the file's).
+        kept = _kept_tolerance(dotted, current)
+        if kept:
+            node[leaf].update(kept)
     elif leaf in node:
         node[leaf] = value
     else:
         raise SpecError(f"{path}: override {dotted}: no such field")
+
+
+def _kept_tolerance(dotted: str, current: dict) -> dict:
+    """The tolerance keys an override of ``dotted`` carries over from the file's entry."""
+    written = {k: current[k] for k in (TOLERANCE, TOLERANCE_ABS) if k in current}
+    if written:
+        return written
+    v = current.get("value")
+    if isinstance(v, int) or (isinstance(v, list) and any(isinstance(x, int) and not isinstance(x, float) for x in v)):
+        return {}  # (whole numbers are never drawn)
+    t = default_tolerance(dotted, current.get("source", "assumed"))
+    if t is None:
+        return {}
+    return {TOLERANCE: t.relative, KEPT_DEFAULT: True} if t.relative is not None else \
+        {TOLERANCE_ABS: t.absolute, KEPT_DEFAULT: True}
 
 
 def _join(where: str, key: str) -> str:
@@ -233,7 +256,7 @@ def _convert(tp: Any, raw: Any, where: str, meta: typing.Mapping, provenance: di
         out = _number(tp, value, where, meta, plausible)
         kind = tp
     tol = provenance[where].tolerance if provenance is not None else None
-    if tol is not None:
+    if tol is not None and not tol.default:
         _check_tolerance(tol, out, kind, where, meta, plausible)
     return out
 
@@ -297,7 +320,10 @@ def _tolerance(raw: dict, where: str) -> Tolerance | None:
     why = never_drawn(where)
     if why:
         raise FieldError(_join(where, key), f"this number is never drawn ({why})")
-    return Tolerance(relative=float(t)) if key == TOLERANCE else Tolerance(absolute=float(t))
+    kept = bool(raw.get(KEPT_DEFAULT))
+    if key == TOLERANCE:
+        return Tolerance(relative=float(t), default=kept)
+    return Tolerance(absolute=float(t), default=kept)
 
 
 def _number(tp: Any, value: Any, where: str, meta: typing.Mapping, plausible: bool = True) -> float | int:

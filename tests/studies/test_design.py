@@ -105,7 +105,7 @@ def test_a_search_under_uncertainty_flies_each_candidate_drawn_per_trial(tmp_pat
         spec = load_spec(ws / "cad" / "arq.toml", {"springs.stiffness_n_m": k})
         drawn = r["result"]["draw"]["springs.stiffness_n_m"]
         assert drawn == draw_values(spec, r["seed"])["springs.stiffness_n_m"]
-        # (a number a candidate sets is an assumption of the design: the loader marks an override so)
-        assert spec.provenance["springs.stiffness_n_m"].source == "assumed"
-        assert 0.0 < abs(drawn / k - 1) <= DEFAULT_TOLERANCE["assumed"] + 1e-12
+        # (another value of the same part keeps the file's spread: calibrated, +-10 %)
+        assert spec.provenance["springs.stiffness_n_m"].tolerance.relative == DEFAULT_TOLERANCE["calibrated"]
+        assert 0.0 < abs(drawn / k - 1) <= DEFAULT_TOLERANCE["calibrated"] + 1e-12
     assert out["finished"] == 2 and out["refused"] == 0
