@@ -214,7 +214,8 @@ def trial_task(args) -> dict:
            "hover_again_s": s.hover_again_s, "peak_cage_n": s.peak_cage_force_n,
            "peak_stop_n": s.peak_stop_force_n, "plan_v0": None, "true_v_at_plan": None,
            "peak_axis_g": None, "peak_rate_deg_s": None}
-    if starts.velocities and ser.get("t"):  # (the wall is at +x: the velocity towards it is vx)
+    # (the wall is at +x: the velocity towards it is vx)
+    if starts.velocities and ser.get("t") and s.detection_time_s is not None:
         out["plan_v0"] = starts.velocities[0][0]
         j = next((i for i, t in enumerate(ser["t"]) if t >= s.detection_time_s), len(ser["t"]) - 1)
         out["true_v_at_plan"] = ser["vx"][j]

@@ -65,16 +65,13 @@ def test_a_written_tolerance_replaces_the_default_and_leaves_the_values_hash(tmp
     path = edit_spec(tmp_path, (r'(damping_n_s_m = \{ value = 15.0, source = "assumed")(, note = "oil damper)',
                                 r'\1, tolerance = 0.5\2'),
                      (r'(position_m = \{ value = \[0.0, 0.0, -0.0365\], source = "assumed")',
-                      r'\1, tolerance_abs = 0.002'),
-                     (r'(k_x = \{ value = \[12.0, 12.0, 16.0\], source = "assumed")', r'\1, tolerance = 0.1'))
+                      r'\1, tolerance_abs = 0.002'))
     mine = load_spec(path)
     assert mine.canonical_json == spec.canonical_json
     u = _tolerances(mine)
     assert u["springs.damping_n_s_m"].tolerance.relative == 0.5 and not u["springs.damping_n_s_m"].tolerance.default
     assert u["springs.damping_n_s_m"].bounds() == [(7.5, 22.5)]
     assert u["components.battery.position_m"].tolerance.absolute == 0.002
-    # A software number with a written tolerance is drawn (the designer asked for it).
-    assert u["control.k_x"].bounds()[2] == pytest.approx((14.4, 17.6))
 
 
 @pytest.mark.parametrize("edit,says", [
@@ -98,6 +95,11 @@ def test_a_written_tolerance_replaces_the_default_and_leaves_the_values_hash(tmp
      "rotors.spin.tolerance: this number is never drawn (a direction"),
     ((r'(stiffness_n_m = \{ value = 12000.0, source = "calibrated")', r'\1, tolerence = 0.1'),
      "springs.stiffness_n_m.tolerence: unknown key"),
+    # (the software is configured from the nominal spec: a drawn gain would be stored and never flown)
+    ((r'(k_x = \{ value = \[12.0, 12.0, 16.0\], source = "assumed")', r'\1, tolerance = 0.1'),
+     "control.k_x.tolerance: this number is never drawn (the onboard software's own setting"),
+    ((r'(threshold = \{ value = 0.1, source = "paper")', r'\1, tolerance = 0.5'),
+     "detection.threshold.tolerance: this number is never drawn (the onboard software's own setting"),
 ])
 def test_a_tolerance_that_cannot_be_drawn_is_refused_when_the_spec_is_loaded(tmp_path, edit, says):
     with pytest.raises(SpecError) as err:
@@ -205,3 +207,14 @@ def test_an_overridden_number_keeps_the_files_tolerance(tmp_path):
     assert u["components.battery.position_m"].tolerance.absolute == DEFAULT_POSITION_TOLERANCE_M["assumed"]
     assert "control.k_x" not in u and "hall.adc_bits" not in u
     assert spec.provenance["springs.stiffness_n_m"].note == "command-line override"
+    # A written tolerance carried to a value near a bound is fitted to the field's range, not
+    # refused (a rail-to-rail output; the file's +-0.05 V would reach -0.03 V), and a drawn robot
+    # of a spec whose tolerance just reaches a bound fits (its drawn values keep the spread too).
+    near = load_spec(None, {"hall.output_min_v": 0.02})
+    lo, hi = _tolerances(near)["hall.output_min_v"].bounds()[0]
+    assert lo >= 0.0 and hi == pytest.approx(0.02 + (0.02 - lo)) and hi <= 0.07
+    edge = load_spec(edit_spec(tmp_path, (r'(output_min_v = \{ value = )0.2(, source = "datasheet"), tolerance_abs = 0.05',
+                                          r'\g<1>0.05\2, tolerance_abs = 0.05'), name="edge.toml"))
+    check_drawable(edge)
+    for seed in range(20):
+        _ = Draw(edge, draw_values(edge, seed)).spec

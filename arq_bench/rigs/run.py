@@ -58,7 +58,7 @@ class Prototype:
         ref = spec or (scenario.vehicle.spec if scenario is not None else "") or None
         path = workspace.spec_path(ref)
         loaded = load_spec(path, overrides)
-        return cls(loaded, urdf_dir_for(path), uncertain=uncertain)
+        return cls(loaded, urdf_dir_for(path), dict(overrides or {}), uncertain=uncertain)
 
     def under_uncertainty(self) -> Prototype:
         """The same prototype, its robot drawn per trial."""

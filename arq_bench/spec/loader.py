@@ -36,7 +36,7 @@ from ..errors import ArqError
 from ..files import read_text
 from .consistency import check_consistency
 from .schema import BEYOND_PLAUSIBLE, SOURCES, FieldError, PrototypeSpec, Provenance
-from .tolerance import TOLERANCE, TOLERANCE_ABS, Tolerance, default_tolerance, never_drawn
+from .tolerance import SOFTWARE_SECTIONS, TOLERANCE, TOLERANCE_ABS, Tolerance, default_tolerance, never_drawn
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -58,8 +58,9 @@ def load_spec(path: str | Path | None = None, overrides: dict[str, Any] | None =
     overrides
         Dotted field paths to replace values in the file before validation, e.g.
         ``{"springs.stiffness_n_m": 5000.0}``. An overridden number's provenance becomes
-        ``assumed`` with the note "command-line override" (its reason to go beyond the plausible
-        range is kept, its written tolerance is not: the new value has the default of its source).
+        ``assumed`` with the note "command-line override"; its reason to go beyond the plausible
+        range is kept, and so is its spread: the file's tolerance (written, or the default of the
+        file's source), fitted to the field's range around the new value when drawn.
 
     Returns
     -------
@@ -131,9 +132,10 @@ def _values_only(node: Any) -> Any:
     return node
 
 
-KEPT_DEFAULT = "__default_tolerance_kept__"
-"""Marks the tolerance an override carried over from its source's default: still a default (the
-draw narrows it to the field's range rather than the loader refusing it). Written by the loader."""
+KEPT_DEFAULT = "__tolerance_kept__"
+"""Marks the tolerance an override carried over from the file (written there, or its source's
+default): fitted by the draw to the field's range around the new value, as a default is, rather
+than refused by the loader. Written by the loader only."""
 _NUMBER_KEYS = {"value", "source", "note", BEYOND_PLAUSIBLE, TOLERANCE, TOLERANCE_ABS, KEPT_DEFAULT}
 
 
@@ -161,13 +163,13 @@ def _apply_override(raw: dict, dotted: str, value: Any, path: Path) -> None:
 
 
 def _kept_tolerance(dotted: str, current: dict) -> dict:
-    """The tolerance keys an override of ``dotted`` carries over from the file's entry."""
+    """The tolerance keys an override of ``dotted`` carries over from the file's entry: the one
+    written, or its source's default, marked as kept (the draw fits it to the field's range around
+    the new value; it is not checked as a written one would be). A whole number's is never drawn
+    (the draw leaves whole numbers out by their type)."""
     written = {k: current[k] for k in (TOLERANCE, TOLERANCE_ABS) if k in current}
     if written:
-        return written
-    v = current.get("value")
-    if isinstance(v, int) or (isinstance(v, list) and any(isinstance(x, int) and not isinstance(x, float) for x in v)):
-        return {}  # (whole numbers are never drawn)
+        return {**written, KEPT_DEFAULT: True}
     t = default_tolerance(dotted, current.get("source", "assumed"))
     if t is None:
         return {}
@@ -317,7 +319,9 @@ def _tolerance(raw: dict, where: str) -> Tolerance | None:
     t = raw[key]
     if isinstance(t, bool) or not isinstance(t, (int, float)) or not math.isfinite(t) or t < 0:
         raise FieldError(_join(where, key), f"must be a finite number of at least 0, got {t!r}")
-    why = never_drawn(where)
+    why = never_drawn(where) or (
+        "the onboard software's own setting: it is configured from the nominal spec, as a real robot's"
+        if where.split(".", 1)[0] in SOFTWARE_SECTIONS else "")
     if why:
         raise FieldError(_join(where, key), f"this number is never drawn ({why})")
     kept = bool(raw.get(KEPT_DEFAULT))

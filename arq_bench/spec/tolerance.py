@@ -16,8 +16,8 @@ Some numbers are never drawn (:func:`never_drawn`): the shape of the robot (``[g
 figures the model is checked against, the rotors' spin directions, the rates of the multi-rate
 schedule, the flight software's settings of its sensors and estimator (full scales, filter cut-off,
 stream rate, EKF tuning), and every whole number. The onboard software's own parameters (``[control]``,
-``[detection]``, ``[recovery]``, ``[rates]``) are the designer's choice: exact, unless a tolerance
-is written for one.
+``[detection]``, ``[recovery]``, ``[rates]``) are the designer's choice and configure the software
+from the nominal spec: exact, and a tolerance written for one is refused.
 
 This module owns those rules and the defaults, with the reasons for them; the loader checks a
 written tolerance against them, and :mod:`arq_bench.uncertainty` draws.
@@ -66,7 +66,7 @@ POSITION_FIELDS = ("components.*.position_m",)
 """Fields that are a place (signed coordinates, metres): their default tolerance is absolute."""
 
 SOFTWARE_SECTIONS = ("control", "detection", "recovery", "rates")
-"""The onboard software's own parameters: the designer's choice, exact unless toleranced."""
+"""The onboard software's own parameters: the designer's choice, exact (a written tolerance is refused)."""
 
 INERTIAL_FIELDS = ("materials.*.density_kg_m3", "parts.*.mass_kg", "components.*.mass_kg",
                    "components.*.position_m", "rigid.jig_mass_kg")

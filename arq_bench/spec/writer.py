@@ -23,7 +23,7 @@ def _toml_str(s: str) -> str:
 
 
 def rewrite_numbers(path: str | Path, values: dict[str, float], source: str, note: str,
-                    out: str | Path | None = None) -> Path:
+                    out: str | Path | None = None, tolerances: dict | None = None) -> Path:
     """Write ``values`` (``{"springs.stiffness_n_m": 9480.0, ...}``) into the spec at ``path``, or
     into a new spec ``out`` made from it; returns the file written.
 
@@ -34,6 +34,8 @@ def rewrite_numbers(path: str | Path, values: dict[str, float], source: str, not
     source : provenance (``derived`` for a sizing or a design search, ``calibrated`` for an identification)
     note : provenance note (names the command that chose the value)
     out : a new file to write instead of replacing ``path`` (refused if it exists)
+    tolerances : per dotted name, a :class:`~arq_bench.spec.tolerance.Tolerance` to write with the
+        number (else none is written, and the number has its new source's default)
     """
     from . import load_spec
 
@@ -54,7 +56,10 @@ def rewrite_numbers(path: str | Path, values: dict[str, float], source: str, not
             if section == sec and re.match(rf"\s*{re.escape(key)}\s*=", line):
                 indent = re.match(r"\s*", line).group(0)
                 eol = "\n" if line.endswith("\n") else ""
-                lines[i] = (f"{indent}{key} = {{ value = {float(value)!r}, source = {_toml_str(source)}, "
+                t = (tolerances or {}).get(dotted)
+                spread = "" if t is None else (f", tolerance = {t.relative!r}" if t.relative is not None
+                                               else f", tolerance_abs = {t.absolute!r}")
+                lines[i] = (f"{indent}{key} = {{ value = {float(value)!r}, source = {_toml_str(source)}{spread}, "
                             f"note = {_toml_str(note)} }}{eol}")
                 done.add(dotted)
     missing = sorted(set(values) - done)

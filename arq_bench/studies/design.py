@@ -25,6 +25,7 @@ the search never saw.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -266,8 +267,13 @@ def _value_of(spec, dotted: str) -> float:
 
 def write_best(study: Study, values: dict, out_path: Path, command: str) -> Path:
     """Write the best candidate as a new spec made from the base: its changed numbers' lines
-    rewritten (``source = "derived"``, the note names the command), validated before it is written."""
-    return rewrite_numbers(study.base_path, values, "derived", f"{command}: the best of the search", out=out_path)
+    rewritten (``source = "derived"``, the note names the command, the tolerance it was drawn with
+    under the search's uncertainty written out), validated before it is written."""
+    from ..uncertainty import uncertain_numbers
+
+    drawn = {u.field: u.tolerance for u in uncertain_numbers(study._spec_of(values)) if u.field in values}
+    return rewrite_numbers(study.base_path, values, "derived", f"{command}: the best of the search", out=out_path,
+                           tolerances={k: dataclasses.replace(t, default=False) for k, t in drawn.items()})
 
 
 def summary(study: Study, opt) -> dict:

@@ -72,6 +72,9 @@ def test_a_search_writes_the_best_design_and_a_killed_search_resumes(tmp_path, c
     assert best.springs.stiffness_n_m == pytest.approx(out["best"]["values"]["springs.stiffness_n_m"])
     prov = best.provenance["springs.stiffness_n_m"]
     assert prov.source == "derived" and prov.note.startswith("arq-bench design search")
+    # ... and the spread the search drew them with (the file's: calibrated +-10 %, assumed +-30 %),
+    # not their new source's default (derived, +-5 %).
+    assert prov.tolerance.relative == 0.1 and best.provenance["springs.damping_n_s_m"].tolerance.relative == 0.3
     assert (ws / "urdf" / "better.urdf").is_file()
     assert out["written"]["held_out"] is not None
     for png in out["figures"]:
