@@ -213,8 +213,9 @@ def test_an_overridden_number_keeps_the_files_tolerance(tmp_path):
     near = load_spec(None, {"hall.output_min_v": 0.02})
     lo, hi = _tolerances(near)["hall.output_min_v"].bounds()[0]
     assert lo >= 0.0 and hi == pytest.approx(0.02 + (0.02 - lo)) and hi <= 0.07
-    edge = load_spec(edit_spec(tmp_path, (r'(output_min_v = \{ value = )0.2(, source = "datasheet"), tolerance_abs = 0.05',
-                                          r'\g<1>0.05\2, tolerance_abs = 0.05'), name="edge.toml"))
+    low_rail = (r'(output_min_v = \{ value = )0.2(, source = "datasheet"), tolerance_abs = 0.05',
+                r'\g<1>0.05\2, tolerance_abs = 0.05')
+    edge = load_spec(edit_spec(tmp_path, low_rail, name="edge.toml"))
     check_drawable(edge)
     for seed in range(20):
         _ = Draw(edge, draw_values(edge, seed)).spec
