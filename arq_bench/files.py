@@ -31,6 +31,18 @@ def write_atomic(path: Path, data: bytes) -> None:
         raise
 
 
+def write_json_and_figure(out_dir: str | Path, stem: str, data, draw) -> list[Path]:
+    """A study's outputs into ``out_dir``: ``STEM.json`` (``data``, indented) and ``STEM.png``
+    (``draw(path)`` makes it); the paths written."""
+    import json
+
+    out_dir = Path(out_dir)
+    json_path, fig_path = out_dir / f"{stem}.json", out_dir / f"{stem}.png"
+    write_atomic(json_path, json.dumps(data, indent=2).encode())
+    draw(fig_path)
+    return [json_path, fig_path]
+
+
 def existing_file(path: str | Path) -> Path:
     """``path`` if it names a file; :class:`ArqError` saying what it is otherwise."""
     path = Path(path)

@@ -25,7 +25,6 @@ grid mode does not: it finds the first failing speed by looking at every one).
 from __future__ import annotations
 
 import itertools
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -345,14 +344,9 @@ def _limit(fixed: dict, speed: Axis, column: list[Cell]) -> dict:
 
 def write_envelope(env: Envelope, out_dir: Path) -> list[Path]:
     """envelope.json and the figure into ``out_dir``; the paths written."""
-    from ..files import write_atomic
+    from ..files import write_json_and_figure
 
-    out_dir = Path(out_dir)
-    json_path = out_dir / "envelope.json"
-    write_atomic(json_path, json.dumps(env.as_dict(), indent=2).encode())
-    fig_path = out_dir / "envelope.png"
-    _figure(env, fig_path)
-    return [json_path, fig_path]
+    return write_json_and_figure(out_dir, "envelope", env.as_dict(), lambda path: _figure(env, path))
 
 
 CAUSE_MARKS = {"hard-stop load": "H", "cage load": "C", "tilt": "T", "floor": "F", "stuck": "S",

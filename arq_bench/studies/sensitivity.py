@@ -40,7 +40,6 @@ the plumbing can be checked on analytic functions with known indices.
 from __future__ import annotations
 
 import hashlib
-import json
 import math
 import statistics
 import warnings
@@ -387,14 +386,9 @@ def run_sensitivity(scenario_ref: str, prototype: Prototype, workspace: Workspac
 
 def write_sensitivity(result: Sensitivity, out_dir: Path) -> list[Path]:
     """sensitivity.json and sensitivity.png into ``out_dir``; the paths written."""
-    from ..files import write_atomic
+    from ..files import write_json_and_figure
 
-    out_dir = Path(out_dir)
-    json_path = out_dir / "sensitivity.json"
-    write_atomic(json_path, json.dumps(result.as_dict(), indent=2).encode())
-    fig_path = out_dir / "sensitivity.png"
-    _figure(result, fig_path)
-    return [json_path, fig_path]
+    return write_json_and_figure(out_dir, "sensitivity", result.as_dict(), lambda path: _figure(result, path))
 
 
 FIGURE_FACTORS = 15

@@ -65,7 +65,9 @@ def test_a_search_writes_the_best_design_and_a_killed_search_resumes(tmp_path, c
     out = json.loads(capsys.readouterr().out)
     assert out["finished"] == 4 and len(out["history"]) + out["refused"] == 4  # resumed, not restarted
     base = out["baseline"]
-    assert base["number"] == 0 and base["values"] == {"springs.stiffness_n_m": 12000.0, "springs.damping_n_s_m": 15.0}
+    nominal = load_spec(ws / "cad" / "arq.toml").springs
+    assert base["number"] == 0 and base["values"] == {"springs.stiffness_n_m": nominal.stiffness_n_m,
+                                                      "springs.damping_n_s_m": nominal.damping_n_s_m}
     assert all(6000 <= h["values"]["springs.stiffness_n_m"] <= 20000 for h in out["history"])
     # The best design, written as a spec of its own whose changed numbers say where they came from.
     best = load_spec(ws / "cad" / "better.toml")

@@ -87,10 +87,11 @@ def test_a_stand_in_evaluator_of_spec_numbers_is_ranked_through_the_whole_study(
     ws = packaged(built)
     proto = Prototype.of(ws, spec=built / "cad" / "arq.toml")
     noise = (0.0, 1.0, -0.6, 0.4)  # by set of seeds: mu* of re-seeding 0.6 / (2/3) = 0.9
+    k0 = proto.spec.springs.stiffness_n_m  # (calibrated: +-10 %, so the slope 1 / (0.1 k0) spans 2)
 
     def stand_in(factors, points):
         assert {f.field for f in factors} == set(points[0])  # (the numbers not varied: nominal)
-        return [{"success": (p["springs.stiffness_n_m"] - 12000) / 1200
+        return [{"success": (p["springs.stiffness_n_m"] - k0) / (0.1 * k0)
                  + 3 * (p["components.battery.position_m"][2] + 0.0365) / 0.005
                  + 0.7 * (p.get("springs.preload_n", 4.0) - 4.0) / 2.4
                  + noise[min(int(p[NOISE] * NOISE_SETS), NOISE_SETS - 1)]} for p in points]
@@ -100,7 +101,7 @@ def test_a_stand_in_evaluator_of_spec_numbers_is_ranked_through_the_whole_study(
     m = result.screening
     assert m.points == 6 * (66 + 1 + 1)
     per = m.indices["success"]
-    # mu*: the whole range of each (2 x 1200 N/m, 2 x 5 mm, 2 x 1.2 N) times its slope; scores in units
+    # mu*: the whole range of each (2 x 0.1 k0, 2 x 5 mm, 2 x 1.2 N) times its slope; scores in units
     # of the noise's mu*.
     assert per[NOISE]["mu_star"] == pytest.approx(0.9, rel=1e-6)
     assert per["components.battery.position_m"]["mu_star"] == pytest.approx(6.0, rel=1e-6)
