@@ -1,7 +1,9 @@
 """The Hall sensor chain of one arm: magnet field -> A1302 -> Arduino Nano ADC -> UART.
 
 What the real robot measures is a 10-bit count per arm, 200 times a second; everything
-between the arm's compression and that count lives here:
+between the arm's compression and that count is sampled here, from the constants of the chain's
+design arithmetic (:mod:`arq_bench.parts.hall`, its one home: field, volts, counts, the bench
+calibration and the design figures):
 
 * gap: the magnet rides on the sliding adapter, the sensor on the bolt barrel; at full
   length the gap is ``hall_gap_at_full_stroke + stroke``, at minimum length
@@ -15,22 +17,25 @@ between the arm's compression and that count lives here:
 * UART: the four counts reach the companion ``uart_delay_s`` after they were sampled.
 
 Faults (a stuck channel, a dropped sample, a noise burst) can be injected per channel and time.
-``HallCalibration`` is what the robot's software would use to turn counts into d in [0, 1]: a
-monotone lookup measured on the bench by pushing each arm through its stroke, because the
-field falls so steeply with distance that a linear map of counts is blind to the first
-millimetres of compression.
+``HallCalibration`` (:mod:`arq_bench.parts.hall`, re-exported here) is what the robot's software
+would use to turn counts into d in [0, 1]: a monotone lookup measured on the bench by pushing each
+arm through its stroke, because the field falls so steeply with distance that a linear map of
+counts is blind to the first millimetres of compression.
 """
 
 from __future__ import annotations
 
-import bisect
 import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
 from ..errors import ArqError
+from ..parts.hall import HallCalibration, HallChainDesign, calibration_table, disc_magnet_field_t
 from ..spec import PrototypeSpec
 from .sensors import NormalStream
+
+__all__ = ["FAULT_KINDS", "HallCalibration", "HallChain", "HallFault", "HallReading", "bench_calibration",
+           "disc_magnet_field_t"]
 
 
 @dataclass(frozen=True)
@@ -73,29 +78,24 @@ class HallReading(NamedTuple):
     counts: tuple[int | None, ...]
 
 
-def disc_magnet_field_t(distance_m: float, remanence_t: float, radius_m: float, thickness_m: float) -> float:
-    """On-axis flux density of an axially magnetised disc at ``distance_m`` from its face."""
-    z, r, length = distance_m, radius_m, thickness_m
-    return remanence_t / 2 * ((z + length) / math.sqrt(r * r + (z + length) ** 2) - z / math.sqrt(r * r + z * z))
-
-
 class HallChain:
     """The four Hall channels of one vehicle, with their noise, interference and faults."""
 
     def __init__(self, spec: PrototypeSpec, seed: int = 0, faults: tuple[HallFault, ...] = (), noise: bool = True):
-        h, g, d = spec.hall, spec.geometry, spec.dimensions
-        self._br, self._r, self._l = h.magnet_remanence_t, d.magnet_radius_m, d.magnet_thickness_m
-        self._gap_min, self._stroke = g.hall_gap_at_full_stroke_m, g.stroke_m
-        scale = h.supply_v / 5.0  # the datasheet figures are stated at 5 V; the part is ratiometric
-        self._v_quiescent = h.quiescent_fraction * h.supply_v
-        self._sensitivity = h.sensitivity_v_per_t * scale
-        self._v_min, self._v_max = h.output_min_v * scale, h.output_max_v * scale
-        self._noise = h.noise_rms_v if noise else 0.0
-        self._interference = h.motor_interference_fraction
-        self._levels = 2 ** h.adc_bits
-        self._per_count = h.adc_reference_v / self._levels
+        h = spec.hall
+        # The chain's constants, from its design arithmetic (plain floats for the 200 Hz sample).
+        self.design = c = HallChainDesign.of_spec(spec)
+        self._br, self._r, self._l = c.magnet_remanence_t, c.magnet_radius_m, c.magnet_thickness_m
+        self._gap_min, self._stroke = c.gap_at_full_stroke_m, c.stroke_m
+        self._v_quiescent = c.quiescent_v
+        self._sensitivity = c.sensitivity_at_supply_v_per_t
+        self._v_min, self._v_max = c.swing_v
+        self._noise = c.noise_rms_v if noise else 0.0
+        self._interference = c.motor_interference_fraction
+        self._levels = c.levels
+        self._per_count = c.volts_per_count
         self._delay = h.uart_delay_s
-        self.period_s = 1.0 / h.rate_hz
+        self.period_s = 1.0 / c.rate_hz
         self._faults = tuple(faults)
         self._last_good: list[int | None] = [None] * spec.arm_count
         self._inv_omega_max = 1.0 / spec.rotors.max_speed_rad_s
@@ -189,51 +189,14 @@ class HallChain:
         return HallReading(t, t + self._delay, tuple(counts))
 
 
-@dataclass(frozen=True)
-class HallCalibration:
-    """Counts -> d, from a bench sweep of the arm through its stroke.
-
-    ``counts`` rise monotonically with ``d`` from the rest count (d = 0) to the full-stroke
-    count (d = 1); in between the table is interpolated linearly. A reading outside the table is
-    one no compression can make (noise, a fault): it is extended linearly over the table's span,
-    d = (count - rest) / span below the rest count and 1 + (count - full) / span above the full
-    one, so that a few counts of noise stay near 0 or 1 while a sensor at its output rail or a
-    shorted line reads far outside [0, 1], where the detector refuses it (its range tolerance).
-    """
-
-    counts: tuple[float, ...]
-    d: tuple[float, ...]
-
-    def to_d(self, count: float) -> float:
-        c = self.counts
-        if count <= c[0]:
-            return (count - c[0]) / (c[-1] - c[0])
-        if count >= c[-1]:
-            return 1.0 + (count - c[-1]) / (c[-1] - c[0])
-        if count != count:  # NaN: not a reading
-            return count
-        k = bisect.bisect_right(c, count)
-        f = (count - c[k - 1]) / (c[k] - c[k - 1])
-        return self.d[k - 1] + f * (self.d[k] - self.d[k - 1])
-
-
 def bench_calibration(spec: PrototypeSpec, points: int = 400) -> HallCalibration:
     """The calibration a user would measure with a jig: the count at each compression.
 
     The table keeps, for each distinct count, the smallest compression that produces it (the
     ADC staircase), so that d is 0 until the first count above the rest reading.
     """
-    chain = HallChain(spec)
-    stroke = spec.geometry.stroke_m
-    counts, ds = [], []
-    for i in range(points + 1):
-        q = stroke * i / points
-        c = chain.to_counts(chain.voltage(q))
-        if not counts or c > counts[-1]:
-            counts.append(float(c))
-            ds.append(q / stroke)
-    if len(counts) < 2:
+    table = calibration_table(HallChainDesign.of_spec(spec), points)
+    if table is None:
         raise ArqError("hall: the sensor does not see the arm move (the count is constant over the stroke): "
                        "check geometry.hall_gap_at_full_stroke_m and the magnet")
-    ds[-1] = 1.0
-    return HallCalibration(tuple(counts), tuple(ds))
+    return table

@@ -1,0 +1,433 @@
+"""The Hall chain of one arm as a designed part: what its magnet, gap, stroke, sensor and ADC can tell apart.
+
+The chain (one home for its arithmetic; :mod:`arq_bench.physics.hall` samples it per step from
+the constants computed here):
+
+* gap: the magnet rides on the sliding adapter, the sensor on the bolt barrel; at full length
+  the gap is ``hall_gap_at_full_stroke + stroke``, at full compression ``hall_gap_at_full_stroke``
+  (``gap = gap_min + stroke - q``);
+* field on the axis of an axially magnetised disc (remanence Br, radius R, thickness L) at a
+  distance z from its face: ``B(z) = Br/2 [(z+L)/sqrt(R^2+(z+L)^2) - z/sqrt(R^2+z^2)]``, and its
+  slope ``dB/dz = Br/2 [R^2/(R^2+(z+L)^2)^1.5 - R^2/(R^2+z^2)^1.5]`` (negative: the field falls
+  with the gap);
+* A1302 (datasheet): ratiometric, quiescent output ``quiescent_fraction x Vcc``, sensitivity and
+  output swing stated at 5 V and scaling with Vcc, noise ``noise_rms_v``; the motors add a ripple
+  of ``motor_interference_fraction x (motor speed / maximum)`` of the output;
+* ADC: ``2^bits`` levels over ``adc_reference_v``, ``counts = floor(V / Vref x 2^bits)``.
+
+:class:`HallCalibration` (the counts -> d lookup of a bench sweep, :func:`calibration_table`) is the
+table the robot's software uses. :func:`hall_figures` computes what a design review asks of the
+chain: the counts at rest and at full stroke (and whether either saturates the sensor or the
+ADC), the counts per mm over the travel, the noise and the ripple in counts and in d, the
+reading at rest after the tare, the margin to the detector's threshold, and the compression a
+push needs to read above it. :meth:`HallFigures.problem` says, in one line, why a chain cannot
+be flown.
+
+What the tare (:mod:`arq_bench.onboard.tare`) removes and what it cannot: the onboard stack zeroes
+each channel on the mean of its counts in the hover before the mission, rounded to a whole count.
+That removes any constant offset (the A1302's quiescent spread, +-4 %; the field at rest times a
+sensitivity that differs from the bench's, +-23 %; a supply or reference drift), in whole
+counts. It cannot remove what changes from sample to sample (the motors' ripple, the noise), the
+count's step over the stroke (a weak field near rest moves one count per several millimetres), a
+saturated output, nor where the rest reading sits within its count (set by those same spreads:
+any position is possible). The rest reading is therefore judged after the tare, at the peak of
+the hover ripple and :data:`NOISE_SIGMAS` of noise, and two ways, each of which must stay below the detector's
+threshold:
+
+* one channel, over every position of its rest within its count (:data:`REST_POSITIONS`): a
+  single channel at its worst must not start a detection by itself, whatever sensor of the
+  type is fitted;
+* the spec's own chain (its rest where its numbers put it) on every arm at once
+  (:func:`arm_factor`: two neighbours for an X): the arms of the robot as specified, together.
+
+Each term is already taken at its bound (the ripple's peak, 5 sigma, the worst position), so no
+further factor is asked. Two neighbouring channels both at their worst positions at once (the
+figure ``rest_intensity_worst``) is reported, not refused: the paper ARQ's chain reads C_B 0.106
+there (2 counts above zero on each, d 0.075), a residual risk of the paper's own design; its own
+rest reads d 0.0375 per arm, C_B 0.053. The ripple at full motor speed (a manoeuvre, not the
+hover and cruise in which the detector waits for a collision) is reported too.
+"""
+
+from __future__ import annotations
+
+import bisect
+import itertools
+import math
+from dataclasses import asdict, dataclass, replace
+
+NOISE_SIGMAS = 5.0
+"""The noise is taken at 5 sigma: a sample beyond it comes once in 3.5 million, about once in
+70 minutes of four channels at 200 Hz (a single sample above the threshold starts a detection)."""
+REST_POSITIONS = 20
+"""Positions of the rest reading within its count swept for the worst case (0, 1/20, ... 19/20)."""
+RIPPLE_PHASES = 64
+"""Phases of the motor ripple over which a tare window is averaged (the ripple's phase advances by
+the motor speed x 5 ms per sample: a hover window of tenths of a second covers them all)."""
+CALIBRATION_POINTS = 400
+"""Points of the bench sweep through the stroke (:func:`calibration_table`)."""
+
+
+def disc_magnet_field_t(distance_m: float, remanence_t: float, radius_m: float, thickness_m: float) -> float:
+    """On-axis flux density (T) of an axially magnetised disc at ``distance_m`` from its face.
+
+    ``B = Br/2 [(z+L)/sqrt(R^2+(z+L)^2) - z/sqrt(R^2+z^2)]``.
+    """
+    z, r, length = distance_m, radius_m, thickness_m
+    return remanence_t / 2 * ((z + length) / math.sqrt(r * r + (z + length) ** 2) - z / math.sqrt(r * r + z * z))
+
+
+def disc_magnet_gradient_t_per_m(distance_m: float, remanence_t: float, radius_m: float, thickness_m: float) -> float:
+    """dB/dz (T/m) of :func:`disc_magnet_field_t`: ``Br/2 [R^2/(R^2+(z+L)^2)^1.5 - R^2/(R^2+z^2)^1.5]``."""
+    z, r2, length = distance_m, radius_m * radius_m, thickness_m
+    return remanence_t / 2 * (r2 / (r2 + (z + length) ** 2) ** 1.5 - r2 / (r2 + z * z) ** 1.5)
+
+
+@dataclass(frozen=True)
+class HallChainDesign:
+    """One arm's chain, from the spec's numbers (SI units; the sensor's figures as stated at 5 V)."""
+
+    magnet_remanence_t: float
+    magnet_radius_m: float
+    magnet_thickness_m: float
+    gap_at_full_stroke_m: float
+    stroke_m: float
+    supply_v: float
+    quiescent_fraction: float
+    sensitivity_v_per_t: float
+    output_min_v: float
+    output_max_v: float
+    noise_rms_v: float
+    motor_interference_fraction: float
+    adc_bits: int
+    adc_reference_v: float
+    rate_hz: float
+
+    @classmethod
+    def of_spec(cls, spec, stroke_m: float | None = None) -> HallChainDesign:
+        """The chain of a prototype spec (``stroke_m``: another stroke, as ``springs size --stroke`` asks)."""
+        h, g, d = spec.hall, spec.geometry, spec.dimensions
+        return cls(h.magnet_remanence_t, d.magnet_radius_m, d.magnet_thickness_m, g.hall_gap_at_full_stroke_m,
+                   g.stroke_m if stroke_m is None else float(stroke_m), h.supply_v, h.quiescent_fraction,
+                   h.sensitivity_v_per_t, h.output_min_v, h.output_max_v, h.noise_rms_v,
+                   h.motor_interference_fraction, int(h.adc_bits), h.adc_reference_v, h.rate_hz)
+
+    # -- the sensor at its supply (ratiometric: the datasheet's figures are at 5 V) ---------------
+    @property
+    def ratiometric_scale(self) -> float:
+        return self.supply_v / 5.0
+
+    @property
+    def quiescent_v(self) -> float:
+        return self.quiescent_fraction * self.supply_v
+
+    @property
+    def sensitivity_at_supply_v_per_t(self) -> float:
+        return self.sensitivity_v_per_t * self.ratiometric_scale
+
+    @property
+    def swing_v(self) -> tuple[float, float]:
+        """The sensor's output range at its supply (V)."""
+        return self.output_min_v * self.ratiometric_scale, self.output_max_v * self.ratiometric_scale
+
+    @property
+    def levels(self) -> int:
+        return 2 ** self.adc_bits
+
+    @property
+    def volts_per_count(self) -> float:
+        return self.adc_reference_v / self.levels
+
+    # -- compression -> gap -> field -> volts -> counts --------------------------------------------
+    def gap_m(self, compression_m: float) -> float:
+        return self.gap_at_full_stroke_m + self.stroke_m - compression_m
+
+    def field_t(self, compression_m: float) -> float:
+        return disc_magnet_field_t(self.gap_m(compression_m), self.magnet_remanence_t, self.magnet_radius_m,
+                                   self.magnet_thickness_m)
+
+    def raw_volts(self, compression_m: float) -> float:
+        """The output the field asks for, before the sensor's swing clips it (V)."""
+        return self.quiescent_v + self.sensitivity_at_supply_v_per_t * self.field_t(compression_m)
+
+    def volts(self, compression_m: float) -> float:
+        """The sensor's noise-free output at a compression (V), clipped to its swing."""
+        lo, hi = self.swing_v
+        return min(max(self.raw_volts(compression_m), lo), hi)
+
+    def counts_of_volts(self, volts: float) -> int:
+        """The ADC's count for a voltage: ``floor(V / Vref x 2^bits)`` within ``[0, 2^bits - 1]``."""
+        return min(self.levels - 1, max(0, int(volts / self.volts_per_count)))
+
+    def counts_at(self, compression_m: float) -> int:
+        """The noise-free, ripple-free count at a compression."""
+        return self.counts_of_volts(self.volts(compression_m))
+
+    def exact_counts(self, compression_m: float) -> float:
+        """The unquantised, unclipped count: ``raw_volts / volts_per_count``."""
+        return self.raw_volts(compression_m) / self.volts_per_count
+
+    def counts_per_mm(self, compression_m: float) -> float:
+        """The slope of :meth:`exact_counts` in compression, counts per millimetre (closed form)."""
+        dbdz = disc_magnet_gradient_t_per_m(self.gap_m(compression_m), self.magnet_remanence_t,
+                                            self.magnet_radius_m, self.magnet_thickness_m)
+        return -self.sensitivity_at_supply_v_per_t * dbdz / self.volts_per_count * 1e-3
+
+    def ripple_counts(self, motor_fraction: float, compression_m: float = 0.0) -> float:
+        """Peak amplitude of the motors' ripple (counts) at a motor speed (share of its maximum)."""
+        return self.motor_interference_fraction * motor_fraction * self.volts(compression_m) / self.volts_per_count
+
+    @property
+    def noise_counts(self) -> float:
+        """The noise, rms, in counts."""
+        return self.noise_rms_v / self.volts_per_count
+
+
+@dataclass(frozen=True)
+class HallCalibration:
+    """Counts -> d, from a bench sweep of the arm through its stroke.
+
+    ``counts`` rise monotonically with ``d`` from the rest count (d = 0) to the full-stroke
+    count (d = 1); in between the table is interpolated linearly. A reading outside the table is
+    one no compression can make (noise, a fault): it is extended linearly over the table's span,
+    d = (count - rest) / span below the rest count and 1 + (count - full) / span above the full
+    one, so that a few counts of noise stay near 0 or 1 while a sensor at its output rail or a
+    shorted line reads far outside [0, 1], where the detector refuses it (its range tolerance).
+    """
+
+    counts: tuple[float, ...]
+    d: tuple[float, ...]
+
+    @property
+    def rest_count(self) -> float:
+        return self.counts[0]
+
+    def to_d(self, count: float) -> float:
+        c = self.counts
+        if count <= c[0]:
+            return (count - c[0]) / (c[-1] - c[0])
+        if count >= c[-1]:
+            return 1.0 + (count - c[-1]) / (c[-1] - c[0])
+        if count != count:  # NaN: not a reading
+            return count
+        k = bisect.bisect_right(c, count)
+        f = (count - c[k - 1]) / (c[k] - c[k - 1])
+        return self.d[k - 1] + f * (self.d[k] - self.d[k - 1])
+
+
+def calibration_table(chain: HallChainDesign, points: int = CALIBRATION_POINTS, offset_counts: float = 0.0
+                      ) -> HallCalibration | None:
+    """The calibration a user would measure with a jig: the count at each compression.
+
+    The table keeps, for each distinct count, the smallest compression that produces it (the
+    ADC staircase), so that d is 0 until the first count above the rest reading.
+    ``offset_counts`` shifts the sensor's output by that many counts (a sensor whose rest sits
+    elsewhere within its count). None when the count does not change over the stroke.
+    """
+    stroke, per_count, lo, hi = chain.stroke_m, chain.volts_per_count, *chain.swing_v
+    counts: list[float] = []
+    ds: list[float] = []
+    for i in range(points + 1):
+        q = stroke * i / points
+        v = chain.raw_volts(q) + offset_counts * per_count
+        c = chain.counts_of_volts(min(max(v, lo), hi))
+        if not counts or c > counts[-1]:
+            counts.append(float(c))
+            ds.append(q / stroke)
+    if len(counts) < 2:
+        return None
+    ds[-1] = 1.0
+    return HallCalibration(tuple(counts), tuple(ds))
+
+
+def arm_factor(arm_angles_deg) -> float:
+    """The largest intensity C_B that arms each reading d = 1 can make together: the largest
+    ``|sum of their unit vectors|`` over every set of arms (sqrt(2) for four arms 90 deg apart:
+    two neighbours). A rest reading every channel can show at once is this much larger in C_B."""
+    u = [(math.cos(math.radians(a)), math.sin(math.radians(a))) for a in arm_angles_deg]
+    best = 0.0
+    for n in range(1, len(u) + 1):
+        for subset in itertools.combinations(u, n):
+            best = max(best, math.hypot(sum(x for x, _ in subset), sum(y for _, y in subset)))
+    return best
+
+
+def tare_shift_counts(rest_exact_counts: float, ripple_counts: float, bench_rest_count: float) -> int:
+    """What the tare subtracts from a channel's counts (:mod:`arq_bench.onboard.tare`): the mean of
+    the quantised rest reading over the ripple's phases, less the bench calibration's rest count,
+    rounded to a whole count."""
+    levels = [math.floor(rest_exact_counts + ripple_counts * math.sin(2 * math.pi * (j + 0.5) / RIPPLE_PHASES))
+              for j in range(RIPPLE_PHASES)]
+    return round(sum(levels) / len(levels) - bench_rest_count)
+
+
+def rest_reading_d(chain: HallChainDesign, calibration: HallCalibration, motor_fraction: float,
+                   offset_counts: float = 0.0) -> tuple[float, float]:
+    """The largest tared reading of an arm at rest, as (counts above the tared zero, d).
+
+    The sensor's output shifted by ``offset_counts``; the ripple at ``motor_fraction`` at its peak
+    plus :data:`NOISE_SIGMAS` of noise; the tare (:func:`tare_shift_counts`) taken in that hover."""
+    x = chain.exact_counts(0.0) + offset_counts
+    ripple = chain.ripple_counts(motor_fraction)
+    shift = tare_shift_counts(x, ripple, calibration.rest_count)
+    peak = min(chain.levels - 1, math.floor(x + ripple + NOISE_SIGMAS * chain.noise_counts))
+    tared = peak - shift
+    return tared - calibration.rest_count, max(0.0, calibration.to_d(tared))
+
+
+def threshold_compression_m(chain: HallChainDesign, calibration: HallCalibration, threshold: float,
+                            points: int = 2000) -> float | None:
+    """The smallest compression whose noise-free, tared reading (one arm) is above ``threshold``
+    through ``calibration`` (m; None if none within the stroke). ``chain`` may be another sensor
+    than the calibration's (a drawn one): its rest is then tared to the calibration's rest count."""
+    shift = chain.counts_at(0.0) - calibration.rest_count
+    for i in range(points + 1):
+        q = chain.stroke_m * i / points
+        if calibration.to_d(chain.counts_at(q) - shift) > threshold:
+            return q
+    return None
+
+
+@dataclass(frozen=True)
+class HallFigures:
+    """What a design review asks of one chain (:func:`hall_figures`)."""
+
+    rest_volts: float
+    full_volts: float
+    rest_count: int
+    full_count: int
+    saturation: str
+    """"" or what saturates (the sensor's output or the ADC), at rest or at full stroke."""
+    counts_per_mm_rest: float
+    counts_per_mm_mid: float
+    counts_per_mm_full: float
+    counts_per_d_rest: float
+    """Counts per unit d at rest: counts per mm at rest x the stroke in mm."""
+    noise_counts: float
+    """rms."""
+    hover_motor_fraction: float
+    ripple_hover_counts: float
+    ripple_full_counts: float
+    """Peak amplitude of the ripple at rest, motors at hover speed and at full speed."""
+    noise_d: float
+    ripple_hover_d: float
+    ripple_full_d: float
+    """Noise (at :data:`NOISE_SIGMAS`) and ripple as d near rest (counts / counts per unit d at rest)."""
+    rest_d_nominal: float
+    """The spec's own chain after the tare, hovering: its largest rest reading (one arm)."""
+    rest_counts_worst: float
+    rest_d_worst: float
+    """The largest tared rest reading in hover over every position of the rest within its count
+    (counts above the tared zero, and d, one arm)."""
+    rest_d_full_speed: float
+    """Likewise with the motors at full speed (a manoeuvre; reported, not refused)."""
+    arm_factor: float
+    rest_intensity_nominal: float
+    """``arm_factor x rest_d_nominal``: C_B of the spec's own chain with every arm at its rest peak."""
+    rest_intensity_worst: float
+    """``arm_factor x rest_d_worst``: C_B with every arm at its worst position (reported, not refused)."""
+    threshold: float
+    margin: float
+    """``threshold - max(rest_d_worst, rest_intensity_nominal)`` (must be positive: module docstring)."""
+    untared_rest_d: tuple[float, float]
+    """The rest reading without a tare over the sensor's tolerance (quiescent and sensitivity at
+    their ends) through the nominal bench calibration: what the tare removes."""
+    threshold_compression_m: float | None
+    threshold_compression_low_m: float | None
+    """Compression that reads above the threshold (one arm, tared, noise-free): the nominal sensor,
+    and the one at the low end of its sensitivity tolerance read through the nominal calibration."""
+    sensitivity_tolerance: float
+    quiescent_tolerance: float
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+    def problem(self) -> str:
+        """Why the chain cannot be flown, in one line ("" when it can)."""
+        fix = ("a larger magnet (dimensions.magnet_radius_m, magnet_thickness_m, hall.magnet_remanence_t), "
+               "a smaller geometry.hall_gap_at_full_stroke_m or a shorter geometry.stroke_m")
+        if self.saturation:
+            return (f"{self.saturation}: the chain reads the rail, not the arm; a weaker magnet, a larger "
+                    "geometry.hall_gap_at_full_stroke_m or a less sensitive sensor (hall.sensitivity_v_per_t)")
+        if self.margin <= 0:
+            return (f"at rest, tared in hover, the chain reads d {self.rest_d_nominal:.3f} per arm as specified "
+                    f"(C_B {self.rest_intensity_nominal:.3f} on its arms together) and up to {self.rest_d_worst:.3f} "
+                    f"on one arm ({self.rest_counts_worst:.0f} counts above its zero with the rest anywhere within "
+                    f"its count; the motors' ripple is {self.ripple_hover_counts:.2f} counts at hover, the noise "
+                    f"{NOISE_SIGMAS * self.noise_counts:.2f} at {NOISE_SIGMAS:g} sigma), not below "
+                    f"detection.threshold {self.threshold:g}: {self.counts_per_mm_rest:.2f} counts per mm at rest, "
+                    f"one count is d {1 / self.counts_per_d_rest:.3f}; {fix}")
+        if self.threshold_compression_m is None:
+            return (f"no compression within the stroke reads above detection.threshold {self.threshold:g}; {fix}")
+        return ""
+
+
+
+def hall_figures(chain: HallChainDesign, arm_angles_deg, threshold: float, hover_motor_fraction: float,
+                 sensitivity_tolerance: float = 0.0, quiescent_tolerance: float = 0.0) -> HallFigures:
+    """The design figures of a chain (module docstring).
+
+    Parameters
+    ----------
+    chain
+        The arm's chain.
+    arm_angles_deg
+        The arms' angles (for :func:`arm_factor`).
+    threshold
+        ``detection.threshold``.
+    hover_motor_fraction
+        Motor speed in hover over its maximum (``sqrt(1 / rotors.max_thrust_to_weight)``: thrust
+        goes with the square of the speed).
+    sensitivity_tolerance, quiescent_tolerance
+        Relative half-widths of the sensor's sensitivity and quiescent output (the spec's
+        tolerances, :mod:`arq_bench.spec.tolerance`).
+    """
+    stroke = chain.stroke_m
+    lo, hi = chain.swing_v
+    rest_raw, full_raw = chain.raw_volts(0.0), chain.raw_volts(stroke)
+    saturation = ""
+    for where, v in (("at rest", rest_raw), ("at full stroke", full_raw)):
+        if v >= hi or v <= lo:
+            saturation = (f"hall: {where} the sensor's output would be {v:.2f} V, outside its swing "
+                          f"{lo:.2f}-{hi:.2f} V (hall.output_min_v, output_max_v at hall.supply_v)")
+            break
+        if v >= chain.adc_reference_v:
+            saturation = (f"hall: {where} the sensor's output {v:.2f} V is at or above the ADC's reference "
+                          f"(hall.adc_reference_v, {chain.adc_reference_v:g} V)")
+            break
+    cal = calibration_table(chain)
+    cpmm = (chain.counts_per_mm(0.0), chain.counts_per_mm(stroke / 2), chain.counts_per_mm(stroke))
+    per_d = cpmm[0] * stroke * 1e3  # counts per unit d at rest
+    ripple_hover, ripple_full = chain.ripple_counts(hover_motor_fraction), chain.ripple_counts(1.0)
+    factor = arm_factor(arm_angles_deg)
+    if cal is None:
+        nominal = worst = full = (math.inf, math.inf)
+        untared = (math.inf, math.inf)
+        q_thr = q_low = None
+    else:
+        nominal = rest_reading_d(chain, cal, hover_motor_fraction)
+        positions = [k / REST_POSITIONS for k in range(REST_POSITIONS)]
+        worst = max((rest_reading_d(chain, cal, hover_motor_fraction, p) for p in positions), key=lambda r: r[1])
+        full = max((rest_reading_d(chain, cal, 1.0, p) for p in positions), key=lambda r: r[1])
+        corners = [replace(chain, sensitivity_v_per_t=chain.sensitivity_v_per_t * (1 + s),
+                           quiescent_fraction=chain.quiescent_fraction * (1 + z))
+                   for s in (-sensitivity_tolerance, sensitivity_tolerance)
+                   for z in (-quiescent_tolerance, quiescent_tolerance)]
+        rest_d = [cal.to_d(c.counts_at(0.0)) for c in corners]
+        untared = (min(rest_d), max(rest_d))
+        q_thr = threshold_compression_m(chain, cal, threshold)
+        q_low = threshold_compression_m(replace(chain, sensitivity_v_per_t=chain.sensitivity_v_per_t
+                                                * (1 - sensitivity_tolerance)), cal, threshold)
+    if cal is None and not saturation:
+        saturation = "hall: the count does not change over the stroke"
+    return HallFigures(
+        rest_volts=chain.volts(0.0), full_volts=chain.volts(stroke), rest_count=chain.counts_at(0.0),
+        full_count=chain.counts_at(stroke), saturation=saturation, counts_per_mm_rest=cpmm[0],
+        counts_per_mm_mid=cpmm[1], counts_per_mm_full=cpmm[2], counts_per_d_rest=per_d, noise_counts=chain.noise_counts,
+        hover_motor_fraction=hover_motor_fraction, ripple_hover_counts=ripple_hover, ripple_full_counts=ripple_full,
+        noise_d=NOISE_SIGMAS * chain.noise_counts / per_d, ripple_hover_d=ripple_hover / per_d,
+        ripple_full_d=ripple_full / per_d, rest_d_nominal=nominal[1], rest_counts_worst=worst[0],
+        rest_d_worst=worst[1], rest_d_full_speed=full[1], arm_factor=factor,
+        rest_intensity_nominal=factor * nominal[1], rest_intensity_worst=factor * worst[1], threshold=threshold,
+        margin=threshold - max(worst[1], factor * nominal[1]),
+        untared_rest_d=untared, threshold_compression_m=q_thr, threshold_compression_low_m=q_low,
+        sensitivity_tolerance=sensitivity_tolerance, quiescent_tolerance=quiescent_tolerance)
