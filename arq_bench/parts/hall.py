@@ -31,21 +31,29 @@ counts. It cannot remove what changes from sample to sample (the motors' ripple,
 count's step over the stroke (a weak field near rest moves one count per several millimetres), a
 saturated output, nor where the rest reading sits within its count (set by those same spreads:
 any position is possible). The rest reading is therefore judged after the tare, at the peak of
-the hover ripple and :data:`NOISE_SIGMAS` of noise, and two ways, each of which must stay below the detector's
-threshold:
+the hover ripple and :data:`NOISE_SIGMAS` of noise, on one channel, over every position of its
+rest within its count (:data:`REST_POSITIONS`), and it must be below the detector's threshold: a
+single channel at its worst must not start a detection by itself, whatever sensor of the type is
+fitted. Each term is already taken at its bound (the ripple's peak, 5 sigma, the worst position),
+so no further factor is asked. Judged so, the rule holds for every robot drawn within the
+spec's tolerances as it does for the nominal one (their rest sits anywhere within its count
+too), which a rule on the nominal position would not: the paper ARQ's sensor at the low ends of
+its tolerances reads C_B 0.099 on two neighbouring arms at its own position.
 
-* one channel, over every position of its rest within its count (:data:`REST_POSITIONS`): a
-  single channel at its worst must not start a detection by itself, whatever sensor of the
-  type is fitted;
-* the spec's own chain (its rest where its numbers put it) on every arm at once
-  (:func:`arm_factor`: two neighbours for an X): the arms of the robot as specified, together.
+Reported, not refused: every arm at its worst at once (``rest_intensity_worst``, ``arm_factor``
+x the one-arm figure: two neighbours of an X, whose ripples are in phase when their motors turn
+alike; the paper ARQ's chain reads C_B 0.106 there, 2 counts above zero on each arm, d 0.075, a
+residual risk of the paper's own design; its own rest reads d 0.0375 per arm, C_B 0.053), and
+the ripple at full motor speed (a manoeuvre, not the hover and cruise in which the detector
+waits for a collision: d 0.11 on one arm for the paper ARQ).
 
-Each term is already taken at its bound (the ripple's peak, 5 sigma, the worst position), so no
-further factor is asked. Two neighbouring channels both at their worst positions at once (the
-figure ``rest_intensity_worst``) is reported, not refused: the paper ARQ's chain reads C_B 0.106
-there (2 counts above zero on each, d 0.075), a residual risk of the paper's own design; its own
-rest reads d 0.0375 per arm, C_B 0.053. The ripple at full motor speed (a manoeuvre, not the
-hover and cruise in which the detector waits for a collision) is reported too.
+Saturation: an output at a rail or at the ADC's reference at rest is refused (the chain reads the
+rail, not the arm); one that reaches it only towards full stroke is reported
+(``saturated_from_m``) and refused only when it does so before the compression that reads above
+the threshold: the bench calibration is taken through the same clipped output, so the last of
+the stroke reads d = 1 early; detection and direction are unharmed and only the intensity of the
+hardest hits is capped (the paper ARQ's A1302 at the high end of its sensitivity, +23 %, reaches
+its rail in the last 0.1 mm, 0.2 mm with every other number of the chain at its end too).
 """
 
 from __future__ import annotations
@@ -287,6 +295,19 @@ def threshold_compression_m(chain: HallChainDesign, calibration: HallCalibration
     return None
 
 
+def saturated_from_m(chain: HallChainDesign, points: int = 2000) -> float | None:
+    """The smallest compression at which the output is at its swing's end or at the ADC's reference
+    (m; None if it is nowhere in the stroke)."""
+    lo, hi = chain.swing_v
+    top = min(hi, chain.adc_reference_v)
+    for i in range(points + 1):
+        q = chain.stroke_m * i / points
+        v = chain.raw_volts(q)
+        if v >= top or v <= lo:
+            return q
+    return None
+
+
 @dataclass(frozen=True)
 class HallFigures:
     """What a design review asks of one chain (:func:`hall_figures`)."""
@@ -296,7 +317,9 @@ class HallFigures:
     rest_count: int
     full_count: int
     saturation: str
-    """"" or what saturates (the sensor's output or the ADC), at rest or at full stroke."""
+    """"" or why the output saturates where it must not (at rest, or before the threshold)."""
+    saturated_from_m: float | None
+    """The compression from which the output is at its rail or the ADC's reference (None: never)."""
     counts_per_mm_rest: float
     counts_per_mm_mid: float
     counts_per_mm_full: float
@@ -327,7 +350,7 @@ class HallFigures:
     """``arm_factor x rest_d_worst``: C_B with every arm at its worst position (reported, not refused)."""
     threshold: float
     margin: float
-    """``threshold - max(rest_d_worst, rest_intensity_nominal)`` (must be positive: module docstring)."""
+    """``threshold - rest_d_worst`` (must be positive: module docstring)."""
     untared_rest_d: tuple[float, float]
     """The rest reading without a tare over the sensor's tolerance (quiescent and sensitivity at
     their ends) through the nominal bench calibration: what the tare removes."""
@@ -349,13 +372,13 @@ class HallFigures:
             return (f"{self.saturation}: the chain reads the rail, not the arm; a weaker magnet, a larger "
                     "geometry.hall_gap_at_full_stroke_m or a less sensitive sensor (hall.sensitivity_v_per_t)")
         if self.margin <= 0:
-            return (f"at rest, tared in hover, the chain reads d {self.rest_d_nominal:.3f} per arm as specified "
-                    f"(C_B {self.rest_intensity_nominal:.3f} on its arms together) and up to {self.rest_d_worst:.3f} "
-                    f"on one arm ({self.rest_counts_worst:.0f} counts above its zero with the rest anywhere within "
-                    f"its count; the motors' ripple is {self.ripple_hover_counts:.2f} counts at hover, the noise "
-                    f"{NOISE_SIGMAS * self.noise_counts:.2f} at {NOISE_SIGMAS:g} sigma), not below "
-                    f"detection.threshold {self.threshold:g}: {self.counts_per_mm_rest:.2f} counts per mm at rest, "
-                    f"one count is d {1 / self.counts_per_d_rest:.3f}; {fix}")
+            return (f"at rest, tared in hover, one arm reads d up to {self.rest_d_worst:.3f} "
+                    f"({self.rest_counts_worst:.0f} counts above its zero with its rest anywhere within its count: "
+                    f"the motors' ripple is {self.ripple_hover_counts:.2f} counts at hover, the noise "
+                    f"{NOISE_SIGMAS * self.noise_counts:.2f} at {NOISE_SIGMAS:g} sigma; d {self.rest_d_nominal:.3f} "
+                    f"as specified), not below detection.threshold {self.threshold:g}: "
+                    f"{self.counts_per_mm_rest:.2f} counts per mm at rest, one count is d "
+                    f"{1 / self.counts_per_d_rest:.3f}; {fix}")
         if self.threshold_compression_m is None:
             return (f"no compression within the stroke reads above detection.threshold {self.threshold:g}; {fix}")
         return ""
@@ -383,18 +406,16 @@ def hall_figures(chain: HallChainDesign, arm_angles_deg, threshold: float, hover
     """
     stroke = chain.stroke_m
     lo, hi = chain.swing_v
-    rest_raw, full_raw = chain.raw_volts(0.0), chain.raw_volts(stroke)
-    saturation = ""
-    for where, v in (("at rest", rest_raw), ("at full stroke", full_raw)):
-        if v >= hi or v <= lo:
-            saturation = (f"hall: {where} the sensor's output would be {v:.2f} V, outside its swing "
-                          f"{lo:.2f}-{hi:.2f} V (hall.output_min_v, output_max_v at hall.supply_v)")
-            break
-        if v >= chain.adc_reference_v:
-            saturation = (f"hall: {where} the sensor's output {v:.2f} V is at or above the ADC's reference "
-                          f"(hall.adc_reference_v, {chain.adc_reference_v:g} V)")
-            break
     cal = calibration_table(chain)
+    q_sat = saturated_from_m(chain)
+    q_thr = None if cal is None else threshold_compression_m(chain, cal, threshold)
+    saturation = ""
+    if q_sat is not None and (q_sat == 0.0 or q_thr is None or q_sat <= q_thr):
+        where = "at rest" if q_sat == 0.0 else f"from {q_sat * 1e3:.2f} mm of compression, before the threshold,"
+        v = chain.raw_volts(q_sat)
+        saturation = (f"{where} the sensor's output ({v:.2f} V) is at its swing's end ({lo:.2f}-{hi:.2f} V: "
+                      f"hall.output_min_v, output_max_v at hall.supply_v) or the ADC's reference "
+                      f"(hall.adc_reference_v, {chain.adc_reference_v:g} V)")
     cpmm = (chain.counts_per_mm(0.0), chain.counts_per_mm(stroke / 2), chain.counts_per_mm(stroke))
     per_d = cpmm[0] * stroke * 1e3  # counts per unit d at rest
     ripple_hover, ripple_full = chain.ripple_counts(hover_motor_fraction), chain.ripple_counts(1.0)
@@ -402,7 +423,7 @@ def hall_figures(chain: HallChainDesign, arm_angles_deg, threshold: float, hover
     if cal is None:
         nominal = worst = full = (math.inf, math.inf)
         untared = (math.inf, math.inf)
-        q_thr = q_low = None
+        q_low = None
     else:
         nominal = rest_reading_d(chain, cal, hover_motor_fraction)
         positions = [k / REST_POSITIONS for k in range(REST_POSITIONS)]
@@ -414,20 +435,19 @@ def hall_figures(chain: HallChainDesign, arm_angles_deg, threshold: float, hover
                    for z in (-quiescent_tolerance, quiescent_tolerance)]
         rest_d = [cal.to_d(c.counts_at(0.0)) for c in corners]
         untared = (min(rest_d), max(rest_d))
-        q_thr = threshold_compression_m(chain, cal, threshold)
         q_low = threshold_compression_m(replace(chain, sensitivity_v_per_t=chain.sensitivity_v_per_t
                                                 * (1 - sensitivity_tolerance)), cal, threshold)
     if cal is None and not saturation:
-        saturation = "hall: the count does not change over the stroke"
+        saturation = "the count does not change over the stroke"
     return HallFigures(
         rest_volts=chain.volts(0.0), full_volts=chain.volts(stroke), rest_count=chain.counts_at(0.0),
-        full_count=chain.counts_at(stroke), saturation=saturation, counts_per_mm_rest=cpmm[0],
+        full_count=chain.counts_at(stroke), saturation=saturation, saturated_from_m=q_sat, counts_per_mm_rest=cpmm[0],
         counts_per_mm_mid=cpmm[1], counts_per_mm_full=cpmm[2], counts_per_d_rest=per_d, noise_counts=chain.noise_counts,
         hover_motor_fraction=hover_motor_fraction, ripple_hover_counts=ripple_hover, ripple_full_counts=ripple_full,
         noise_d=NOISE_SIGMAS * chain.noise_counts / per_d, ripple_hover_d=ripple_hover / per_d,
         ripple_full_d=ripple_full / per_d, rest_d_nominal=nominal[1], rest_counts_worst=worst[0],
         rest_d_worst=worst[1], rest_d_full_speed=full[1], arm_factor=factor,
         rest_intensity_nominal=factor * nominal[1], rest_intensity_worst=factor * worst[1], threshold=threshold,
-        margin=threshold - max(worst[1], factor * nominal[1]),
+        margin=threshold - worst[1],
         untared_rest_d=untared, threshold_compression_m=q_thr, threshold_compression_low_m=q_low,
         sensitivity_tolerance=sensitivity_tolerance, quiescent_tolerance=quiescent_tolerance)

@@ -36,7 +36,7 @@ cannot set thrust, roll, pitch and yaw independently."""
 
 def check_consistency(spec: PrototypeSpec) -> None:
     """Refuse (``FieldError``) a spec whose fields do not fit together; the first misfit is named."""
-    for check in (_arm_layout, _cage_encloses_propeller, _parts_named, _hall_chain, _dimensions, _battery_count,
+    for check in (_arm_layout, _cage_encloses_propeller, _parts_named, _hall_chain, _hall_design, _dimensions, _battery_count,
                   _thrust, _arm_directions, _propellers_apart, _cages_apart, _spins, _cage_covers_propeller,
                   _components_in_frame, _rates, _springs, _reference, _lift):
         check(spec)
@@ -108,6 +108,43 @@ def _hall_chain(spec: PrototypeSpec) -> None:
     if rest_v >= h.adc_reference_v:
         raise FieldError("hall.adc_reference_v", f"{h.adc_reference_v:g} V is below the sensor's output with no "
                          f"field ({rest_v:g} V): the ADC would read full scale at rest")
+
+
+def relative_tolerance(spec: PrototypeSpec, where: str) -> float:
+    """The relative half-width of a number's tolerance, written or the default of its source (0: exact)."""
+    from .tolerance import default_tolerance
+
+    prov = spec.provenance.get(where)
+    if prov is None:
+        return 0.0
+    tol = prov.tolerance or default_tolerance(where, prov.source)
+    if tol is None:
+        return 0.0
+    value = spec
+    for name in where.split("."):
+        value = getattr(value, name)
+    return tol.half_width(float(value)) / abs(float(value)) if value else 0.0
+
+
+def hall_design_figures(spec: PrototypeSpec):
+    """The Hall chain's design figures (:func:`arq_bench.parts.hall.hall_figures`) for a spec: its own
+    chain, threshold and arms, the motors at hover speed (``sqrt(1 / rotors.max_thrust_to_weight)``:
+    thrust goes with the square of the speed) and the sensor's tolerances."""
+    from ..parts.hall import HallChainDesign, hall_figures
+
+    return hall_figures(HallChainDesign.of_spec(spec), spec.geometry.arm_angles_deg, spec.detection.threshold,
+                        math.sqrt(1.0 / spec.rotors.max_thrust_to_weight),
+                        relative_tolerance(spec, "hall.sensitivity_v_per_t"),
+                        relative_tolerance(spec, "hall.quiescent_fraction"))
+
+
+def _hall_design(spec: PrototypeSpec) -> None:
+    """A chain that cannot tell an arm at rest from a push, that saturates, or that no compression
+    within the stroke takes above the threshold, is refused (:mod:`arq_bench.parts.hall`: what the
+    tare removes and what remains)."""
+    problem = hall_design_figures(spec).problem()
+    if problem:
+        raise FieldError("hall", problem)
 
 
 def _dimensions(spec: PrototypeSpec) -> None:
