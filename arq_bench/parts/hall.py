@@ -259,13 +259,19 @@ def arm_factor(arm_angles_deg) -> float:
     return best
 
 
-def tare_shift_counts(rest_exact_counts: float, ripple_counts: float, bench_rest_count: float) -> int:
+def tare_shift(mean_counts: float, bench_rest_count: float) -> int:
     """What the tare subtracts from a channel's counts (:mod:`arq_bench.onboard.tare`): the mean of
-    the quantised rest reading over the ripple's phases, less the bench calibration's rest count,
-    rounded to a whole count."""
+    its counts in the hover less the bench calibration's rest count, rounded to a whole count (half
+    a count up)."""
+    return math.floor(mean_counts - bench_rest_count + 0.5)
+
+
+def tare_shift_counts(rest_exact_counts: float, ripple_counts: float, bench_rest_count: float) -> int:
+    """:func:`tare_shift` of a hover in which the rest reading is ``rest_exact_counts`` (unquantised)
+    with a ripple of ``ripple_counts`` peak: its counts averaged over the ripple's phases."""
     levels = [math.floor(rest_exact_counts + ripple_counts * math.sin(2 * math.pi * (j + 0.5) / RIPPLE_PHASES))
               for j in range(RIPPLE_PHASES)]
-    return round(sum(levels) / len(levels) - bench_rest_count)
+    return tare_shift(sum(levels) / len(levels), bench_rest_count)
 
 
 def rest_reading_d(chain: HallChainDesign, calibration: HallCalibration, motor_fraction: float,

@@ -26,7 +26,7 @@ counts is blind to the first millimetres of compression.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 from ..errors import ArqError
@@ -100,6 +100,7 @@ class HallChain:
         self._last_good: list[int | None] = [None] * spec.arm_count
         self._inv_omega_max = 1.0 / spec.rotors.max_speed_rad_s
         self._normal = NormalStream(seed, "hall")
+        self._seed, self._arms = seed, spec.arm_count
         self._v_rest = self._field_volts(0.0)
 
     def gap_m(self, compression_m: float) -> float:
@@ -151,6 +152,27 @@ class HallChain:
         # comes here.)
         return HallReading(t, t + self._delay, (top if c0 >= levels else c0, top if c1 >= levels else c1,
                                                 top if c2 >= levels else c2, top if c3 >= levels else c3))
+
+    def rest_readings(self, samples: int, until_s: float, motor_speed_rad_s: float) -> list[HallReading]:
+        """``samples`` readings of the arms at rest with every motor at ``motor_speed_rad_s``, sampled
+        at the Hall rate up to (not including) ``until_s``: the hover before a trial that starts at its
+        mission (a warm-started approach takes that hover as flown), for the tare
+        (:mod:`arq_bench.onboard.tare`).
+
+        Drawn from a noise stream of their own, so the trial's samples are those it had without
+        them; a fault that starts at or before t = 0 is present in them (it was there from the start)."""
+        saved = self._faults, self._normal
+        self._faults = tuple(replace(f, t_start_s=-math.inf) if f.t_start_s <= 0.0 else f for f in saved[0])
+        self._normal = NormalStream(self._seed, "hall tare")
+        try:
+            out = []
+            for k in range(samples, 0, -1):
+                r = self.sample(until_s - k * self.period_s, (0.0,) * self._arms, (motor_speed_rad_s,) * self._arms)
+                if r is not None:
+                    out.append(r)
+            return out
+        finally:
+            self._faults, self._normal = saved
 
     def _field_volts(self, compression_m: float) -> float:
         return self._v_quiescent + self._sensitivity * disc_magnet_field_t(

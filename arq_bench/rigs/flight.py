@@ -1,8 +1,9 @@
 """The onboard stack in the loop: what the robot's computers do with what the bench gives them.
 
 :class:`OnboardFlight` is the glue the real ARQ has between its sensors and its software, and
-nothing more: the companion computer turns the Arduino's raw Hall counts into d with the bench
-calibration, assembles odometry from motion capture and PX4's attitude estimate, runs the
+nothing more: the companion computer tares the Hall channels in the hover before the mission
+(:mod:`arq_bench.onboard.tare`), turns the Arduino's raw counts into d from that zero with the
+bench calibration, assembles odometry from motion capture and PX4's attitude estimate, runs the
 recovery supervisor (trajectory node) and the geometric controller at 50 Hz, and sends the
 attitude set-point to the PX4-style inner loop, whose rotor thrusts become the normalized
 motor commands the physics applies. It implements :class:`arq_bench.physics.sim.FlightSoftware`.
@@ -23,6 +24,7 @@ from ..onboard import (
     RecoverySupervisor,
 )
 from ..onboard.messages import ImuSample as ImuMessage
+from ..onboard.tare import HallTare
 from ..physics.hall import HallCalibration, HallReading
 from ..physics.sensors import ImuSample, MocapSample
 
@@ -46,12 +48,18 @@ class OnboardFlight:
         Rate of the IMU samples (for the IMU detector's window).
     motors
         False for the drop test: the motors stay off.
+    mission_start_s
+        When the mission leaves its hover (trial time): the Hall channels are tared on their last
+        ``detection.tare_samples`` samples before it, and the detector is fed from then on.
     """
 
     def __init__(self, params, mission, calibration: HallCalibration, detector: str = "hall",
-                 recovery: bool = True, imu_rate_hz: float = 500.0, motors: bool = True):
+                 recovery: bool = True, imu_rate_hz: float = 500.0, motors: bool = True,
+                 mission_start_s: float = 0.0):
         self.params = params
         self.calibration = calibration
+        self.tare = HallTare(len(params.arm_angles_rad), params.detection.tare_samples, mission_start_s,
+                             calibration.counts[0])
         self.controller = GeometricController(params)
         self.inner = AttitudeRateController(params)
         imu = ImuCollisionDetector.from_params(params, imu_rate_hz)
@@ -77,15 +85,29 @@ class OnboardFlight:
 
     # -- sensors ----------------------------------------------------------------------------
     def on_hall(self, reading: HallReading) -> None:
-        to_d, nan = self.calibration.to_d, math.nan
+        to_d, nan, tare = self.calibration.to_d, math.nan, self.tare
+        armed = tare.taken
+        if not armed:
+            if reading.t_sample_s < tare.until_s:  # the hover before the mission: tare, don't detect
+                tare.add(reading.counts)
+            else:
+                tare.take()
+                armed = True
+        s0, s1, s2, s3 = tare.shift
         c0, c1, c2, c3 = reading.counts  # (written out for the four channels: 200 Hz)
-        d = (nan if c0 is None else to_d(c0), nan if c1 is None else to_d(c1), nan if c2 is None else to_d(c2),
-             nan if c3 is None else to_d(c3))
+        d = (nan if c0 is None else to_d(c0 - s0), nan if c1 is None else to_d(c1 - s1),
+             nan if c2 is None else to_d(c2 - s2), nan if c3 is None else to_d(c3 - s3))
         valid = (c0 is not None, c1 is not None, c2 is not None, c3 is not None)
         self.last_d = d
         self.hall_samples += 1
-        if self.detector_kind == "hall":
+        if armed and self.detector_kind == "hall":
             self.supervisor.on_sensor(HallSample(reading.t_arrival_s, d, valid))
+
+    def tare_before(self, readings) -> None:
+        """Readings of the hover before the trial (a trial that starts at its mission), for the tare."""
+        for r in readings:
+            if r.t_sample_s < self.tare.until_s:
+                self.tare.add(r.counts)
 
     @property
     def uses_imu(self) -> bool:

@@ -19,6 +19,7 @@ from ..physics.hall import HallFault, bench_calibration
 from ..physics.sim import Simulation
 from ..physics.world import World
 from ..spec import PrototypeSpec, load_spec
+from ..spec.schema import GRAVITY_M_S2
 from ..uncertainty import Draw
 from ..workspace import urdf_dir_for
 from .flight import OnboardFlight
@@ -120,9 +121,15 @@ def _run(scenario: Scenario, seed: int, spec: PrototypeSpec, world: World, rig: 
     mass, inertia = world.model_mass_properties()
     params = from_spec(world.model_spec, mass, inertia)
     flight = OnboardFlight(params, rig.mission, _calibration_of(spec), scenario.vehicle.detector,
-                           scenario.vehicle.recovery, spec.imu.rate_hz, motors=rig.motors)
+                           scenario.vehicle.recovery, spec.imu.rate_hz, motors=rig.motors,
+                           mission_start_s=rig.mission_start_s)
     sim = Simulation(world, flight, seed=seed, noise=scenario.variation.sensor_noise,
                      hall_faults=hall_faults(scenario, spec.arm_count))
+    window = params.detection.tare_samples
+    if rig.mission_start_s * spec.hall.rate_hz < window:
+        # The trial starts at (or just before) its mission: the tare is taken in the hover before the
+        # trial, which it takes as flown (the arms at rest, the motors at hover speed; off for a drop).
+        flight.tare_before(sim.hall.rest_readings(window, 0.0, _hover_speed(spec, world) if rig.motors else 0.0))
     rig.setup(world)
     s = TrialSummary(rig=scenario.rig, seed=seed, speed_m_s=rig.speed)
     crit = scenario.criterion
@@ -217,6 +224,13 @@ def hall_faults(scenario: Scenario, arms: int) -> tuple[HallFault, ...]:
         raise ScenarioError(f"{scenario.source_path}: faults.arm = {f.arm}: the prototype has {arms} arms")
     end = math.inf if f.duration_s is None else f.start_s + f.duration_s
     return (HallFault(f.kind, f.arm - 1, f.start_s, end, f.value),)
+
+
+def _hover_speed(spec: PrototypeSpec, world: World) -> float:
+    """The rotors' speed in hover (rad/s): thrust goes with the square of the speed, the maximum
+    thrust at the maximum speed."""
+    hover_n = world.mass_kg * GRAVITY_M_S2 / spec.arm_count
+    return spec.rotors.max_speed_rad_s * math.sqrt(min(1.0, hover_n / spec.rotor_thrust_limits_n[0]))
 
 
 _CALIBRATIONS: dict = {}

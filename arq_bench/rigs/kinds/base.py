@@ -104,6 +104,9 @@ class Rig:
         """When the mission plans to reach the obstacle (0: no approach)."""
         self.start_velocity = (0.0, 0.0, 0.0)
         """The vehicle's velocity at the start (a warm-started approach starts at speed)."""
+        self.mission_start_s = 0.0
+        """When the mission leaves the hover it starts in (trial time): the Hall channels are tared
+        in that hover (:mod:`arq_bench.onboard.tare`); 0: the trial starts at its mission."""
         self.build()
 
     def build(self) -> None:
@@ -163,6 +166,7 @@ class ApproachRig(Rig):
             self.start_velocity = tuple(self.speed * d for d in direction)
         self.direction = direction
         self.t_contact_planned = self.mission.t_contact_planned
+        self.mission_start_s = max(0.0, self.mission.t_start)  # (a warm start is in its cruise at t = 0)
 
     def place(self) -> None:
         """Put the obstacle in :attr:`obstacles` and set :attr:`yaw`."""

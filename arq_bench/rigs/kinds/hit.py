@@ -23,6 +23,7 @@ class HitRig(Rig):
     def build(self) -> None:
         c = self.scenario.conditions
         self.mission = HoverReference(self.start, self.yaw)
+        self.mission_start_s = HIT_START_S  # (it hovers until the board starts)
         path = self.obstacle_file("hitter.urdf", hitter_urdf())
         # The board comes along the chosen body direction (default: along arm 1).
         a = self.yaw + math.radians(self.spec.geometry.arm_angles_deg[0] + c.hit_angle_deg)
