@@ -3,21 +3,27 @@ tares its sensors at arming.
 
 The choice, stated:
 
-* **window**: the last ``detection.tare_samples`` samples (40, 0.2 s at 200 Hz) sampled before
-  the mission starts (``until_s``: when the mission leaves its hover; the rig says when). A trial
-  that starts at the mission (a warm-started approach, which takes the hover and the run-up as
-  flown; the drop) is tared on samples of its chain at rest taken before the trial, as the hover
-  it takes as flown would have given them (:meth:`arq_bench.physics.hall.HallChain.rest_readings`);
+* **window**: the first ``detection.tare_samples`` samples (40, 0.2 s at 200 Hz) of the hover
+  the trial starts in, before the mission (the approach's and the passive hit's half second);
+  the detector is fed from the end of the window on (the robot is arming until then). A trial
+  whose hover is shorter than the window, or that starts at its mission (a warm-started
+  approach, which takes the hover and the run-up as flown; the drop, released with its motors
+  off), is tared on as many samples of its chain at rest taken before the trial, as that hover
+  would have given them (:meth:`arq_bench.physics.hall.HallChain.rest_readings`), and the
+  detector is fed from t = 0. The first samples rather than the last before the mission: a fault
+  the scenario injects during the hover (a noise burst at 0.2 s) is then reported by the detector
+  when it happens, and is not taken into the zero;
 * **zero**: the mean of each channel's counts over the window, less the bench calibration's rest
   count, rounded to a whole count (:func:`arq_bench.parts.hall.tare_shift`): the ADC's own
   resolution. Rounding keeps the tared counts on the calibration's staircase and leaves a chain
   that reads its bench rest count in hover exactly as it did (the mean of counts dithered by the
   motors' ripple sits up to half a count below the ripple's centre: that bias is rounded away);
 * **detection**: d is measured from the tared zero through the calibration,
-  ``d = calibration.to_d(count - shift)``. Until the tare is taken the detector is not fed: the
-  robot is arming, no mission flies;
-* a channel with no readable sample in the window (lost, not a number) is not tared (shift 0):
-  the detector's own checks judge it as before.
+  ``d = calibration.to_d(count - shift)``;
+* a channel with no readable sample in the window (lost, not a number), or whose mean does not
+  read as an arm at rest (beyond :data:`TARE_LIMIT_D` through the calibration: a jammed arm, a
+  lost magnet, a sensor stuck or at its rail) is not tared (shift 0): the detector's own checks
+  judge it as before.
 
 What the tare removes: any constant offset (the sensor's quiescent spread, the field at rest
 times a sensitivity other than the bench's, a supply or reference drift, an ``offset`` fault
@@ -33,6 +39,11 @@ from collections import deque
 
 from ..parts.hall import tare_shift
 
+TARE_LIMIT_D = 0.5
+"""A hover reading beyond half the stroke (|d| through the calibration) is no arm at rest: that
+channel is not tared. (The offsets a tare is for are a few counts: the A1302's quiescent spread,
++-4 %, is +-20 counts at 5 V, d 0.5-1 only on a chain as coarse as the spec check refuses.)"""
+
 
 class HallTare:
     """Collects each channel's counts before ``until_s`` and, once asked, zeroes them.
@@ -44,16 +55,17 @@ class HallTare:
     samples
         The window: this many of the last samples before ``until_s`` (``detection.tare_samples``).
     until_s
-        When the mission starts (s, trial time): samples sampled before it are the hover's.
-    rest_count
-        The bench calibration's rest count (d = 0).
+        When the tare is taken (s, trial time): samples sampled before it are the window's.
+    calibration
+        The bench calibration (its rest count is d = 0).
     """
 
-    def __init__(self, channels: int, samples: int, until_s: float, rest_count: float):
+    def __init__(self, channels: int, samples: int, until_s: float, calibration):
         if samples < 1:
             raise ValueError(f"tare: samples = {samples!r} must be at least 1")
         self.until_s = float(until_s)
-        self.rest_count = float(rest_count)
+        self.calibration = calibration
+        self.rest_count = float(calibration.counts[0])
         self._window: deque = deque(maxlen=int(samples))
         self._channels = int(channels)
         self.taken = False
@@ -73,7 +85,8 @@ class HallTare:
             good = [s[i] for s in self._window if s[i] is not None and s[i] == s[i]]
             mean = sum(good) / len(good) if good else math.nan
             means.append(mean)
-            shift.append(tare_shift(mean, self.rest_count) if good else 0)
+            at_rest = bool(good) and abs(self.calibration.to_d(mean)) <= TARE_LIMIT_D
+            shift.append(tare_shift(mean, self.rest_count) if at_rest else 0)
         self.shift, self.mean_counts, self.taken = tuple(shift), tuple(means), True
         return self.shift
 

@@ -29,16 +29,17 @@ That removes any constant offset (the A1302's quiescent spread, +-4 %; the field
 sensitivity that differs from the bench's, +-23 %; a supply or reference drift), in whole
 counts. It cannot remove what changes from sample to sample (the motors' ripple, the noise), the
 count's step over the stroke (a weak field near rest moves one count per several millimetres), a
-saturated output, nor where the rest reading sits within its count (set by those same spreads:
-any position is possible). The rest reading is therefore judged after the tare, at the peak of
+saturated output, nor a drift of the output after the bench calibration by a fraction of a
+count (the sensor's quiescent output drifts with temperature and supply: the rest then sits
+anywhere within its count, read through the calibration's staircase as it was measured). The rest reading is therefore judged after the tare, at the peak of
 the hover ripple and :data:`NOISE_SIGMAS` of noise, on one channel, over every position of its
-rest within its count (:data:`REST_POSITIONS`), and it must be below the detector's threshold: a
-single channel at its worst must not start a detection by itself, whatever sensor of the type is
-fitted. Each term is already taken at its bound (the ripple's peak, 5 sigma, the worst position),
-so no further factor is asked. Judged so, the rule holds for every robot drawn within the
+rest within its count (:data:`REST_POSITIONS`, through the calibration measured before the
+drift), and it must be below the detector's threshold: a single channel at its worst must not
+start a detection by itself. Each term is already taken at its bound (the ripple's peak, 5 sigma, the worst position),
+so no further factor is asked. Judged so, the rule holds for the robots drawn within the
 spec's tolerances as it does for the nominal one (their rest sits anywhere within its count
-too), which a rule on the nominal position would not: the paper ARQ's sensor at the low ends of
-its tolerances reads C_B 0.099 on two neighbouring arms at its own position.
+too), which a rule on the nominal position would not: the paper ARQ's chain with every number
+at the low end of its tolerance reads C_B 0.099 on two neighbouring arms at its own position.
 
 Reported, not refused: every arm at its worst at once (``rest_intensity_worst``, ``arm_factor``
 x the one-arm figure: two neighbours of an X, whose ripples are in phase when their motors turn
@@ -278,8 +279,9 @@ def rest_reading_d(chain: HallChainDesign, calibration: HallCalibration, motor_f
                    offset_counts: float = 0.0) -> tuple[float, float]:
     """The largest tared reading of an arm at rest, as (counts above the tared zero, d).
 
-    The sensor's output shifted by ``offset_counts``; the ripple at ``motor_fraction`` at its peak
-    plus :data:`NOISE_SIGMAS` of noise; the tare (:func:`tare_shift_counts`) taken in that hover."""
+    The sensor's output shifted by ``offset_counts`` since ``calibration`` was measured; the ripple
+    at ``motor_fraction`` at its peak plus :data:`NOISE_SIGMAS` of noise; the tare
+    (:func:`tare_shift_counts`) taken in that hover."""
     x = chain.exact_counts(0.0) + offset_counts
     ripple = chain.ripple_counts(motor_fraction)
     shift = tare_shift_counts(x, ripple, calibration.rest_count)

@@ -48,18 +48,17 @@ class OnboardFlight:
         Rate of the IMU samples (for the IMU detector's window).
     motors
         False for the drop test: the motors stay off.
-    mission_start_s
-        When the mission leaves its hover (trial time): the Hall channels are tared on their last
-        ``detection.tare_samples`` samples before it, and the detector is fed from then on.
+    tare_until_s
+        When the Hall channels' tare is taken (trial time, :mod:`arq_bench.onboard.tare`): on the
+        samples before it (the last ``detection.tare_samples``); the detector is fed from then on.
     """
 
     def __init__(self, params, mission, calibration: HallCalibration, detector: str = "hall",
                  recovery: bool = True, imu_rate_hz: float = 500.0, motors: bool = True,
-                 mission_start_s: float = 0.0):
+                 tare_until_s: float = 0.0):
         self.params = params
         self.calibration = calibration
-        self.tare = HallTare(len(params.arm_angles_rad), params.detection.tare_samples, mission_start_s,
-                             calibration.counts[0])
+        self.tare = HallTare(len(params.arm_angles_rad), params.detection.tare_samples, tare_until_s, calibration)
         self.controller = GeometricController(params)
         self.inner = AttitudeRateController(params)
         imu = ImuCollisionDetector.from_params(params, imu_rate_hz)
@@ -88,7 +87,7 @@ class OnboardFlight:
         to_d, nan, tare = self.calibration.to_d, math.nan, self.tare
         armed = tare.taken
         if not armed:
-            if reading.t_sample_s < tare.until_s:  # the hover before the mission: tare, don't detect
+            if reading.t_sample_s < tare.until_s:  # arming, in the hover before the mission: tare, don't detect
                 tare.add(reading.counts)
             else:
                 tare.take()

@@ -120,15 +120,16 @@ def _run(scenario: Scenario, seed: int, spec: PrototypeSpec, world: World, rig: 
     """The trial loop: step the simulation, feed the probes the events they handle, then judge."""
     mass, inertia = world.model_mass_properties()
     params = from_spec(world.model_spec, mass, inertia)
+    # The tare (onboard/tare.py): the first detection.tare_samples of the hover before the mission or,
+    # when the trial's hover is shorter (a warm start, the drop), as many rest readings before the trial.
+    window = params.detection.tare_samples
+    in_hover = rig.mission_start_s * spec.hall.rate_hz >= window
     flight = OnboardFlight(params, rig.mission, _calibration_of(spec), scenario.vehicle.detector,
                            scenario.vehicle.recovery, spec.imu.rate_hz, motors=rig.motors,
-                           mission_start_s=rig.mission_start_s)
+                           tare_until_s=window / spec.hall.rate_hz if in_hover else 0.0)
     sim = Simulation(world, flight, seed=seed, noise=scenario.variation.sensor_noise,
                      hall_faults=hall_faults(scenario, spec.arm_count))
-    window = params.detection.tare_samples
-    if rig.mission_start_s * spec.hall.rate_hz < window:
-        # The trial starts at (or just before) its mission: the tare is taken in the hover before the
-        # trial, which it takes as flown (the arms at rest, the motors at hover speed; off for a drop).
+    if not in_hover:  # (the arms at rest, the motors at hover speed; off for a drop)
         flight.tare_before(sim.hall.rest_readings(window, 0.0, _hover_speed(spec, world) if rig.motors else 0.0))
     rig.setup(world)
     s = TrialSummary(rig=scenario.rig, seed=seed, speed_m_s=rig.speed)
