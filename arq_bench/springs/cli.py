@@ -215,6 +215,11 @@ def cmd_size(args) -> int:
         fix = []
         if s.get("stroke_m"):
             fix.append(f"a stroke of {s['stroke_m'] * 1e3:.1f} mm (now {req.stroke_m * 1e3:.1f})")
+            rest_d = s.get("stroke_hall_rest_d")
+            if rest_d is not None and rest_d >= req.detection_threshold:
+                fix[-1] += (f" with a Hall chain redesigned for it (at that stroke it reads d {rest_d:.3f} at rest, "
+                            f"not below the threshold {req.detection_threshold:g}: a larger magnet or a smaller "
+                            "geometry.hall_gap_at_full_stroke_m)")
         if s.get("speed_m_s"):
             fix.append(f"a speed of at most {s['speed_m_s']:.2f} m/s (now {req.speed_m_s:.2f})")
         if s.get("detect_from_m_s"):

@@ -31,20 +31,30 @@ by default: below it the arm rings on its stop (several Hall peaks), above it th
 ``c v`` makes the first deceleration spike and the return slow.
 
 Detection: the slowest collision that must still be detected (``detect_from_m_s``, one arm
-head-on, :func:`detection_request`) must reach ``detection_safety`` times the detector's
-threshold; the preload costs exactly that (the arm does not move until the push exceeds it),
-so the search takes the preload up to where it binds, and every design reports the speeds it
-detects from (:func:`detectable_range`).
+head-on, :func:`detection_request`) must read ``detection_safety`` times the detector's
+threshold through the prototype's Hall chain (:func:`detection_reading`): its peak compression as
+the chain samples it at its rate (the worst phase of the 200 Hz samples against the peak),
+noise-free but quantised to the ADC's counts, tared at rest, and turned into d by the bench
+calibration (:mod:`arq_bench.parts.hall`). The constraint compares that sampled peak with the
+compression whose count first reads the margin (continuous in the spring, so the search can
+bind it) and reports the counts. A request without a chain (``hall`` None, made by hand) reads
+d alone. The preload costs exactly that (the arm does not move until the push exceeds it), so the
+search takes the preload up to where it binds, and every design reports the speeds it detects
+from (:func:`detectable_range`). A chain that reads its own rest above the threshold (the motors'
+ripple on too few counts per mm at the request's stroke) is the ``hall at rest`` constraint,
+which no spring meets.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
 from ..errors import ArqError
+from ..parts.hall import HallChainDesign, calibration_table, hall_figures
 from .model import ImpactChain, ImpactResponse, impact_response, modes
 
 ZETA_GRID = 5
@@ -86,11 +96,12 @@ class SizingRequest:
     preload_safety: float = 2.0
     detection_threshold: float = 0.1
     detection_safety: float = 1.5
-    """The peak intensity of the slowest collision to detect (``detect_from_m_s``, one arm) must be this
-    many times the detector's threshold. The detector reads the Hall sensor's calibration staircase: one
-    ADC count near d = 0.1 is 0.035 of the stroke for the default ARQ, so the first reading above 0.1
-    needs a true 0.11; 1.5 x 0.1 leaves more than a count more for the 200 Hz sampling of the peak and
-    the noise."""
+    """The reading of the slowest collision to detect (``detect_from_m_s``, one arm) must be this many
+    times the detector's threshold. The 200 Hz sampling of the peak and the ADC's counts are in the
+    reading itself (:func:`detection_reading`); what the margin is for is what it leaves out: the
+    motors' ripple (1.2 counts at hover on the default ARQ, d 0.05 near rest, in either direction),
+    the noise, and a sensor whose sensitivity is not the bench calibration's (the A1302's +-23 %: a
+    push reads up to 23 % short through the calibration until the robot is calibrated again)."""
     detect_from_m_s: float = 0.5
     """The slowest one-arm collision that must still be detected (the spec's ``detection.detect_from_m_s``)."""
     detection_cage_points: tuple = ()
@@ -101,6 +112,12 @@ class SizingRequest:
     wall_friction: float = 0.0
     """Coulomb friction of the cages on the obstacle against their motion along it (two arms; head-on
     it does no work). 0: a slippery wall, where the arms go in furthest (the stroke's worst case)."""
+    hall: HallChainDesign | None = None
+    """The prototype's Hall chain (:mod:`arq_bench.parts.hall`; its stroke is the request's): the
+    detection constraint reads through it. None: d alone (a request made without a spec)."""
+    hall_hover_motor_fraction: float = 0.4673
+    """The motors' speed in hover over their maximum, for the ripple (``sqrt(1 / max_thrust_to_weight)``)."""
+    arm_angles_deg: tuple[float, ...] = (-45.0, 45.0, 135.0, -135.0)
 
     def __post_init__(self):
         checks = [("vehicle_mass_kg", self.vehicle_mass_kg > 0, "must be positive"),
@@ -251,7 +268,8 @@ def request_from_spec(spec, **overrides) -> SizingRequest:
         sliding_com_radius_m=math.hypot(joint.xyz[0], joint.xyz[1]) + arm.mass.com[0],
         max_rate_rad_s=tuple(spec.control.max_rate_rad_s), arm_angle_deg=angles[0],
         thrust_cap_n=spec.rotor_thrust_limits_n[1], detection_threshold=spec.detection.threshold,
-        detect_from_m_s=spec.detection.detect_from_m_s)
+        detect_from_m_s=spec.detection.detect_from_m_s, hall=HallChainDesign.of_spec(spec),
+        hall_hover_motor_fraction=math.sqrt(1.0 / spec.rotors.max_thrust_to_weight), arm_angles_deg=tuple(angles))
     base.update({k: v for k, v in overrides.items() if v is not None})
     return SizingRequest(**base)
 
@@ -343,6 +361,106 @@ def detection_intensity(req: SizingRequest, spring: Spring, speed_m_s: float) ->
     return impact_response(chain_of(one, spring), speed_m_s).peak_compression_m / one.stroke_m
 
 
+SAMPLE_PHASES = 16
+"""Phases of the Hall samples against the impact swept for the worst-sampled peak."""
+
+
+@functools.lru_cache(maxsize=256)
+def _chain_calibration(chain: HallChainDesign):
+    table = calibration_table(chain)
+    if table is None:
+        raise ArqError("springs: the Hall sensor does not see the arm move over the stroke (the count is "
+                       "constant): check geometry.hall_gap_at_full_stroke_m and the magnet")
+    return table
+
+
+@functools.lru_cache(maxsize=256)
+def _reading_compression_m(chain: HallChainDesign, level: float) -> float | None:
+    """The smallest compression whose noise-free count reads at least ``level`` through the bench
+    calibration, tared at rest (bisection to 1e-7 of the stroke; None if none within the stroke)."""
+    cal = _chain_calibration(chain)
+
+    def reads(q):
+        return cal.to_d(chain.counts_at(q)) >= level
+
+    if not reads(chain.stroke_m):
+        return None
+    lo, hi = 0.0, chain.stroke_m
+    while hi - lo > 1e-7 * chain.stroke_m:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if reads(mid) else (mid, hi)
+    return hi
+
+
+def request_chain(req: SizingRequest) -> HallChainDesign | None:
+    """The request's Hall chain at the request's stroke (None without one)."""
+    return None if req.hall is None else replace(req.hall, stroke_m=req.stroke_m)
+
+
+@functools.lru_cache(maxsize=64)
+def _hall_figures(chain: HallChainDesign, angles: tuple, threshold: float, hover: float):
+    return hall_figures(chain, angles, threshold, hover)
+
+
+def hall_rest(req: SizingRequest):
+    """The chain's design figures at the request's stroke (:func:`arq_bench.parts.hall.hall_figures`;
+    None without a chain)."""
+    chain = request_chain(req)
+    return None if chain is None else _hall_figures(chain, tuple(req.arm_angles_deg), req.detection_threshold,
+                                                     req.hall_hover_motor_fraction)
+
+
+def sampled_peak_m(response: ImpactResponse, period_s: float, phases: int = SAMPLE_PHASES) -> float:
+    """The peak compression as samples every ``period_s`` see it, at their worst phase against the
+    impact: the smallest over ``phases`` phases of the largest sample (linear between the model's points)."""
+    t, q = np.asarray(response.t), np.asarray(response.q)
+    worst = math.inf
+    for k in range(phases):
+        ts = np.arange(t[0] + period_s * k / phases, t[-1], period_s)
+        if len(ts):
+            worst = min(worst, float(np.interp(ts, t, q).max()))
+    return worst if math.isfinite(worst) else float(q.max())
+
+
+def detection_reading(req: SizingRequest, spring: Spring, speed_m_s: float) -> dict:
+    """What the Hall chain reads of a one-arm, head-on collision at ``speed_m_s``.
+
+    Returns ``peak_compression_m`` (the model's), ``sampled_peak_m`` (:func:`sampled_peak_m` at the
+    chain's rate), ``count`` and ``rest_count`` (noise-free, quantised; the tare zeroes the rest),
+    ``counts_above_rest`` and ``d`` (through the bench calibration: one arm head-on, C_B = d).
+    Without a chain: the peak's d alone (``count`` None)."""
+    one = detection_request(req)
+    r = impact_response(chain_of(one, spring), speed_m_s)
+    chain = request_chain(one)
+    if chain is None:
+        return {"peak_compression_m": r.peak_compression_m, "sampled_peak_m": r.peak_compression_m,
+                "count": None, "rest_count": None, "counts_above_rest": None,
+                "d": r.peak_compression_m / one.stroke_m}
+    q = sampled_peak_m(r, 1.0 / chain.rate_hz)
+    cal = _chain_calibration(chain)
+    count = chain.counts_at(q)
+    return {"peak_compression_m": r.peak_compression_m, "sampled_peak_m": q, "count": count,
+            "rest_count": int(cal.rest_count), "counts_above_rest": count - int(cal.rest_count),
+            "d": cal.to_d(count)}
+
+
+def detection_margin(req: SizingRequest, spring: Spring, speed_m_s: float, level: float) -> tuple[float, float]:
+    """(value, limit) of the detection at ``level``: the sampled peak compression against the
+    compression whose count first reads ``level`` (m; with a chain), or the peak d against ``level``
+    (without one)."""
+    reading = detection_reading(req, spring, speed_m_s)
+    chain = request_chain(req)
+    if chain is None:
+        return reading["d"], level
+    need = _reading_compression_m(chain, level)
+    return reading["sampled_peak_m"], (math.inf if need is None else need)
+
+
+def _reads(req: SizingRequest, spring: Spring, speed_m_s: float, level: float) -> bool:
+    value, limit = detection_margin(req, spring, speed_m_s, level)
+    return value >= limit * (1 - 1e-9)
+
+
 SPEED_BISECTION_REL = 1e-3
 
 
@@ -363,16 +481,16 @@ def _slowest(pred, v_start: float, v_max: float) -> float | None:
 def detectable_range(req: SizingRequest, spring: Spring) -> dict:
     """The speeds at which a spring's collisions are detected, and where it reaches the hard stop.
 
-    ``from_m_s``: the slowest one-arm collision whose peak ``d`` reaches the detector's threshold;
+    ``from_m_s``: the slowest one-arm collision whose reading (:func:`detection_reading`: through
+    the Hall chain, sampled and quantised) reaches the detector's threshold;
     ``with_margin_from_m_s``: reaches ``detection_safety`` times it; ``hard_stop_from_m_s``: the
     slowest collision of the request's contact that reaches the hard stop (None below 20 times the
     request's speed). Collisions in ``[from_m_s, hard_stop_from_m_s)`` are detected without
     bottoming the arm (bisection, 0.1 % of the speed)."""
     top = 20.0 * req.speed_m_s
     thr, margin = req.detection_threshold, req.detection_safety * req.detection_threshold
-    return {"from_m_s": _slowest(lambda v: detection_intensity(req, spring, v) >= thr, req.detect_from_m_s, top),
-            "with_margin_from_m_s": _slowest(lambda v: detection_intensity(req, spring, v) >= margin,
-                                             req.detect_from_m_s, top),
+    return {"from_m_s": _slowest(lambda v: _reads(req, spring, v, thr), req.detect_from_m_s, top),
+            "with_margin_from_m_s": _slowest(lambda v: _reads(req, spring, v, margin), req.detect_from_m_s, top),
             "hard_stop_from_m_s": _slowest(lambda v: impact_response(chain_of(req, spring), v).hard_stop_reached,
                                            req.speed_m_s, top),
             "threshold": thr, "margin_threshold": margin}
@@ -412,7 +530,11 @@ def evaluate(req: SizingRequest, spring: Spring, speed_m_s: float | None = None,
         m["contact"] = [{"wn_rad_s": w, "zeta": z} for w, z in full["contact"]]
         m["free"] = [{"wn_rad_s": w, "zeta": z} for w, z in full["free"]]
         per_arm["detectable"] = detectable_range(req, spring)
+        per_arm["detection_reading"] = detection_reading(req, spring, req.detect_from_m_s)
     load = free_flight_load(req)
+    level = req.detection_safety * req.detection_threshold
+    det_value, det_limit = detection_margin(req, spring, req.detect_from_m_s, level)
+    chain = request_chain(req)
     ret = r.return_time_s if r.return_time_s is not None else math.inf
     cons = [
         Constraint("stroke", per_arm["peak_compression_m"], (1 - req.stroke_margin) * req.stroke_m, "<=", "m",
@@ -430,11 +552,18 @@ def evaluate(req: SizingRequest, spring: Spring, speed_m_s: float | None = None,
                    f"preload >= {req.preload_safety:g} x the largest free-flight axial load ({load['total_n']:.3f} N)"),
         Constraint("preload share", spring.preload_n / (spring.stiffness_n_m * req.stroke_m), req.max_preload_share,
                    "<=", "", "pre-compression of the spring as a share of the stroke"),
-        Constraint("detection", detection_intensity(req, spring, req.detect_from_m_s),
-                   req.detection_safety * req.detection_threshold, ">=", "",
+        Constraint("detection", det_value, det_limit, ">=", "" if chain is None else "m",
                    f"peak d of a {req.detect_from_m_s:g} m/s one-arm collision {req.detection_safety:g} x the "
-                   "detector's threshold"),
+                   "detector's threshold" if chain is None else
+                   f"peak compression of a {req.detect_from_m_s:g} m/s one-arm collision as sampled at "
+                   f"{chain.rate_hz:g} Hz reaches the compression whose count reads d {level:g} "
+                   f"({req.detection_safety:g} x the detector's threshold) through the Hall chain"),
     ]
+    rest = hall_rest(req)
+    if rest is not None:
+        cons.append(Constraint("hall at rest", rest.rest_d_worst, req.detection_threshold, "<=", "",
+                               f"one arm at rest, tared, at the hover ripple's peak and 5 sigma of noise, reads "
+                               f"below the threshold ({rest.counts_per_mm_rest:.2f} counts per mm at rest)"))
     return Design(spring, r, per_arm, m, cons)
 
 
@@ -504,7 +633,7 @@ def _detection_limited(req: SizingRequest, zeta: float, f0_min: float, design: D
         k, c = design.spring.stiffness_n_m, design.spring.damping_n_s_m
 
         def detects(f0, k=k, c=c):
-            return detection_intensity(req, Spring(k, c, f0), req.detect_from_m_s) >= need
+            return _reads(req, Spring(k, c, f0), req.detect_from_m_s, need)
 
         lo, hi = f0_min, req.max_preload_share * k * req.stroke_m
         if hi <= lo or not detects(lo) or detects(hi):
@@ -557,27 +686,42 @@ def recommend(req: SizingRequest, suggest: bool = True) -> Recommendation:
 
 
 def _family_feasible(req: SizingRequest, zeta: float, frac: float) -> bool:
+    """Whether the family's stroke-limited spring meets every constraint the spring can change (the
+    Hall chain's rest reading, ``hall at rest``, is the chain's: :func:`suggestions` reports it)."""
     f0_min = req.preload_safety * free_flight_load(req)["total_n"]
-    return _stroke_limited(req, zeta, _share(req, frac, f0_min)).feasible
+    d = _stroke_limited(req, zeta, _share(req, frac, f0_min))
+    return all(c.ok for c in d.constraints if c.name != "hall at rest")
 
 
 def suggestions(req: SizingRequest, zeta: float | None = None, frac: float | None = None) -> dict:
     """What would make an infeasible request feasible: the shortest stroke, the highest speed, the
     slowest collision to detect (``detect_from_m_s``, bisection up to the request's speed; None when
-    even that is not enough).
+    even that is not enough). With the stroke, ``stroke_hall_rest_d``: what the request's Hall chain
+    would read at rest at that stroke (:func:`hall_rest`; at or above the threshold, the chain must be
+    redesigned for it too).
 
-    Bisection (7 steps; for the speed after a scan down) within the least-violating family of springs (its damping ratio
-    and preload share, default the band's middle and half the largest share); ``None`` when
-    even 10 x the stroke (or 5 % of the speed) is not enough."""
+    Bisection (7 steps, after a scan: up for the stroke, down for the speed) within the least-violating family
+    of springs (its damping ratio and preload share, default the band's middle and half the largest share);
+    ``None`` when no stroke up to 10 x (or speed down to 5 %) is enough."""
     zeta = 0.5 * sum(req.zeta_band) if zeta is None else zeta
     frac = 0.5 * req.max_preload_share if frac is None else frac
     out: dict = {}
-    lo, hi = req.stroke_m, 10 * req.stroke_m
-    if _family_feasible(replace(req, stroke_m=hi), zeta, frac):
+    # A scan up to 10 x the stroke first (feasibility need not hold all the way: the Hall chain reads
+    # less of a longer stroke, so the detection can fail again), then a bisection below the first hit.
+    lo, hi = req.stroke_m, None
+    for k in range(1, 8):
+        cand = req.stroke_m * 10 ** (k / 7)
+        if _family_feasible(replace(req, stroke_m=cand), zeta, frac):
+            hi = cand
+            break
+        lo = cand
+    if hi is not None:
         for _ in range(7):
             mid = math.sqrt(lo * hi)
             lo, hi = (lo, mid) if _family_feasible(replace(req, stroke_m=mid), zeta, frac) else (mid, hi)
         out["stroke_m"] = hi
+        rest = hall_rest(replace(req, stroke_m=hi))
+        out["stroke_hall_rest_d"] = None if rest is None else rest.rest_d_worst
     else:
         out["stroke_m"] = None
     out["speed_m_s"] = None

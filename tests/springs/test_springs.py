@@ -220,7 +220,9 @@ def test_infeasible_request_exits_nonzero_naming_the_binding_constraint(capsys):
     assert main(["springs", "size", "--speed", "4.5", "--detect-from", "1.0", "--json"]) == 1
     out = json.loads(capsys.readouterr().out)
     assert not out["feasible"] and out["violated"] == ["cage load"]
-    assert "cage load" in out["message"] and out["suggestions"]["stroke_m"] > 0.012
+    # No stroke: the one that keeps the cage load (26 mm on d alone) is one the paper's Hall chain cannot
+    # read: a 1 m/s bump moves its count by one, and its rest reads d 0.22 on the ripple.
+    assert "cage load" in out["message"] and out["suggestions"]["stroke_m"] is None
     assert out["suggestions"]["speed_m_s"] < 4.5
 
 
@@ -237,8 +239,12 @@ def test_detection_of_the_slowest_collision_binds_the_preload(req, rec):
 def test_detectable_range_brackets_the_detection_threshold(req, rec):
     sp, rng = rec.design.spring, rec.design.per_arm["detectable"]
     for key, level in (("from_m_s", rng["threshold"]), ("with_margin_from_m_s", rng["margin_threshold"])):
-        assert design.detection_intensity(req, sp, rng[key] * 1.002) >= level
-        assert design.detection_intensity(req, sp, rng[key] * 0.995) < level
+        # through the Hall chain: the sampled peak against the compression whose count reads the level
+        value, limit = design.detection_margin(req, sp, rng[key] * 1.002, level)
+        assert value >= limit
+        value, limit = design.detection_margin(req, sp, rng[key] * 0.995, level)
+        assert value < limit
+        assert design.detection_reading(req, sp, rng[key] * 1.002)["d"] >= level
     hs = rng["hard_stop_from_m_s"]
     assert hs > req.speed_m_s
     assert design.impact_response(chain_of(req, sp), hs * 1.002).hard_stop_reached
@@ -554,16 +560,17 @@ def test_sizing_on_the_spec_cage_is_proved_by_the_rig(spec, capsys):
     """``--spec-cage``: the spring sized on the rig's own cage uses the stroke as designed, in the
     rig too (measured: 10.67 mm predicted, 10.74 mm in the rig, of 12 mm with a 10 % margin). The
     spec cage, soft at first, takes more of a gentle bump than the
-    whole-hoop estimate: at 0.5 m/s no spring reaches the detection margin (``size`` suggests
-    detecting from 0.58 m/s), hence ``--detect-from 0.6``."""
+    whole-hoop estimate: at 0.5 m/s no spring reaches the detection margin through the Hall chain
+    (``size`` suggests detecting from 0.62 m/s: the count that reads d 0.15 needs 2.0 mm, where d
+    alone asked 1.8 mm and suggested 0.58 m/s), hence ``--detect-from 0.65``."""
     from dataclasses import replace
 
     from arq_bench.springs.design import spec_cage_points
     from arq_bench.springs.verify import TOLERANCE, verify
 
-    assert main(["springs", "size", "--spec-cage", "--detect-from", "0.6", "--json"]) == 0
+    assert main(["springs", "size", "--spec-cage", "--detect-from", "0.65", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    req = replace(request_from_spec(spec, detect_from_m_s=0.6), cage_points=spec_cage_points(spec))
+    req = replace(request_from_spec(spec, detect_from_m_s=0.65), cage_points=spec_cage_points(spec))
     rec = recommend(req)
     assert out["spring"]["stiffness_n_m"] == pytest.approx(rec.design.spring.stiffness_n_m)
     peak = rec.design.per_arm["peak_compression_m"]
