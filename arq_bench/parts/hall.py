@@ -23,23 +23,26 @@ reading at rest after the tare, the margin to the detector's threshold, and the 
 push needs to read above it. :meth:`HallFigures.problem` says, in one line, why a chain cannot
 be flown.
 
-What the tare (:mod:`arq_bench.onboard.tare`) removes and what it cannot: the onboard stack zeroes
-each channel on the mean of its counts in the hover before the mission, rounded to a whole count.
-That removes any constant offset (the A1302's quiescent spread, +-4 %; the field at rest times a
-sensitivity that differs from the bench's, +-23 %; a supply or reference drift), in whole
-counts. It cannot remove what changes from sample to sample (the motors' ripple, the noise), the
-count's step over the stroke (a weak field near rest moves one count per several millimetres), a
-saturated output, nor a drift of the output after the bench calibration by a fraction of a
-count (the sensor's quiescent output drifts with temperature and supply: the rest then sits
-anywhere within its count, read through the calibration's staircase as it was measured). The rest reading is therefore judged after the tare, at the peak of
-the hover ripple and :data:`NOISE_SIGMAS` of noise, on one channel, over every position of its
-rest within its count (:data:`REST_POSITIONS`, through the calibration measured before the
-drift), and it must be below the detector's threshold: a single channel at its worst must not
-start a detection by itself. Each term is already taken at its bound (the ripple's peak, 5 sigma, the worst position),
-so no further factor is asked. Judged so, the rule holds for the robots drawn within the
-spec's tolerances as it does for the nominal one (their rest sits anywhere within its count
-too), which a rule on the nominal position would not: the paper ARQ's chain with every number
-at the low end of its tolerance reads C_B 0.099 on two neighbouring arms at its own position.
+What the tare (:mod:`arq_bench.onboard.tare`) removes and what it cannot: the onboard stack
+zeroes each channel on the mean of its counts in the hover before the mission, rounded to a
+whole count. That removes any constant offset (the A1302's quiescent spread, +-4 %; the field at
+rest times a sensitivity that differs from the bench's, +-23 %; a supply or reference drift), in
+whole counts. It cannot remove what changes from sample to sample (the motors' ripple, the
+noise), the count's step over the stroke (a weak field near rest moves one count per several
+millimetres), a saturated output, nor a drift of the output after the bench calibration by a
+fraction of a count (the sensor's quiescent output drifts with temperature and supply: the rest
+then sits anywhere within its count, read through the calibration's staircase as it was
+measured).
+
+The rest reading is therefore judged after the tare, at the peak of the hover ripple and
+:data:`NOISE_SIGMAS` of noise, on one channel, over every position of its rest within its count
+(:data:`REST_POSITIONS`, through the calibration measured before the drift), and it must be
+below the detector's threshold: a single channel at its worst must not start a detection by
+itself. Each term is already taken at its bound (the ripple's peak, 5 sigma, the worst
+position), so no further factor is asked. Judged so, the rule holds for the robots drawn within
+the spec's tolerances as it does for the nominal one (their rest sits anywhere within its count
+too), which a rule on the nominal position would not: the paper ARQ's chain with every number at
+the low end of its tolerance reads C_B 0.099 on two neighbouring arms at its own position.
 
 Reported, not refused: every arm at its worst at once (``rest_intensity_worst``, ``arm_factor``
 x the one-arm figure: two neighbours of an X, whose ripples are in phase when their motors turn

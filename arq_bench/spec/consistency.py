@@ -36,9 +36,9 @@ cannot set thrust, roll, pitch and yaw independently."""
 
 def check_consistency(spec: PrototypeSpec) -> None:
     """Refuse (``FieldError``) a spec whose fields do not fit together; the first misfit is named."""
-    for check in (_arm_layout, _cage_encloses_propeller, _parts_named, _hall_chain, _hall_design, _dimensions, _battery_count,
-                  _thrust, _arm_directions, _propellers_apart, _cages_apart, _spins, _cage_covers_propeller,
-                  _components_in_frame, _rates, _springs, _reference, _lift):
+    for check in (_arm_layout, _cage_encloses_propeller, _parts_named, _hall_chain, _hall_design, _dimensions,
+                  _battery_count, _thrust, _arm_directions, _propellers_apart, _cages_apart, _spins,
+                  _cage_covers_propeller, _components_in_frame, _rates, _springs, _reference, _lift):
         check(spec)
 
 

@@ -159,6 +159,11 @@ def _print_design(rec) -> None:
     print(f"  detected               one arm from {_fmt(dr['from_m_s'], 1, '.2f')} m/s (d {dr['threshold']:g}), "
           f"with margin from {_fmt(dr['with_margin_from_m_s'], 1, '.2f')} m/s (d {dr['margin_threshold']:g}); "
           f"hard stop from {_fmt(dr['hard_stop_from_m_s'], 1, '.2f')} m/s ({req.contact.replace('_', ' ')})")
+    hr = pa.get("detection_reading")
+    if hr and hr["count"] is not None:
+        print(f"  Hall chain reading     a {req.detect_from_m_s:g} m/s one-arm bump peaks at "
+              f"{hr['peak_compression_m'] * 1e3:.2f} mm, {hr['sampled_peak_m'] * 1e3:.2f} mm as sampled: count "
+              f"{hr['count']} (rest {hr['rest_count']} + {hr['counts_above_rest']}), d {hr['d']:.3f}")
     ff = rec.free_flight
     print(f"  free-flight axial load {ff['total_n']:.3f} N (centrifugal at {ff['rate_perp_rad_s']:.2f} rad/s; "
           f"thrust-cap axial {ff['thrust_cap_axial_n']:.2f} N): "
@@ -226,8 +231,15 @@ def cmd_size(args) -> int:
             fix.append(f"detecting from {s['detect_from_m_s']:.2f} m/s (now {req.detect_from_m_s:.2f})")
         msg = (f"infeasible: {', '.join(c.name for c in rec.design.violated)} violated; worst: {worst.name} "
                f"{worst.value:.4g} {worst.unit} against {worst.sense} {worst.limit:.4g} ({worst.margin * 100:+.0f} %)")
-        msg += ("; would work: " + " or ".join(fix)) if fix else ("; neither 10x the stroke, 5 % of the speed nor "
-                                                                   "detecting only at the speed itself helps")
+        rest = next((c for c in rec.design.violated if c.name == "hall at rest"), None)
+        if rest is not None:  # no spring, stroke of its own or speed makes the chain read its rest
+            msg += (f"; the Hall chain reads d {rest.value:.3f} at rest at this stroke, not below the threshold "
+                    f"{rest.limit:g}: it needs a larger magnet, a smaller geometry.hall_gap_at_full_stroke_m or a "
+                    "shorter stroke before any spring")
+        if fix:
+            msg += ("; then would work: " if rest is not None else "; would work: ") + " or ".join(fix)
+        else:
+            msg += "; neither 10x the stroke, 5 % of the speed nor detecting only at the speed itself helps"
         out["message"] = msg
         if args.json:
             print(_json(out))
