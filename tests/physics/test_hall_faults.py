@@ -71,3 +71,25 @@ def test_readings_outside_the_calibration_read_outside_zero_to_one_by_their_dist
     assert cal.to_d(2 ** spec.hall.adc_bits - 1) > 1.3
     assert cal.to_d(0) < -1.0
     assert math.isnan(cal.to_d(math.nan))
+
+
+def test_rest_readings_before_the_trial_carry_a_fault_from_the_start_and_leave_the_trials_noise(spec):
+    """The hover a warm-started trial takes as flown (for the tare): the arms at rest at the Hall rate
+    up to t = 0, with a fault that starts at t = 0 already there, from a noise stream of its own."""
+    offset = HallFault("offset", 0, 0.0, math.inf, 0.03)  # 6 counts
+    chain = HallChain(spec, seed=3, faults=(offset,))
+    readings = chain.rest_readings(40, 0.0, 1100.0)
+    assert len(readings) == 40 and readings[-1].t_sample_s == pytest.approx(-0.005)
+    assert readings[0].t_sample_s == pytest.approx(-0.2)
+    clean = HallChain(spec, seed=3)
+    rest = clean.to_counts(clean.voltage(0.0))
+    assert statistics.mean(r.counts[0] for r in readings) == pytest.approx(rest + 6, abs=1.0)
+    assert statistics.mean(r.counts[1] for r in readings) == pytest.approx(rest, abs=1.0)
+    # The trial's own samples are those it had without the readings before it (10 counts of noise on
+    # channel 3 make any shared draw show).
+    loud = HallFault("noise", 2, 0.0, math.inf, 0.05)
+    chain = HallChain(spec, seed=3, faults=(offset, loud))
+    chain.rest_readings(40, 0.0, 1100.0)
+    plain = HallChain(spec, seed=3, faults=(offset, loud))
+    assert [chain.sample(0.005 * k, [0.002] * 4, [1100.0] * 4).counts for k in range(50)] == \
+        [plain.sample(0.005 * k, [0.002] * 4, [1100.0] * 4).counts for k in range(50)]

@@ -171,6 +171,11 @@ def recommended(spec):
     out = {}
     for contact, v, stroke, slow in GRID:
         req = request_from_spec(spec, contact=contact, speed_m_s=v, stroke_m=stroke, detect_from_m_s=slow)
+        if stroke > spec.geometry.stroke_m:
+            # The paper's Hall chain (6 x 3 mm magnet at 2.5 mm) cannot read a 20 mm stroke: it reads its own
+            # rest above the threshold on the motors' ripple (tests/parts/test_hall.py). The grid tests the
+            # impact model, so those corners are sized on d alone, as for a chain designed for the stroke.
+            req = replace(req, hall=None)
         rec = recommend(req, suggest=False)
         sp = rec.design.spring
         ref = integrate(req.vehicle_mass_kg, req.sliding_mass_kg, req.arms_in_contact, req.impact_angle_deg,
