@@ -6,7 +6,9 @@ from __future__ import annotations
 import math
 
 import pytest
+from specfiles import edit_spec, refused
 
+from arq_bench.cli import main
 from arq_bench.errors import ArqError
 from arq_bench.parts.hall import (
     NOISE_SIGMAS,
@@ -152,3 +154,12 @@ def test_the_rest_reading_over_every_position_within_its_count_bounds_the_nomina
     still = hall_figures(chain.__class__(**{**chain.__dict__, "motor_interference_fraction": 0.0,
                                               "noise_rms_v": 0.0}), spec.geometry.arm_angles_deg, 0.1, 0.5)
     assert still.rest_d_nominal == 0.0
+
+
+@pytest.mark.parametrize("argv", [["rig", "run", "wall_one_arm", "--trials", "1"], ["springs", "size"]],
+                         ids=["rig run", "springs size"])
+def test_the_users_spec_file_is_refused_by_the_commands_that_fly_or_size_it(tmp_path, capsys, argv):
+    ws = tmp_path / "ws"
+    assert main(["init", str(ws)]) == 0
+    path = edit_spec(ws, (r"^stroke_m = \{ value = 0\.012", "stroke_m = { value = 0.020"), name="long.toml")
+    refused(ws, capsys, [*argv, "--spec", str(path)], "not below detection.threshold 0.1")
