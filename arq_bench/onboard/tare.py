@@ -13,14 +13,21 @@ The choice, stated:
   detector is fed from t = 0. The first samples rather than the last before the mission: a fault
   the scenario injects during the hover (a noise burst at 0.2 s) is then reported by the detector
   when it happens, and is not taken into the zero;
-* **zero**: the mean of each channel's counts over the window, less the bench calibration's rest
-  count, rounded to a whole count (:func:`arq_bench.parts.hall.tare_shift`): the ADC's own
-  resolution. Rounding keeps the tared counts on the calibration's staircase and leaves a chain
-  that reads its bench rest count in hover exactly as it did (the mean of counts dithered by the
-  motors' ripple sits up to half a count below the ripple's centre: that bias is rounded away);
+* **zero**: the middle of each channel's range of counts over the window (its largest and
+  smallest), less the bench calibration's rest count, rounded to a whole count
+  (:func:`arq_bench.parts.hall.tare_shift`): the ADC's own resolution. The middle of the range
+  rather than the mean: the motors' ripple, sampled at 200 Hz, aliases to a slow wave (tens of
+  rad/s when a motor turns near a multiple of 1257 rad/s) that a window of tenths of a second does
+  not cover in whole periods, and the mean is then biased by up to the ripple's amplitude (0.5 of
+  a count on the paper ARQ's first 40 samples of the unstructured rig's hover, enough to move its
+  zero by a count and read two neighbouring arms at C_B 0.106 in the run-up); the range sees the
+  ripple's peak and trough once the window spans half a period of the alias. Rounding keeps the
+  tared counts on the calibration's staircase and leaves a chain that reads its bench rest count
+  in hover exactly as it did (counts floored sit half a count below the ripple's centre: that
+  bias is rounded away);
 * **detection**: d is measured from the tared zero through the calibration,
   ``d = calibration.to_d(count - shift)``;
-* a channel with no readable sample in the window (lost, not a number), or whose mean does not
+* a channel with no readable sample in the window (lost, not a number), or whose zero does not
   read as an arm at rest (beyond :data:`TARE_LIMIT_D` through the calibration: a jammed arm, a
   lost magnet, a sensor stuck or at its rail) is not tared (shift 0): the detector's own checks
   judge it as before.
@@ -71,23 +78,23 @@ class HallTare:
         self.taken = False
         self.shift: tuple[int, ...] = (0,) * self._channels
         """Counts subtracted from each channel (0 until taken)."""
-        self.mean_counts: tuple[float, ...] = (math.nan,) * self._channels
-        """Each channel's mean count over the window (NaN: no readable sample)."""
+        self.zero_counts: tuple[float, ...] = (math.nan,) * self._channels
+        """Each channel's zero: the middle of its range of counts over the window (NaN: no readable sample)."""
 
     def add(self, counts) -> None:
         """One sample's counts (None or NaN where a channel was not read)."""
         self._window.append(tuple(counts))
 
     def take(self) -> tuple[int, ...]:
-        """Zero every channel on its window's mean (:func:`~arq_bench.parts.hall.tare_shift`)."""
-        shift, means = [], []
+        """Zero every channel on the middle of its window's range (:func:`~arq_bench.parts.hall.tare_shift`)."""
+        shift, zeros = [], []
         for i in range(self._channels):
             good = [s[i] for s in self._window if s[i] is not None and s[i] == s[i]]
-            mean = sum(good) / len(good) if good else math.nan
-            means.append(mean)
-            at_rest = bool(good) and abs(self.calibration.to_d(mean)) <= TARE_LIMIT_D
-            shift.append(tare_shift(mean, self.rest_count) if at_rest else 0)
-        self.shift, self.mean_counts, self.taken = tuple(shift), tuple(means), True
+            zero = 0.5 * (max(good) + min(good)) if good else math.nan
+            zeros.append(zero)
+            at_rest = bool(good) and abs(self.calibration.to_d(zero)) <= TARE_LIMIT_D
+            shift.append(tare_shift(zero, self.rest_count) if at_rest else 0)
+        self.shift, self.zero_counts, self.taken = tuple(shift), tuple(zeros), True
         return self.shift
 
     @property

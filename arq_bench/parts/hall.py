@@ -24,15 +24,15 @@ push needs to read above it. :meth:`HallFigures.problem` says, in one line, why 
 be flown.
 
 What the tare (:mod:`arq_bench.onboard.tare`) removes and what it cannot: the onboard stack
-zeroes each channel on the mean of its counts in the hover before the mission, rounded to a
-whole count. That removes any constant offset (the A1302's quiescent spread, +-4 %; the field at
-rest times a sensitivity that differs from the bench's, +-23 %; a supply or reference drift), in
-whole counts. It cannot remove what changes from sample to sample (the motors' ripple, the
-noise), the count's step over the stroke (a weak field near rest moves one count per several
-millimetres), a saturated output, nor a drift of the output after the bench calibration by a
-fraction of a count (the sensor's quiescent output drifts with temperature and supply: the rest
-then sits anywhere within its count, read through the calibration's staircase as it was
-measured).
+zeroes each channel on the middle of the range of its counts in the hover before the mission,
+rounded to a whole count. That removes any constant offset (the A1302's quiescent spread, +-4 %;
+the field at rest times a sensitivity that differs from the bench's, +-23 %; a supply or
+reference drift), in whole counts. It cannot remove what changes from sample to sample (the
+motors' ripple, the noise), the count's step over the stroke (a weak field near rest moves one
+count per several millimetres), a saturated output, nor a drift of the output after the bench
+calibration by a fraction of a count (the sensor's quiescent output drifts with temperature and
+supply: the rest then sits anywhere within its count, read through the calibration's staircase
+as it was measured).
 
 The rest reading is therefore judged after the tare, at the peak of the hover ripple and
 :data:`NOISE_SIGMAS` of noise, on one channel, over every position of its rest within its count
@@ -73,8 +73,8 @@ NOISE_SIGMAS = 5.0
 REST_POSITIONS = 20
 """Positions of the rest reading within its count swept for the worst case (0, 1/20, ... 19/20)."""
 RIPPLE_PHASES = 64
-"""Phases of the motor ripple over which a tare window is averaged (the ripple's phase advances by
-the motor speed x 5 ms per sample: a hover window of tenths of a second covers them all)."""
+"""Phases of the motor ripple a tare window sees (the ripple's phase advances by the motor speed x
+5 ms per sample: a hover window of tenths of a second sees its peak and its trough)."""
 CALIBRATION_POINTS = 400
 """Points of the bench sweep through the stroke (:func:`calibration_table`)."""
 
@@ -263,19 +263,19 @@ def arm_factor(arm_angles_deg) -> float:
     return best
 
 
-def tare_shift(mean_counts: float, bench_rest_count: float) -> int:
-    """What the tare subtracts from a channel's counts (:mod:`arq_bench.onboard.tare`): the mean of
-    its counts in the hover less the bench calibration's rest count, rounded to a whole count (half
-    a count up)."""
-    return math.floor(mean_counts - bench_rest_count + 0.5)
+def tare_shift(zero_counts: float, bench_rest_count: float) -> int:
+    """What the tare subtracts from a channel's counts (:mod:`arq_bench.onboard.tare`): its zero in the
+    hover (the middle of the window's range of counts) less the bench calibration's rest count,
+    rounded to a whole count (half a count up)."""
+    return math.floor(zero_counts - bench_rest_count + 0.5)
 
 
 def tare_shift_counts(rest_exact_counts: float, ripple_counts: float, bench_rest_count: float) -> int:
     """:func:`tare_shift` of a hover in which the rest reading is ``rest_exact_counts`` (unquantised)
-    with a ripple of ``ripple_counts`` peak: its counts averaged over the ripple's phases."""
+    with a ripple of ``ripple_counts`` peak: the middle of the range of its counts over the ripple's phases."""
     levels = [math.floor(rest_exact_counts + ripple_counts * math.sin(2 * math.pi * (j + 0.5) / RIPPLE_PHASES))
               for j in range(RIPPLE_PHASES)]
-    return tare_shift(sum(levels) / len(levels), bench_rest_count)
+    return tare_shift(0.5 * (max(levels) + min(levels)), bench_rest_count)
 
 
 def rest_reading_d(chain: HallChainDesign, calibration: HallCalibration, motor_fraction: float,

@@ -450,8 +450,8 @@ class Detection:
         "", ge=0, plausible=(0, 10000), why="up to about a minute of samples"))
     tare_samples: int = field(default=40, metadata=num(
         "", ge=1, plausible=(5, 2000), why="a few hundredths of a second to ten seconds at 200 Hz"))
-    """The Hall channels are zeroed on the mean of their last ``tare_samples`` counts in the hover
-    before the mission (:mod:`arq_bench.onboard.tare`)."""
+    """The Hall channels are zeroed on their first ``tare_samples`` counts in the hover before the
+    mission (:mod:`arq_bench.onboard.tare`)."""
 
 
 @dataclass(frozen=True)

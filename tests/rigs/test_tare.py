@@ -4,10 +4,10 @@ tare is what it would have done without one."""
 
 from __future__ import annotations
 
-import pytest
+import math
 
 from arq_bench.onboard.tare import HallTare
-from arq_bench.parts.hall import HallCalibration
+from arq_bench.parts.hall import HallCalibration, tare_shift
 from arq_bench.rigs.scenario import load_scenario
 from arq_bench.rigs.trial import run_trial
 
@@ -18,13 +18,26 @@ OFFSET = {"faults.kind": "offset", "faults.arm": 1, "faults.value": 0.03, "trial
           "variation.yaw_deg": 0.0}
 
 
-def test_the_tare_zeroes_each_channel_on_its_rounded_mean():
+def test_the_tare_zeroes_each_channel_on_the_middle_of_its_range_rounded():
     tare = HallTare(4, 4, 0.2, CAL)
-    for counts in ((528, 522, 521, None), (529, 523, 522, None), (528, 522, 521, float("nan")), (528, 523, 522, None)):
+    for counts in ((528, 522, 520, None), (529, 523, 522, None), (528, 522, 521, float("nan")), (528, 523, 523, None)):
         tare.add(counts)
-    # means 528.25, 522.5, 521.5 and no readable sample: shifts 6, 1 (half up), 0, and none for the lost channel
-    assert tare.take() == (6, 1, 0, 0)
-    assert tare.mean_counts[0] == pytest.approx(528.25)
+    # ranges 528-529, 522-523, 520-523 and no readable sample: zeros 528.5, 522.5, 521.5: shifts 7 and 1 (half
+    # up), 0 (a ripple dithered about the rest count: its floored counts centre half a count below it), none
+    assert tare.take() == (7, 1, 0, 0)
+    assert tare.zero_counts[:3] == (528.5, 522.5, 521.5)
+
+
+def test_the_middle_of_the_range_is_not_biased_by_a_window_that_misses_part_of_the_ripples_period():
+    # The ripple as the 200 Hz samples alias it: 1.2 counts about 522.16, a period of 30 samples; the 40-sample
+    # window holds 1.33 periods, its extra third about the trough: the mean (521.7 over whole periods) sinks
+    # below 521.5 and would move the zero by a count; the range does not.
+    counts = [math.floor(522.16 + 1.2 * math.sin(2 * math.pi * (k / 30 + 0.59))) for k in range(40)]
+    assert tare_shift(sum(counts) / 40, 522) == -1
+    tare = HallTare(1, 40, 0.2, CAL)
+    for c in counts:
+        tare.add((c,))
+    assert tare.take() == (0,)
 
 
 def test_a_reading_that_is_no_arm_at_rest_is_not_tared():
