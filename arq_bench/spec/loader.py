@@ -35,6 +35,7 @@ from typing import Any
 from ..errors import ArqError
 from ..files import read_text
 from .consistency import check_consistency
+from .fields import check_inputs
 from .schema import BEYOND_PLAUSIBLE, SOURCES, FieldError, PrototypeSpec, Provenance
 from .tolerance import SOFTWARE_SECTIONS, TOLERANCE, TOLERANCE_ABS, Tolerance, default_tolerance, never_drawn
 
@@ -115,6 +116,7 @@ def _load(path: Path, text: str, overrides: dict[str, Any] | None) -> PrototypeS
             provenance=types.MappingProxyType(provenance),
             canonical_json=json.dumps(_values_only(raw), sort_keys=True, separators=(",", ":")),
         )
+        check_inputs(spec)
         check_consistency(spec)
     except FieldError as exc:
         raise SpecError(f"{path}: {exc.where}: {exc.reason}") from None
@@ -136,7 +138,9 @@ KEPT_DEFAULT = "__tolerance_kept__"
 """Marks the tolerance an override carried over from the file (written there, or its source's
 default): fitted by the draw to the field's range around the new value, as a default is, rather
 than refused by the loader. Written by the loader only."""
-_NUMBER_KEYS = {"value", "source", "note", BEYOND_PLAUSIBLE, TOLERANCE, TOLERANCE_ABS, KEPT_DEFAULT}
+INPUTS = "inputs"
+"""The key of a derived or calibrated number's table that names what it was computed from."""
+_NUMBER_KEYS = {"value", "source", "note", BEYOND_PLAUSIBLE, TOLERANCE, TOLERANCE_ABS, KEPT_DEFAULT, INPUTS}
 
 
 def _apply_override(raw: dict, dotted: str, value: Any, path: Path) -> None:
@@ -289,7 +293,7 @@ def _unwrap(raw: Any, where: str, provenance: dict) -> Any:
     extra = set(raw) - _NUMBER_KEYS
     if extra:
         raise FieldError(_join(where, sorted(extra)[0]), f"unknown key (expected value, source, note, "
-                         f"{BEYOND_PLAUSIBLE}, {TOLERANCE}, {TOLERANCE_ABS})")
+                         f"{BEYOND_PLAUSIBLE}, {TOLERANCE}, {TOLERANCE_ABS}, {INPUTS})")
     if "value" not in raw:
         raise FieldError(_join(where, "value"), "missing")
     source = raw.get("source")
@@ -303,8 +307,22 @@ def _unwrap(raw: Any, where: str, provenance: dict) -> Any:
     reason = raw.get(BEYOND_PLAUSIBLE, "")
     if not isinstance(reason, str) or (BEYOND_PLAUSIBLE in raw and not reason.strip()):
         raise FieldError(_join(where, BEYOND_PLAUSIBLE), "must be a string giving the reason")
-    provenance[where] = Provenance(source, note, reason.strip(), _tolerance(raw, where))
+    provenance[where] = Provenance(source, note, reason.strip(), _tolerance(raw, where), _inputs(raw, where, source))
     return raw["value"]
+
+
+def _inputs(raw: dict, where: str, source: str) -> tuple[str, ...]:
+    """The fields a derived or calibrated number names as computed from (checked against the whole
+    spec once it is built: :func:`~arq_bench.spec.fields.check_inputs`)."""
+    if INPUTS not in raw:
+        return ()
+    names = raw[INPUTS]
+    at = _join(where, INPUTS)
+    if source not in ("derived", "calibrated"):
+        raise FieldError(at, f"only a derived or calibrated number is computed from others (this one is {source})")
+    if not isinstance(names, list) or not names or not all(isinstance(n, str) and n.strip() for n in names):
+        raise FieldError(at, 'must be a list of field names, e.g. ["reference.total_mass_kg", "components.*.mass_kg"]')
+    return tuple(n.strip() for n in names)
 
 
 def _tolerance(raw: dict, where: str) -> Tolerance | None:

@@ -559,3 +559,8 @@ class Provenance:
     tolerance: Tolerance | None = None
     """The tolerance written for it (``tolerance`` or ``tolerance_abs``; None: the default of its
     source applies, :mod:`arq_bench.spec.tolerance`)."""
+    inputs: tuple[str, ...] = ()
+    """What a ``derived`` or ``calibrated`` number was computed from: the dotted fields (or glob
+    patterns of them, ``components.*.mass_kg``) written as ``inputs = [...]`` in its table. Like
+    the note, not part of the values' hash; ``arq-bench spec diff`` flags the number when one of
+    them changes (:mod:`arq_bench.spec.diff`)."""

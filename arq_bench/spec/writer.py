@@ -76,3 +76,137 @@ def rewrite_numbers(path: str | Path, values: dict[str, float], source: str, not
         os.unlink(tmp)
     write_atomic(target, text.encode())
     return target
+
+
+def _innermost_table(line: str) -> tuple[int, int] | None:
+    """The span of the innermost ``{ ... }`` on a line (strings and comments respected), or None."""
+    stack, best, i, quote = [], None, 0, ""
+    while i < len(line):
+        c = line[i]
+        if quote:
+            if quote == '"' and c == "\\":
+                i += 2
+                continue
+            if c == quote:
+                quote = ""
+        elif c in "\"'":
+            quote = c
+        elif c == "#":
+            break
+        elif c == "{":
+            stack.append(i)
+        elif c == "}" and stack:
+            start = stack.pop()
+            if best is None or start > best[0]:
+                best = (start, i + 1)
+        i += 1
+    return best
+
+
+def _pairs(body: str) -> list[tuple[str, str]]:
+    """The ``key = value`` pairs of an inline table's inside, each value as written (top-level
+    commas split them; strings, lists and tables are kept whole)."""
+    out, depth, quote, start, i = [], 0, "", 0, 0
+    parts = []
+    while i < len(body):
+        c = body[i]
+        if quote:
+            if quote == '"' and c == "\\":
+                i += 2
+                continue
+            if c == quote:
+                quote = ""
+        elif c in "\"'":
+            quote = c
+        elif c in "[{":
+            depth += 1
+        elif c in "]}":
+            depth -= 1
+        elif c == "," and depth == 0:
+            parts.append(body[start:i])
+            start = i + 1
+        i += 1
+    parts.append(body[start:])
+    for part in parts:
+        if part.strip():
+            key, _, value = part.partition("=")
+            out.append((key.strip(), value.strip()))
+    return out
+
+
+def rewrite_provenance(path: str | Path, entries: dict[str, tuple[str, str]], out: str | Path | None = None) -> Path:
+    """Give numbers of the spec at ``path`` a new provenance, their values untouched; returns the
+    file written (``out``, a new file, or ``path`` itself).
+
+    ``entries`` maps a dotted field (``components.battery.mass_kg``, ``materials.nylon.density_kg_m3``)
+    to its new ``(source, note)``. Each number's inline table, on a line of its own, is written
+    again with its value as parsed, its reason to go beyond its plausible range kept, and its
+    written tolerance and ``inputs`` dropped (they were claims of the old provenance: the number
+    gets its new source's default). The new text must load and have exactly the old values (the
+    same ``canonical_json``), or nothing is written.
+    """
+    import sys
+
+    from . import load_spec
+    from .schema import BEYOND_PLAUSIBLE
+
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:  # pragma: no cover
+        import tomli as tomllib
+
+    path = Path(path)
+    target = Path(out) if out is not None else path
+    if out is not None and target.exists():
+        raise ArqError(f"{target}: already exists; give a new name")
+    before = load_spec(path)
+    text = read_text(path)
+    raw = tomllib.loads(text)
+    lines = text.splitlines(keepends=True)
+    section: str | None = None
+    done: set[str] = set()
+    for i, line in enumerate(lines):
+        m = re.match(r"\s*\[([^\]]+)\]\s*(#.*)?$", line)
+        if m:
+            section = m.group(1).strip().replace(" ", "")
+            continue
+        k = re.match(r"\s*([A-Za-z0-9_-]+)\s*=", line)
+        if not k:
+            continue
+        prefix = f"{section}.{k.group(1)}" if section else k.group(1)
+        for dotted, (source, note) in entries.items():
+            if dotted != prefix and not dotted.startswith(prefix + "."):
+                continue
+            rest = dotted[len(prefix) + 1:].split(".") if dotted != prefix else []
+            if len(re.findall(r"\bsource\s*=", line)) != 1 or not all(re.search(rf"\b{re.escape(r)}\s*=\s*\{{", line)
+                                                                       for r in rest):
+                continue
+            node = raw
+            for key in dotted.split("."):
+                node = node[key]
+            span = _innermost_table(line)
+            if span is None or tomllib.loads(f"x = {line[span[0]:span[1]]}")["x"] != node:
+                continue
+            written = dict(_pairs(line[span[0] + 1:span[1] - 1]))
+            table = f"{{ value = {written['value']}, source = {_toml_str(source)}"
+            if BEYOND_PLAUSIBLE in written:
+                table += f", {BEYOND_PLAUSIBLE} = {written[BEYOND_PLAUSIBLE]}"
+            table += f", note = {_toml_str(note)} }}"
+            lines[i] = line[:span[0]] + table + line[span[1]:]
+            done.add(dotted)
+    missing = sorted(set(entries) - done)
+    if missing:
+        raise ArqError(f"{path}: no line of its own for {', '.join(missing)} (only numbers written as "
+                       "key = { value = ..., source = ... } on one line can be rewritten)")
+    new = "".join(lines)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{target.name}.", suffix=".toml")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(new)
+        after = load_spec(tmp)  # validate before writing
+    finally:
+        os.unlink(tmp)
+    if after.canonical_json != before.canonical_json:  # pragma: no cover (a bug of this function)
+        raise ArqError(f"{path}: rewriting the provenance would change a value; nothing written")
+    write_atomic(target, new.encode())
+    return target
