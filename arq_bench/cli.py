@@ -597,6 +597,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .springs.cli import add_parser as add_springs_parser
 
     add_springs_parser(sub, _Parser)
+    from .spec.cli import add_parser as add_spec_parser
+
+    add_spec_parser(sub, _Parser)
     return parser
 
 

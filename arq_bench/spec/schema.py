@@ -282,6 +282,10 @@ class Rotors:
         "V", gt=0, plausible=(3, 60), why="1S to 14S lithium packs"))
     battery_resistance_ohm: float = field(default=0.015, metadata=num(
         "ohm", ge=0, plausible=(0, 1), why="a pack's internal resistance with its leads"))
+    battery_capacity_ah: float | None = field(default=None, metadata=num(
+        "Ah", gt=0, plausible=(0.1, 50), why="a 1S whoop pack (about 0.3 Ah) to a heavy-lift pack (about 30 Ah)"))
+    """The battery's charge: what ``arq-bench spec summary`` estimates the endurance from (left
+    out: no estimate)."""
     esc_active_braking: bool = True
     """The ESC drives the motor both ways (BLHeli's damped light, complementary PWM): it brakes a
     rotor it slows down. Without, a rotor slows only under its propeller's drag."""

@@ -78,6 +78,7 @@ NEVER_DRAWN: tuple[tuple[str, str], ...] = (
     ("geometry.*", "the robot's shape: the URDF's geometry stays nominal"),
     ("dimensions.*", "the robot's shape: the URDF's geometry stays nominal"),
     ("components.*.size_m", "the robot's shape: the URDF's geometry stays nominal"),
+    ("rotors.battery_capacity_ah", "the battery's charge: no trial flies long enough to drain it"),
     ("reference.*", "a figure measured on the real robot, which the model is checked against"),
     ("rotors.spin", "a direction of rotation"),
     ("hall.rate_hz", "a rate of the multi-rate schedule (it must divide the physics rate)"),
