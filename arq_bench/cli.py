@@ -52,6 +52,8 @@ def _cmd_init(args) -> int:
     from .init import init_workspace
 
     made = init_workspace(Path(args.dir), args.from_spec)
+    for where, note in made.rewritten:
+        print(f"rewrote {where} as assumed: {note}")
     print(f"made workspace {_rel(made.root)}: {', '.join(made.written)}")
     print(f"next: cd {_rel(made.root)} && arq-bench rig run wall_one_arm --trials 3 "
           f"(more in {_rel(made.root)}/README.md)")

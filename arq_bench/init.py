@@ -3,7 +3,10 @@
 The workspace gets the marker file, a prototype spec in ``cad/`` (the paper's ARQ, or the spec
 given with ``--from`` together with the meshes it names), the paper's rig scenarios in
 ``testbench/``, the spec's URDFs built into ``urdf/``, an empty ``results/`` and a README of the
-next commands. Everything is prepared in a temporary folder beside DIR and moved into place at
+next commands. A ``--from`` spec's numbers that still claim the paper ARQ's provenance for a value
+they do not have (a changed paper or datasheet figure, a derived or calibrated number whose inputs
+changed) are rewritten as ``assumed`` in the copy, with a note saying from what
+(:mod:`arq_bench.spec.diff`). Everything is prepared in a temporary folder beside DIR and moved into place at
 the end, so a failure leaves nothing behind.
 """
 
@@ -45,6 +48,9 @@ class Made:
 
     root: Path
     written: list[str] = field(default_factory=list)
+    rewritten: list[tuple[str, str]] = field(default_factory=list)
+    """The numbers of a ``--from`` spec rewritten as ``assumed`` (field, new note): those that
+    claimed the paper ARQ's provenance for a value it does not have (:mod:`arq_bench.spec.diff`)."""
 
 
 def _user_meshes(spec_path: Path) -> list[str]:
@@ -102,6 +108,8 @@ def init_workspace(target: Path, from_spec: str | Path | None = None) -> Made:
         shutil.copyfile(spec_src, _made(stage / "cad" / spec_src.name))
         for rel in meshes:
             shutil.copyfile(spec_src.parent / rel, _made(stage / "cad" / rel))
+        if from_spec:
+            made.rewritten = _honest_provenance(stage / "cad" / spec_src.name, source.default_spec)
         for scenario in sorted(source.testbench_dir.iterdir()):
             if scenario.is_file():
                 shutil.copyfile(scenario, _made(stage / "testbench" / scenario.name))
@@ -121,6 +129,16 @@ def init_workspace(target: Path, from_spec: str | Path | None = None) -> Made:
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
+
+
+def _honest_provenance(spec_path: Path, paper: Path) -> list[tuple[str, str]]:
+    """Rewrite the numbers of the copied spec that still claim the paper ARQ's provenance for a
+    value they do not have (``spec diff --fix`` against the paper ARQ)."""
+    from .spec import load_spec
+    from .spec.diff import diff_specs, fix
+
+    result = diff_specs(load_spec(spec_path), load_spec(paper))
+    return fix(spec_path, result, "the paper ARQ (arq_bench/paper_arq/cad/arq.toml)")
 
 
 def _made(path: Path) -> Path:
