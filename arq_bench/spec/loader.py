@@ -13,6 +13,11 @@ the numbers that are never drawn)::
 
     damping_n_s_m = { value = 15.0, source = "assumed", tolerance = 0.5 }
 
+and a derived or calibrated number names what it was computed from (each a field of the spec,
+or a glob pattern of them; :mod:`arq_bench.spec.diff` flags it when one changes)::
+
+    mass_kg = { value = 0.299, source = "derived", inputs = ["reference.total_mass_kg"], note = "..." }
+
 Anything that does not fit the schema (a wrong type, a missing or unknown key, a value out of
 its bounds or, without a reason, out of its plausible range) or does not fit together
 (``consistency.py``: rates, arms, rotors, cages, components) raises :class:`SpecError` naming
