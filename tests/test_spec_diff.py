@@ -122,7 +122,7 @@ def test_the_balance_names_every_field_that_changes_the_modelled_mass():
     covered = {n for pat in paper.provenance[BALANCE].inputs for n in matching(pat, names, BALANCE)}
     moved = set()
     for name, value in names.items():
-        if not name.split(".")[0] in ("geometry", "dimensions", "materials", "parts", "components") or name == BALANCE:
+        if name.split(".")[0] not in ("geometry", "dimensions", "materials", "parts", "components") or name == BALANCE:
             continue
         if isinstance(value, (bool, str)) or name.endswith(("position_m", "size_m")):
             continue
@@ -149,10 +149,13 @@ def test_inputs_are_provenance_not_values(tmp_path):
     assert load_spec(bare).canonical_json == paper.canonical_json
 
 
+CENTRE_INPUTS = r'source = "derived", inputs = \["geometry.prop_height_m"\]'
+
+
 @pytest.mark.parametrize("substitution, says", [
-    ((r'source = "derived", inputs = \["geometry.prop_height_m"\]', 'source = "derived", inputs = ["geometry.prop_hieght_m"]'),
+    ((CENTRE_INPUTS, 'source = "derived", inputs = ["geometry.prop_hieght_m"]'),
      "geometry.cage_band_centre_z_m.inputs: 'geometry.prop_hieght_m': no such field"),
-    ((r'source = "derived", inputs = \["geometry.prop_height_m"\]', 'source = "derived", inputs = "geometry.prop_height_m"'),
+    ((CENTRE_INPUTS, 'source = "derived", inputs = "geometry.prop_height_m"'),
      "geometry.cage_band_centre_z_m.inputs: must be a list of field names"),
     ((r'(stroke_m = \{ value = 0.012, source = "assumed"),', r'\1, inputs = ["geometry.prop_height_m"],'),
      "geometry.stroke_m.inputs: only a derived or calibrated number is computed from others"),

@@ -177,8 +177,8 @@ def summary_lines(s: dict) -> list[str]:
     if r["endurance_min"] is None:
         lines.append("  endurance                  - (no rotors.battery_capacity_ah in the spec)")
     else:
-        lines.append(f"  endurance                  {r['endurance_min']:.1f} min hovering ({r['usable_fraction']:.0%} of "
-                     f"{r['battery_capacity_ah']:g} Ah)")
+        lines.append(f"  endurance                  {r['endurance_min']:.1f} min hovering "
+                     f"({r['usable_fraction']:.0%} of {r['battery_capacity_ah']:g} Ah)")
     lines += ["", "hall chain",
               f"  rest reading               {h['rest_count']:.0f} counts (full stroke {h['full_stroke_count']:.0f})",
               f"  resolution                 {h['counts_per_mm']:.1f} counts/mm ({h['resolution_mm']:.3f} mm a count)",

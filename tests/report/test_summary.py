@@ -10,8 +10,7 @@ from specfiles import edit_spec, effects_off, refused
 
 from arq_bench.cli import main
 from arq_bench.physics.hall import HallChain
-from arq_bench.report.summary import (AIR_DENSITY_KG_M3, DRIVE_EFFICIENCY, FIGURE_OF_MERIT, USABLE_FRACTION,
-                                      summarise)
+from arq_bench.report.summary import AIR_DENSITY_KG_M3, DRIVE_EFFICIENCY, FIGURE_OF_MERIT, USABLE_FRACTION, summarise
 from arq_bench.spec import load_spec
 from arq_bench.workspace import default_spec_path
 
