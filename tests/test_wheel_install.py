@@ -16,7 +16,8 @@ from pathlib import Path
 from arq_bench.report.validate import ROWS
 
 REPO = Path(__file__).resolve().parents[1]
-BATTERY = 'mass_kg = { value = 0.299, source = "derived", note = "1.419 kg - 1.12 kg (paper)" }'
+BATTERY = ('mass_kg = { value = 0.299, source = "derived", inputs = ["reference.total_mass_kg", '
+           '"reference.mass_without_battery_kg"], note = "1.419 kg - 1.12 kg (paper)" }')
 HEAVY_BATTERY = 'mass_kg = { value = 0.450, source = "assumed", note = "3S 5200 mAh" }'
 
 
