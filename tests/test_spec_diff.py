@@ -86,6 +86,7 @@ def test_a_datasheet_or_paper_figure_changed_is_flagged_unless_its_provenance_is
                                 'damping_n_s_m = { value = 20.0, source = "assumed", note = "oil'), name="damp.toml")
     result = diff_specs(load_spec(damp), paper)
     assert [c.field for c in result.changes] == ["springs.damping_n_s_m"] and not result.flagged
+    assert result.changes[0].note_kept  # shown with its old note, for the reader to judge
 
 
 def test_the_contact_stiffness_is_flagged_after_the_cage_changed(tmp_path):

@@ -16,7 +16,8 @@ provenance that is no longer true, that is when NEW has the same source and note
   after the cage).
 
 Whether a note's words ("5-inch", "3S") still hold cannot be told in general and is not guessed
-from the text: only the rules above flag. :func:`fix` rewrites the flagged numbers of NEW as
+from the text: only the rules above flag. A changed ``assumed`` number that kept its note is
+shown with it, unflagged, for the reader to judge. :func:`fix` rewrites the flagged numbers of NEW as
 ``assumed``, with a note saying what they were and why they are no longer that
 (:func:`~arq_bench.spec.writer.rewrite_provenance`: the values stay exactly as they were).
 """
@@ -57,11 +58,13 @@ class Change:
     inputs_changed: tuple[str, ...] = ()
     inputs_text: str = ""
     """The changed inputs with their old and new values (for ``kind == "inputs"``)."""
+    note_kept: bool = False
+    """A changed value that kept OLD's note (shown, not flagged: what a note says is not judged)."""
 
     def as_dict(self) -> dict:
         return {"field": self.field, "kind": self.kind, "old": _plain(self.old), "new": _plain(self.new),
                 "source": self.source, "tolerance": self.tolerance, "note": self.note, "flagged": bool(self.flag),
-                "flag": self.flag, "inputs_changed": list(self.inputs_changed)}
+                "flag": self.flag, "inputs_changed": list(self.inputs_changed), "note_kept": self.note_kept}
 
 
 @dataclass
@@ -140,7 +143,8 @@ def diff_specs(new: PrototypeSpec, old: PrototypeSpec) -> SpecDiff:
             if kind == "changed" and inherited and p.source in CLAIMING:
                 flag = (f"still {p.source}" + (f" ({p.note!r})" if p.note else "") +
                         f", which gave {fmt(of[n])}, not {fmt(nf[n])}")
-            out.changes.append(Change(n, kind, of.get(n), nf.get(n), source, tol, note, flag))
+            kept = kind == "changed" and inherited and bool(p.note) and not flag
+            out.changes.append(Change(n, kind, of.get(n), nf.get(n), source, tol, note, flag, note_kept=kept))
             continue
         if not inherited or p.source not in COMPUTED:
             continue
@@ -194,6 +198,8 @@ def report_lines(result: SpecDiff, new_label: str, old_label: str) -> list[str]:
         lines.append(f"  {c.field:{width}s}  {what}{prov}")
         if c.flag:
             lines.append(f"  {'':{width}s}  FLAGGED: {c.flag}")
+        elif c.note_kept:
+            lines.append(f"  {'':{width}s}  note kept from the old value: {c.note!r}")
     return lines
 
 
