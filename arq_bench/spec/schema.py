@@ -282,6 +282,10 @@ class Rotors:
         "V", gt=0, plausible=(3, 60), why="1S to 14S lithium packs"))
     battery_resistance_ohm: float = field(default=0.015, metadata=num(
         "ohm", ge=0, plausible=(0, 1), why="a pack's internal resistance with its leads"))
+    battery_capacity_ah: float | None = field(default=None, metadata=num(
+        "Ah", gt=0, plausible=(0.1, 50), why="a 1S whoop pack (about 0.3 Ah) to a heavy-lift pack (about 30 Ah)"))
+    """The battery's charge: what ``arq-bench spec summary`` estimates the endurance from (left
+    out: no estimate)."""
     esc_active_braking: bool = True
     """The ESC drives the motor both ways (BLHeli's damped light, complementary PWM): it brakes a
     rotor it slows down. Without, a rotor slows only under its propeller's drag."""
@@ -559,3 +563,8 @@ class Provenance:
     tolerance: Tolerance | None = None
     """The tolerance written for it (``tolerance`` or ``tolerance_abs``; None: the default of its
     source applies, :mod:`arq_bench.spec.tolerance`)."""
+    inputs: tuple[str, ...] = ()
+    """What a ``derived`` or ``calibrated`` number was computed from: the dotted fields (or glob
+    patterns of them, ``components.*.mass_kg``) written as ``inputs = [...]`` in its table. Like
+    the note, not part of the values' hash; ``arq-bench spec diff`` flags the number when one of
+    them changes (:mod:`arq_bench.spec.diff`)."""
