@@ -1,7 +1,8 @@
 """The ``arq-bench`` command line.
 
 Every command prints what it did and where it wrote it. Bad input gets one line,
-``error: <file or field>: <reason>``, and exit status 2; a stale URDF under ``--check`` exits 1.
+``error: <file or field>: <reason>``, and exit status 2; a stale URDF under ``--check`` exits 1, and
+so does a ``rig run`` whose success rate is below its ``--fail-under``.
 """
 
 from __future__ import annotations
@@ -157,6 +158,10 @@ def _cmd_validate(args) -> int:
     ws = _workspace(args)
     prototype = Prototype.of(ws, spec=args.spec)
     baseline = Prototype.of(ws, spec=args.baseline) if args.baseline else None
+    if baseline is None and not prototype.is_paper_arq:
+        _note(f"{prototype.name} is not the paper's ARQ (values hash {prototype.digest}): its rows are not judged "
+              "against the paper's figures (another robot's); give --baseline SPEC to judge them against a "
+              "prototype of your own")
     out = _report_dir(args, ws, prototype)
     if args.fresh and (out / "results.sqlite").exists():
         for suffix in ("", "-wal", "-shm"):
@@ -175,7 +180,7 @@ def _cmd_validate(args) -> int:
         print(json.dumps(data, indent=2))
         return 0
     for name, r in rows.items():
-        line = f"{r['title']:45s} {r['successes']}/{r['trials']}  {verdicts[name]['verdict']}"
+        line = f"{r['title']:45s} {r['successes']}/{r['trials']}  {verdicts[name]['verdict_text']}"
         if args.uncertain:
             u = results["uncertain"]["rows"][name]
             line += f"   (uncertain: {u['successes']}/{u['trials']})"
@@ -196,6 +201,7 @@ def _cmd_rig_run(args) -> int:
     from .campaign import ResultStore
     from .rigs.run import campaign_trials, run_scenario_campaign
     from .rigs.scenario import load_scenario, parse_override
+    from .rigs.trial import planned_contact_s
 
     ws = _workspace(args)
     overrides = dict(parse_override(o) for o in args.set or [])
@@ -209,6 +215,11 @@ def _cmd_rig_run(args) -> int:
                                               progress=not args.no_progress, trials=trials)
         wanted = {t.key for t in trials}
         records = [r for r in store.results(name) if r["key"] in wanted]
+    note = no_contact_note(records, lambda variation: planned_contact_s(scenario, prototype.spec, variation,
+                                                                          prototype.urdf_dir))
+    if note:
+        print(f"note: {note}", file=sys.stderr)
+    status = _fail_under(records, args.fail_under)
     if args.json:
         print(json.dumps({"campaign": name, "db": str(db), "spec": prototype.spec.source_path,
                           "outcomes": summary.outcomes, "ran": summary.ran, "resumed": summary.resumed,
@@ -217,7 +228,7 @@ def _cmd_rig_run(args) -> int:
                                       "summary": r["result"].get("summary"), "error": r["result"].get("error"),
                                       **({"draw": r["result"]["draw"]} if "draw" in r["result"] else {})}
                                      for r in records]}, indent=2))
-        return 0
+        return status
     print(summary)
     for rec in records:
         s = rec["result"].get("summary", {})
@@ -252,13 +263,53 @@ def _cmd_rig_run(args) -> int:
         flown += (f" under uncertainty: {len(uncertain_numbers(prototype.spec))} numbers drawn per trial "
                   "(--json shows each draw)")
     print(f"flown: {flown}; results in {_rel(db)} (campaign {name!r})")
-    return 0
+    return status
+
+
+def _fail_under(records: list[dict], rate: float | None) -> int:
+    """``rig run --fail-under RATE``: 1 (and one line on stderr) when the campaign's success rate,
+    the point rate successes / trials (a trial that errored counts as a failure), is below RATE;
+    else 0."""
+    from .rigs.outcome import succeeded
+
+    if rate is None:
+        return 0
+    k, n = sum(succeeded(r["outcome"]) for r in records), len(records)
+    if n and k / n >= rate:
+        return 0
+    print(f"fail: success {k}/{n} ({k / n if n else 0.0:.2f}) is below --fail-under {rate:g}", file=sys.stderr)
+    return 1
+
+
+def no_contact_note(records: list[dict], planned_contact) -> str | None:
+    """One line when every trial of a campaign ended ``no_contact`` (the robot never touched the
+    obstacle), with what that usually means; None otherwise. ``planned_contact(variation)``: when
+    a trial's approach was planned to reach the obstacle (s), to tell a detection before it."""
+    if not records or any(r["outcome"] != "no_contact" for r in records):
+        return None
+    early = []
+    for r in records:
+        t = (r["result"].get("summary") or {}).get("detection_time_s")
+        if t is not None:
+            early.append((t, planned_contact(r["result"].get("variation"))))
+    text = (f"every trial ({len(records)}/{len(records)}) ended without touching the obstacle (no_contact): "
+            "the robot never reached it, so nothing here measures a collision")
+    if early:
+        first = min(early)
+        text += (f"; {len(early)} of them detected a collision before any contact (the earliest at {first[0]:.2f} s, "
+                 f"{first[1] - first[0]:.2f} s before the approach was planned to reach the obstacle): a false "
+                 "detection turned the robot back (the detector's threshold against the Hall noise, or the "
+                 "approach's own accelerations)")
+    else:
+        text += ("; no collision was detected either: the approach stopped short of the obstacle or missed it "
+                 "(its speed, run-up, approach angle or lateral offset: the scenario's [conditions])")
+    return text
 
 
 def _cmd_envelope(args) -> int:
     from .campaign import ResultStore
     from .rigs.scenario import load_scenario, parse_override
-    from .studies.envelope import Axis, run_envelope, write_envelope
+    from .studies.envelope import Axis, min_trials_to_meet, needed_text, run_envelope, wilson_bounds, write_envelope
 
     ws = _workspace(args)
     overrides = dict(parse_override(o) for o in args.set or [])
@@ -266,6 +317,13 @@ def _cmd_envelope(args) -> int:
     scenario = load_scenario(args.scenario, overrides, ws)
     prototype = _prototype(args, ws, scenario)
     prototype.check_built(scenario.vehicle.variant)
+    n = args.trials or scenario.trials.count
+    least = min_trials_to_meet(args.target)
+    if least is None or n < least:
+        _note(f"no cell of {n} trials can meet --target {args.target:g}: a cell meets it only when its 95 % "
+              f"interval's lower bound does, and {n}/{n} gives {wilson_bounds(1.0, n)[0]:.2f}; "
+              + (f"it takes --trials {least} or more" if least else "none can meet a target of 1")
+              + " (the cells will be misses or undecided)")
     out = Path(args.out) if args.out else ws.results_dir / f"envelope-{scenario.name}-{prototype.name}"
     db = Path(args.db) if args.db else ws.results_dir / "rigs.sqlite"
     with ResultStore(db) as store:
@@ -284,14 +342,16 @@ def _cmd_envelope(args) -> int:
     for c in env.cells:
         vals = "  ".join(f"{str(c.values[a.field]):>18s}" for a in env.axes)
         lo, hi = c.ci95
-        verdict = "meets" if c.meets else "misses" if c.meets is False else ""
-        print(f"  {vals}   {c.successes:3d}/{c.trials:<3d} ({lo:.2f}-{hi:.2f}) {verdict:6s} {c.limiting or ''}")
+        why = c.limiting or "" if c.meets is not None else needed_text(c.needed)
+        print(f"  {vals}   {c.successes:3d}/{c.trials:<3d} ({lo:.2f}-{hi:.2f}) {c.verdict:9s} {why}")
     for lim in env.limits:
         where = ", ".join(f"{k.rsplit('.', 1)[-1]} {v}" for k, v in lim["fixed"].items()) or "all"
         speed = lim["limit_speed_m_s"]
         said = (f"{lim['bound']} {speed:g}" if speed is not None and lim["bound"] else
                 f"{speed:g}" if speed is not None else lim["bound"])
         limit = f"; limited by {lim['limiting_quantity']}" if lim["limiting_quantity"] else ""
+        if "undecided_speed_m_s" in lim:
+            limit += (f"; undecided at {lim['undecided_speed_m_s']:g} ({needed_text(lim['trials_needed'])})")
         print(f"limit speed ({where}): {said}{limit}")
     print(f"{sum(c.trials for c in env.cells)} trials; wrote {', '.join(_rel(p) for p in written)}; "
           f"campaigns in {_rel(db)}")
@@ -313,6 +373,10 @@ def _cmd_design_search(args) -> int:
         ws.check_writable(f"--write {args.write}")
         if Path(args.write).exists():
             raise ArqError(f"--write {args.write}: already exists; give a new name")
+    if args.objective == "limit-speed":
+        from .studies.design import check_meetable
+
+        check_meetable(args.target, args.trials)  # before the database is opened
     db = Path(args.db) if args.db else ws.results_dir / "rigs.sqlite"
     with ResultStore(db) as store:
         study = Study(args.scenario, axes, args.objective, ws, store, base_spec=args.spec, base_overrides=overrides,
@@ -335,7 +399,7 @@ def _cmd_design_search(args) -> int:
                 if result["baseline"] else None
             result["written"] = {"spec": str(path), "held_out": held.value, "held_out_details": held.details,
                                  "baseline_held_out": base_held.value if base_held else None}
-    figures = study_figures(opt, study.folder)
+    figures = study_figures(opt, study.folder, len(study.axes))
     result["figures"] = [str(f) for f in figures]
     from .files import write_atomic
 
@@ -354,6 +418,8 @@ def _cmd_design_search(args) -> int:
         print(f"  {label:8s} {r['value']:.4g}   ({vals}; trial {r['number']})")
     if result["importances"]:
         print("  importance: " + ", ".join(f"{k} {v:.2f}" for k, v in result["importances"].items()))
+    elif result.get("importances_withheld"):
+        print(f"  importance: not ranked: {result['importances_withheld']}")
     if "written" in result:
         w = result["written"]
         print(f"wrote {_rel(w['spec'])} and its URDFs; on seeds the search never saw: {w['held_out']} "
@@ -511,6 +577,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--workers", type=whole(1, 1024), help="local worker processes (default: all cores)")
     r.add_argument("--scheduler", type=scheduler_address, help="tcp://HOST:PORT of a Dask distributed scheduler")
     r.add_argument("--json", action="store_true", help="the trials' summaries as JSON on stdout")
+    r.add_argument("--fail-under", type=real(ge=0, le=1), metavar="RATE",
+                   help="exit 1 when the success rate (successes / trials, an errored trial a failure) is below "
+                        "RATE (0 to 1)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.set_defaults(func=_cmd_rig_run)
 

@@ -1,9 +1,20 @@
-"""Simulation against paper, row by row: a verdict and the reasons, from the numbers.
+"""Row by row: a verdict and the reasons, from the numbers.
 
-A success rate agrees when the paper's rate lies inside the simulation's 95 % interval (or,
-where the paper only says "recovers", when the simulation recovers in most trials); an
+The paper's ARQ (a prototype whose values hash is the packaged cad/arq.toml's) is judged against
+the paper: a success rate agrees when the paper's rate lies inside the simulation's 95 % interval
+(or, where the paper only says "recovers", when the simulation recovers in most trials); an
 intensity when it is within 0.1 of the paper's; a stop time within 30 %. Each note says what
 the numbers show and, where they differ, the reasons the model gives for it.
+
+Any other prototype is another robot: the paper's figures are shown beside it but are not its
+verdict. With a baseline (``validate --baseline``) each row is judged against the baseline's
+campaign of the same row (:func:`compare_with_baseline`): *better* or *worse* when the 95 %
+interval of the difference of the success rates (Newcombe's hybrid score interval, built from
+the two Wilson intervals) lies wholly above or below zero, else *same*: not distinguishable
+with those trials. The trials of the two are paired by seed, which this unpaired interval does
+not use: it is conservative, a "same" may hide a difference more trials would show. The row's
+figures (C_B, stop time, hovering again) are given as a difference with its 95 % interval
+(Welch's, where both have several trials). Without a baseline such a row is not judged.
 """
 
 from __future__ import annotations
@@ -20,6 +31,28 @@ def _m(r: dict, key: str):
 
 
 def compare_rows(results: dict) -> dict:
+    """Each row's verdict and notes: against the paper for the paper's ARQ, else against the
+    baseline (:func:`compare_with_baseline`), else not judged."""
+    if not results.get("prototype", {}).get("paper_arq", True):
+        if "baseline" in results:
+            return compare_with_baseline(results)
+        return {name: {"verdict": "not judged", "against": None, "verdict_text": "not judged (no baseline)",
+                       "notes": [_not_the_paper(results)] + _stuck(r)
+                       + ([f"{len(r['errors'])} trial(s) failed with an error: {r['errors'][0]}"]
+                          if r.get("errors") else [])}
+                for name, r in results["rows"].items()}
+    return compare_with_paper(results)
+
+
+def _not_the_paper(results: dict) -> str:
+    proto = results.get("prototype", {})
+    return (f"{proto.get('spec', 'This prototype')} is not the paper's ARQ (values hash {proto.get('spec_sha')}): "
+            "the paper's figures are for another robot, shown for reference, not as a verdict; validate it with "
+            "--baseline SPEC to judge each row against a prototype of your own.")
+
+
+def compare_with_paper(results: dict) -> dict:
+    """The paper's ARQ, row by row, against the paper's figures (see the module docstring)."""
     rows, paper = results["rows"], results["paper"]
     out = {}
     for name, r in rows.items():
@@ -78,7 +111,102 @@ def compare_rows(results: dict) -> dict:
         notes += _reasons(name, r, p, results)
         verdict = ("beyond the paper" if r.get("group") == "faults" else
                    "agrees" if all(agree) else "differs" if agree else "—")
-        out[name] = {"verdict": verdict, "notes": notes}
+        out[name] = {"verdict": verdict, "against": "the paper", "verdict_text": verdict, "notes": notes}
+    return out
+
+
+BASELINE_FIGURES = (("intensity", 1.0, "", 2, "C_B"), ("full_stop_after_contact_s", 1e3, " ms", 0, "Full stop"),
+                    ("hover_again_s", 1.0, " s", 2, "Hovering again"))
+"""The figures of a row compared with the baseline's: key, scale, unit, digits, name."""
+
+
+def rate_difference(k1: int, n1: int, k2: int, n2: int) -> tuple[float, float, float] | None:
+    """The difference of two success rates k1/n1 - k2/n2 and its 95 % interval: Newcombe's
+    hybrid score interval (his method 10), from the two rates' Wilson intervals; None without
+    trials on either side."""
+    if not n1 or not n2:
+        return None
+    from .validate import wilson_interval
+
+    p1, p2 = k1 / n1, k2 / n2
+    (l1, u1), (l2, u2) = wilson_interval(k1, n1), wilson_interval(k2, n2)
+    d = p1 - p2
+    return d, d - math.sqrt((p1 - l1) ** 2 + (u2 - p2) ** 2), d + math.sqrt((u1 - p1) ** 2 + (p2 - l2) ** 2)
+
+
+def mean_difference(a: dict | None, b: dict | None) -> dict | None:
+    """The difference of two figures' means (``_stats`` dicts: mean, population sd, n) and, when
+    both have at least two trials, its 95 % Welch interval; None when either is missing."""
+    if not a or not b:
+        return None
+    d = a["mean"] - b["mean"]
+    if a["n"] < 2 or b["n"] < 2:
+        return {"difference": d, "ci95": None}
+    va, vb = (s["sd"] ** 2 * s["n"] / (s["n"] - 1) / s["n"] for s in (a, b))  # squared standard errors
+    se = math.sqrt(va + vb)
+    if se == 0.0:
+        return {"difference": d, "ci95": [d, d]}
+    from scipy.stats import t
+
+    dof = se ** 4 / (va ** 2 / (a["n"] - 1) + vb ** 2 / (b["n"] - 1))
+    half = float(t.ppf(0.975, dof)) * se
+    return {"difference": d, "ci95": [d - half, d + half]}
+
+
+def _trials_phrase(n1: int, n2: int) -> str:
+    return f"{n1} trials each" if n1 == n2 else f"{n1} and {n2} trials"
+
+
+def compare_with_baseline(results: dict) -> dict:
+    """Each row of a prototype against the same row of the baseline (see the module docstring)."""
+    rows, base, paper = results["rows"], results["baseline"]["rows"], results.get("paper", {})
+    other = results["baseline"]["prototype"].get("spec", "the baseline")
+    out = {}
+    for name, r in rows.items():
+        b = base.get(name)
+        if b is None:
+            out[name] = {"verdict": "—", "against": other, "verdict_text": f"— ({other} has no such row)",
+                         "notes": [f"{other} did not fly this row."]}
+            continue
+        n1, k1, n2, k2 = r["trials"], r["successes"], b["trials"], b["successes"]
+        diff = rate_difference(k1, n1, k2, n2)
+        notes = []
+        if diff is None:
+            verdict, text = "—", "— (no trials)"
+        else:
+            d, lo, hi = diff
+            verdict = "better" if lo > 0 else "worse" if hi < 0 else "same"
+            text = (f"{verdict} than {other}" if verdict != "same" else
+                    f"same as {other}: not distinguishable with {_trials_phrase(n1, n2)}")
+            notes.append(f"Success {k1}/{n1} ({r['ci95'][0]:.2f}–{r['ci95'][1]:.2f}) against {other}'s {k2}/{n2} "
+                         f"({b['ci95'][0]:.2f}–{b['ci95'][1]:.2f}): difference {d:+.2f}, 95 % interval "
+                         f"{lo:+.2f} to {hi:+.2f}"
+                         + (f": not distinguishable with {_trials_phrase(n1, n2)}." if verdict == "same" else
+                            f": {verdict}."))
+        figures = {}
+        for key, scale, unit, digits, label in BASELINE_FIGURES:
+            m = mean_difference(r["stats"].get(key), b["stats"].get(key))
+            if m is None:
+                continue
+            figures[key] = m
+            mine, theirs = r["stats"][key]["mean"], b["stats"][key]["mean"]
+            spread = (f" (95 % interval {m['ci95'][0] * scale:+.{digits}f} to {m['ci95'][1] * scale:+.{digits}f})"
+                      if m["ci95"] is not None else " (one trial on a side: no spread)")
+            notes.append(f"{label} {mine * scale:.{digits}f}{unit} against {theirs * scale:.{digits}f}{unit}: "
+                         f"{m['difference'] * scale:+.{digits}f}{unit}{spread}.")
+        p = paper.get(name) or {}
+        said = [f"{p['successes']}/{p['trials']}" if p.get("successes") is not None else (p.get("result") or ""),
+                f"C_B {p['intensity']}" if p.get("intensity") is not None else "",
+                f"full stop {p['full_stop_s'] * 1e3:.0f} ms" if p.get("full_stop_s") is not None else ""]
+        if any(said):
+            notes.append("The paper's ARQ (for reference, not the verdict): " + ", ".join(x for x in said if x) + ".")
+        notes += _stuck(r)
+        if r.get("errors"):
+            notes.append(f"{len(r['errors'])} trial(s) failed with an error: {r['errors'][0]}")
+        out[name] = {"verdict": verdict, "against": other, "verdict_text": text, "notes": notes,
+                     "success_difference": None if diff is None else {"difference": diff[0],
+                                                                      "ci95": [diff[1], diff[2]]},
+                     "figures": figures}
     return out
 
 

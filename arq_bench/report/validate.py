@@ -156,7 +156,8 @@ def _describe(prototype: Prototype) -> dict:
     """What the report says of a prototype: its name, file, values hash and mass as built."""
     meta = read_metadata(prototype.urdf_dir / variant_filename(prototype.name, "compliant")) or {}
     out = {"name": prototype.spec.name, "spec": prototype.name, "spec_path": prototype.spec.source_path,
-           "spec_sha": prototype.digest, "total_mass_kg": meta.get("total_mass_kg")}
+           "spec_sha": prototype.digest, "total_mass_kg": meta.get("total_mass_kg"),
+           "paper_arq": prototype.is_paper_arq}
     if prototype.uncertain:
         from ..uncertainty import tolerance_digest, uncertain_numbers
 

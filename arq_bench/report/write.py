@@ -285,6 +285,38 @@ def _uncertain_table(results: dict) -> list[str]:
             *_side_by_side(results["rows"], u["rows"], (*SIDE_BY_SIDE_FIGURES, MASS_FIGURE))]
 
 
+def _is_paper(results: dict) -> bool:
+    return results["prototype"].get("paper_arq", True)
+
+
+def _against(results: dict) -> str:
+    """What the rows are judged against: the paper (the paper's ARQ), the baseline, or nothing."""
+    if _is_paper(results):
+        return "against the paper"
+    if "baseline" in results:
+        return f"against the baseline {results['baseline']['prototype']['spec']}"
+    return "not judged: no baseline"
+
+
+def _verdict_sentence(results: dict, comparisons: dict) -> list[str]:
+    """For a prototype that is not the paper's ARQ: how its rows are judged (module docstring of
+    compare.py), before the table."""
+    if _is_paper(results):
+        return []
+    proto = results["prototype"]
+    if "baseline" not in results:
+        return [f"{proto['spec']} is not the paper's ARQ (its values hash differs from the packaged cad/arq.toml's): "
+                "the paper's figures, in parentheses, are another robot's and judge nothing here. Validate with "
+                "`--baseline SPEC` to judge each row against a prototype of your own.", ""]
+    return [f"{proto['spec']} is not the paper's ARQ: each row is judged against the same row of the baseline "
+            f"{results['baseline']['prototype']['spec']} (the paper's figures, in parentheses, for reference). Better "
+            "or worse when the 95 % interval of the difference of the success rates (Newcombe's hybrid score "
+            "interval, from the two Wilson intervals) lies wholly above or below zero, else the same: not "
+            "distinguishable with those trials (the trials are paired by seed, which this interval does not use: "
+            "it errs towards \"same\"). The figures' differences, with their 95 % Welch intervals, are in the row "
+            "by row section.", ""]
+
+
 def render_markdown(results: dict, comparisons: dict, figures) -> str:
     rows = results["rows"]
     paper = results["paper"]
@@ -302,8 +334,9 @@ def render_markdown(results: dict, comparisons: dict, figures) -> str:
         "",
         _criterion_sentence(results),
         "",
+        *_verdict_sentence(results, comparisons),
         "| experiment | paper | simulation: success (95 % CI) | outcomes | speed at contact (paper) | "
-        "intensity C_B (paper) | full stop (paper) | hovering again (paper) | verdict |",
+        f"intensity C_B (paper) | full stop (paper) | hovering again (paper) | verdict ({_against(results)}) |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for name, r in rows.items():
@@ -323,12 +356,13 @@ def render_markdown(results: dict, comparisons: dict, figures) -> str:
             speed = _fmt(r["stats"]["vehicle_speed_after_hit_m_s"], 1.0, " m/s after the hit") + (
                 f" ({paper_speed} m/s)" if paper_speed else "")
         lines.append(f"| {r['title']} | {paper_rate} | {r['successes']}/{r['trials']} ({lo:.2f}–{hi:.2f}) | "
-                     f"{outcomes} | {speed} | {intensity} | {stop} | {hover} | {c['verdict']} |")
+                     f"{outcomes} | {speed} | {intensity} | {stop} | {hover} | {c.get('verdict_text', c['verdict'])} |")
     if "uncertain" in results:
         lines += _uncertain_table(results)
     if "baseline" in results:
         lines += _baseline_table(results)
-    lines += ["", "## Row by row: where the simulation agrees with the paper, and where not, and why", ""]
+    lines += ["", "## Row by row: where the simulation agrees with the paper, and where not, and why" if
+              _is_paper(results) else f"## Row by row: against {_against(results)}", ""]
     for name, r in rows.items():
         c = comparisons[name]
         lines.append(f"**{r['title']}.** " + " ".join(c["notes"]))

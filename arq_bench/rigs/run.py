@@ -49,6 +49,12 @@ class Prototype:
         """A short hash of the spec's values (a stored trial is tied to them)."""
         return hashlib.sha256(self.spec.canonical_json.encode()).hexdigest()[:16]
 
+    @property
+    def is_paper_arq(self) -> bool:
+        """Whether this robot is the paper's ARQ: its values hash is the packaged paper ARQ's
+        (a copy of cad/arq.toml in a workspace of its own counts, a changed number does not)."""
+        return self.digest == paper_arq_digest()
+
     @classmethod
     def of(cls, workspace: Workspace, scenario: Scenario | None = None, spec: str | Path | None = None,
            overrides: dict | None = None, uncertain: bool = False) -> Prototype:
@@ -81,6 +87,18 @@ class Prototype:
             if not same:
                 raise ArqError(f"{path}: missing or out of date; run `arq-bench urdf build --spec "
                                f"{self.spec.source_path}`")
+
+
+_PAPER_DIGEST: list[str] = []
+
+
+def paper_arq_digest() -> str:
+    """The values hash (:attr:`Prototype.digest`) of the packaged paper ARQ's spec."""
+    if not _PAPER_DIGEST:
+        from ..workspace import default_spec_path
+
+        _PAPER_DIGEST.append(hashlib.sha256(load_spec(default_spec_path()).canonical_json.encode()).hexdigest()[:16])
+    return _PAPER_DIGEST[0]
 
 
 def trial_task(spec: TrialSpec) -> dict:

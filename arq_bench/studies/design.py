@@ -20,7 +20,8 @@ workspace's ``results/``, so a killed search resumes: a trial left running by th
 failed and tried again, and its campaigns are found stored). The first trial is the prototype as
 it is, the baseline. ``write_best`` saves the best candidate as a new spec whose changed numbers
 say ``source = "derived"`` and name the command, builds its URDFs, and measures it again on seeds
-the search never saw.
+the search never saw. Optuna's parameter importances are reported only from enough completed
+trials to support them (:func:`importance_gate`: at least 10, and 3 per varied number).
 """
 
 from __future__ import annotations
@@ -82,6 +83,23 @@ class DesignAxis:
         return self.field.split(".", 1)[0]
 
 
+def check_meetable(target: float, trials: int) -> None:
+    """Refuse (one line) a limit-speed search whose cells of ``trials`` trials could never meet
+    ``target`` (the envelope's rule: the 95 % Wilson lower bound at least the target), so that
+    every candidate would score the same."""
+    from .envelope import min_trials_to_meet, wilson_bounds
+
+    least = min_trials_to_meet(target)
+    if least is not None and trials >= least:
+        return
+    best = wilson_bounds(1.0, trials)[0]
+    raise ArqError(f"--target {target:g} with --trials {trials}: no speed can meet it (a cell meets the target only "
+                   f"when its 95 % interval's lower bound does, and {trials}/{trials} gives {best:.2f}), so every "
+                   "candidate would score the same; "
+                   + (f"give --trials {least} or more, or a --target of at most {math.floor(best * 100) / 100:g}"
+                      if least else "a target of 1 cannot be met"))
+
+
 @dataclass
 class Evaluation:
     """What one candidate's campaigns measured."""
@@ -114,6 +132,7 @@ class Study:
         self.workers, self.scheduler, self.progress = workers, scheduler, progress
         self.uncertain = uncertain  # every candidate's trials fly robots drawn from its tolerances
         if objective == "limit-speed":
+            check_meetable(target, trials)
             if speeds is None:
                 v = self.scenario.conditions.speed_m_s
                 speeds = Axis("conditions.speed_m_s", tuple(round(v * (0.75 + 0.125 * i), 3) for i in range(13)))
@@ -291,20 +310,48 @@ def summary(study: Study, opt) -> dict:
     best = (max if opt.direction == optuna.study.StudyDirection.MAXIMIZE else min)(
         done, key=lambda t: t.value, default=None)
     importances = {}
-    if len(done) >= 3 and len({t.value for t in done}) > 1:  # (every value the same: nothing to tell apart)
+    why_not = importance_gate(len(done), len(study.axes), len({t.value for t in done}))
+    if why_not is None:
         try:
             importances = {k: float(v) for k, v in optuna.importance.get_param_importances(opt).items()}
-        except (RuntimeError, ValueError):
-            importances = {}
+        except (RuntimeError, ValueError) as exc:
+            why_not = f"Optuna could not rank them ({exc})"
     return {"study": study.name, "objective": study.objective, "direction": opt.direction.name.lower(),
             "finished": len(done) + len(refused), "refused": len(refused),
             "refusals": {t.number: t.user_attrs.get("refused") for t in refused},
             "baseline": row(base), "best": row(best), "importances": importances,
+            "importances_withheld": why_not,
             "history": [{"number": t.number, "value": t.value, "values": dict(t.params)} for t in done]}
 
 
-def figures(opt, folder: Path) -> list[Path]:
-    """Optuna's optimisation history and parameter importances, as PNGs in ``folder``."""
+IMPORTANCE_MIN_TRIALS = 10
+"""Parameter importances are printed only from at least this many completed trials ..."""
+IMPORTANCE_TRIALS_PER_NUMBER = 3
+"""... and at least this many per varied number (Optuna's fANOVA fits a random forest to the
+completed trials: from a handful of them its ranking is noise)."""
+
+
+def importance_trials_needed(numbers: int) -> int:
+    """The completed trials a study varying ``numbers`` numbers needs for its importances."""
+    return max(IMPORTANCE_MIN_TRIALS, IMPORTANCE_TRIALS_PER_NUMBER * numbers)
+
+
+def importance_gate(completed: int, numbers: int, distinct_values: int) -> str | None:
+    """Why the importances are withheld (None: they may be computed): too few completed trials
+    (fewer than :func:`importance_trials_needed`), or every trial scored the same."""
+    need = importance_trials_needed(numbers)
+    if completed < need:
+        return (f"{completed} completed trial(s), {need} needed for {numbers} varied number(s) (at least "
+                f"{IMPORTANCE_MIN_TRIALS}, and {IMPORTANCE_TRIALS_PER_NUMBER} per number)")
+    if distinct_values < 2:
+        return f"all {completed} completed trials scored the same: nothing to tell the numbers apart"
+    return None
+
+
+def figures(opt, folder: Path, numbers: int | None = None) -> list[Path]:
+    """Optuna's optimisation history and parameter importances, as PNGs in ``folder``; the
+    importances only when :func:`importance_gate` allows them (``numbers``: the varied numbers,
+    default the study's parameters)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -320,7 +367,9 @@ def figures(opt, folder: Path) -> list[Path]:
         ax.figure.savefig(path, dpi=110, bbox_inches="tight")
         plt.close(ax.figure)
         out.append(path)
-    if len(done) >= 3 and len({t.value for t in done}) > 1:
+    if numbers is None:
+        numbers = len({k for t in done for k in t.params})
+    if importance_gate(len(done), numbers, len({t.value for t in done})) is None:
         try:
             ax = ovm.plot_param_importances(opt)
         except (RuntimeError, ValueError):

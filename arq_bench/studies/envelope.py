@@ -9,17 +9,25 @@ scenario's seed), so neighbouring cells differ by their conditions only.
 
 Per cell: the success rate with its 95 % Wilson interval, the outcomes, and the *limiting
 quantity* of its failures (:func:`limiting_quantity`: hard-stop load, cage load, tilt, floor,
-stuck, undetected). Along the speed axis, per combination of the other axes, the *limit speed*
-is the highest grid speed below the first one that misses ``target`` (every slower one meets it:
-how fast the prototype can collide and still fly on), with what limits it: the limiting
-quantity of the first failing cell.
+stuck, undetected). A cell *meets* the target only when its interval's lower bound is at least
+the target, *misses* it when its upper bound is below, and is *undecided* when the interval
+straddles it, with the trials it would need (:func:`trials_needed`: at its observed rate, the
+fewest trials whose interval would lie wholly on one side; none can make it meet if the rate is
+not above the target). So a few trials decide nothing near a high target: 3/3 is 0.44-1.00, and
+meeting 0.95 takes at least 73 trials, all successes (:func:`min_trials_to_meet`).
 
-``adaptive``: the same limit from fewer trials. A cell *meets* the target when at least
-``ceil(target x N)`` of its N trials succeed, so its verdict is known as soon as that many have
-succeeded or too many have failed for it (curtailed sampling: the verdict is the full cell's,
-exactly); trials are run in small batches until then. Along the speed axis the first failing
-cell is found by bisection over the grid (this assumes success falls with speed, which the
-grid mode does not: it finds the first failing speed by looking at every one).
+Along the speed axis, per combination of the other axes, the *limit speed* is the highest grid
+speed below the first cell that does not meet ``target`` (every slower one meets it: how fast
+the prototype can collide and still fly on), from decided cells only: when that first cell is a
+miss, the limit is exact on the grid, with what limits it (the miss's limiting quantity); when it
+is undecided the limit is "at least" the speed below it.
+
+``adaptive``: the same limit from fewer trials. A cell's verdict is that of its full N trials,
+known as soon as the trials still to run cannot change it (curtailed sampling: the successes so
+far already reach the fewest of N that meet, or cannot reach the most of N that miss, or neither
+whatever the rest do; :func:`_decide`), so trials are run in small batches until then. Along the
+speed axis the first cell that does not meet is found by bisection over the grid (this assumes
+success falls with speed, which the grid mode does not: it looks at every speed).
 """
 
 from __future__ import annotations
@@ -127,8 +135,9 @@ class Cell:
     outcomes: dict = field(default_factory=dict)
     causes: dict = field(default_factory=dict)
     ci95: tuple = (0.0, 1.0)
-    meets: bool | None = None
+    meets: bool | None = None  # True: meets the target, False: misses it, None: undecided (or not run)
     planned: int = 0  # the cell's full size
+    needed: dict | None = None  # an undecided cell: trials_needed()
 
     @property
     def rate(self) -> float | None:
@@ -138,16 +147,100 @@ class Cell:
     def limiting(self) -> str | None:
         return max(self.causes, key=lambda c: (self.causes[c], c)) if self.causes else None
 
+    @property
+    def verdict(self) -> str:
+        return "meets" if self.meets else "misses" if self.meets is False else "undecided"
+
+    def decide(self, target: float) -> None:
+        """Set the verdict from the trials run (module docstring)."""
+        self.meets = verdict(self.successes, self.trials, target)
+        self.needed = None if self.meets is not None else trials_needed(self.successes, self.trials, target)
+
     def as_dict(self) -> dict:
         return {"values": self.values, "campaign": self.campaign, "trials": self.trials, "planned": self.planned,
                 "successes": self.successes, "success_rate": self.rate, "ci95": list(self.ci95),
-                "meets_target": self.meets, "outcomes": self.outcomes, "failure_causes": self.causes,
-                "limiting_quantity": self.limiting}
+                "meets_target": self.meets, "verdict": self.verdict, "trials_needed": self.needed,
+                "outcomes": self.outcomes, "failure_causes": self.causes, "limiting_quantity": self.limiting}
 
 
-def required_successes(target: float, n: int) -> int:
-    """The fewest successes of n that meet a target rate."""
-    return math.ceil(target * n - 1e-9)
+Z95 = 1.959963984540054
+"""The normal quantile of a two-sided 95 % interval (what scipy's Wilson interval uses)."""
+
+
+def wilson_bounds(rate: float, n: float) -> tuple[float, float]:
+    """The 95 % Wilson score interval of an observed rate over n trials (n need not be whole:
+    the rate held over more trials)."""
+    z2 = Z95 * Z95
+    centre = (rate + z2 / (2 * n)) / (1 + z2 / n)
+    half = Z95 / (1 + z2 / n) * math.sqrt(rate * (1 - rate) / n + z2 / (4 * n * n))
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def verdict(successes: int, trials: int, target: float) -> bool | None:
+    """True when the 95 % Wilson interval of successes/trials lies at or above ``target`` (its
+    lower bound at least the target), False when wholly below it, None (undecided) when it
+    straddles it, or without trials."""
+    if not trials:
+        return None
+    from ..report.validate import wilson_interval
+
+    lo, hi = wilson_interval(successes, trials)
+    return True if lo >= target else False if hi < target else None
+
+
+MAX_TRIALS_NEEDED = 10 ** 9
+"""Beyond this many trials :func:`trials_needed` says "more than" (a rate a hair from the target)."""
+
+
+def trials_needed(successes: int, trials: int, target: float) -> dict | None:
+    """What an undecided cell would need: at its observed rate, the fewest trials whose 95 %
+    Wilson interval lies wholly above the target (``"to": "meet"``, a rate above the target) or
+    wholly below it (``"to": "miss"``, a rate below); None for a rate exactly at the target
+    (no number of trials decides it) or no trials. ``"trials"`` is None when more than
+    :data:`MAX_TRIALS_NEEDED` would be needed."""
+    if not trials:
+        return None
+    rate = successes / trials
+    if rate == target:
+        return None
+    to = "meet" if rate > target else "miss"
+
+    def decided(m: int) -> bool:
+        lo, hi = wilson_bounds(rate, m)
+        return lo >= target if to == "meet" else hi < target
+
+    # The bound moves towards the rate as the trials grow: double, then bisect.
+    hi = max(1, trials)
+    while not decided(hi):
+        hi *= 2
+        if hi > MAX_TRIALS_NEEDED:
+            return {"to": to, "trials": None, "rate": rate}
+    lo = 0
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if decided(mid):
+            hi = mid
+        else:
+            lo = mid
+    return {"to": to, "trials": hi, "rate": rate}
+
+
+def min_trials_to_meet(target: float) -> int | None:
+    """The fewest trials whose 95 % Wilson lower bound can reach ``target`` (all of them
+    successes: n / (n + z^2) >= target); None for a target of 1, which none can."""
+    if target >= 1.0:
+        return None
+    return math.ceil(target * Z95 * Z95 / (1 - target) - 1e-9)
+
+
+def needed_text(needed: dict | None) -> str:
+    """An undecided cell's need, in words."""
+    if needed is None:
+        return "at its rate no number of trials decides it"
+    many = f"{needed['trials']}" if needed["trials"] is not None else f"more than {MAX_TRIALS_NEEDED}"
+    if needed["to"] == "meet":
+        return f"at its rate ({needed['rate']:.2f}) {many} trials would meet the target"
+    return f"at its rate ({needed['rate']:.2f}) it cannot meet the target; {many} trials would decide a miss"
 
 
 @dataclass
@@ -266,7 +359,7 @@ def run_envelope(scenario_ref: str, axes: list[Axis], prototype: Prototype, work
         if speed is None:
             cell = Cell(fixed, planned=n)
             runner.run(cell, n)
-            cell.meets = cell.successes >= required_successes(target, n)
+            cell.decide(target)
             cells.append(cell)
             continue
         column = [Cell({**fixed, speed.field: v}, planned=n) for v in speed.values]
@@ -275,7 +368,7 @@ def run_envelope(scenario_ref: str, axes: list[Axis], prototype: Prototype, work
         else:
             for cell in column:
                 runner.run(cell, n)
-                cell.meets = cell.successes >= required_successes(target, n)
+                cell.decide(target)
         cells += [c for c in column if c.trials]
         limits.append(_limit(fixed, speed, column))
     return Envelope(base.name, {"spec": prototype.name, "spec_path": prototype.spec.source_path,
@@ -292,24 +385,38 @@ def _speed_axis(axes: list[Axis], along: str | None) -> Axis | None:
     return next((a for a in axes if a.field in SPEED_FIELDS), None)
 
 
-def _decide(cell: Cell, runner: _Runner, n: int, target: float) -> bool:
+def _bounds_of_n(n: int, target: float) -> tuple[int, int]:
+    """Of n trials: the fewest successes that meet the target (n + 1 if none do) and the most
+    that miss it (-1 if none do). The verdict of a count between the two is undecided."""
+    counts = range(n + 1)
+    k_meet = next((k for k in counts if verdict(k, n, target) is True), n + 1)
+    k_miss = max((k for k in counts if verdict(k, n, target) is False), default=-1)
+    return k_meet, k_miss
+
+
+def _decide(cell: Cell, runner: _Runner, n: int, target: float) -> bool | None:
     """Add trials to a cell a batch at a time until its verdict is the full cell's (curtailed
-    sampling)."""
-    need = required_successes(target, n)
+    sampling): True (meets), False (misses) or None (undecided, whatever the rest of its trials
+    do)."""
+    k_meet, k_miss = _bounds_of_n(n, target)
     done = 0
     while True:
         done = min(n, done + BATCH)
         runner.run(cell, done)
-        failures = cell.trials - cell.successes
-        if cell.successes >= need:
+        rest = n - cell.trials
+        if cell.successes >= k_meet:
             cell.meets = True
-            return True
-        if failures > n - need:
+        elif cell.successes + rest <= k_miss:
             cell.meets = False
-            return False
-        if done >= n:  # (cannot happen: one of the two above holds by then)
-            cell.meets = cell.successes >= need
+        elif cell.successes > k_miss and cell.successes + rest < k_meet:
+            cell.meets = None
+        elif done < n:
+            continue
+        else:  # (cannot happen: with no trial left one of the three holds)
+            cell.decide(target)
             return cell.meets
+        cell.needed = None if cell.meets is not None else trials_needed(cell.successes, cell.trials, target)
+        return cell.meets
 
 
 def _bisect(column: list[Cell], runner: _Runner, n: int, target: float) -> None:
@@ -320,26 +427,33 @@ def _bisect(column: list[Cell], runner: _Runner, n: int, target: float) -> None:
     lo, hi = -1, len(column)
     while hi - lo > 1:
         mid = (lo + hi) // 2
-        if _decide(column[mid], runner, n, target):
+        if _decide(column[mid], runner, n, target) is True:  # (an undecided cell does not meet)
             lo = mid
         else:
             hi = mid
 
 
 def _limit(fixed: dict, speed: Axis, column: list[Cell]) -> dict:
-    """The limit speed of one column: the highest speed below its first failing cell (of those
-    run), and the first failing cell's limiting quantity."""
-    first_fail = next((i for i, c in enumerate(column) if c.meets is False), None)
-    if first_fail is None:
-        top = len(column) - 1
+    """The limit speed of one column, from decided cells: the highest speed below its first cell
+    (of those run) that does not meet the target; exact when that cell misses (with its limiting
+    quantity), "at least" when it is undecided (with the trials it would need)."""
+    first = next((i for i, c in enumerate(column) if c.trials and c.meets is not True), None)
+    if first is None:
+        top = max((i for i, c in enumerate(column) if c.trials), default=len(column) - 1)
         return {"fixed": fixed, "limit_speed_m_s": column[top].values[speed.field], "bound": "at least",
                 "limiting_quantity": None}
-    if first_fail == 0:
-        return {"fixed": fixed, "limit_speed_m_s": None, "bound": "below the range",
-                "limiting_quantity": column[0].limiting, "first_failing_speed_m_s": speed.values[0]}
-    return {"fixed": fixed, "limit_speed_m_s": column[first_fail - 1].values[speed.field], "bound": "",
-            "limiting_quantity": column[first_fail].limiting,
-            "first_failing_speed_m_s": column[first_fail].values[speed.field]}
+    cell = column[first]
+    out = {"fixed": fixed, "limiting_quantity": cell.limiting if cell.meets is False else None}
+    if cell.meets is None:
+        out.update(undecided_speed_m_s=cell.values[speed.field], trials_needed=cell.needed)
+    else:
+        out["first_failing_speed_m_s"] = cell.values[speed.field]
+    if first == 0:
+        out.update(limit_speed_m_s=None, bound="below the range" if cell.meets is False else "undecided")
+    else:
+        out.update(limit_speed_m_s=column[first - 1].values[speed.field],
+                   bound="" if cell.meets is False else "at least")
+    return out
 
 
 def write_envelope(env: Envelope, out_dir: Path) -> list[Path]:
@@ -375,7 +489,7 @@ def _figure(env: Envelope, path: Path) -> None:
             for c in mine:
                 i, j = y_axis.values.index(c.values[y_axis.field]), speed.values.index(c.values[speed.field])
                 grid[i, j] = c.rate if c.rate is not None else np.nan
-                mark = CAUSE_MARKS.get(c.limiting, "") if c.meets is False else ""
+                mark = CAUSE_MARKS.get(c.limiting, "") if c.meets is False else "?" if c.meets is None else ""
                 ax.text(j, i, f"{c.successes}/{c.trials}\n{mark}", ha="center", va="center", fontsize=7)
             im = ax.imshow(grid, origin="lower", aspect="auto", vmin=0, vmax=1, cmap="RdYlGn")
             ax.set_yticks(range(len(y_axis.values)), [str(v) for v in y_axis.values])
@@ -398,8 +512,9 @@ def _figure(env: Envelope, path: Path) -> None:
             hi = [c.ci95[1] - c.rate for c in mine]
             ax.errorbar(xs, rates, yerr=[lo, hi], fmt="o-", capsize=3, label="success (95 % CI)")
             for c in mine:
-                if c.meets is False and c.limiting:
-                    ax.annotate(c.limiting, (c.values[speed.field], c.rate), textcoords="offset points",
+                label = c.limiting if c.meets is False else "undecided" if c.meets is None else None
+                if label:
+                    ax.annotate(label, (c.values[speed.field], c.rate), textcoords="offset points",
                                 xytext=(0, -14), ha="center", fontsize=7)
             ax.axhline(env.target, color="grey", linestyle="--", linewidth=1, label=f"target {env.target:g}")
             for lim in env.limits:
@@ -415,7 +530,8 @@ def _figure(env: Envelope, path: Path) -> None:
         ax.set_title(title, fontsize=9)
     if others:
         fig.text(0.01, -0.06, "cells that miss the target, by their limiting quantity: "
-                 + ", ".join(f"{m} {c}" for c, m in CAUSE_MARKS.items()), fontsize=7)
+                 + ", ".join(f"{m} {c}" for c, m in CAUSE_MARKS.items())
+                 + "; ? undecided (the 95 % interval straddles the target)", fontsize=7)
     tmp = path.with_name(f".{path.name}.tmp.png")
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(tmp, dpi=110, bbox_inches="tight")
