@@ -362,7 +362,7 @@ def render_markdown(results: dict, comparisons: dict, figures) -> str:
     if "baseline" in results:
         lines += _baseline_table(results)
     lines += ["", "## Row by row: where the simulation agrees with the paper, and where not, and why" if
-              _is_paper(results) else f"## Row by row: against {_against(results)}", ""]
+              _is_paper(results) else f"## Row by row: {_against(results)}", ""]
     for name, r in rows.items():
         c = comparisons[name]
         lines.append(f"**{r['title']}.** " + " ".join(c["notes"]))

@@ -3,7 +3,9 @@ adaptive search reaching the full grid's limit speed with a third of its trials.
 
 from __future__ import annotations
 
+import itertools
 import json
+import math
 
 import pytest
 
@@ -11,7 +13,9 @@ from arq_bench.campaign import ResultStore
 from arq_bench.cli import main
 from arq_bench.errors import ArqError
 from arq_bench.rigs.run import Prototype
-from arq_bench.studies.envelope import Axis, limiting_quantity, required_successes, run_envelope
+from arq_bench.report.validate import wilson_interval
+from arq_bench.studies.envelope import (Z95, Axis, Cell, _decide, _limit, limiting_quantity, min_trials_to_meet,
+                                        run_envelope, trials_needed, verdict)
 from arq_bench.workspace import packaged
 
 CHEAP = {"conditions.run_up_m": 1.0, "conditions.cruise_s": 0.1, "trials.duration_s": 4.5}
@@ -41,9 +45,70 @@ def test_a_failure_is_named_by_what_limited_it():
     assert limiting_quantity("stuck", {}, crit) == "stuck"
 
 
-def test_required_successes_is_the_target_rounded_up():
-    assert required_successes(0.95, 10) == 10 and required_successes(0.95, 20) == 19
-    assert required_successes(0.8, 10) == 8 and required_successes(1.0, 7) == 7
+def test_a_cell_meets_the_target_only_when_its_wilson_lower_bound_does():
+    # The report's case: 3/3 is 0.44-1.00, which straddles 0.95: undecided, not "meets".
+    assert wilson_interval(3, 3)[0] < 0.5 and verdict(3, 3, 0.95) is None
+    assert verdict(10, 10, 0.7) is True and verdict(9, 10, 0.7) is None  # 10/10: 0.72-1.00; 9/10: 0.60-0.98
+    assert verdict(4, 10, 0.7) is False and verdict(5, 10, 0.7) is None  # 4/10: upper 0.69 < 0.7; 5/10: 0.76
+    assert verdict(0, 0, 0.5) is None
+
+
+def test_the_trials_an_undecided_cell_needs_are_the_fewest_whose_bound_crosses_the_target():
+    # 3/3 at 0.95: all successes, n / (n + z^2) >= 0.95 from n = 73 on (scipy's Wilson bound at the counts).
+    need = trials_needed(3, 3, 0.95)
+    assert need == {"to": "meet", "trials": 73, "rate": 1.0} == {**need, "trials": min_trials_to_meet(0.95)}
+    assert wilson_interval(73, 73)[0] >= 0.95 > wilson_interval(72, 72)[0]
+    # Any rate: the Wilson bound is the target when the score test is at z, (rate - t)^2 = z^2 t (1 - t) / n,
+    # so the bound is past the target from n = z^2 t (1 - t) / (rate - t)^2 on.
+    for k, n, target in ((9, 10, 0.8), (19, 20, 0.9), (7, 10, 0.5), (3, 10, 0.5), (6, 10, 0.7), (1, 3, 0.5)):
+        rate = k / n
+        closed = math.ceil(Z95 ** 2 * target * (1 - target) / (rate - target) ** 2)
+        got = trials_needed(k, n, target)
+        assert got["to"] == ("meet" if rate > target else "miss")
+        assert got["trials"] == closed
+    assert trials_needed(5, 10, 0.5) is None  # a rate at the target: no number of trials decides it
+    assert min_trials_to_meet(1.0) is None
+
+
+def test_the_limit_speed_comes_from_decided_cells_only():
+    speed = Axis("conditions.speed_m_s", (2.0, 2.5, 3.0, 3.5))
+
+    def column(*verdicts):
+        cells = []
+        for v, meets in zip(speed.values, verdicts):
+            c = Cell({speed.field: v}, trials=10, successes=10 if meets else 9 if meets is None else 2)
+            c.meets, c.causes = meets, ({} if meets else {"cage load": 1})
+            cells.append(c)
+        return cells
+
+    undecided = _limit({}, speed, column(True, True, None, False))
+    assert (undecided["limit_speed_m_s"], undecided["bound"], undecided["undecided_speed_m_s"]) == (2.5, "at least", 3.0)
+    assert undecided["limiting_quantity"] is None
+    exact = _limit({}, speed, column(True, False, False, False))
+    assert (exact["limit_speed_m_s"], exact["bound"], exact["limiting_quantity"]) == (2.0, "", "cage load")
+    assert _limit({}, speed, column(None, True, True, True))["bound"] == "undecided"
+    assert _limit({}, speed, column(False, True, True, True))["bound"] == "below the range"
+    assert _limit({}, speed, column(True, True, True, True))["limit_speed_m_s"] == 3.5
+
+
+class _Scripted:
+    """A runner whose cell's trials succeed as scripted (1 success, 0 failure), in order."""
+
+    def __init__(self, script):
+        self.script, self.calls = script, []
+
+    def run(self, cell, n):
+        self.calls.append(n)
+        cell.trials, cell.successes = n, sum(self.script[:n])
+
+
+@pytest.mark.parametrize("n, target", [(6, 0.5), (8, 0.6), (7, 0.35)])
+def test_curtailed_cells_reach_the_full_cells_verdict_for_every_sequence_of_outcomes(n, target):
+    for bits in itertools.product((0, 1), repeat=n):
+        runner = _Scripted(bits)
+        got = _decide(Cell({}), runner, n, target)
+        assert got is verdict(sum(bits), n, target), bits
+        assert runner.calls[-1] <= n
 
 
 def test_the_adaptive_search_finds_the_grids_limit_with_a_third_of_its_trials(tmp_path):
