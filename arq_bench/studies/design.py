@@ -21,7 +21,7 @@ failed and tried again, and its campaigns are found stored). The first trial is 
 it is, the baseline. ``write_best`` saves the best candidate as a new spec whose changed numbers
 say ``source = "derived"`` and name the command, builds its URDFs, and measures it again on seeds
 the search never saw. Optuna's parameter importances are reported only from enough completed
-trials to support them (:func:`importance_gate`: at least 10, and 3 per varied number).
+trials to support them (:func:`importance_gate`: at least 20, and 6 per varied number).
 """
 
 from __future__ import annotations
@@ -324,11 +324,16 @@ def summary(study: Study, opt) -> dict:
             "history": [{"number": t.number, "value": t.value, "values": dict(t.params)} for t in done]}
 
 
-IMPORTANCE_MIN_TRIALS = 10
+IMPORTANCE_MIN_TRIALS = 20
 """Parameter importances are printed only from at least this many completed trials ..."""
-IMPORTANCE_TRIALS_PER_NUMBER = 3
-"""... and at least this many per varied number (Optuna's fANOVA fits a random forest to the
-completed trials: from a handful of them its ranking is noise)."""
+IMPORTANCE_TRIALS_PER_NUMBER = 6
+"""... and at least this many per varied number. Optuna's default evaluator (PED-ANOVA) compares
+the best 10 % of the trials with all of them, so under 20 trials that is one trial. Measured on
+an easy case (a random sampler, 20 studies each, an objective with no noise that depends ten
+times as much on one number as on each other one), that number ranked first in 50 % of the
+studies from 10 trials of 2 numbers, 90 % from 15 and every one from 20; 80 % from 20 trials of 4
+numbers, 95 % from 24, all from 28; 90 % from 30 trials of 6 numbers, all from 36. A campaign's
+objective is noisy, so this is a floor, not a guarantee."""
 
 
 def importance_trials_needed(numbers: int) -> int:

@@ -114,3 +114,54 @@ def test_a_search_under_uncertainty_flies_each_candidate_drawn_per_trial(tmp_pat
         assert spec.provenance["springs.stiffness_n_m"].tolerance.relative == DEFAULT_TOLERANCE["calibrated"]
         assert 0.0 < abs(drawn / k - 1) <= DEFAULT_TOLERANCE["calibrated"] + 1e-12
     assert out["finished"] == 2 and out["refused"] == 0
+
+
+def _optuna_study(n: int, params: int = 2):
+    """An in-memory Optuna study of n trials whose objective is mostly its first parameter."""
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    opt = optuna.create_study(direction="maximize", sampler=optuna.samplers.RandomSampler(seed=1))
+    opt.optimize(lambda t: 10 * t.suggest_float("a", 0, 1)
+                 + sum(t.suggest_float(f"p{i}", 0, 1) for i in range(1, params)), n_trials=n)
+    return opt
+
+
+def _summary_of(opt, params: int):
+    from types import SimpleNamespace
+
+    from arq_bench.studies.design import summary
+
+    axes = [DesignAxis(f"x.{i}", 0.0, 1.0) for i in range(params)]
+    return summary(SimpleNamespace(name="s", objective="success", axes=axes), opt)
+
+
+@pytest.mark.parametrize("n, params, shown", [(10, 2, False), (19, 2, False), (20, 2, True), (23, 4, False),
+                                             (24, 4, True)])
+def test_importances_are_reported_only_from_enough_completed_trials(n, params, shown):
+    """At least 20 completed trials, and 6 per varied number; else how many there are and are needed.
+    (From 10 trials of this objective Optuna ranks the number it hardly depends on first.)"""
+    out = _summary_of(_optuna_study(n, params), params)
+    if shown:
+        assert out["importances_withheld"] is None
+        assert next(iter(out["importances"])) == "a"  # the number the objective depends on ranks first
+    else:
+        need = max(20, 6 * params)
+        assert out["importances"] == {}
+        assert out["importances_withheld"] == (f"{n} completed trial(s), {need} needed for {params} varied "
+                                               "number(s) (at least 20, and 6 per number)")
+
+
+def test_a_limit_speed_search_no_speed_could_meet_is_refused_before_anything_is_written(tmp_path, capsys):
+    """--target 0.95 from 10 trials a cell: 10/10 is 0.72-1.00, so no cell meets it and every
+    candidate would score the same."""
+    assert main(["init", str(tmp_path / "ws")]) == 0
+    capsys.readouterr()
+    argv = ["design", "search", "wall_one_arm", "--project", str(tmp_path / "ws"), "--vary",
+            "springs.stiffness_n_m=6000:20000", "--objective", "limit-speed", "--trials", "10", "--no-progress"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert "--target 0.95 with --trials 10: no speed can meet it" in err and "--trials 73 or more" in err
+    assert "--target of at most 0.72" in err
+    assert not (tmp_path / "ws" / "results" / "rigs.sqlite").exists()

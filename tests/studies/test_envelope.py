@@ -112,13 +112,14 @@ def test_curtailed_cells_reach_the_full_cells_verdict_for_every_sequence_of_outc
 
 
 def test_the_adaptive_search_finds_the_grids_limit_with_a_third_of_its_trials(tmp_path):
+    """(Target 0.7: the highest 10 trials can meet, 10/10 giving a lower bound of 0.72.)"""
     ws = packaged(tmp_path)
     proto = Prototype.of(ws)
     speed = Axis.parse("conditions.speed_m_s=2.5:5.25:0.25")
     with ResultStore(tmp_path / "grid.sqlite") as store:
-        grid = run_envelope("wall_one_arm", [speed], proto, ws, store, target=0.95, trials=10, progress=False)
+        grid = run_envelope("wall_one_arm", [speed], proto, ws, store, target=0.7, trials=10, progress=False)
     with ResultStore(tmp_path / "adaptive.sqlite") as store:
-        fast = run_envelope("wall_one_arm", [speed], proto, ws, store, target=0.95, trials=10, adaptive=True,
+        fast = run_envelope("wall_one_arm", [speed], proto, ws, store, target=0.7, trials=10, adaptive=True,
                             progress=False)
     (g,), (a,) = grid.limits, fast.limits
     grid_trials = sum(c.trials for c in grid.cells)
