@@ -342,16 +342,17 @@ def _cmd_envelope(args) -> int:
     for c in env.cells:
         vals = "  ".join(f"{str(c.values[a.field]):>18s}" for a in env.axes)
         lo, hi = c.ci95
-        why = c.limiting or "" if c.meets is not None else needed_text(c.needed)
+        why = c.limiting or "" if c.meets is not None else f"({needed_text(c.needed)})"
         print(f"  {vals}   {c.successes:3d}/{c.trials:<3d} ({lo:.2f}-{hi:.2f}) {c.verdict:9s} {why}")
     for lim in env.limits:
         where = ", ".join(f"{k.rsplit('.', 1)[-1]} {v}" for k, v in lim["fixed"].items()) or "all"
         speed = lim["limit_speed_m_s"]
         said = (f"{lim['bound']} {speed:g}" if speed is not None and lim["bound"] else
-                f"{speed:g}" if speed is not None else lim["bound"])
+                f"{speed:g}" if speed is not None else "unknown" if lim["bound"] == "undecided" else lim["bound"])
         limit = f"; limited by {lim['limiting_quantity']}" if lim["limiting_quantity"] else ""
         if "undecided_speed_m_s" in lim:
-            limit += (f"; undecided at {lim['undecided_speed_m_s']:g} ({needed_text(lim['trials_needed'])})")
+            limit += (f"; the cell at {lim['undecided_speed_m_s']:g} is undecided: "
+                      f"{needed_text(lim['trials_needed'])}")
         print(f"limit speed ({where}): {said}{limit}")
     print(f"{sum(c.trials for c in env.cells)} trials; wrote {', '.join(_rel(p) for p in written)}; "
           f"campaigns in {_rel(db)}")

@@ -8,9 +8,11 @@ trial with the reason). A candidate that changes the model (its geometry, a part
 its own URDFs, built once into the study's folder. Its *objective* is measured by campaigns of
 the scenario, stored in the results database like any other:
 
-* ``limit-speed`` (maximise): the highest speed of ``--speeds`` at which the candidate recovers in
-  at least ``--target`` of ``--trials`` trials (:func:`~arq_bench.studies.envelope.run_envelope`,
-  adaptive: bisection over the speeds, cells decided by curtailed sampling);
+* ``limit-speed`` (maximise): the highest speed of ``--speeds`` up to which the candidate's cells of
+  ``--trials`` trials meet ``--target`` (the 95 % Wilson lower bound of the success rate at least
+  the target; :func:`~arq_bench.studies.envelope.run_envelope`, adaptive: bisection over the
+  speeds, cells decided by curtailed sampling; a search whose cells could never meet the target
+  is refused, :func:`check_meetable`);
 * ``success`` (maximise): its success rate over ``--trials`` trials at the scenario's conditions;
 * ``peak-load`` (minimise): its worst cage or hard-stop load as a share of the limit, the mean
   over the trials.

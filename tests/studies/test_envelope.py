@@ -12,10 +12,20 @@ import pytest
 from arq_bench.campaign import ResultStore
 from arq_bench.cli import main
 from arq_bench.errors import ArqError
-from arq_bench.rigs.run import Prototype
 from arq_bench.report.validate import wilson_interval
-from arq_bench.studies.envelope import (Z95, Axis, Cell, _decide, _limit, limiting_quantity, min_trials_to_meet,
-                                        run_envelope, trials_needed, verdict)
+from arq_bench.rigs.run import Prototype
+from arq_bench.studies.envelope import (
+    Z95,
+    Axis,
+    Cell,
+    _decide,
+    _limit,
+    limiting_quantity,
+    min_trials_to_meet,
+    run_envelope,
+    trials_needed,
+    verdict,
+)
 from arq_bench.workspace import packaged
 
 CHEAP = {"conditions.run_up_m": 1.0, "conditions.cruise_s": 0.1, "trials.duration_s": 4.5}
@@ -82,7 +92,8 @@ def test_the_limit_speed_comes_from_decided_cells_only():
         return cells
 
     undecided = _limit({}, speed, column(True, True, None, False))
-    assert (undecided["limit_speed_m_s"], undecided["bound"], undecided["undecided_speed_m_s"]) == (2.5, "at least", 3.0)
+    assert (undecided["limit_speed_m_s"], undecided["bound"]) == (2.5, "at least")
+    assert undecided["undecided_speed_m_s"] == 3.0
     assert undecided["limiting_quantity"] is None
     exact = _limit({}, speed, column(True, False, False, False))
     assert (exact["limit_speed_m_s"], exact["bound"], exact["limiting_quantity"]) == (2.0, "", "cage load")
