@@ -115,7 +115,7 @@ def compare_with_paper(results: dict) -> dict:
     return out
 
 
-BASELINE_FIGURES = (("intensity", 1.0, "", 2, "C_B"), ("full_stop_after_contact_s", 1e3, " ms", 0, "Full stop"),
+BASELINE_FIGURES = (("intensity", 1.0, "", 2, "C_B"), ("full_stop_after_contact_s", 1e3, " ms", 1, "Full stop"),
                     ("hover_again_s", 1.0, " s", 2, "Hovering again"))
 """The figures of a row compared with the baseline's: key, scale, unit, digits, name."""
 
