@@ -18,6 +18,10 @@ in the provenance):
    the intensity the detector reports;
 3. the point closest to (32 ms, 0.97) in relative terms.
 
+The contact stiffness is written as the factor that gives it on the paper's cage's model
+(``contact.cage_contact_factor``: 800 N/m over the model's 313,886 N/m at the tip, one sphere
+engaged), so that another cage's contact follows its own model (:mod:`arq_bench.parts.cage`).
+
 The cage's contact damping is assumed, not calibrated: 15 N s/m per contact point. (It was
 30 N s/m while the approach still arrived braking and pitched back; in steady, level flight
 at 2.58 m/s a 30 N s/m damper alone stops the vehicle in 29 ms whatever the contact stiffness
@@ -32,6 +36,7 @@ import itertools
 import math
 
 from ..errors import ArqError
+from ..parts.cage import cage_contact
 from ..spec import load_spec
 from ..springs.identify import series_estimate  # the one implementation (re-exported here)
 from .scenario import load_scenario
@@ -49,8 +54,13 @@ def calibrate() -> list[dict]:
         raise ArqError(f"{scenario.source_path}: [paper] needs full_stop_s and intensity to calibrate against")
     paper = scenario.paper
     rows = []
+    # The per-point contact stiffness is derived from the cage's model (arq_bench/parts/cage.py):
+    # each grid point is the calibration factor that gives it, k_c x engaged points / tip stiffness.
+    nominal = load_spec()
+    cage = cage_contact(nominal, 1.0, 1.0, 1.0)
     for k_s, k_c in itertools.product(STIFFNESS_GRID_N_M, CONTACT_GRID_N_M):
-        spec = load_spec(overrides={"springs.stiffness_n_m": k_s, "contact.stiffness_n_m": k_c})
+        factor = k_c * cage.engaged_points / cage.tip_stiffness_n_m
+        spec = load_spec(overrides={"springs.stiffness_n_m": k_s, "contact.cage_contact_factor": factor})
         s = run_trial(scenario, 0, spec=spec, record=False).summary
         stop, intensity = s.full_stop_after_contact_s, s.intensity
         if stop is None or intensity is None:  # never stopped, or never detected: no fit here

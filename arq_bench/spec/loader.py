@@ -116,9 +116,28 @@ def _load(path: Path, text: str, overrides: dict[str, Any] | None) -> PrototypeS
             canonical_json=json.dumps(_values_only(raw), sort_keys=True, separators=(",", ":")),
         )
         check_consistency(spec)
+        spec = _with_cage(spec)
     except FieldError as exc:
         raise SpecError(f"{path}: {exc.where}: {exc.reason}") from None
     return spec
+
+
+def _with_cage(spec: PrototypeSpec) -> PrototypeSpec:
+    """The spec with its cage's derived numbers (``contact.stiffness_n_m``, ``cage_load_limit_n``,
+    ``cage_series_stiffness_n_m``) filled from the cage's own model (:mod:`arq_bench.parts.cage`)."""
+    from ..parts.cage import cage_contact
+
+    c = spec.contact
+    try:
+        cage = cage_contact(spec, c.cage_contact_factor, c.cage_series_factor, c.cage_strength_factor)
+    except ValueError:
+        name = spec.parts.cage.material
+        raise FieldError(f"materials.{name}" if name else "parts.cage.material",
+                         "the cage's material needs youngs_modulus_pa and strength_pa (its stiffness and breaking "
+                         "load are modelled from its section and material: arq_bench/parts/cage.py)") from None
+    contact = dataclasses.replace(c, stiffness_n_m=cage.per_point_stiffness_n_m, cage_load_limit_n=cage.load_limit_n,
+                                  cage_series_stiffness_n_m=cage.series_stiffness_n_m)
+    return dataclasses.replace(spec, contact=contact)
 
 
 def _values_only(node: Any) -> Any:
@@ -140,6 +159,9 @@ _NUMBER_KEYS = {"value", "source", "note", BEYOND_PLAUSIBLE, TOLERANCE, TOLERANC
 
 
 def _apply_override(raw: dict, dotted: str, value: Any, path: Path) -> None:
+    if dotted in _DERIVED:
+        raise SpecError(f"{path}: override {dotted}: derived from the cage's own model now (arq_bench/parts/cage.py): "
+                        "override the cage's geometry, its material or a contact.cage_*_factor instead")
     *parents, leaf = dotted.split(".")
     node = raw
     for key in parents:
@@ -160,6 +182,10 @@ def _apply_override(raw: dict, dotted: str, value: Any, path: Path) -> None:
         node[leaf] = value
     else:
         raise SpecError(f"{path}: override {dotted}: no such field")
+
+
+_DERIVED = ("contact.stiffness_n_m", "contact.cage_load_limit_n", "contact.cage_series_stiffness_n_m")
+"""The numbers the loader derives (from the cage model): never written, never overridden."""
 
 
 def _kept_tolerance(dotted: str, current: dict) -> dict:
@@ -197,11 +223,19 @@ def _build(cls: type, table: Any, where: str, provenance: dict | None) -> dict:
     fields = [f for f in dataclasses.fields(cls) if not f.metadata.get("internal")]
     names = {f.name for f in fields}
     for key in table:
+        derived = next((f for f in fields if f.name == key and f.metadata.get("derived")), None)
+        if derived is not None:
+            raise FieldError(_join(where, key), "derived now, from the cage's own section, material and arc "
+                             "(arq_bench/parts/cage.py): set the cage's geometry, its material's youngs_modulus_pa "
+                             "and strength_pa, or contact.cage_contact_factor / cage_series_factor / "
+                             "cage_strength_factor instead")
         if key not in names:
             raise FieldError(_join(where, key), f"unknown key (expected one of: {', '.join(sorted(names))})")
     out = {}
     for f in fields:
         at = _join(where, f.name)
+        if f.metadata.get("derived"):
+            continue
         if f.name not in table:
             has_default = f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING
             if has_default:

@@ -137,9 +137,17 @@ class Geometry:
 
 @dataclass(frozen=True)
 class Material:
+    """A material: its density, and (for a part whose stiffness and strength are modelled: the
+    cage, :mod:`arq_bench.parts.cage`) its Young's modulus and strength."""
+
     density_kg_m3: float = field(metadata=num(
         "kg/m^3", gt=0, plausible=(10, 23000),
         why="expanded foam (about 15 kg/m^3) to tungsten and osmium (19,300-22,600 kg/m^3)"))
+    youngs_modulus_pa: float | None = field(default=None, metadata=num(
+        "Pa", gt=0, plausible=(1e5, 1.2e12), why="a soft foam (about 0.1 MPa) to diamond (about 1,100 GPa)"))
+    strength_pa: float | None = field(default=None, metadata=num(
+        "Pa", gt=0, plausible=(1e4, 7e9),
+        why="the stress at which it yields or breaks: a soft foam (tens of kPa) to carbon fibre (a few GPa)"))
 
 
 @dataclass(frozen=True)
@@ -289,18 +297,39 @@ class Rotors:
 
 @dataclass(frozen=True)
 class Contact:
-    """Contact parameters of the nylon cage against the environment."""
+    """Contact parameters of the cage against the environment.
 
-    stiffness_n_m: float = field(metadata=num(
-        "N/m", gt=0, plausible=(10, 1e6), why="a foam bumper to a stiff hoop, per contact point"))
+    The cage's stiffness and strength are the cage's own, modelled from its section, material and
+    arc (:mod:`arq_bench.parts.cage`); the three factors are the paper ARQ's calibration of that
+    model, measured on the paper's cage and applied to any cage. The loader fills the derived
+    numbers (``stiffness_n_m``, ``cage_load_limit_n``, ``cage_series_stiffness_n_m``) from them;
+    a spec that writes one is refused."""
+
     damping_n_s_m: float = field(metadata=num(
         "N s/m", ge=0, plausible=(0, 2000), why="per contact point, up to several times critical"))
     friction: float = field(metadata=num(
         "", ge=0, plausible=(0, 1.5), why="PTFE on steel (about 0.05) to rubber on concrete (about 1)"))
     restitution: float = field(metadata=num(
         "", ge=0, le=1, plausible=(0, 0.9), why="no cage of plastic or foam gives back more than 90 % of the speed"))
-    cage_load_limit_n: float = field(metadata=num(
-        "N", gt=0, plausible=(5, 20000), why="the cage of a 50 g to 10 kg vehicle"))
+    cage_contact_factor: float = field(metadata=num(
+        "", gt=0, plausible=(1e-6, 1e3),
+        why="PyBullet's per-point contact stiffness over the cage model's: a number of the simulator, not of the part"))
+    """PyBullet's contact stiffness per contact point = this x the cage model's tip stiffness / the
+    contact points a wall engages."""
+    cage_series_factor: float = field(metadata=num(
+        "", gt=0, plausible=(1e-6, 1e3), why="the sizing's lumped cage over the cage model's tip stiffness"))
+    """The spring sizing's lumped cage in series with the absorber = this x the cage model's tip stiffness."""
+    cage_strength_factor: float = field(metadata=num(
+        "", gt=0, plausible=(0.05, 20), why="a model of a part's strength within a factor of 20 of the part"))
+    """The cage's load limit = this x the cage model's breaking load."""
+    stiffness_n_m: float = field(default=0.0, metadata={**num(
+        "N/m", gt=0, plausible=(10, 1e6), why="a foam bumper to a stiff hoop, per contact point"), "derived": True})
+    """PyBullet's contact stiffness per contact point of the cage spheres (derived)."""
+    cage_load_limit_n: float = field(default=0.0, metadata={**num(
+        "N", gt=0, plausible=(5, 20000), why="the cage of a 50 g to 10 kg vehicle"), "derived": True})
+    """Above it the cage counts as broken (derived)."""
+    cage_series_stiffness_n_m: float = field(default=0.0, metadata={**num("N/m", gt=0), "derived": True})
+    """The whole cage as one spring in series with the absorber, for the spring sizing (derived)."""
 
 
 @dataclass(frozen=True)

@@ -234,8 +234,9 @@ def request_from_spec(spec, **overrides) -> SizingRequest:
 
     Vehicle mass and sliding mass come from the model (``vehicle_mass_properties``, the
     ``arm_1`` link), the stroke, limits, body rates, thrust cap, detection threshold and the
-    slowest collision to detect from the spec, the cage stiffness from :func:`default_cage_stiffness`, the speed from
-    the paper's wall test for the contact (:func:`paper_speed`)."""
+    slowest collision to detect from the spec, the cage stiffness from the prototype's own cage
+    (``contact.cage_series_stiffness_n_m``: its model, :mod:`arq_bench.parts.cage`, with the paper ARQ's series
+    calibration), the speed from the paper's wall test for the contact (:func:`paper_speed`)."""
     from ..model.assembly import build_assembly, vehicle_mass_properties
 
     assembly = build_assembly(spec)
@@ -246,7 +247,7 @@ def request_from_spec(spec, **overrides) -> SizingRequest:
         vehicle_mass_kg=vehicle_mass_properties(spec).mass, sliding_mass_kg=arm.mass.mass,
         stroke_m=spec.geometry.stroke_m, speed_m_s=paper_speed(overrides.get("contact") or "one_arm"),
         contact_angle_deg=abs(angles[1] - angles[0]) / 2,
-        cage_stiffness_n_m=default_cage_stiffness(),
+        cage_stiffness_n_m=spec.contact.cage_series_stiffness_n_m,
         hard_stop_load_limit_n=spec.springs.hard_stop_load_limit_n, cage_load_limit_n=spec.contact.cage_load_limit_n,
         sliding_com_radius_m=math.hypot(joint.xyz[0], joint.xyz[1]) + arm.mass.com[0],
         max_rate_rad_s=tuple(spec.control.max_rate_rad_s), arm_angle_deg=angles[0],
@@ -264,7 +265,9 @@ def paper_speed(contact: str) -> float:
 
 
 def default_cage_stiffness() -> float:
-    """The whole-hoop cage stiffness of the default ARQ: the series estimate from the paper's one-arm wall test."""
+    """The whole-hoop cage stiffness of the default ARQ: the series estimate from the paper's one-arm wall test
+    (what ``contact.cage_series_factor`` is measured against; a prototype's sizing uses its own cage,
+    ``contact.cage_series_stiffness_n_m``)."""
     from .identify import identify_from_figures
 
     return identify_from_figures(refine=False).series["k_cage"]
