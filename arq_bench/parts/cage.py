@@ -193,8 +193,8 @@ class CageModel:
 def cage_model(spec) -> CageModel:
     """The cage model of a prototype spec (its geometry, dimensions and the cage's material).
 
-    Raises KeyError-free ``ValueError`` naming the field when the cage's material lacks the
-    properties the model needs (the loader turns it into a one-line refusal)."""
+    Raises ``ValueError`` (the material's name) when the cage's material lacks the properties the
+    model needs; the loader turns it into a one-line refusal."""
     g, d = spec.geometry, spec.dimensions
     name = spec.parts.cage.material
     mat = spec.materials.get(name) if name else None
