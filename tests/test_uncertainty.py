@@ -52,12 +52,17 @@ def test_the_software_the_shape_the_schedule_and_whole_numbers_are_exact_by_defa
                   "odometry.attitude_aiding_time_s"):
         assert field in spec.provenance and field not in drawn, field
     assert default_tolerance("control.k_x", "datasheet") is None
-    # The rest of the spec's numbers are drawn: 66 of the paper ARQ's (the motors' and the
-    # battery's, the rotor drag, the mocap link's latency and losses among them).
-    assert len(drawn) == 66
+    # The rest of the spec's numbers are drawn: 67 of the paper ARQ's (the motors' and the
+    # battery's, the rotor drag, the mocap link's latency and losses among them). The cage's
+    # derived contact stiffness and load limit are drawn through their model's calibration factors
+    # and the nylon's strength; its modulus and the sizing's series factor are written exact.
+    assert len(drawn) == 67
+    assert {"contact.cage_contact_factor", "contact.cage_strength_factor", "materials.nylon.strength_pa"} <= drawn
+    assert not {"contact.stiffness_n_m", "contact.cage_load_limit_n", "materials.nylon.youngs_modulus_pa",
+                "contact.cage_series_factor"} & drawn
     assert {"rotors.motor_resistance_ohm", "rotors.drag_coefficient_kg_rad", "odometry.mocap_jitter_s",
             "odometry.mavlink_delay_s"} <= drawn
-    assert {"springs.stiffness_n_m", "contact.stiffness_n_m", "materials.nylon.density_kg_m3",
+    assert {"springs.stiffness_n_m", "contact.cage_contact_factor", "materials.nylon.density_kg_m3",
             "parts.motor.mass_kg", "rigid.jig_mass_kg", "rotors.thrust_cap_to_weight"} <= drawn
 
 

@@ -231,9 +231,10 @@ class CageContact:
     load_limit_n: float
 
 
-CONTACT_DIGITS = 1
-"""The derived per-point contact stiffness is rounded to 0.1 N/m (far below any tolerance), so that
-the paper ARQ's calibration, a factor written to six digits, gives back exactly its 800 N/m."""
+CONTACT_DIGITS = 10
+"""The derived per-point contact stiffness is rounded to 10 significant digits (far below any
+tolerance, far above the rounding of the model's arithmetic), so that the paper ARQ's calibration
+gives back exactly its 800 N/m on any machine, and its trials stay the same."""
 
 
 def cage_contact(spec, contact_factor: float, series_factor: float, strength_factor: float) -> CageContact:
@@ -246,5 +247,5 @@ def cage_contact(spec, contact_factor: float, series_factor: float, strength_fac
     gaps = sorted(big_r * (1 - math.cos(a)) for a in angles)
     engaged = sum(1 for x in gaps if x - gaps[0] <= p_break / k)
     return CageContact(tip_stiffness_n_m=k, breaking_load_n=p_break, mode=mode, engaged_points=engaged,
-                       per_point_stiffness_n_m=round(contact_factor * k / engaged, CONTACT_DIGITS),
+                       per_point_stiffness_n_m=float(f"{contact_factor * k / engaged:.{CONTACT_DIGITS}g}"),
                        series_stiffness_n_m=series_factor * k, load_limit_n=strength_factor * p_break)

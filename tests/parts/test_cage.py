@@ -179,8 +179,9 @@ def test_a_spec_that_writes_a_derived_number_or_lacks_the_cages_material_is_refu
 def test_an_override_of_a_derived_number_is_refused():
     with pytest.raises(SpecError, match="override contact.stiffness_n_m: derived"):
         load_spec(None, {"contact.stiffness_n_m": 900.0})
-    assert load_spec(None, {"contact.cage_contact_factor": 0.0025487 * 1.1}).contact.stiffness_n_m == \
-        pytest.approx(880.0, abs=0.1)
+    factor = load_spec().contact.cage_contact_factor
+    assert load_spec(None, {"contact.cage_contact_factor": factor * 1.1}).contact.stiffness_n_m == \
+        pytest.approx(880.0, rel=1e-9)
 
 
 def test_the_model_reads_the_spoke_as_the_cad_draws_it():

@@ -72,8 +72,8 @@ def test_the_specs_toleranced_numbers_are_the_factors_a_vector_one_of_them(built
     assert [f.field for f in factors] == [u.field for u in uncertain_numbers(spec)]
     battery = next(f for f in factors if f.field == "components.battery.position_m")
     assert battery.vector and battery.lows[2] == pytest.approx(-0.0415) and battery.highs[2] == pytest.approx(-0.0315)
-    springs = factors_of(spec, ["springs.*", "contact.stiffness_n_m"])
-    assert [f.field for f in springs] == ["contact.stiffness_n_m", "springs.damping_n_s_m",
+    springs = factors_of(spec, ["springs.*", "contact.cage_contact_factor"])
+    assert [f.field for f in springs] == ["contact.cage_contact_factor", "springs.damping_n_s_m",
                                           "springs.hard_stop_load_limit_n", "springs.preload_n",
                                           "springs.stiffness_n_m"]
     with pytest.raises(ArqError, match="--params sprongs.\\*: matches none"):
