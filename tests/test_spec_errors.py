@@ -110,8 +110,16 @@ def test_a_mesh_that_is_not_watertight_is_used_when_its_mass_is_given(tmp_path):
     open_ring.export(tmp_path / "cad" / "cage_open.stl")
     spec = load_spec(edit_spec(tmp_path, (
         r'cage = \{ material = "nylon" \}',
-        'cage = { mesh = "cage_open.stl", mass_kg = { value = 0.05, source = "assumed" } }')))
+        'cage = { mesh = "cage_open.stl", material = "nylon", mass_kg = { value = 0.05, source = "assumed" } }')))
     assert resolve_part("cage", spec.parts.cage, spec).mass.mass == pytest.approx(0.05)
+    # The cage's material stays named: its stiffness and strength are modelled from it
+    # (arq_bench/parts/cage.py); without one the cage is refused.
+    from arq_bench.spec import SpecError
+
+    with pytest.raises(SpecError, match="parts.cage.material: the cage's material needs youngs_modulus_pa"):
+        load_spec(edit_spec(tmp_path, (r'cage = \{ material = "nylon" \}',
+                                       'cage = { mesh = "cage_open.stl", mass_kg = { value = 0.05, source = "assumed" } }'),
+                            name="no_material.toml"))
 
 
 def test_a_bad_override_names_the_field(tmp_path):

@@ -328,7 +328,8 @@ class Contact:
     cage_load_limit_n: float = field(default=0.0, metadata={**num(
         "N", gt=0, plausible=(5, 20000), why="the cage of a 50 g to 10 kg vehicle"), "derived": True})
     """Above it the cage counts as broken (derived)."""
-    cage_series_stiffness_n_m: float = field(default=0.0, metadata={**num("N/m", gt=0), "derived": True})
+    cage_series_stiffness_n_m: float = field(default=0.0, metadata={**num(
+        "N/m", gt=0, plausible=(10, 1e7), why="a foam bumper to a stiff hoop, the whole cage"), "derived": True})
     """The whole cage as one spring in series with the absorber, for the spring sizing (derived)."""
 
 
