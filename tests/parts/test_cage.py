@@ -117,8 +117,11 @@ def test_the_paper_arqs_cage_gives_back_its_calibration():
     assert spec.contact.cage_series_stiffness_n_m == pytest.approx(default_cage_stiffness(), rel=1e-7)
     cage = _contact(spec)
     assert cage.engaged_points == 1 and cage.mode == "spoke buckling"
-    assert cage.tip_stiffness_n_m == pytest.approx(313886, rel=1e-5)
-    assert cage.breaking_load_n == pytest.approx(55.25, rel=1e-3)
+    # By hand: the tip spoke (6 x 4 mm, 295 - 1.5 - 126.5 - 14 = 153 mm long) in compression,
+    # E A / L, with the band's 0.05 % beside it; its Euler load clamped-pinned, 0.699 L.
+    assert cage.tip_stiffness_n_m == pytest.approx(2.0e9 * 24e-6 / 0.153, rel=1e-3)
+    assert cage.breaking_load_n == pytest.approx(math.pi ** 2 * 2.0e9 * (6 * 4 ** 3 / 12 * 1e-12)
+                                                 / (0.699 * 0.153) ** 2, rel=1e-3)
 
 
 @pytest.mark.parametrize("edit,moves", [
