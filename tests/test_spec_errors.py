@@ -117,9 +117,8 @@ def test_a_mesh_that_is_not_watertight_is_used_when_its_mass_is_given(tmp_path):
     from arq_bench.spec import SpecError
 
     with pytest.raises(SpecError, match="parts.cage.material: the cage's material needs youngs_modulus_pa"):
-        load_spec(edit_spec(tmp_path, (r'cage = \{ material = "nylon" \}',
-                                       'cage = { mesh = "cage_open.stl", mass_kg = { value = 0.05, source = "assumed" } }'),
-                            name="no_material.toml"))
+        no_material = 'cage = { mesh = "cage_open.stl", mass_kg = { value = 0.05, source = "assumed" } }'
+        load_spec(edit_spec(tmp_path, (r'cage = \{ material = "nylon" \}', no_material), name="no_material.toml"))
 
 
 def test_a_bad_override_names_the_field(tmp_path):

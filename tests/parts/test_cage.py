@@ -6,12 +6,11 @@ from __future__ import annotations
 import math
 
 import pytest
+from frame_fe import band_stress_per_m, cage_tip_stiffness, cantilever_tip_flexibility
+from specfiles import edit_spec
 
 from arq_bench.parts.cage import CageModel, cage_contact, cage_model
 from arq_bench.spec import SpecError, load_spec
-
-from specfiles import edit_spec
-from frame_fe import band_stress_per_m, cage_tip_stiffness, cantilever_tip_flexibility
 
 E, R_O, T, B = 2.0e9, 0.12, 0.0015, 0.015
 
