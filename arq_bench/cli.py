@@ -160,10 +160,6 @@ def _cmd_validate(args) -> int:
     ws = _workspace(args)
     prototype = Prototype.of(ws, spec=args.spec)
     baseline = Prototype.of(ws, spec=args.baseline) if args.baseline else None
-    if baseline is None and not prototype.is_paper_arq:
-        _note(f"{prototype.name} is not the paper's ARQ (values hash {prototype.digest}): its rows are not judged "
-              "against the paper's figures (another robot's); give --baseline SPEC to judge them against a "
-              "prototype of your own")
     out = _report_dir(args, ws, prototype)
     if args.fresh and (out / "results.sqlite").exists():
         for suffix in ("", "-wal", "-shm"):
@@ -172,6 +168,10 @@ def _cmd_validate(args) -> int:
                 p.unlink()
     results = run_validation(out, prototype, ws, quick=args.quick, workers=args.workers, scheduler=args.scheduler,
                              progress=not args.no_progress, baseline=baseline, uncertain=args.uncertain)
+    if baseline is None and not prototype.is_paper_arq:  # said once the campaign ran: a refusal stays one line
+        _note(f"{prototype.name} is not the paper's ARQ (values hash {prototype.digest}): its rows are not judged "
+              "against the paper's figures (another robot's); give --baseline SPEC to judge them against a "
+              "prototype of your own")
     rows = results["rows"]
     from .report.compare import compare_rows
 

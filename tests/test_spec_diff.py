@@ -93,7 +93,11 @@ def test_the_contact_stiffness_is_flagged_after_the_cage_changed(tmp_path):
     path = edit_spec(tmp_path, (r"cage_wall_m = \{ value = 0.0015,", "cage_wall_m = { value = 0.002,"))
     result = diff_specs(load_spec(path), load_spec(default_spec_path()))
     flagged = {c.field: c for c in result.flagged}
-    assert {"contact.stiffness_n_m", "springs.stiffness_n_m", "geometry.cage_band_height_m", BALANCE} <= set(flagged)
+    # The contact stiffness itself follows the cage (the loader derives it); what the paper ARQ calibrated on its
+    # own cage and this one inherits is the factor.
+    assert {"contact.cage_contact_factor", "contact.cage_series_factor", "springs.stiffness_n_m",
+            "geometry.cage_band_height_m", BALANCE} <= set(flagged)
+    assert "contact.stiffness_n_m" not in flagged
     assert all(c.kind == "inputs" and c.inputs_changed == ("geometry.cage_wall_m",) for c in flagged.values())
     assert "geometry.cage_wall_m" not in flagged  # assumed: its new value claims nothing
 

@@ -110,12 +110,18 @@ def hall_section(spec: PrototypeSpec) -> dict:
 
 
 def cage_section(spec: PrototypeSpec) -> dict:
-    """The cage: its contact stiffness and damping (per contact point) and the load it takes, as
-    the spec gives them."""
+    """The cage as a designed part (:mod:`arq_bench.parts.cage`): the model's tip stiffness and
+    breaking load from its section and material, and what the rig flies with the paper ARQ's
+    calibration factors applied."""
+    from ..parts.cage import cage_contact
+
     c = spec.contact
-    return {"stiffness_n_m": c.stiffness_n_m, "stiffness_source": spec.provenance["contact.stiffness_n_m"].source,
-            "damping_n_s_m": c.damping_n_s_m, "load_limit_n": c.cage_load_limit_n,
-            "load_limit_source": spec.provenance["contact.cage_load_limit_n"].source, "source": "spec [contact]"}
+    cc = cage_contact(spec, c.cage_contact_factor, c.cage_series_factor, c.cage_strength_factor)
+    return {"tip_stiffness_n_m": cc.tip_stiffness_n_m, "breaking_load_n": cc.breaking_load_n, "breaks_by": cc.mode,
+            "stiffness_n_m": c.stiffness_n_m, "engaged_points": cc.engaged_points,
+            "contact_factor": c.cage_contact_factor, "damping_n_s_m": c.damping_n_s_m,
+            "load_limit_n": c.cage_load_limit_n, "strength_factor": c.cage_strength_factor,
+            "source": "parts.cage (factors: the paper ARQ's calibration)"}
 
 
 def springs_section(spec: PrototypeSpec) -> dict:
@@ -184,9 +190,11 @@ def summary_lines(s: dict) -> list[str]:
               f"  resolution                 {h['counts_per_mm']:.1f} counts/mm ({h['resolution_mm']:.3f} mm a count)",
               f"  margin                     {h['margin_counts']} counts to the output rail ({h['rail_count']})",
               "", "cage",
-              f"  contact stiffness          {c['stiffness_n_m']:.4g} N/m per point ({c['stiffness_source']}), "
-              f"damping {c['damping_n_s_m']:.3g} N s/m",
-              f"  strength                   {c['load_limit_n']:.4g} N ({c['load_limit_source']})",
+              f"  model                      {c['tip_stiffness_n_m'] / 1e3:.4g} kN/m at the tip, breaks at "
+              f"{c['breaking_load_n']:.4g} N ({c['breaks_by']})",
+              f"  contact (rig)              {c['stiffness_n_m']:.4g} N/m per point over {c['engaged_points']} "
+              f"(x {c['contact_factor']:.4g}, the paper ARQ's calibration), damping {c['damping_n_s_m']:.3g} N s/m",
+              f"  strength (rig)             {c['load_limit_n']:.4g} N (x {c['strength_factor']:.4g} the model's)",
               "", f"springs (at {sp['speed_m_s']:g} m/s, one arm: {'feasible' if sp['feasible'] else 'NOT feasible'})"]
     for k in sp["constraints"]:
         lines.append(f"  {k['name']:26s} {_g(k['value'])} {k['sense']} {_g(k['limit'])} {k['unit']}  "
