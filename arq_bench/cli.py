@@ -45,7 +45,16 @@ def _prototype(args, ws, scenario=None):
     """The prototype a command flies (``--spec``), drawn per trial with ``--uncertain``."""
     from .rigs.run import Prototype
 
-    return Prototype.of(ws, scenario, getattr(args, "spec", None), uncertain=getattr(args, "uncertain", False))
+    prototype = Prototype.of(ws, scenario, getattr(args, "spec", None), uncertain=getattr(args, "uncertain", False))
+    _report_reference(prototype.spec)
+    return prototype
+
+
+def _report_reference(spec) -> None:
+    """One line on stderr for each ``[reference]`` figure the model misses (never changes the model)."""
+    from .model.reference import report_reference
+
+    report_reference(spec)
 
 
 def _cmd_init(args) -> int:
@@ -76,10 +85,17 @@ def _cmd_urdf_build(args) -> int:
     report = build(spec, out, meshes, check=args.check, force=args.force)
     ref = spec.reference
     for variant, (urdf, total) in report.totals_kg.items():
-        # The paper's mass for this variant: with or without the battery, plus the jigs if rigid.
+        # The reference mass for this variant: with or without the battery, plus the jigs if rigid.
         paper = ref.mass_without_battery_kg if variant.endswith("no_battery") else ref.total_mass_kg
         paper += spec.rigid.jig_mass_kg if variant.startswith("rigid") else 0.0
-        print(f"{_rel(urdf)}: total mass {total * 1e3:.1f} g (paper: {paper * 1e3:.1f} g)")
+        print(f"{_rel(urdf)}: total mass {total * 1e3:.1f} g (reference: {paper * 1e3:.1f} g)")
+    from .model.reference import reference_checks
+
+    for check in reference_checks(spec):  # checks only: a miss is told, the model stays its parts'
+        if check.passed:
+            print(f"reference check: {check.line()}")
+        else:
+            _note(f"reference check failed: {check.line()}")
     if args.check:
         if report.stale:
             for urdf, changes in report.stale.items():
@@ -157,6 +173,7 @@ def _cmd_validate(args) -> int:
     ws = _workspace(args)
     prototype = Prototype.of(ws, spec=args.spec)
     baseline = Prototype.of(ws, spec=args.baseline) if args.baseline else None
+    _report_reference(prototype.spec)
     out = _report_dir(args, ws, prototype)
     if args.fresh and (out / "results.sqlite").exists():
         for suffix in ("", "-wal", "-shm"):

@@ -101,7 +101,7 @@ def from_spec(
     OnboardParams
         Rotor positions at ``geometry.motor_radius_m`` along each arm angle and at
         ``geometry.prop_height_m``; spins from ``rotors.spin``; per-rotor maximum thrust and
-        PWM cap from ``spec.rotor_thrust_limits_n`` (the paper's ratios at its 1.419 kg).
+        PWM cap from ``spec.rotor_thrust_limits_n`` (the rotors' own parts and the PWM cap).
     """
     flat: list[float] = []
     for row in inertia:

@@ -1,15 +1,16 @@
 """Rotors: from the normalized motor command to thrust and drag torque, with motor lag.
 
 Command. Each rotor takes ``u`` in [0, 1], the normalized output of the mixer, where 1 is the
-PWM cap the experiments used (thrust-to-weight 2 for the paper's 1.419 kg robot). The ESC and
+PWM cap (``rotors.pwm_cap_fraction`` of the maximum thrust; for the paper ARQ its thrust-to-weight
+2). The ESC and
 motor are modelled with PX4's linear thrust model (THR_MDL_FAC = 1): the commanded speed is
 ``omega_cmd = omega_cap * sqrt(u)``, so the steady thrust is ``u * T_cap``.
 
 Motor lag. The speed follows the command with a first-order lag of time constant ``tau``,
 integrated exactly over each step: ``omega += (omega_cmd - omega) * (1 - exp(-dt / tau))``.
 
-Thrust and torque. ``T = k_f omega^2`` with ``k_f = T_max / omega_max^2``, where ``T_max`` is a
-quarter of the paper's maximum thrust-to-weight 4.58 times the weight of the paper's robot: the
+Thrust and torque. ``T = k_f omega^2`` with ``k_f`` the rotor's thrust coefficient, or
+``T_max / omega_max^2`` from a datasheet's maximum thrust (``arq_bench/parts/rotor.py``): the
 motors are a property of the prototype, not of whatever it carries. The drag torque on the body
 is ``-spin * c_f * T`` about the rotor axis: a propeller turning counter-clockwise seen from
 above (spin +1) pushes the body clockwise.
@@ -21,7 +22,7 @@ first-order lag, each rotor is a DC machine (brushless motor and ESC: back-EMF a
 ``R_b``: ``J omega' = K i - c_f k_f omega^2`` with ``i = (d V_bus - K omega) / R`` and
 ``V_bus = V_oc - R_b sum(d_i i_i)``. The ESC's duty ``d`` is the one that holds the speed the
 command asks for (the same linear thrust model) at the bus voltage of all four rotors at the cap,
-so that the cap is the paper's thrust-to-weight 2 when all four are there; the command 1 is that
+so that the cap is the PWM cap's thrust when all four are there; the command 1 is that
 duty, the PWM cap. An ESC with active braking lets the current reverse (it brakes a rotor it
 slows); without, ``i >= 0`` and a rotor slows under its propeller's drag alone. Near hover the
 linearised time constant is ``J / (2 c_f k_f omega + K^2 / R)`` (about the first-order model's).
@@ -51,10 +52,9 @@ class RotorModel:
     @staticmethod
     def from_spec(spec: PrototypeSpec) -> RotorModel:
         r = spec.rotors
-        t_max, t_cap = spec.rotor_thrust_limits_n
-        k_f = t_max / r.max_speed_rad_s**2
-        return RotorModel(k_f, r.torque_to_thrust_m, r.motor_time_constant_s, r.max_speed_rad_s,
-                          math.sqrt(t_cap / k_f), tuple(r.spin))
+        d = spec.rotor_design
+        return RotorModel(d.thrust_coefficient_n_s2_rad2, r.torque_to_thrust_m, r.motor_time_constant_s,
+                          d.max_speed_rad_s, d.cap_speed_rad_s, tuple(r.spin))
 
     @property
     def thrust_cap_n(self) -> float:

@@ -9,7 +9,7 @@ impact is: the stop time). Everything else is fixed beforehand.
 Procedure (run once; the result is written into cad/arq.toml by hand, with this module named
 in the provenance):
 
-1. a series-spring estimate to start from: the body (1.419 kg) stopped in a quarter period
+1. a series-spring estimate to start from: the body (the model's 1.419 kg) stopped in a quarter period
    of 32 ms needs an effective stiffness k = m (pi / (2 t))^2 = 3.4 kN/m and a peak force
    v sqrt(k m) = 180 N; the absorber reaching 0.97 of its 12 mm stroke under that force
    (with its 4 N preload) needs k_s = 15.1 kN/m; in series with it the cage is 4.4 kN/m;
@@ -32,6 +32,7 @@ import itertools
 import math
 
 from ..errors import ArqError
+from ..model.assembly import vehicle_mass_properties
 from ..spec import load_spec
 from ..springs.identify import series_estimate  # the one implementation (re-exported here)
 from .scenario import load_scenario
@@ -65,7 +66,7 @@ def calibrate() -> list[dict]:
 def main() -> None:
     spec = load_spec()
     sc = load_scenario("wall_one_arm")
-    est = series_estimate(spec.reference.total_mass_kg, sc.paper.speed_m_s, sc.paper.full_stop_s,
+    est = series_estimate(vehicle_mass_properties(spec).mass, sc.paper.speed_m_s, sc.paper.full_stop_s,
                           sc.paper.intensity, spec.geometry.stroke_m, spec.springs.preload_n)
     print("series estimate: " + ", ".join(f"{k} {v:.1f}" for k, v in est.items()))
     print("k_spring N/m  k_contact N/m  full stop ms  intensity  error")

@@ -17,6 +17,7 @@ from collections.abc import Callable, Iterator
 
 import numpy as np
 
+from ..parts.rotor import no_load_speed_rad_s
 from .schema import GRAVITY_M_S2, Component, FieldError, Geometry, Parts, PrototypeSpec
 
 RATE_FIELDS: tuple[tuple[str, Callable[[PrototypeSpec], float]], ...] = (
@@ -143,28 +144,47 @@ def _battery_count(spec: PrototypeSpec) -> None:
 
 
 def _thrust(spec: PrototypeSpec) -> None:
-    if spec.rotors.thrust_cap_to_weight > spec.rotors.max_thrust_to_weight:
-        raise FieldError("rotors.thrust_cap_to_weight", "the PWM cap cannot exceed the maximum thrust")
+    r = spec.rotors
+    if (r.thrust_coefficient_n_s2_rad2 is None) == (r.max_thrust_n is None):
+        raise FieldError("rotors.thrust_coefficient_n_s2_rad2", "give exactly one of it and rotors.max_thrust_n "
+                         f"(a datasheet's thrust at rotors.max_speed_rad_s): {'both' if r.max_thrust_n else 'neither'}"
+                         f" given")
+    _top_speed(spec)
     if spec.fidelity.motor_electrical:
         _motors_reach_the_cap(spec)
 
 
+def _top_speed(spec: PrototypeSpec) -> None:
+    """The loaded top speed cannot exceed the no-load speed the motor's KV gives on the pack."""
+    r = spec.rotors
+    no_load = no_load_speed_rad_s(r.motor_kv_rpm_per_v, r.battery_voltage_v)
+    if r.max_speed_rad_s > no_load:
+        raise FieldError("rotors.max_speed_rad_s", f"{r.max_speed_rad_s:g} rad/s is above the no-load speed the pack "
+                         f"allows, {no_load:.0f} rad/s (rotors.motor_kv_rpm_per_v {r.motor_kv_rpm_per_v:g} rpm/V x "
+                         f"rotors.battery_voltage_v {r.battery_voltage_v:g} V x 2 pi / 60), by "
+                         f"{(r.max_speed_rad_s / no_load - 1) * 100:.0f} %: a loaded motor turns slower than that")
+
+
 def _motors_reach_the_cap(spec: PrototypeSpec) -> None:
     """With electric motors, the battery must hold every rotor at the PWM cap's speed with a duty of
-    at most 1 (the same steady state as ``physics/rotors.py``'s ``ElectricMotor``)."""
+    at most 1 (the same steady state as ``physics/rotors.py``'s ``ElectricMotor``).
+
+    The cap's speed is ``omega_max sqrt(pwm_cap_fraction)``, so a miss says that the loaded top
+    speed is more than this motor makes on this pack with its resistances: the top speed is named."""
     r = spec.rotors
-    t_max, t_cap = spec.rotor_thrust_limits_n
-    k_f = t_max / r.max_speed_rad_s ** 2
-    omega = math.sqrt(t_cap / k_f)
+    design = spec.rotor_design
+    omega = design.cap_speed_rad_s
     k = 60.0 / (2.0 * math.pi * r.motor_kv_rpm_per_v)
-    current = r.torque_to_thrust_m * t_cap / k
+    current = r.torque_to_thrust_m * design.cap_thrust_n / k
     v_motor = k * omega + r.motor_resistance_ohm * current
     disc = r.battery_voltage_v ** 2 - 4.0 * spec.arm_count * r.battery_resistance_ohm * v_motor * current
     v_bus = 0.5 * (r.battery_voltage_v + math.sqrt(disc)) if disc >= 0.0 else 0.0
     if v_bus < v_motor:
-        raise FieldError("rotors.battery_voltage_v", f"the motors need {v_motor:.2f} V each at the PWM cap "
-                         f"({omega:.0f} rad/s, {current:.1f} A), more than the battery holds with all of them "
-                         f"there ({v_bus:.2f} V): raise the voltage or the KV, or lower the resistances")
+        raise FieldError("rotors.max_speed_rad_s", f"{r.max_speed_rad_s:g} rad/s puts the PWM cap at {omega:.0f} rad/s "
+                         f"({current:.1f} A), where each motor needs {v_motor:.2f} V, more than the battery holds with "
+                         f"all of them there ({v_bus:.2f} V, {(v_motor / v_bus - 1) * 100 if v_bus else math.inf:.0f} % "
+                         f"short): lower the top speed, or raise rotors.battery_voltage_v or "
+                         f"rotors.motor_kv_rpm_per_v, or lower the resistances")
 
 
 # -- arms, rotors and cages around the body -------------------------------------------------------
@@ -358,4 +378,4 @@ def _lift(spec: PrototypeSpec) -> None:
     if stated >= lift_kg:
         raise FieldError("components", f"the components, the parts of given mass and the jigs alone weigh "
                          f"{stated:.3g} kg, more than the rotors lift at the PWM cap ({lift_kg:.3g} kg: "
-                         f"rotors.thrust_cap_to_weight x reference.total_mass_kg)")
+                         f"rotors.pwm_cap_fraction of the rotors' maximum thrust)")

@@ -181,6 +181,17 @@ def _join(where: str, key: str) -> str:
     return f"{where}.{key}" if where else key
 
 
+MOVED = {
+    "rotors.max_thrust_to_weight": "no longer an input: a rotor's maximum thrust comes from its own parts "
+    "(rotors.thrust_coefficient_n_s2_rad2 or a datasheet's rotors.max_thrust_n, at rotors.max_speed_rad_s); "
+    "the measured ratio, if any, is a check in reference.max_thrust_to_weight",
+    "rotors.thrust_cap_to_weight": "no longer an input: the PWM cap is the flight controller's "
+    "rotors.pwm_cap_fraction of the maximum thrust; the measured ratio, if any, is a check in "
+    "reference.thrust_cap_to_weight",
+}
+"""Keys an older spec file may still have, with where their numbers went."""
+
+
 def build_dataclass(cls: type, table: Any, where: str = "", provenance: dict | None = None) -> dict:
     """Check a parsed TOML table against a dataclass schema; return the constructor arguments.
 
@@ -198,6 +209,8 @@ def _build(cls: type, table: Any, where: str, provenance: dict | None) -> dict:
     names = {f.name for f in fields}
     for key in table:
         if key not in names:
+            if _join(where, key) in MOVED:
+                raise FieldError(_join(where, key), MOVED[_join(where, key)])
             raise FieldError(_join(where, key), f"unknown key (expected one of: {', '.join(sorted(names))})")
     out = {}
     for f in fields:

@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Literal
 
+from ..parts.rotor import RotorDesign
 from .tolerance import Tolerance
 
 GRAVITY_M_S2 = 9.81
@@ -83,6 +84,12 @@ class Reference:
 
     total_mass_kg: float = field(metadata=num("kg", gt=0, plausible=(0.05, 10), why=CLASS_MASS))
     mass_without_battery_kg: float = field(metadata=num("kg", gt=0, plausible=(0.03, 10), why=CLASS_MASS))
+    max_thrust_to_weight: float | None = field(default=None, metadata=num(
+        "", gt=0, plausible=(1.2, 15), why="a heavy-lift frame (about 1.5) to a racing quadrotor (about 12)"))
+    """All rotors at full throttle over the weight (None: not measured)."""
+    thrust_cap_to_weight: float | None = field(default=None, metadata=num(
+        "", gt=0, plausible=(1.1, 15), why="at or below the maximum thrust-to-weight"))
+    """All rotors at the PWM cap over the weight (None: not measured)."""
 
 
 @dataclass(frozen=True)
@@ -255,12 +262,14 @@ class Rotors:
 
     spin: tuple[float, ...] = field(metadata=vec(
         4, "", ge=-1, le=1, plausible=(-1, 1), why="a direction: +1 or -1 (checked across the rotors)"))
-    max_thrust_to_weight: float = field(metadata=num(
-        "", gt=1, plausible=(1.2, 15), why="a heavy-lift frame (about 1.5) to a racing quadrotor (about 12)"))
-    thrust_cap_to_weight: float = field(metadata=num(
-        "", gt=1, plausible=(1.1, 15), why="at or below the maximum thrust-to-weight"))
+    pwm_cap_fraction: float = field(metadata=num(
+        "", gt=0, le=1, plausible=(0.1, 1),
+        why="the flight controller's output limit as a share of the maximum thrust: all of it, or a part"))
+    """The PWM cap, a setting of the flight controller: the share of :attr:`PrototypeSpec.rotor_design`'s
+    maximum thrust each rotor may make (``arq_bench/parts/rotor.py``)."""
     max_speed_rad_s: float = field(metadata=num(
         "rad/s", gt=0, plausible=(200, 8000), why="about 2,000 rpm (a 15-inch prop) to 75,000 rpm (a micro motor)"))
+    """The loaded top speed at full throttle: at most the no-load speed ``KV x battery_voltage_v x 2 pi / 60``."""
     torque_to_thrust_m: float = field(metadata=num(
         "m", gt=0, plausible=(0.001, 0.1), why="drag torque per newton of thrust: about 0.005-0.05 m"))
     motor_time_constant_s: float = field(metadata=num(
@@ -282,6 +291,14 @@ class Rotors:
         "V", gt=0, plausible=(3, 60), why="1S to 14S lithium packs"))
     battery_resistance_ohm: float = field(default=0.015, metadata=num(
         "ohm", ge=0, plausible=(0, 1), why="a pack's internal resistance with its leads"))
+    thrust_coefficient_n_s2_rad2: float | None = field(default=None, metadata=num(
+        "N/(rad/s)^2", gt=0, plausible=(1e-9, 5e-4),
+        why="a micro rotor (a few grams at 4,000 rad/s) to a 15-inch propeller (about 30 N at 600 rad/s)"))
+    """``k_T`` of ``T = k_T omega^2``, the propeller's; or give :attr:`max_thrust_n` (exactly one)."""
+    max_thrust_n: float | None = field(default=None, metadata=num(
+        "N", gt=0, plausible=(0.02, 100), why="a micro rotor (a few grams) to a 15-inch lifter (several kgf)"))
+    """A datasheet's (or thrust stand's) thrust of one rotor at ``max_speed_rad_s``; or give
+    :attr:`thrust_coefficient_n_s2_rad2` (exactly one)."""
     esc_active_braking: bool = True
     """The ESC drives the motor both ways (BLHeli's damped light, complementary PWM): it brakes a
     rotor it slows down. Without, a rotor slows only under its propeller's drag."""
@@ -527,15 +544,19 @@ class PrototypeSpec:
         return len(self.geometry.arm_angles_deg)
 
     @property
-    def rotor_thrust_limits_n(self) -> tuple[float, float]:
-        """(maximum, PWM cap) thrust of one rotor, N.
+    def rotor_design(self) -> RotorDesign:
+        """One rotor's design figures from its own parts (``arq_bench/parts/rotor.py``): ``k_T`` or
+        the datasheet's maximum thrust, the loaded top speed, the flight controller's PWM cap."""
+        r = self.rotors
+        return RotorDesign.of(r.max_speed_rad_s, r.pwm_cap_fraction, r.thrust_coefficient_n_s2_rad2, r.max_thrust_n)
 
-        The paper states both as thrust-to-weight ratios of its 1.419 kg robot (4.58 and 2);
-        they are properties of the motors and of the PWM setting, so they stay the same when a
-        variant carries more or less (the jigs, no battery)."""
-        weight = self.reference.total_mass_kg * GRAVITY_M_S2
-        n = self.arm_count
-        return (self.rotors.max_thrust_to_weight * weight / n, self.rotors.thrust_cap_to_weight * weight / n)
+    @property
+    def rotor_thrust_limits_n(self) -> tuple[float, float]:
+        """(maximum, PWM cap) thrust of one rotor, N: from the rotor's own parts and the flight
+        controller's cap (:attr:`rotor_design`), never from a reference figure; they stay the
+        same when a variant carries more or less (the jigs, no battery)."""
+        d = self.rotor_design
+        return d.max_thrust_n, d.cap_thrust_n
 
     @property
     def beyond_plausible(self) -> dict[str, str]:

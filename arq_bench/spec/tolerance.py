@@ -80,6 +80,7 @@ NEVER_DRAWN: tuple[tuple[str, str], ...] = (
     ("components.*.size_m", "the robot's shape: the URDF's geometry stays nominal"),
     ("reference.*", "a figure measured on the real robot, which the model is checked against"),
     ("rotors.spin", "a direction of rotation"),
+    ("rotors.pwm_cap_fraction", "a setting of the flight controller (its output limit)"),
     ("hall.rate_hz", "a rate of the multi-rate schedule (it must divide the physics rate)"),
     ("imu.rate_hz", "a rate of the multi-rate schedule (it must divide the physics rate)"),
     ("odometry.mocap_rate_hz", "a rate of the multi-rate schedule (it must divide the physics rate)"),
