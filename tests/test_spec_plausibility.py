@@ -123,8 +123,21 @@ SPEC_CASES = [
      "springs.preload_n: 450 N is not below the hard stop's load limit"),
     ("no_battery_heavier", [_value("mass_without_battery_kg", "1.12", "1.5")],
      "reference.mass_without_battery_kg: 1.5 kg is not below the total mass"),
-    ("cap_above_maximum", [_value("thrust_cap_to_weight", "2.0", "5.0")],
-     "rotors.thrust_cap_to_weight: the PWM cap cannot exceed the maximum thrust"),
+    # The rotors: a cap above the maximum thrust, a top speed the motor cannot reach on its pack (the
+    # user's 700 KV on 14.8 V, whose slip is the top speed, not the battery), both thrust inputs, an
+    # older file's thrust-to-weight ratios (now a check in [reference]).
+    ("cap_above_maximum", [_value("pwm_cap_fraction", "0.4366812227074236", "1.2")],
+     "rotors.pwm_cap_fraction: out of range: must be at most 1"),
+    ("top_speed_above_no_load", [_value("motor_kv_rpm_per_v", "2450.0", "700.0"),
+                                 _value("battery_voltage_v", "11.1", "14.8")],
+     "rotors.max_speed_rad_s: 2400 rad/s is above the no-load speed the pack allows, 1085 rad/s "
+     "(rotors.motor_kv_rpm_per_v 700 rpm/V x rotors.battery_voltage_v 14.8 V x 2 pi / 60), by 121 %"),
+    ("both_thrust_inputs", [(r"^max_thrust_n = ", 'thrust_coefficient_n_s2_rad2 = { value = 2.767160859375e-06, '
+                             'source = "derived" }\nmax_thrust_n = ')],
+     "rotors.thrust_coefficient_n_s2_rad2: give exactly one of it and rotors.max_thrust_n"),
+    ("thrust_ratio_of_an_older_file", [(r"^pwm_cap_fraction = ",
+                                        'max_thrust_to_weight = { value = 4.58, source = "paper" }\npwm_cap_fraction = ')],
+     "rotors.max_thrust_to_weight: no longer an input: a rotor's maximum thrust comes from its own parts"),
 ]
 
 

@@ -30,7 +30,7 @@ def test_a_number_without_a_tolerance_gets_the_default_of_its_source(spec):
     u = _tolerances(spec)
     # One number of each source, with what cad/arq.toml says of it.
     for field, source in (("springs.damping_n_s_m", "assumed"), ("springs.stiffness_n_m", "calibrated"),
-                          ("hall.magnet_remanence_t", "datasheet"), ("rotors.max_thrust_to_weight", "paper"),
+                          ("hall.magnet_remanence_t", "datasheet"), ("hall.supply_v", "paper"),
                           ("components.battery.mass_kg", "derived")):
         assert spec.provenance[field].source == source and spec.provenance[field].tolerance is None
         assert u[field].tolerance.relative == DEFAULT_TOLERANCE[source], field
@@ -46,19 +46,19 @@ def test_the_software_the_shape_the_schedule_and_whole_numbers_are_exact_by_defa
     drawn = set(_tolerances(spec))
     for field in ("control.k_x", "detection.threshold", "recovery.max_velocity_m_s", "rates.physics_hz",
                   "geometry.stroke_m", "dimensions.motor_radius_m", "components.battery.size_m",
-                  "reference.total_mass_kg", "rotors.spin", "hall.rate_hz", "imu.rate_hz", "odometry.mocap_rate_hz",
+                  "reference.total_mass_kg", "reference.max_thrust_to_weight", "rotors.spin", "rotors.pwm_cap_fraction", "hall.rate_hz", "imu.rate_hz", "odometry.mocap_rate_hz",
                   "hall.adc_bits", "detection.samples_after_max", "imu.accel_range_m_s2", "imu.gyro_cutoff_hz",
                   "odometry.local_position_rate_hz", "odometry.ekf_accel_noise_m_s2",
                   "odometry.attitude_aiding_time_s"):
         assert field in spec.provenance and field not in drawn, field
     assert default_tolerance("control.k_x", "datasheet") is None
-    # The rest of the spec's numbers are drawn: 66 of the paper ARQ's (the motors' and the
+    # The rest of the spec's numbers are drawn: 65 of the paper ARQ's (the motors' and the
     # battery's, the rotor drag, the mocap link's latency and losses among them).
-    assert len(drawn) == 66
+    assert len(drawn) == 65
     assert {"rotors.motor_resistance_ohm", "rotors.drag_coefficient_kg_rad", "odometry.mocap_jitter_s",
             "odometry.mavlink_delay_s"} <= drawn
     assert {"springs.stiffness_n_m", "contact.stiffness_n_m", "materials.nylon.density_kg_m3",
-            "parts.motor.mass_kg", "rigid.jig_mass_kg", "rotors.thrust_cap_to_weight"} <= drawn
+            "parts.motor.mass_kg", "rigid.jig_mass_kg", "rotors.max_thrust_n"} <= drawn
 
 
 def test_a_written_tolerance_replaces_the_default_and_leaves_the_values_hash(tmp_path, spec):
@@ -166,17 +166,16 @@ def test_the_drawn_spec_holds_the_draw_and_the_nominal_numbers_elsewhere(spec):
 
 
 def test_a_robot_whose_drawn_numbers_could_not_fit_together_is_refused_in_one_line(tmp_path):
-    # The PWM cap at 4.5 x the weight, the maximum thrust 4.58 +- 0.2: a drawn robot can have a
-    # cap above its maximum thrust. (First-order rotors: the electric ones' battery, 11.1 V, would
-    # not hold four rotors at that cap even nominally, which the spec's own checks refuse.)
-    path = edit_spec(tmp_path, (r'(max_thrust_to_weight = \{ value = 4.58, source = "paper")',
-                                r'\1, tolerance_abs = 0.2'),
-                     (r'thrust_cap_to_weight = \{ value = 2.0, source = "paper"',
-                      'thrust_cap_to_weight = { value = 4.5, source = "paper", tolerance = 0'),
-                     ("motor_electrical = true", "motor_electrical = false"))
+    # The loaded top speed 2400 +- 500 rad/s, the no-load speed of the motor on its pack 2848 rad/s
+    # (2450 KV x 11.1 V, both exact here): a drawn robot can have a top speed its motor cannot reach.
+    path = edit_spec(tmp_path, (r'(max_speed_rad_s = \{ value = 2400.0, source = "assumed"), tolerance = 0.05',
+                                r'\1, tolerance_abs = 500'),
+                     (r'(motor_kv_rpm_per_v = \{ value = 2450.0, source = "assumed"), tolerance = 0.05', r'\1, tolerance = 0'),
+                     (r'(battery_voltage_v = \{ value = 11.1, source = "datasheet")', r'\1, tolerance = 0'))
     with pytest.raises(ArqError) as err:
         check_drawable(load_spec(path))
-    assert "the drawn robot does not fit together" in str(err.value) and "thrust_cap_to_weight" in str(err.value)
+    assert "the drawn robot does not fit together" in str(err.value) and "max_speed_rad_s" in str(err.value)
+    assert "above the no-load speed" in str(err.value)
     check_drawable(load_spec())
 
 

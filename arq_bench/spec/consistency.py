@@ -180,10 +180,11 @@ def _motors_reach_the_cap(spec: PrototypeSpec) -> None:
     disc = r.battery_voltage_v ** 2 - 4.0 * spec.arm_count * r.battery_resistance_ohm * v_motor * current
     v_bus = 0.5 * (r.battery_voltage_v + math.sqrt(disc)) if disc >= 0.0 else 0.0
     if v_bus < v_motor:
+        holds = (f"{v_bus:.2f} V, {(1 - v_bus / v_motor) * 100:.0f} % short" if disc >= 0.0 else
+                 "none: the pack cannot deliver that power through its resistance")
         raise FieldError("rotors.max_speed_rad_s", f"{r.max_speed_rad_s:g} rad/s puts the PWM cap at {omega:.0f} rad/s "
                          f"({current:.1f} A), where each motor needs {v_motor:.2f} V, more than the battery holds with "
-                         f"all of them there ({v_bus:.2f} V, {(v_motor / v_bus - 1) * 100 if v_bus else math.inf:.0f} % "
-                         f"short): lower the top speed, or raise rotors.battery_voltage_v or "
+                         f"all of them there ({holds}): lower the top speed, or raise rotors.battery_voltage_v or "
                          f"rotors.motor_kv_rpm_per_v, or lower the resistances")
 
 

@@ -218,5 +218,9 @@ def test_with_braking_a_rotor_cut_off_slows_faster_than_its_propeller_alone_woul
 def test_a_battery_that_cannot_hold_the_cap_is_refused_with_one_line(tmp_path):
     from arq_bench.spec import SpecError
 
-    with pytest.raises(SpecError, match="rotors.battery_voltage_v: the motors need"):
-        load_spec(None, {"fidelity.motor_electrical": True, "rotors.battery_voltage_v": 5.0})
+    # Below the no-load speed (2848 rad/s), but a pack of 0.1 ohm sags below what four motors need
+    # at the cap: the loaded top speed claimed (the cap is at sqrt(0.437) of it) is the slip.
+    with pytest.raises(SpecError, match=r"rotors.max_speed_rad_s: 2400 rad/s puts the PWM cap at 1586 rad/s "
+                                        r"\(17.9 A\), where each motor needs 6.99 V, more than the battery holds"):
+        load_spec(None, {"fidelity.motor_electrical": True, "rotors.battery_resistance_ohm": 0.1})
+    load_spec(None, {"fidelity.motor_electrical": True, "rotors.battery_resistance_ohm": 0.05})

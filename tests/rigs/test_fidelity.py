@@ -9,6 +9,7 @@ import pytest
 from scipy.optimize import brentq
 from specfiles import effects_off
 
+from arq_bench.model.assembly import vehicle_mass_properties
 from arq_bench.rigs.scenario import load_scenario
 from arq_bench.rigs.trial import run_trial
 from arq_bench.spec.schema import GRAVITY_M_S2
@@ -42,8 +43,8 @@ def _tilt_against_drag(spec, v: float) -> float:
     drag k_d sum(omega) v cos(theta) in the rotor plane, sum(omega) = 4 sqrt(T / (4 k_f)):
     T sin = D cos^2 and T cos + D cos sin = m g; theta from the first with T from the second."""
     r = spec.rotors
-    m = spec.reference.total_mass_kg
-    k_f = r.max_thrust_to_weight * m * GRAVITY_M_S2 / 4 / r.max_speed_rad_s ** 2
+    m = vehicle_mass_properties(spec).mass
+    k_f = spec.rotor_design.thrust_coefficient_n_s2_rad2
     k_d = r.drag_coefficient_kg_rad
 
     def residual(theta):
