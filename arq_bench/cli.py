@@ -54,7 +54,10 @@ def _report_reference(spec) -> None:
     """One line on stderr for each ``[reference]`` figure the model misses (never changes the model)."""
     from .model.reference import report_reference
 
-    report_reference(spec)
+    try:
+        report_reference(spec)
+    except ArqError:  # a part that cannot be read: the command refuses it itself, in its own words
+        pass
 
 
 def _cmd_init(args) -> int:
