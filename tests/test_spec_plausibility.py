@@ -135,8 +135,8 @@ SPEC_CASES = [
     ("both_thrust_inputs", [(r"^max_thrust_n = ", 'thrust_coefficient_n_s2_rad2 = { value = 2.767160859375e-06, '
                              'source = "derived" }\nmax_thrust_n = ')],
      "rotors.thrust_coefficient_n_s2_rad2: give exactly one of it and rotors.max_thrust_n"),
-    ("thrust_ratio_of_an_older_file", [(r"^pwm_cap_fraction = ",
-                                        'max_thrust_to_weight = { value = 4.58, source = "paper" }\npwm_cap_fraction = ')],
+    ("thrust_ratio_of_an_older_file",
+     [(r"^pwm_cap_fraction = ", 'max_thrust_to_weight = { value = 4.58, source = "paper" }\npwm_cap_fraction = ')],
      "rotors.max_thrust_to_weight: no longer an input: a rotor's maximum thrust comes from its own parts"),
 ]
 

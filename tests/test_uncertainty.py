@@ -46,7 +46,8 @@ def test_the_software_the_shape_the_schedule_and_whole_numbers_are_exact_by_defa
     drawn = set(_tolerances(spec))
     for field in ("control.k_x", "detection.threshold", "recovery.max_velocity_m_s", "rates.physics_hz",
                   "geometry.stroke_m", "dimensions.motor_radius_m", "components.battery.size_m",
-                  "reference.total_mass_kg", "reference.max_thrust_to_weight", "rotors.spin", "rotors.pwm_cap_fraction", "hall.rate_hz", "imu.rate_hz", "odometry.mocap_rate_hz",
+                  "reference.total_mass_kg", "reference.max_thrust_to_weight", "rotors.spin", "rotors.pwm_cap_fraction",
+                  "hall.rate_hz", "imu.rate_hz", "odometry.mocap_rate_hz",
                   "hall.adc_bits", "detection.samples_after_max", "imu.accel_range_m_s2", "imu.gyro_cutoff_hz",
                   "odometry.local_position_rate_hz", "odometry.ekf_accel_noise_m_s2",
                   "odometry.attitude_aiding_time_s"):
@@ -170,7 +171,8 @@ def test_a_robot_whose_drawn_numbers_could_not_fit_together_is_refused_in_one_li
     # (2450 KV x 11.1 V, both exact here): a drawn robot can have a top speed its motor cannot reach.
     path = edit_spec(tmp_path, (r'(max_speed_rad_s = \{ value = 2400.0, source = "assumed"), tolerance = 0.05',
                                 r'\1, tolerance_abs = 500'),
-                     (r'(motor_kv_rpm_per_v = \{ value = 2450.0, source = "assumed"), tolerance = 0.05', r'\1, tolerance = 0'),
+                     (r'(motor_kv_rpm_per_v = \{ value = 2450.0, source = "assumed"), tolerance = 0.05',
+                      r'\1, tolerance = 0'),
                      (r'(battery_voltage_v = \{ value = 11.1, source = "datasheet")', r'\1, tolerance = 0'))
     with pytest.raises(ArqError) as err:
         check_drawable(load_spec(path))
