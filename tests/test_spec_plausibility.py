@@ -123,6 +123,8 @@ SPEC_CASES = [
      "springs.preload_n: 450 N is not below the hard stop's load limit"),
     ("no_battery_heavier", [_value("mass_without_battery_kg", "1.12", "1.5")],
      "reference.mass_without_battery_kg: 1.5 kg is not below the total mass"),
+    ("reference_cap_above_maximum", [_value("thrust_cap_to_weight", "2.0", "5.0")],
+     "reference.thrust_cap_to_weight: 5 is above the maximum thrust-to-weight (reference.max_thrust_to_weight, 4.58)"),
     # The rotors: a cap above the maximum thrust, a top speed the motor cannot reach on its pack (the
     # user's 700 KV on 14.8 V, whose slip is the top speed, not the battery), both thrust inputs, an
     # older file's thrust-to-weight ratios (now a check in [reference]).

@@ -367,6 +367,11 @@ def _reference(spec: PrototypeSpec) -> None:
     if ref.mass_without_battery_kg >= ref.total_mass_kg:
         raise FieldError("reference.mass_without_battery_kg", f"{ref.mass_without_battery_kg:g} kg is not below the "
                          f"total mass ({ref.total_mass_kg:g} kg)")
+    # (The figures as written must agree among themselves; against the model they are only checks.)
+    if None not in (ref.thrust_cap_to_weight, ref.max_thrust_to_weight) and \
+            ref.thrust_cap_to_weight > ref.max_thrust_to_weight:
+        raise FieldError("reference.thrust_cap_to_weight", f"{ref.thrust_cap_to_weight:g} is above the maximum "
+                         f"thrust-to-weight (reference.max_thrust_to_weight, {ref.max_thrust_to_weight:g})")
 
 
 def _lift(spec: PrototypeSpec) -> None:
