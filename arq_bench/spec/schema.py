@@ -258,7 +258,8 @@ class Springs:
 
 @dataclass(frozen=True)
 class Rotors:
-    """Rotors and motors. ``spin``: +1 counter-clockwise seen from above, -1 clockwise."""
+    """Rotors and motors (their design figures: ``arq_bench/parts/rotor.py``). ``spin``: +1 counter-clockwise
+    seen from above, -1 clockwise."""
 
     spin: tuple[float, ...] = field(metadata=vec(
         4, "", ge=-1, le=1, plausible=(-1, 1), why="a direction: +1 or -1 (checked across the rotors)"))
