@@ -300,6 +300,10 @@ class Rotors:
         "N", gt=0, plausible=(0.02, 100), why="a micro rotor (a few grams) to a 15-inch lifter (several kgf)"))
     """A datasheet's (or thrust stand's) thrust of one rotor at ``max_speed_rad_s``; or give
     :attr:`thrust_coefficient_n_s2_rad2` (exactly one)."""
+    battery_capacity_ah: float | None = field(default=None, metadata=num(
+        "Ah", gt=0, plausible=(0.1, 50), why="a 1S whoop pack (about 0.3 Ah) to a heavy-lift pack (about 30 Ah)"))
+    """The battery's charge: what ``arq-bench spec summary`` estimates the endurance from (left
+    out: no estimate)."""
     esc_active_braking: bool = True
     """The ESC drives the motor both ways (BLHeli's damped light, complementary PWM): it brakes a
     rotor it slows down. Without, a rotor slows only under its propeller's drag."""
@@ -581,3 +585,8 @@ class Provenance:
     tolerance: Tolerance | None = None
     """The tolerance written for it (``tolerance`` or ``tolerance_abs``; None: the default of its
     source applies, :mod:`arq_bench.spec.tolerance`)."""
+    inputs: tuple[str, ...] = ()
+    """What a ``derived`` or ``calibrated`` number was computed from: the dotted fields (or glob
+    patterns of them, ``components.*.mass_kg``) written as ``inputs = [...]`` in its table. Like
+    the note, not part of the values' hash; ``arq-bench spec diff`` flags the number when one of
+    them changes (:mod:`arq_bench.spec.diff`)."""

@@ -78,6 +78,7 @@ NEVER_DRAWN: tuple[tuple[str, str], ...] = (
     ("geometry.*", "the robot's shape: the URDF's geometry stays nominal"),
     ("dimensions.*", "the robot's shape: the URDF's geometry stays nominal"),
     ("components.*.size_m", "the robot's shape: the URDF's geometry stays nominal"),
+    ("rotors.battery_capacity_ah", "the battery's charge: no trial flies long enough to drain it"),
     ("reference.*", "a figure measured on the real robot, which the model is checked against"),
     ("rotors.spin", "a direction of rotation"),
     ("rotors.pwm_cap_fraction", "a setting of the flight controller (its output limit)"),

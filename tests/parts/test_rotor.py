@@ -87,7 +87,8 @@ def test_the_thrust_coefficient_and_a_datasheet_thrust_give_the_same_maximum_thr
 def test_the_paper_arq_written_with_k_t_flies_the_same_rotors(tmp_path, spec):
     k_t = spec.rotor_design.thrust_coefficient_n_s2_rad2
     path = edit_spec(tmp_path, (r"^max_thrust_n = .*$",
-                                f'thrust_coefficient_n_s2_rad2 = {{ value = {k_t!r}, source = "derived" }}'))
+                                f'thrust_coefficient_n_s2_rad2 = {{ value = {k_t!r}, source = "derived" }}'),
+                     (r'"rotors.max_thrust_n"', '"rotors.thrust_coefficient_n_s2_rad2"'))  # (the rotor drag's inputs)
     with_k_t = load_spec(path)
     assert with_k_t.rotors.max_thrust_n is None
     assert with_k_t.rotor_thrust_limits_n == spec.rotor_thrust_limits_n
@@ -95,7 +96,7 @@ def test_the_paper_arq_written_with_k_t_flies_the_same_rotors(tmp_path, spec):
 
 
 def test_neither_thrust_input_is_refused_in_one_line(tmp_path):
-    path = edit_spec(tmp_path, (r"^max_thrust_n = .*\n", ""))
+    path = edit_spec(tmp_path, (r"^max_thrust_n = .*\n", ""), (r'"rotors.max_thrust_n", ', ""))
     with pytest.raises(SpecError, match=r"rotors.thrust_coefficient_n_s2_rad2: give exactly one of it and "
                                         r"rotors.max_thrust_n .*: neither given$"):
         load_spec(path)
