@@ -81,6 +81,7 @@ NEVER_DRAWN: tuple[tuple[str, str], ...] = (
     ("rotors.battery_capacity_ah", "the battery's charge: no trial flies long enough to drain it"),
     ("reference.*", "a figure measured on the real robot, which the model is checked against"),
     ("rotors.spin", "a direction of rotation"),
+    ("rotors.pwm_cap_fraction", "a setting of the flight controller (its output limit)"),
     ("hall.rate_hz", "a rate of the multi-rate schedule (it must divide the physics rate)"),
     ("imu.rate_hz", "a rate of the multi-rate schedule (it must divide the physics rate)"),
     ("odometry.mocap_rate_hz", "a rate of the multi-rate schedule (it must divide the physics rate)"),
