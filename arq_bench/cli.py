@@ -595,8 +595,10 @@ def build_parser() -> argparse.ArgumentParser:
     sn.set_defaults(func=_cmd_sensitivity)
 
     from .springs.cli import add_parser as add_springs_parser
+    from .tuning.cli import add_parser as add_control_parser
 
     add_springs_parser(sub, _Parser)
+    add_control_parser(sub, _Parser)
     return parser
 
 

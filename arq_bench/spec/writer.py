@@ -30,7 +30,7 @@ def rewrite_numbers(path: str | Path, values: dict[str, float], source: str, not
     Parameters
     ----------
     path : the spec (TOML)
-    values : dotted ``section.key`` names and their values (SI)
+    values : dotted ``section.key`` names and their values (SI; a list for a vector)
     source : provenance (``derived`` for a sizing or a design search, ``calibrated`` for an identification)
     note : provenance note (names the command that chose the value)
     out : a new file to write instead of replacing ``path`` (refused if it exists)
@@ -59,7 +59,9 @@ def rewrite_numbers(path: str | Path, values: dict[str, float], source: str, not
                 t = (tolerances or {}).get(dotted)
                 spread = "" if t is None else (f", tolerance = {t.relative!r}" if t.relative is not None
                                                else f", tolerance_abs = {t.absolute!r}")
-                lines[i] = (f"{indent}{key} = {{ value = {float(value)!r}, source = {_toml_str(source)}{spread}, "
+                text = (f"[{', '.join(repr(float(v)) for v in value)}]" if isinstance(value, (list, tuple))
+                        else repr(float(value)))
+                lines[i] = (f"{indent}{key} = {{ value = {text}, source = {_toml_str(source)}{spread}, "
                             f"note = {_toml_str(note)} }}{eol}")
                 done.add(dotted)
     missing = sorted(set(values) - done)
