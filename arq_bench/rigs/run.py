@@ -65,8 +65,12 @@ class Prototype:
         return dataclasses.replace(self, uncertain=True)
 
     def check_built(self, variant: str) -> None:
-        """Refuse (one line) a variant whose URDF is missing or stale, or obstacle models that are
-        not the ones this version of arq-bench generates."""
+        """Refuse (one line) a variant whose URDF is missing or stale, gains whose loops are unstable
+        or below the minimum margins on this body (:func:`~arq_bench.tuning.check.check_loops`), or
+        obstacle models that are not the ones this version of arq-bench generates."""
+        from ..tuning.check import check_loops
+
+        check_loops(self.spec, variant=variant)  # its gains must hold this body's loops (once per body and gains)
         fresh_urdf(self.spec, variant, self.urdf_dir)
         if self.uncertain:
             check_drawable(self.spec, self.overrides)

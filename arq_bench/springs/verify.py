@@ -170,6 +170,9 @@ def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float
     a = math.radians(scenario.conditions.approach_angle_deg)
     arms = [0, 1] if req.contact == "two_arms" else [0]
     log = _StepLog(arms, (math.cos(a), math.sin(a), 0.0))
+    from ..tuning.check import check_loops
+
+    check_loops(spec, variant=scenario.vehicle.variant)
     res = run_trial(scenario, 0, spec=spec, record=False, on_step=log)
     s = res.summary
     if s.contact_time_s is None:
