@@ -60,7 +60,7 @@ D_FRACTIONS = (0.0, 0.25, 0.5, 0.75, 1.0)
 YAW_RATE_FRACTION = 0.25
 
 
-def _largest(ok, lo: float, hi: float, iters: int = 14) -> float | None:
+def _largest(ok, lo: float, hi: float, iters: int = 10) -> float | None:
     """The largest x in [lo, hi] (log bisection) with ok(x), given ok is true up to some x; None
     if ok(lo) is false."""
     if not ok(lo):
