@@ -84,10 +84,12 @@ class LoopMargins:
         return d
 
 
-def loop_report(model: LoopModel, gains: Gains) -> list[LoopMargins]:
-    """The gains and margins of every loop of :data:`LOOPS`."""
+def loop_report(model: LoopModel, gains: Gains, kinds=("rate", "attitude", "position", "moment")) -> list[LoopMargins]:
+    """The gains and margins of every loop of :data:`LOOPS` of the ``kinds`` given."""
     out = []
     for name, kind, axis in LOOPS:
+        if kind not in kinds:
+            continue
         if kind == "rate":
             loop, period = model.rate_loop(axis, gains), model.inner_period_s
         elif kind == "attitude":
@@ -131,7 +133,7 @@ def check_loops(spec: PrototypeSpec, mass_properties=None, variant: str = "compl
     gains = Gains.of(spec)
     key = (model, gains)
     if key not in _CHECKED:
-        _CHECKED[key] = loop_report(model, gains)
+        _CHECKED[key] = loop_report(model, gains, kinds=tuple(MINIMUM))
     report = _CHECKED[key]
     for lm in report:
         why = lm.failure()

@@ -243,7 +243,7 @@ def discrete_rate_loop(model: LoopModel, axis: int, kp: float, ki: float, kd: fl
     return ct.minreal(c_ref * plant / (1 + c_fb * gyro * plant), verbose=False)
 
 
-FREQUENCIES_RAD_S = np.logspace(-3, 4, 1500)
+FREQUENCIES_RAD_S = np.logspace(-3, 4, 500)
 """Where the margins are read (python-control's ``stability_margins`` on the frequency response:
 a state-space cascade of this order loses digits as a polynomial)."""
 
