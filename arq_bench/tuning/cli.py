@@ -12,7 +12,7 @@ _DIGITS = 4
 
 def _table(title: str, report) -> None:
     print(title)
-    print(f"  {'loop':<18} {'gains':<40} {'crossover':>10} {'GM dB':>7} {'PM deg':>7} {'DM ms':>7}  check")
+    print(f"  {'loop':<18} {'gains':<48} {'crossover':>10} {'GM dB':>7} {'PM deg':>7} {'DM ms':>7}  check")
     for lm in report:
         gains = ", ".join(f"{k} {v:.4g}" for k, v in lm.gains.items())
         gm = "inf" if math.isinf(lm.gain_margin_db) else f"{lm.gain_margin_db:.1f}"
@@ -20,7 +20,7 @@ def _table(title: str, report) -> None:
                    f"ok (min {lm.minimum.gain_margin_db:g} dB, {lm.minimum.phase_margin_deg:g} deg)"))
         if not lm.stable:
             verdict = "UNSTABLE" if lm.minimum is not None else "unstable, not flown"
-        print(f"  {lm.name:<18} {gains:<40} {lm.crossover_rad_s:>7.1f} r/s {gm:>7} {lm.phase_margin_deg:>7.1f} "
+        print(f"  {lm.name:<18} {gains:<48} {lm.crossover_rad_s:>7.1f} r/s {gm:>7} {lm.phase_margin_deg:>7.1f} "
               f"{lm.delay_margin_s * 1e3:>7.1f}  {verdict}")
 
 

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import collections
 import dataclasses
+import json
 import math
 
 import numpy as np
 import pytest
+from specfiles import edit_spec, refused
 
 from arq_bench.onboard import AttitudeRateController, GeometricController, Mixer, Odometry, TrackingReference
 from arq_bench.onboard.params import from_spec
@@ -16,7 +18,6 @@ from arq_bench.spec import load_spec
 from arq_bench.tuning.check import MINIMUM, check_loops, loop_report, model_of
 from arq_bench.tuning.design import DESIGN_TARGET, design_gains
 from arq_bench.tuning.loops import Gains
-from tests.specfiles import edit_spec, refused
 
 MASS_FACTOR, INERTIA_FACTOR = 3.0, 2.0
 
@@ -33,13 +34,14 @@ def paper_designed(paper):
     return design_gains(model, Gains.of(spec))
 
 
-@pytest.fixture(scope="module")
-def heavy(paper):
+@pytest.fixture(scope="module", params=[1.0, 3.0], ids=["motor 20 ms", "motor 60 ms"])
+def heavy(paper, request):
     """The paper ARQ with 3x the mass and 2x the inertia, its rotors and PWM cap scaled with the
     mass (so it can hover at the same throttle): the torque per unit of PX4's normalized torque
-    grows 3x."""
+    grows 3x; its motors as the paper's or 3x slower (larger propellers)."""
     spec, model = paper
     m = dataclasses.replace(model, mass_kg=model.mass_kg * MASS_FACTOR,
+                            motor_time_constant_s=model.motor_time_constant_s * request.param,
                             inertia_kg_m2=tuple(j * INERTIA_FACTOR for j in model.inertia_kg_m2),
                             torque_per_unit_n_m=tuple(t * MASS_FACTOR for t in model.torque_per_unit_n_m))
     designed, _ = design_gains(m, Gains.of(spec))
@@ -78,12 +80,16 @@ def test_designed_gains_for_the_paper_arq_meet_the_design_margins(paper, paper_d
     assert crossovers["attitude"][0] <= crossovers["rate"][0] / 4 + 1e-6
 
 
-def test_designed_gains_for_a_heavier_larger_body_meet_the_design_margins(heavy, paper_designed):
+def test_designed_gains_for_a_heavier_larger_body_meet_the_design_margins(heavy, paper, paper_designed):
     model, designed = heavy
     _meets(loop_report(model, designed), DESIGN_TARGET)
+    base = paper_designed[0]
+    if model.motor_time_constant_s > 1.5 * paper[1].motor_time_constant_s:
+        # Slower motors: a slower rate loop.
+        assert designed.rate_p[0] < base.rate_p[0] * INERTIA_FACTOR / MASS_FACTOR
+        return
     # Same motors and timing: the rate loop's shape is the paper body's, its gain scaled by the
     # inverse of the authority b = torque / J (3x the torque, 2x the inertia).
-    base = paper_designed[0]
     for axis in range(3):
         assert designed.rate_p[axis] == pytest.approx(base.rate_p[axis] * INERTIA_FACTOR / MASS_FACTOR, rel=0.03)
     # The position gains grow with the mass (k = m w^2 at the same attitude loop).
@@ -180,3 +186,24 @@ def test_rig_run_refuses_a_spec_whose_rate_gains_are_absurd(tmp_path, capsys):
     path.write_text(edited.read_text())
     refused(ws, capsys, ["rig", "run", "wall_one_arm", "--spec", str(path), "--trials", "1"],
             "roll rate loop: unstable")
+
+
+def test_tune_write_puts_derived_gains_with_their_margins_into_the_spec(tmp_path, capsys):
+    from arq_bench.cli import main
+    from arq_bench.spec.loader import tomllib
+
+    ws = tmp_path / "ws"
+    assert main(["init", str(ws)]) == 0
+    capsys.readouterr()
+    assert main(["control", "tune", "--write", "--json", "--project", str(ws)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    path = ws / "cad" / "arq.toml"
+    raw = tomllib.loads(path.read_text())["control"]
+    for name, values in out["designed_gains"].items():
+        assert raw[name]["value"] == pytest.approx(values)
+        assert raw[name]["source"] == "derived"
+        assert "loop shaping" in raw[name]["note"] and "PM" in raw[name]["note"]
+    assert raw["max_tilt_deg"]["source"] == "datasheet"  # the rest as it was
+    spec = load_spec(path)
+    _meets(check_loops(spec), None)
+    assert all(lm["failure"] is None for lm in out["designed"])
