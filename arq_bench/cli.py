@@ -265,7 +265,7 @@ def _cmd_envelope(args) -> int:
     axes = [Axis.parse(v) for v in args.vary]
     scenario = load_scenario(args.scenario, overrides, ws)
     prototype = _prototype(args, ws, scenario)
-    prototype.check_built(scenario.vehicle.variant)
+    prototype.check_built(scenario.vehicle.variant, scenario)
     out = Path(args.out) if args.out else ws.results_dir / f"envelope-{scenario.name}-{prototype.name}"
     db = Path(args.db) if args.db else ws.results_dir / "rigs.sqlite"
     with ResultStore(db) as store:

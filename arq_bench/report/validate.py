@@ -182,7 +182,7 @@ def run_validation(out_dir: Path, prototype: Prototype | None = None, workspace:
         if p is not None:
             for row in rows:
                 scenario = load_scenario(row.scenario, row.overrides, workspace)
-                p.check_built(scenario.vehicle.variant)
+                p.check_built(scenario.vehicle.variant, scenario)
                 if p.uncertain:  # (and every robot it will draw)
                     campaign_trials(scenario, row.overrides, p, _count(row, scenario, quick))
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -64,13 +64,16 @@ class Prototype:
         """The same prototype, its robot drawn per trial."""
         return dataclasses.replace(self, uncertain=True)
 
-    def check_built(self, variant: str) -> None:
+    def check_built(self, variant: str, scenario: Scenario | None = None) -> None:
         """Refuse (one line) a variant whose URDF is missing or stale, gains whose loops are unstable
         or below the minimum margins on this body (:func:`~arq_bench.tuning.check.check_loops`), or
-        obstacle models that are not the ones this version of arq-bench generates."""
+        obstacle models that are not the ones this version of arq-bench generates. The loops are
+        checked unless ``scenario``'s rig keeps the motors off (a drop: no loop is closed)."""
         from ..tuning.check import check_loops
+        from .kinds import rig_classes
 
-        check_loops(self.spec, variant=variant)  # its gains must hold this body's loops (once per body and gains)
+        if scenario is None or rig_classes()[scenario.rig].motors:  # (once per body and gains)
+            check_loops(self.spec, variant=variant)
         fresh_urdf(self.spec, variant, self.urdf_dir)
         if self.uncertain:
             check_drawable(self.spec, self.overrides)
@@ -111,7 +114,7 @@ def campaign_trials(scenario: Scenario, overrides: dict, prototype: Prototype,
     one recorded. Refuses (one line) what could not run: URDFs missing or stale, an approach that
     would not reach its obstacle within the trial, under uncertainty a drawn robot that does not
     fit together."""
-    prototype.check_built(scenario.vehicle.variant)
+    prototype.check_built(scenario.vehicle.variant, scenario)
     n = count or scenario.trials.count
     base = {"scenario": str(Path(scenario.source_path).resolve()), "overrides": overrides,
             "spec": str(Path(prototype.spec.source_path).resolve()), "urdf_dir": str(prototype.urdf_dir.resolve())}

@@ -169,7 +169,7 @@ class Study:
     def evaluate(self, values: dict, seed_offset: int = 0) -> Evaluation:
         """The objective of a candidate (``seed_offset``: another set of seeds, for the held-out check)."""
         proto = self.prototype(values)
-        proto.check_built(self.scenario.vehicle.variant)
+        proto.check_built(self.scenario.vehicle.variant, self.scenario)
         details: dict = {"values": values}
         if self.max_mass_gain is not None:
             gain = self.mass_gain(proto)
