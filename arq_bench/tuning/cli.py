@@ -73,7 +73,12 @@ def cmd_tune(args) -> int:
         home_of(path).check_writable(f"control tune --write {path}")
     current = Gains.of(spec)
     before = loop_report(model, current)
-    designed, crossovers = design_gains(model, current)
+    try:
+        designed, crossovers = design_gains(model, current)
+    except ValueError as exc:
+        from ..errors import ArqError
+
+        raise ArqError(f"{path}: control tune: {exc}") from None
     rounded = Gains(**{k: tuple(float(f"{v:.{_DIGITS}g}") for v in getattr(designed, k)) for k in _WRITTEN})
     after = loop_report(model, rounded)
     out = {"spec": str(path), "model": model.__dict__, "method": "loop shaping (arq_bench.tuning.design)",

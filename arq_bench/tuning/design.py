@@ -34,7 +34,7 @@ from .loops import Gains, LoopModel, margins
 
 @dataclass(frozen=True)
 class Target:
-    """Margins a loop must have: gain (dB), phase (deg), delay (s, or None: the loop's own period)."""
+    """Margins a designed loop must have: gain (dB) and phase (deg), closed loop stable."""
 
     gain_margin_db: float
     phase_margin_deg: float

@@ -186,6 +186,9 @@ def test_rig_run_refuses_a_spec_whose_rate_gains_are_absurd(tmp_path, capsys):
     path.write_text(edited.read_text())
     refused(ws, capsys, ["rig", "run", "wall_one_arm", "--spec", str(path), "--trials", "1"],
             "roll rate loop: unstable")
+    capsys.readouterr()
+    assert main(["control", "margins", "--spec", str(path), "--project", str(ws)]) == 1
+    assert "UNSTABLE" in capsys.readouterr().out
 
 
 def test_tune_write_puts_derived_gains_with_their_margins_into_the_spec(tmp_path, capsys):
@@ -207,3 +210,26 @@ def test_tune_write_puts_derived_gains_with_their_margins_into_the_spec(tmp_path
     spec = load_spec(path)
     _meets(check_loops(spec), None)
     assert all(lm["failure"] is None for lm in out["designed"])
+
+
+def test_a_loop_below_its_minimum_is_named_with_its_margin():
+    from arq_bench.errors import ArqError
+
+    # 1.5x PX4's roll/pitch rate P (its gain margin is 6.8 dB): still stable, but the gain may no longer double.
+    spec = load_spec(None, {"control.rate_p": [0.225, 0.225, 0.2]})
+    with pytest.raises(ArqError, match=r"\[control\] roll rate loop: gain margin -?\d+\.\d dB < 6 dB"):
+        check_loops(spec)
+
+
+def test_the_check_runs_once_per_body_and_gains(monkeypatch):
+    import arq_bench.tuning.check as check
+
+    calls = []
+    real = check.loop_report
+    monkeypatch.setattr(check, "loop_report", lambda *a, **k: calls.append(1) or real(*a, **k))
+    monkeypatch.setattr(check, "_CHECKED", {})
+    check_loops(load_spec())
+    check_loops(load_spec(None, {"springs.stiffness_n_m": 9000.0}))  # another spring, the same loops
+    assert len(calls) == 1
+    check_loops(load_spec(None, {"control.k_x": [10.0, 10.0, 16.0]}))
+    assert len(calls) == 2
