@@ -338,7 +338,7 @@ def _cmd_envelope(args) -> int:
     axes = [Axis.parse(v) for v in args.vary]
     scenario = load_scenario(args.scenario, overrides, ws)
     prototype = _prototype(args, ws, scenario)
-    prototype.check_built(scenario.vehicle.variant)
+    prototype.check_built(scenario.vehicle.variant, scenario)
     n = args.trials or scenario.trials.count
     least = min_trials_to_meet(args.target)
     if least is None or n < least:
@@ -687,11 +687,13 @@ def build_parser() -> argparse.ArgumentParser:
     sn.set_defaults(func=_cmd_sensitivity)
 
     from .springs.cli import add_parser as add_springs_parser
+    from .tuning.cli import add_parser as add_control_parser
 
     add_springs_parser(sub, _Parser)
     from .spec.cli import add_parser as add_spec_parser
 
     add_spec_parser(sub, _Parser)
+    add_control_parser(sub, _Parser)
     return parser
 
 
