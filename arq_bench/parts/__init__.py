@@ -1,1 +1,1 @@
-"""Designed parts: the pure design arithmetic of the prototype's parts (one module per part)."""
+"""Designed parts: the design arithmetic of one part per module (pure Python/numpy/scipy, no pybullet)."""

@@ -9,7 +9,7 @@ impact is: the stop time). Everything else is fixed beforehand.
 Procedure (run once; the result is written into cad/arq.toml by hand, with this module named
 in the provenance):
 
-1. a series-spring estimate to start from: the body (1.419 kg) stopped in a quarter period
+1. a series-spring estimate to start from: the body (the model's 1.419 kg) stopped in a quarter period
    of 32 ms needs an effective stiffness k = m (pi / (2 t))^2 = 3.4 kN/m and a peak force
    v sqrt(k m) = 180 N; the absorber reaching 0.97 of its 12 mm stroke under that force
    (with its 4 N preload) needs k_s = 15.1 kN/m; in series with it the cage is 4.4 kN/m;
@@ -17,6 +17,10 @@ in the provenance):
    testbench/wall_one_arm.toml (no variation, no sensor noise), measuring the full stop and
    the intensity the detector reports;
 3. the point closest to (32 ms, 0.97) in relative terms.
+
+The contact stiffness is written as the factor that gives it on the paper's cage's model
+(``contact.cage_contact_factor``: 800 N/m over the model's 313,886 N/m at the tip, one sphere
+engaged), so that another cage's contact follows its own model (:mod:`arq_bench.parts.cage`).
 
 The cage's contact damping is assumed, not calibrated: 15 N s/m per contact point. (It was
 30 N s/m while the approach still arrived braking and pitched back; in steady, level flight
@@ -32,6 +36,8 @@ import itertools
 import math
 
 from ..errors import ArqError
+from ..model.assembly import vehicle_mass_properties
+from ..parts.cage import cage_contact
 from ..spec import load_spec
 from ..springs.identify import series_estimate  # the one implementation (re-exported here)
 from .scenario import load_scenario
@@ -49,8 +55,13 @@ def calibrate() -> list[dict]:
         raise ArqError(f"{scenario.source_path}: [paper] needs full_stop_s and intensity to calibrate against")
     paper = scenario.paper
     rows = []
+    # The per-point contact stiffness is derived from the cage's model (arq_bench/parts/cage.py):
+    # each grid point is the calibration factor that gives it, k_c x engaged points / tip stiffness.
+    nominal = load_spec()
+    cage = cage_contact(nominal, 1.0, 1.0, 1.0)
     for k_s, k_c in itertools.product(STIFFNESS_GRID_N_M, CONTACT_GRID_N_M):
-        spec = load_spec(overrides={"springs.stiffness_n_m": k_s, "contact.stiffness_n_m": k_c})
+        factor = k_c * cage.engaged_points / cage.tip_stiffness_n_m
+        spec = load_spec(overrides={"springs.stiffness_n_m": k_s, "contact.cage_contact_factor": factor})
         s = run_trial(scenario, 0, spec=spec, record=False).summary
         stop, intensity = s.full_stop_after_contact_s, s.intensity
         if stop is None or intensity is None:  # never stopped, or never detected: no fit here
@@ -65,7 +76,7 @@ def calibrate() -> list[dict]:
 def main() -> None:
     spec = load_spec()
     sc = load_scenario("wall_one_arm")
-    est = series_estimate(spec.reference.total_mass_kg, sc.paper.speed_m_s, sc.paper.full_stop_s,
+    est = series_estimate(vehicle_mass_properties(spec).mass, sc.paper.speed_m_s, sc.paper.full_stop_s,
                           sc.paper.intensity, spec.geometry.stroke_m, spec.springs.preload_n)
     print("series estimate: " + ", ".join(f"{k} {v:.1f}" for k, v in est.items()))
     print("k_spring N/m  k_contact N/m  full stop ms  intensity  error")

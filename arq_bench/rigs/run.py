@@ -49,6 +49,12 @@ class Prototype:
         """A short hash of the spec's values (a stored trial is tied to them)."""
         return hashlib.sha256(self.spec.canonical_json.encode()).hexdigest()[:16]
 
+    @property
+    def is_paper_arq(self) -> bool:
+        """Whether this robot is the paper's ARQ: its values hash is the packaged paper ARQ's
+        (a copy of cad/arq.toml in a workspace of its own counts, a changed number does not)."""
+        return self.digest == paper_arq_digest()
+
     @classmethod
     def of(cls, workspace: Workspace, scenario: Scenario | None = None, spec: str | Path | None = None,
            overrides: dict | None = None, uncertain: bool = False) -> Prototype:
@@ -64,9 +70,16 @@ class Prototype:
         """The same prototype, its robot drawn per trial."""
         return dataclasses.replace(self, uncertain=True)
 
-    def check_built(self, variant: str) -> None:
-        """Refuse (one line) a variant whose URDF is missing or stale, or obstacle models that are
-        not the ones this version of arq-bench generates."""
+    def check_built(self, variant: str, scenario: Scenario | None = None) -> None:
+        """Refuse (one line) a variant whose URDF is missing or stale, gains whose loops are unstable
+        or below the minimum margins on this body (:func:`~arq_bench.tuning.check.check_loops`), or
+        obstacle models that are not the ones this version of arq-bench generates. The loops are
+        checked unless ``scenario``'s rig keeps the motors off (a drop: no loop is closed)."""
+        from ..tuning.check import check_loops
+        from .kinds import rig_classes
+
+        if scenario is None or rig_classes()[scenario.rig].motors:  # (once per body and gains)
+            check_loops(self.spec, variant=variant)
         fresh_urdf(self.spec, variant, self.urdf_dir)
         if self.uncertain:
             check_drawable(self.spec, self.overrides)
@@ -81,6 +94,18 @@ class Prototype:
             if not same:
                 raise ArqError(f"{path}: missing or out of date; run `arq-bench urdf build --spec "
                                f"{self.spec.source_path}`")
+
+
+_PAPER_DIGEST: list[str] = []
+
+
+def paper_arq_digest() -> str:
+    """The values hash (:attr:`Prototype.digest`) of the packaged paper ARQ's spec."""
+    if not _PAPER_DIGEST:
+        from ..workspace import default_spec_path
+
+        _PAPER_DIGEST.append(hashlib.sha256(load_spec(default_spec_path()).canonical_json.encode()).hexdigest()[:16])
+    return _PAPER_DIGEST[0]
 
 
 def trial_task(spec: TrialSpec) -> dict:
@@ -107,7 +132,7 @@ def campaign_trials(scenario: Scenario, overrides: dict, prototype: Prototype,
     one recorded. Refuses (one line) what could not run: URDFs missing or stale, an approach that
     would not reach its obstacle within the trial, under uncertainty a drawn robot that does not
     fit together."""
-    prototype.check_built(scenario.vehicle.variant)
+    prototype.check_built(scenario.vehicle.variant, scenario)
     n = count or scenario.trials.count
     base = {"scenario": str(Path(scenario.source_path).resolve()), "overrides": overrides,
             "spec": str(Path(prototype.spec.source_path).resolve()), "urdf_dir": str(prototype.urdf_dir.resolve())}

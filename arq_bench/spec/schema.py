@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Literal
 
+from ..parts.rotor import RotorDesign
 from .tolerance import Tolerance
 
 GRAVITY_M_S2 = 9.81
@@ -83,6 +84,12 @@ class Reference:
 
     total_mass_kg: float = field(metadata=num("kg", gt=0, plausible=(0.05, 10), why=CLASS_MASS))
     mass_without_battery_kg: float = field(metadata=num("kg", gt=0, plausible=(0.03, 10), why=CLASS_MASS))
+    max_thrust_to_weight: float | None = field(default=None, metadata=num(
+        "", gt=0, plausible=(1.2, 15), why="a heavy-lift frame (about 1.5) to a racing quadrotor (about 12)"))
+    """All rotors at full throttle over the weight (None: not measured)."""
+    thrust_cap_to_weight: float | None = field(default=None, metadata=num(
+        "", gt=0, plausible=(1.1, 15), why="at or below the maximum thrust-to-weight"))
+    """All rotors at the PWM cap over the weight (None: not measured)."""
 
 
 @dataclass(frozen=True)
@@ -137,9 +144,17 @@ class Geometry:
 
 @dataclass(frozen=True)
 class Material:
+    """A material: its density, and (for a part whose stiffness and strength are modelled: the
+    cage, :mod:`arq_bench.parts.cage`) its Young's modulus and strength."""
+
     density_kg_m3: float = field(metadata=num(
         "kg/m^3", gt=0, plausible=(10, 23000),
         why="expanded foam (about 15 kg/m^3) to tungsten and osmium (19,300-22,600 kg/m^3)"))
+    youngs_modulus_pa: float | None = field(default=None, metadata=num(
+        "Pa", gt=0, plausible=(1e5, 1.2e12), why="a soft foam (about 0.1 MPa) to diamond (about 1,100 GPa)"))
+    strength_pa: float | None = field(default=None, metadata=num(
+        "Pa", gt=0, plausible=(1e4, 7e9),
+        why="the stress at which it yields or breaks: a soft foam (tens of kPa) to carbon fibre (a few GPa)"))
 
 
 @dataclass(frozen=True)
@@ -251,16 +266,19 @@ class Springs:
 
 @dataclass(frozen=True)
 class Rotors:
-    """Rotors and motors. ``spin``: +1 counter-clockwise seen from above, -1 clockwise."""
+    """Rotors and motors (their design figures: ``arq_bench/parts/rotor.py``). ``spin``: +1 counter-clockwise
+    seen from above, -1 clockwise."""
 
     spin: tuple[float, ...] = field(metadata=vec(
         4, "", ge=-1, le=1, plausible=(-1, 1), why="a direction: +1 or -1 (checked across the rotors)"))
-    max_thrust_to_weight: float = field(metadata=num(
-        "", gt=1, plausible=(1.2, 15), why="a heavy-lift frame (about 1.5) to a racing quadrotor (about 12)"))
-    thrust_cap_to_weight: float = field(metadata=num(
-        "", gt=1, plausible=(1.1, 15), why="at or below the maximum thrust-to-weight"))
+    pwm_cap_fraction: float = field(metadata=num(
+        "", gt=0, le=1, plausible=(0.1, 1),
+        why="the flight controller's output limit as a share of the maximum thrust: all of it, or a part"))
+    """The PWM cap, a setting of the flight controller: the share of :attr:`PrototypeSpec.rotor_design`'s
+    maximum thrust each rotor may make (``arq_bench/parts/rotor.py``)."""
     max_speed_rad_s: float = field(metadata=num(
         "rad/s", gt=0, plausible=(200, 8000), why="about 2,000 rpm (a 15-inch prop) to 75,000 rpm (a micro motor)"))
+    """The loaded top speed at full throttle: at most the no-load speed ``KV x battery_voltage_v x 2 pi / 60``."""
     torque_to_thrust_m: float = field(metadata=num(
         "m", gt=0, plausible=(0.001, 0.1), why="drag torque per newton of thrust: about 0.005-0.05 m"))
     motor_time_constant_s: float = field(metadata=num(
@@ -282,6 +300,18 @@ class Rotors:
         "V", gt=0, plausible=(3, 60), why="1S to 14S lithium packs"))
     battery_resistance_ohm: float = field(default=0.015, metadata=num(
         "ohm", ge=0, plausible=(0, 1), why="a pack's internal resistance with its leads"))
+    thrust_coefficient_n_s2_rad2: float | None = field(default=None, metadata=num(
+        "N/(rad/s)^2", gt=0, plausible=(1e-9, 5e-4),
+        why="a micro rotor (a few grams at 4,000 rad/s) to a 15-inch propeller (about 30 N at 600 rad/s)"))
+    """``k_T`` of ``T = k_T omega^2``, the propeller's; or give :attr:`max_thrust_n` (exactly one)."""
+    max_thrust_n: float | None = field(default=None, metadata=num(
+        "N", gt=0, plausible=(0.02, 100), why="a micro rotor (a few grams) to a 15-inch lifter (several kgf)"))
+    """A datasheet's (or thrust stand's) thrust of one rotor at ``max_speed_rad_s``; or give
+    :attr:`thrust_coefficient_n_s2_rad2` (exactly one)."""
+    battery_capacity_ah: float | None = field(default=None, metadata=num(
+        "Ah", gt=0, plausible=(0.1, 50), why="a 1S whoop pack (about 0.3 Ah) to a heavy-lift pack (about 30 Ah)"))
+    """The battery's charge: what ``arq-bench spec summary`` estimates the endurance from (left
+    out: no estimate)."""
     esc_active_braking: bool = True
     """The ESC drives the motor both ways (BLHeli's damped light, complementary PWM): it brakes a
     rotor it slows down. Without, a rotor slows only under its propeller's drag."""
@@ -289,18 +319,40 @@ class Rotors:
 
 @dataclass(frozen=True)
 class Contact:
-    """Contact parameters of the nylon cage against the environment."""
+    """Contact parameters of the cage against the environment.
 
-    stiffness_n_m: float = field(metadata=num(
-        "N/m", gt=0, plausible=(10, 1e6), why="a foam bumper to a stiff hoop, per contact point"))
+    The cage's stiffness and strength are the cage's own, modelled from its section, material and
+    arc (:mod:`arq_bench.parts.cage`); the three factors are the paper ARQ's calibration of that
+    model, measured on the paper's cage and applied to any cage. The loader fills the derived
+    numbers (``stiffness_n_m``, ``cage_load_limit_n``, ``cage_series_stiffness_n_m``) from them;
+    a spec that writes one is refused."""
+
     damping_n_s_m: float = field(metadata=num(
         "N s/m", ge=0, plausible=(0, 2000), why="per contact point, up to several times critical"))
     friction: float = field(metadata=num(
         "", ge=0, plausible=(0, 1.5), why="PTFE on steel (about 0.05) to rubber on concrete (about 1)"))
     restitution: float = field(metadata=num(
         "", ge=0, le=1, plausible=(0, 0.9), why="no cage of plastic or foam gives back more than 90 % of the speed"))
-    cage_load_limit_n: float = field(metadata=num(
-        "N", gt=0, plausible=(5, 20000), why="the cage of a 50 g to 10 kg vehicle"))
+    cage_contact_factor: float = field(metadata=num(
+        "", gt=0, plausible=(1e-6, 1e3),
+        why="PyBullet's per-point contact stiffness over the cage model's: a number of the simulator, not of the part"))
+    """PyBullet's contact stiffness per contact point = this x the cage model's tip stiffness / the
+    contact points a wall engages."""
+    cage_series_factor: float = field(metadata=num(
+        "", gt=0, plausible=(1e-6, 1e3), why="the sizing's lumped cage over the cage model's tip stiffness"))
+    """The spring sizing's lumped cage in series with the absorber = this x the cage model's tip stiffness."""
+    cage_strength_factor: float = field(metadata=num(
+        "", gt=0, plausible=(0.05, 20), why="a model of a part's strength within a factor of 20 of the part"))
+    """The cage's load limit = this x the cage model's breaking load."""
+    stiffness_n_m: float = field(default=0.0, metadata={**num(
+        "N/m", gt=0, plausible=(10, 1e6), why="a foam bumper to a stiff hoop, per contact point"), "derived": True})
+    """PyBullet's contact stiffness per contact point of the cage spheres (derived)."""
+    cage_load_limit_n: float = field(default=0.0, metadata={**num(
+        "N", gt=0, plausible=(5, 20000), why="the cage of a 50 g to 10 kg vehicle"), "derived": True})
+    """Above it the cage counts as broken (derived)."""
+    cage_series_stiffness_n_m: float = field(default=0.0, metadata={**num(
+        "N/m", gt=0, plausible=(10, 1e7), why="a foam bumper to a stiff hoop, the whole cage"), "derived": True})
+    """The whole cage as one spring in series with the absorber, for the spring sizing (derived)."""
 
 
 @dataclass(frozen=True)
@@ -531,15 +583,19 @@ class PrototypeSpec:
         return len(self.geometry.arm_angles_deg)
 
     @property
-    def rotor_thrust_limits_n(self) -> tuple[float, float]:
-        """(maximum, PWM cap) thrust of one rotor, N.
+    def rotor_design(self) -> RotorDesign:
+        """One rotor's design figures from its own parts (``arq_bench/parts/rotor.py``): ``k_T`` or
+        the datasheet's maximum thrust, the loaded top speed, the flight controller's PWM cap."""
+        r = self.rotors
+        return RotorDesign.of(r.max_speed_rad_s, r.pwm_cap_fraction, r.thrust_coefficient_n_s2_rad2, r.max_thrust_n)
 
-        The paper states both as thrust-to-weight ratios of its 1.419 kg robot (4.58 and 2);
-        they are properties of the motors and of the PWM setting, so they stay the same when a
-        variant carries more or less (the jigs, no battery)."""
-        weight = self.reference.total_mass_kg * GRAVITY_M_S2
-        n = self.arm_count
-        return (self.rotors.max_thrust_to_weight * weight / n, self.rotors.thrust_cap_to_weight * weight / n)
+    @property
+    def rotor_thrust_limits_n(self) -> tuple[float, float]:
+        """(maximum, PWM cap) thrust of one rotor, N: from the rotor's own parts and the flight
+        controller's cap (:attr:`rotor_design`), never from a reference figure; they stay the
+        same when a variant carries more or less (the jigs, no battery)."""
+        d = self.rotor_design
+        return d.max_thrust_n, d.cap_thrust_n
 
     @property
     def beyond_plausible(self) -> dict[str, str]:
@@ -563,3 +619,8 @@ class Provenance:
     tolerance: Tolerance | None = None
     """The tolerance written for it (``tolerance`` or ``tolerance_abs``; None: the default of its
     source applies, :mod:`arq_bench.spec.tolerance`)."""
+    inputs: tuple[str, ...] = ()
+    """What a ``derived`` or ``calibrated`` number was computed from: the dotted fields (or glob
+    patterns of them, ``components.*.mass_kg``) written as ``inputs = [...]`` in its table. Like
+    the note, not part of the values' hash; ``arq-bench spec diff`` flags the number when one of
+    them changes (:mod:`arq_bench.spec.diff`)."""

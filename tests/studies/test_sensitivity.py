@@ -72,8 +72,8 @@ def test_the_specs_toleranced_numbers_are_the_factors_a_vector_one_of_them(built
     assert [f.field for f in factors] == [u.field for u in uncertain_numbers(spec)]
     battery = next(f for f in factors if f.field == "components.battery.position_m")
     assert battery.vector and battery.lows[2] == pytest.approx(-0.0415) and battery.highs[2] == pytest.approx(-0.0315)
-    springs = factors_of(spec, ["springs.*", "contact.stiffness_n_m"])
-    assert [f.field for f in springs] == ["contact.stiffness_n_m", "springs.damping_n_s_m",
+    springs = factors_of(spec, ["springs.*", "contact.cage_contact_factor"])
+    assert [f.field for f in springs] == ["contact.cage_contact_factor", "springs.damping_n_s_m",
                                           "springs.hard_stop_load_limit_n", "springs.preload_n",
                                           "springs.stiffness_n_m"]
     with pytest.raises(ArqError, match="--params sprongs.\\*: matches none"):
@@ -99,7 +99,7 @@ def test_a_stand_in_evaluator_of_spec_numbers_is_ranked_through_the_whole_study(
     result = run_sensitivity("wall_one_arm", proto, ws, None, method="sobol", trajectories=6, samples=256, keep=3,
                              evaluate=stand_in)
     m = result.screening
-    assert m.points == 6 * (66 + 1 + 1)
+    assert m.points == 6 * (65 + 1 + 1)  # 65 drawn numbers and the re-seeding, + each trajectory's start
     per = m.indices["success"]
     # mu*: the whole range of each (2 x 0.1 k0, 2 x 5 mm, 2 x 1.2 N) times its slope; scores in units
     # of the noise's mu*.
