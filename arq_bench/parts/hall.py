@@ -34,22 +34,24 @@ calibration by a fraction of a count (the sensor's quiescent output drifts with 
 supply: the rest then sits anywhere within its count, read through the calibration's staircase
 as it was measured).
 
-The rest reading is therefore judged after the tare, at the peak of the hover ripple and
-:data:`NOISE_SIGMAS` of noise, on one channel, over every position of its rest within its count
-(:data:`REST_POSITIONS`, through the calibration measured before the drift), and it must be
-below the detector's threshold: a single channel at its worst must not start a detection by
-itself. Each term is already taken at its bound (the ripple's peak, 5 sigma, the worst
-position), so no further factor is asked. Judged so, the rule holds for the robots drawn within
-the spec's tolerances as it does for the nominal one (their rest sits anywhere within its count
-too), which a rule on the nominal position would not: the paper ARQ's chain with every number at
-the low end of its tolerance reads C_B 0.099 on two neighbouring arms at its own position.
+The rest reading is therefore judged after the tare, at the peak of the ripple at the fastest
+the motors turn in flight (the flight controller's PWM cap: thrust goes with the square of the
+speed, so ``sqrt(rotors.pwm_cap_fraction)`` of the top speed; the run-up and the cruise are
+flown above hover) and :data:`NOISE_SIGMAS` of noise, on one channel, over every position of its
+rest within its count (:data:`REST_POSITIONS`, through the calibration measured before the
+drift), and it must be below the detector's threshold: a single channel at its worst must not
+start a detection by itself. Each term is already taken at its bound (the ripple's peak, 5
+sigma, the worst position), so no further factor is asked. The rule is on one channel because a
+rule on two neighbours at once would refuse the paper ARQ itself, and the robots drawn within
+its tolerances, whose rests sit anywhere within their counts.
 
-Reported, not refused: every arm at its worst at once (``rest_intensity_worst``, ``arm_factor``
-x the one-arm figure: two neighbours of an X, whose ripples are in phase when their motors turn
-alike; the paper ARQ's chain reads C_B 0.106 there, 2 counts above zero on each arm, d 0.075, a
-residual risk of the paper's own design; its own rest reads d 0.0375 per arm, C_B 0.053), and
-the ripple at full motor speed (a manoeuvre, not the hover and cruise in which the detector
-waits for a collision: d 0.11 on one arm for the paper ARQ).
+Reported, not refused: the arms together (``rest_intensity_nominal``, ``rest_intensity_worst``:
+``arm_factor`` x the one-arm figure, two neighbours of an X, whose ripples are in phase when
+their motors turn alike). The paper ARQ's own chain reads 2 counts above its zero on each arm at
+the cap's ripple peak, d 0.075, C_B 0.106 on two neighbours: at the cap, a residual risk of the
+paper's own design (in hover, 1.2 counts of ripple, it reads one count, d 0.0375, C_B 0.053). And
+the ripple at the motors' top speed (beyond the cap the flight controller keeps to: d 0.11 on one
+arm for the paper ARQ).
 
 Saturation: an output at a rail or at the ADC's reference at rest is refused (the chain reads the
 rail, not the arm); one that reaches it only towards full stroke is reported
@@ -284,11 +286,12 @@ def rest_reading_d(chain: HallChainDesign, calibration: HallCalibration, motor_f
 
     The sensor's output shifted by ``offset_counts`` since ``calibration`` was measured; the ripple
     at ``motor_fraction`` at its peak plus :data:`NOISE_SIGMAS` of noise; the tare
-    (:func:`tare_shift_counts`) taken in that hover."""
+    (:func:`tare_shift_counts`) taken in a hover whose ripple is any of 0, 1/4, ... 4/4 of that one
+    (the hover's motor speed is the robot's: its mass is not the chain's to know), the worst."""
     x = chain.exact_counts(0.0) + offset_counts
     ripple = chain.ripple_counts(motor_fraction)
-    shift = tare_shift_counts(x, ripple, calibration.rest_count)
     peak = min(chain.levels - 1, math.floor(x + ripple + NOISE_SIGMAS * chain.noise_counts))
+    shift = min(tare_shift_counts(x, ripple * k / 4, calibration.rest_count) for k in range(5))
     tared = peak - shift
     return tared - calibration.rest_count, max(0.0, calibration.to_d(tared))
 
@@ -338,22 +341,23 @@ class HallFigures:
     """Counts per unit d at rest: counts per mm at rest x the stroke in mm."""
     noise_counts: float
     """rms."""
-    hover_motor_fraction: float
-    ripple_hover_counts: float
+    flight_motor_fraction: float
+    """The fastest the motors turn in flight over their top speed (``sqrt(rotors.pwm_cap_fraction)``)."""
+    ripple_flight_counts: float
     ripple_full_counts: float
-    """Peak amplitude of the ripple at rest, motors at hover speed and at full speed."""
+    """Peak amplitude of the ripple at rest, motors at that speed and at their top speed."""
     noise_d: float
-    ripple_hover_d: float
+    ripple_flight_d: float
     ripple_full_d: float
     """Noise (at :data:`NOISE_SIGMAS`) and ripple as d near rest (counts / counts per unit d at rest)."""
     rest_d_nominal: float
-    """The spec's own chain after the tare, hovering: its largest rest reading (one arm)."""
+    """The spec's own chain after the tare, the motors at the cap: its largest rest reading (one arm)."""
     rest_counts_worst: float
     rest_d_worst: float
-    """The largest tared rest reading in hover over every position of the rest within its count
+    """The largest tared rest reading, the motors at the cap, over every position of the rest within its count
     (counts above the tared zero, and d, one arm)."""
     rest_d_full_speed: float
-    """Likewise with the motors at full speed (a manoeuvre; reported, not refused)."""
+    """Likewise with the motors at their top speed (reported, not refused)."""
     arm_factor: float
     rest_intensity_nominal: float
     """``arm_factor x rest_d_nominal``: C_B of the spec's own chain with every arm at its rest peak."""
@@ -385,7 +389,7 @@ class HallFigures:
         if self.margin <= 0:
             return (f"at rest, tared in hover, one arm reads d up to {self.rest_d_worst:.3f} "
                     f"({self.rest_counts_worst:.0f} counts above its zero with its rest anywhere within its count: "
-                    f"the motors' ripple is {self.ripple_hover_counts:.2f} counts at hover, the noise "
+                    f"the motors' ripple is {self.ripple_flight_counts:.2f} counts at the PWM cap's speed, the noise "
                     f"{NOISE_SIGMAS * self.noise_counts:.2f} at {NOISE_SIGMAS:g} sigma; d {self.rest_d_nominal:.3f} "
                     f"as specified), not below detection.threshold {self.threshold:g}: "
                     f"{self.counts_per_mm_rest:.2f} counts per mm at rest, one count is d "
@@ -396,7 +400,7 @@ class HallFigures:
 
 
 
-def hall_figures(chain: HallChainDesign, arm_angles_deg, threshold: float, hover_motor_fraction: float,
+def hall_figures(chain: HallChainDesign, arm_angles_deg, threshold: float, flight_motor_fraction: float,
                  sensitivity_tolerance: float = 0.0, quiescent_tolerance: float = 0.0) -> HallFigures:
     """The design figures of a chain (module docstring).
 
@@ -408,9 +412,9 @@ def hall_figures(chain: HallChainDesign, arm_angles_deg, threshold: float, hover
         The arms' angles (for :func:`arm_factor`).
     threshold
         ``detection.threshold``.
-    hover_motor_fraction
-        Motor speed in hover over its maximum (``sqrt(1 / rotors.max_thrust_to_weight)``: thrust
-        goes with the square of the speed).
+    flight_motor_fraction
+        The fastest the motors turn in flight over their top speed (``sqrt(rotors.pwm_cap_fraction)``:
+        thrust goes with the square of the speed).
     sensitivity_tolerance, quiescent_tolerance
         Relative half-widths of the sensor's sensitivity and quiescent output (the spec's
         tolerances, :mod:`arq_bench.spec.tolerance`).
@@ -429,16 +433,16 @@ def hall_figures(chain: HallChainDesign, arm_angles_deg, threshold: float, hover
                       f"(hall.adc_reference_v, {chain.adc_reference_v:g} V)")
     cpmm = (chain.counts_per_mm(0.0), chain.counts_per_mm(stroke / 2), chain.counts_per_mm(stroke))
     per_d = cpmm[0] * stroke * 1e3  # counts per unit d at rest
-    ripple_hover, ripple_full = chain.ripple_counts(hover_motor_fraction), chain.ripple_counts(1.0)
+    ripple_flight, ripple_full = chain.ripple_counts(flight_motor_fraction), chain.ripple_counts(1.0)
     factor = arm_factor(arm_angles_deg)
     if cal is None:
         nominal = worst = full = (math.inf, math.inf)
         untared = (math.inf, math.inf)
         q_low = None
     else:
-        nominal = rest_reading_d(chain, cal, hover_motor_fraction)
+        nominal = rest_reading_d(chain, cal, flight_motor_fraction)
         positions = [k / REST_POSITIONS for k in range(REST_POSITIONS)]
-        worst = max((rest_reading_d(chain, cal, hover_motor_fraction, p) for p in positions), key=lambda r: r[1])
+        worst = max((rest_reading_d(chain, cal, flight_motor_fraction, p) for p in positions), key=lambda r: r[1])
         full = max((rest_reading_d(chain, cal, 1.0, p) for p in positions), key=lambda r: r[1])
         corners = [replace(chain, sensitivity_v_per_t=chain.sensitivity_v_per_t * (1 + s),
                            quiescent_fraction=chain.quiescent_fraction * (1 + z))
@@ -454,8 +458,8 @@ def hall_figures(chain: HallChainDesign, arm_angles_deg, threshold: float, hover
         rest_volts=chain.volts(0.0), full_volts=chain.volts(stroke), rest_count=chain.counts_at(0.0),
         full_count=chain.counts_at(stroke), saturation=saturation, saturated_from_m=q_sat, counts_per_mm_rest=cpmm[0],
         counts_per_mm_mid=cpmm[1], counts_per_mm_full=cpmm[2], counts_per_d_rest=per_d, noise_counts=chain.noise_counts,
-        hover_motor_fraction=hover_motor_fraction, ripple_hover_counts=ripple_hover, ripple_full_counts=ripple_full,
-        noise_d=NOISE_SIGMAS * chain.noise_counts / per_d, ripple_hover_d=ripple_hover / per_d,
+        flight_motor_fraction=flight_motor_fraction, ripple_flight_counts=ripple_flight, ripple_full_counts=ripple_full,
+        noise_d=NOISE_SIGMAS * chain.noise_counts / per_d, ripple_flight_d=ripple_flight / per_d,
         ripple_full_d=ripple_full / per_d, rest_d_nominal=nominal[1], rest_counts_worst=worst[0],
         rest_d_worst=worst[1], rest_d_full_speed=full[1], arm_factor=factor,
         rest_intensity_nominal=factor * nominal[1], rest_intensity_worst=factor * worst[1], threshold=threshold,

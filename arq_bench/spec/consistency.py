@@ -129,12 +129,13 @@ def relative_tolerance(spec: PrototypeSpec, where: str) -> float:
 
 def hall_design_figures(spec: PrototypeSpec):
     """The Hall chain's design figures (:func:`arq_bench.parts.hall.hall_figures`) for a spec: its own
-    chain, threshold and arms, the motors at hover speed (``sqrt(1 / rotors.max_thrust_to_weight)``:
-    thrust goes with the square of the speed) and the sensor's tolerances."""
+    chain, threshold and arms, the motors at the fastest they turn in flight (the PWM cap's speed,
+    ``sqrt(rotors.pwm_cap_fraction)`` of the top speed: thrust goes with its square) and the sensor's
+    tolerances."""
     from ..parts.hall import HallChainDesign, hall_figures
 
     return hall_figures(HallChainDesign.of_spec(spec), spec.geometry.arm_angles_deg, spec.detection.threshold,
-                        math.sqrt(1.0 / spec.rotors.max_thrust_to_weight),
+                        math.sqrt(spec.rotors.pwm_cap_fraction),
                         relative_tolerance(spec, "hall.sensitivity_v_per_t"),
                         relative_tolerance(spec, "hall.quiescent_fraction"))
 

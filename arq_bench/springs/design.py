@@ -99,7 +99,7 @@ class SizingRequest:
     """The reading of the slowest collision to detect (``detect_from_m_s``, one arm) must be this many
     times the detector's threshold. The 200 Hz sampling of the peak and the ADC's counts are in the
     reading itself (:func:`detection_reading`); what the margin is for is what it leaves out: the
-    motors' ripple (1.2 counts at hover on the default ARQ, d 0.05 near rest, in either direction),
+    motors' ripple (1.7 counts at the PWM cap's speed on the default ARQ, d 0.08 near rest, either way),
     the noise, and a sensor whose sensitivity is not the bench calibration's (the A1302's +-23 %: a
     push reads up to 23 % short through the calibration until the robot is calibrated again)."""
     detect_from_m_s: float = 0.5
@@ -115,8 +115,8 @@ class SizingRequest:
     hall: HallChainDesign | None = None
     """The prototype's Hall chain (:mod:`arq_bench.parts.hall`; its stroke is the request's): the
     detection constraint reads through it. None: d alone (a request made without a spec)."""
-    hall_hover_motor_fraction: float = 0.4673
-    """The motors' speed in hover over their maximum, for the ripple (``sqrt(1 / max_thrust_to_weight)``)."""
+    hall_motor_fraction: float = 0.6608
+    """The fastest the motors turn in flight over their top speed, for the ripple (``sqrt(pwm_cap_fraction)``)."""
     arm_angles_deg: tuple[float, ...] = (-45.0, 45.0, 135.0, -135.0)
 
     def __post_init__(self):
@@ -270,7 +270,7 @@ def request_from_spec(spec, **overrides) -> SizingRequest:
         max_rate_rad_s=tuple(spec.control.max_rate_rad_s), arm_angle_deg=angles[0],
         thrust_cap_n=spec.rotor_thrust_limits_n[1], detection_threshold=spec.detection.threshold,
         detect_from_m_s=spec.detection.detect_from_m_s, hall=HallChainDesign.of_spec(spec),
-        hall_hover_motor_fraction=math.sqrt(1.0 / spec.rotors.max_thrust_to_weight), arm_angles_deg=tuple(angles))
+        hall_motor_fraction=math.sqrt(spec.rotors.pwm_cap_fraction), arm_angles_deg=tuple(angles))
     base.update({k: v for k, v in overrides.items() if v is not None})
     return SizingRequest(**base)
 
@@ -401,8 +401,8 @@ def request_chain(req: SizingRequest) -> HallChainDesign | None:
 
 
 @functools.lru_cache(maxsize=64)
-def _hall_figures(chain: HallChainDesign, angles: tuple, threshold: float, hover: float):
-    return hall_figures(chain, angles, threshold, hover)
+def _hall_figures(chain: HallChainDesign, angles: tuple, threshold: float, motor_fraction: float):
+    return hall_figures(chain, angles, threshold, motor_fraction)
 
 
 def hall_rest(req: SizingRequest):
@@ -410,7 +410,7 @@ def hall_rest(req: SizingRequest):
     None without a chain)."""
     chain = request_chain(req)
     return None if chain is None else _hall_figures(chain, tuple(req.arm_angles_deg), req.detection_threshold,
-                                                     req.hall_hover_motor_fraction)
+                                                     req.hall_motor_fraction)
 
 
 def sampled_peak_m(response: ImpactResponse, period_s: float, phases: int = SAMPLE_PHASES) -> float:
@@ -565,7 +565,8 @@ def evaluate(req: SizingRequest, spring: Spring, speed_m_s: float | None = None,
     rest = hall_rest(req)
     if rest is not None:
         cons.append(Constraint("hall at rest", rest.rest_d_worst, req.detection_threshold, "<=", "",
-                               f"one arm at rest, tared, at the hover ripple's peak and 5 sigma of noise, reads "
+                               f"one arm at rest, tared, at the peak of the motors' ripple at the PWM cap and 5 sigma "
+                               f"of noise, reads "
                                f"below the threshold ({rest.counts_per_mm_rest:.2f} counts per mm at rest)"))
     return Design(spring, r, per_arm, m, cons)
 

@@ -74,20 +74,20 @@ def test_counts_per_mm_is_the_slope_of_the_counts_over_the_travel(spec, figures)
 
 
 def test_ripple_and_noise_in_counts_by_hand(spec, figures):
-    hover = math.sqrt(1 / spec.rotors.max_thrust_to_weight)  # thrust ~ speed^2
-    assert figures.hover_motor_fraction == pytest.approx(hover)
+    cap = math.sqrt(spec.rotors.pwm_cap_fraction)  # the fastest in flight: thrust ~ speed^2
+    assert figures.flight_motor_fraction == pytest.approx(cap) == pytest.approx(math.sqrt(2 / 4.58))
     lsb = 5.0 / 1024
-    assert figures.ripple_hover_counts == pytest.approx(0.005 * hover * figures.rest_volts / lsb)
+    assert figures.ripple_flight_counts == pytest.approx(0.005 * cap * figures.rest_volts / lsb)
     assert figures.ripple_full_counts == pytest.approx(0.005 * figures.rest_volts / lsb)
     assert figures.noise_counts == pytest.approx(150e-6 / lsb)
     # in d near rest: counts over (counts per mm at rest x 12 mm)
-    assert figures.ripple_hover_d == pytest.approx(figures.ripple_hover_counts / (figures.counts_per_mm_rest * 12))
+    assert figures.ripple_flight_d == pytest.approx(figures.ripple_flight_counts / (figures.counts_per_mm_rest * 12))
 
 
 def test_the_paper_arq_reads_well_below_the_threshold_at_rest_after_the_tare(figures):
-    # Its own chain: rest at 522.16 counts, ripple 1.22 counts at hover: the peak reads 523, one count
-    # up: the calibration's first step, d 0.0375 (the smallest compression that makes 523).
-    assert figures.rest_d_nominal == pytest.approx(0.0375)
+    # Its own chain: rest at 522.16 counts, ripple 1.73 counts at the PWM cap's speed: the peak reads 524,
+    # two counts up: the calibration's second step, d 0.075 (the smallest compression that makes 524).
+    assert figures.rest_d_nominal == pytest.approx(0.075)
     assert 0.0 < figures.rest_d_worst < figures.threshold == 0.1
     assert figures.margin == pytest.approx(figures.threshold - figures.rest_d_worst)
     assert figures.arm_factor == pytest.approx(math.sqrt(2))
@@ -121,12 +121,12 @@ def test_the_users_twenty_mm_stroke_is_refused_at_load_in_one_line():
 
 def test_a_weak_sensor_on_a_long_stroke_is_refused_for_the_motors_ripple():
     weak_long = {"hall.sensitivity_v_per_t": 10.0, "geometry.stroke_m": 0.016}
-    with pytest.raises(ArqError, match="the motors' ripple is 1.2. counts at hover"):
+    with pytest.raises(ArqError, match="the motors' ripple is 1.7. counts at the PWM cap's speed"):
         load_spec(overrides=weak_long)
     # The same chain with quiet motors loads: the ripple is what it cannot tell from a push.
     quiet = load_spec(overrides={**weak_long, "hall.motor_interference_fraction": 0.0})
     f = hall_design_figures(quiet)
-    assert f.rest_d_worst < 0.1 and f.ripple_hover_counts == 0.0
+    assert f.rest_d_worst < 0.1 and f.ripple_flight_counts == 0.0
 
 
 def test_a_chain_saturated_at_rest_is_refused():
@@ -147,8 +147,8 @@ def test_the_rest_reading_over_every_position_within_its_count_bounds_the_nomina
     cal = calibration_table(chain)
     # Hand check of the nominal rest: floor(x + ripple + 5 sigma) with x the exact rest count.
     x = chain.exact_counts(0.0)
-    peak = math.floor(x + figures.ripple_hover_counts + NOISE_SIGMAS * figures.noise_counts)
-    assert peak == 523 and cal.to_d(peak) == figures.rest_d_nominal
+    peak = math.floor(x + figures.ripple_flight_counts + NOISE_SIGMAS * figures.noise_counts)
+    assert peak == 524 and cal.to_d(peak) == figures.rest_d_nominal
     assert figures.rest_d_worst >= figures.rest_d_nominal
     # Quiet motors and no noise: nothing moves the reading off its rest count.
     still = hall_figures(chain.__class__(**{**chain.__dict__, "motor_interference_fraction": 0.0,
