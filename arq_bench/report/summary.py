@@ -94,19 +94,17 @@ def rotors(spec: PrototypeSpec, mass_kg: float) -> dict:
 # -- the designed parts: one provider each (swap in a part's own analysis here) -----------------
 
 def hall_section(spec: PrototypeSpec) -> dict:
-    """The Hall chain: rest reading, resolution and margin, from the bench calibration a user
-    would measure (:func:`~arq_bench.physics.hall.bench_calibration`)."""
-    from ..physics.hall import bench_calibration
+    """The Hall chain as a designed part (:func:`~arq_bench.spec.consistency.hall_design_figures`):
+    its readings at rest and full stroke, its resolution over the travel, and the tared rest
+    reading's margin to the detection threshold over the sensor's tolerance, noise and ripple."""
+    from ..spec.consistency import hall_design_figures
 
-    h = spec.hall
-    cal = bench_calibration(spec)
-    rest, full = int(cal.counts[0]), int(cal.counts[-1])
-    stroke_mm = spec.geometry.stroke_m * 1e3
-    per_count_v = h.adc_reference_v / 2 ** h.adc_bits
-    rail = min(2 ** h.adc_bits - 1, int(h.output_max_v * h.supply_v / 5.0 / per_count_v))
-    return {"rest_count": rest, "full_stroke_count": full, "counts_per_mm": (full - rest) / stroke_mm,
-            "resolution_mm": stroke_mm / (full - rest), "rail_count": rail, "margin_counts": rail - full,
-            "source": "physics.hall.bench_calibration"}
+    f = hall_design_figures(spec)
+    return {"rest_count": f.rest_count, "full_stroke_count": f.full_count, "saturation": f.saturation,
+            "counts_per_mm": {"rest": f.counts_per_mm_rest, "mid": f.counts_per_mm_mid, "full": f.counts_per_mm_full},
+            "noise_counts": f.noise_counts, "ripple_flight_counts": f.ripple_flight_counts,
+            "rest_d_worst": f.rest_d_worst, "threshold": f.threshold, "margin": f.margin,
+            "source": "parts.hall"}
 
 
 def cage_section(spec: PrototypeSpec) -> dict:
@@ -138,8 +136,15 @@ def springs_section(spec: PrototypeSpec) -> dict:
 
 
 def control_section(spec: PrototypeSpec) -> dict:
-    """The control loops' margins (not yet analysed)."""
-    return {"status": "not yet analysed"}
+    """The control loops' margins (:func:`~arq_bench.tuning.check.loop_report`) for the spec's gains
+    on its own body, each against its minimum."""
+    from ..tuning.check import loop_report, model_of
+    from ..tuning.loops import Gains
+
+    report = loop_report(model_of(spec), Gains.of(spec), kinds=("rate", "attitude", "position"))
+    return {"loops": [{"name": lm.name, "crossover_rad_s": lm.crossover_rad_s, "gain_margin_db": lm.gain_margin_db,
+                       "phase_margin_deg": lm.phase_margin_deg, "delay_margin_s": lm.delay_margin_s,
+                       "failure": lm.failure()} for lm in report], "source": "tuning.check"}
 
 
 PROVIDERS = {"hall": hall_section, "cage": cage_section, "springs": springs_section, "control": control_section}
@@ -185,10 +190,15 @@ def summary_lines(s: dict) -> list[str]:
     else:
         lines.append(f"  endurance                  {r['endurance_min']:.1f} min hovering "
                      f"({r['usable_fraction']:.0%} of {r['battery_capacity_ah']:g} Ah)")
+    cpm = h["counts_per_mm"]
     lines += ["", "hall chain",
-              f"  rest reading               {h['rest_count']:.0f} counts (full stroke {h['full_stroke_count']:.0f})",
-              f"  resolution                 {h['counts_per_mm']:.1f} counts/mm ({h['resolution_mm']:.3f} mm a count)",
-              f"  margin                     {h['margin_counts']} counts to the output rail ({h['rail_count']})",
+              f"  rest / full stroke         {h['rest_count']} / {h['full_stroke_count']} counts "
+              f"(saturation: {h['saturation'] or 'none'})",
+              f"  resolution                 {cpm['rest']:.2f} / {cpm['mid']:.2f} / {cpm['full']:.2f} counts/mm "
+              "at rest / mid / full stroke",
+              f"  rest reading, tared        d {h['rest_d_worst']:.3f} at worst (noise {h['noise_counts']:.2f}, "
+              f"ripple {h['ripple_flight_counts']:.2f} counts): margin {h['margin']:.3f} to the threshold "
+              f"{h['threshold']:g}",
               "", "cage",
               f"  model                      {c['tip_stiffness_n_m'] / 1e3:.4g} kN/m at the tip, breaks at "
               f"{c['breaking_load_n']:.4g} N ({c['breaks_by']})",
@@ -199,6 +209,9 @@ def summary_lines(s: dict) -> list[str]:
     for k in sp["constraints"]:
         lines.append(f"  {k['name']:26s} {_g(k['value'])} {k['sense']} {_g(k['limit'])} {k['unit']}  "
                      f"margin {k['margin'] * 100:+.0f} %{'' if k['ok'] else '  VIOLATED'}")
-    ctl = s["control"]
-    lines += ["", "control loops", "  " + (ctl.get("status") or ", ".join(f"{k} {v}" for k, v in ctl.items()))]
+    lines += ["", "control loops (the spec's gains on this body)"]
+    for lm in s["control"]["loops"]:
+        lines.append(f"  {lm['name']:18s} crossover {lm['crossover_rad_s']:5.1f} rad/s  GM {lm['gain_margin_db']:5.1f} dB  "
+                     f"PM {lm['phase_margin_deg']:5.1f} deg  DM {lm['delay_margin_s'] * 1e3:6.1f} ms"
+                     f"{'  BELOW: ' + lm['failure'] if lm['failure'] else ''}")
     return lines

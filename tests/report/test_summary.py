@@ -82,14 +82,20 @@ def test_the_hall_section_is_the_chain_s_own_reading(paper):
     h = paper["hall"]
     assert h["rest_count"] == chain.to_counts(chain.voltage(0.0))
     assert h["full_stroke_count"] == chain.to_counts(chain.voltage(spec.geometry.stroke_m))
-    assert h["counts_per_mm"] == pytest.approx((h["full_stroke_count"] - h["rest_count"]) / 12.0)
-    assert h["margin_counts"] >= 0
+    # The resolution at rest is the chain's own slope there: its output over 0.01 mm of travel, in counts.
+    per_count = spec.hall.adc_reference_v / 2 ** spec.hall.adc_bits
+    slope = (chain.voltage(1e-5) - chain.voltage(0.0)) / per_count / 1e-2
+    assert h["counts_per_mm"]["rest"] == pytest.approx(slope, rel=1e-2)
+    assert h["counts_per_mm"]["rest"] < h["counts_per_mm"]["mid"] < h["counts_per_mm"]["full"]
+    assert h["margin"] == pytest.approx(h["threshold"] - h["rest_d_worst"]) and h["margin"] > 0
 
 
 def test_the_springs_section_lists_the_sizing_s_constraints(paper):
     names = [c["name"] for c in paper["springs"]["constraints"]]
     assert "stroke" in names and "cage load" in names and "detection" in names
-    assert paper["control"] == {"status": "not yet analysed"}
+    loops = {lm["name"]: lm for lm in paper["control"]["loops"]}
+    assert {"roll rate", "pitch attitude", "position z"} <= set(loops)
+    assert all(lm["failure"] is None for lm in loops.values())  # the paper ARQ's gains pass their own check
     assert paper["cage"]["stiffness_n_m"] == 800.0
 
 
