@@ -16,22 +16,24 @@ from typing import Any
 from .schema import FieldError
 
 
-def spec_fields(spec) -> dict[str, Any]:
-    """The spec's fields by dotted name, in file order (the loader's internal fields left out)."""
+def spec_fields(spec, unset: bool = False) -> dict[str, Any]:
+    """The spec's fields by dotted name, in file order (the loader's internal fields left out; with
+    ``unset``, also the optional ones this spec leaves out, as None: one of two alternatives such
+    as ``rotors.max_thrust_n`` and ``rotors.thrust_coefficient_n_s2_rad2`` is still a field)."""
     out: dict[str, Any] = {}
-    _walk(spec, "", out)
+    _walk(spec, "", out, unset)
     return out
 
 
-def _walk(node: Any, where: str, out: dict) -> None:
+def _walk(node: Any, where: str, out: dict, unset: bool = False) -> None:
     if dataclasses.is_dataclass(node):
         for f in dataclasses.fields(node):
             if not f.metadata.get("internal"):
-                _walk(getattr(node, f.name), f"{where}.{f.name}" if where else f.name, out)
+                _walk(getattr(node, f.name), f"{where}.{f.name}" if where else f.name, out, unset)
     elif isinstance(node, Mapping):
         for k, v in node.items():
-            _walk(v, f"{where}.{k}" if where else str(k), out)
-    elif node is not None:
+            _walk(v, f"{where}.{k}" if where else str(k), out, unset)
+    elif node is not None or unset:
         out[where] = node
 
 
@@ -43,7 +45,7 @@ def matching(pattern: str, names, itself: str = "") -> list[str]:
 def check_inputs(spec) -> None:
     """Every ``inputs`` entry of every number names a field of the spec (a pattern: at least one
     other than the number itself); raises ``FieldError`` naming the number's ``inputs``."""
-    names = list(spec_fields(spec))
+    names = list(spec_fields(spec, unset=True))
     for where, p in spec.provenance.items():
         for pattern in p.inputs:
             if not matching(pattern, names, where):
