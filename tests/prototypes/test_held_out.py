@@ -59,6 +59,6 @@ def test_a_prototype_of_its_own_parts_is_tuned_sized_and_recovers_on_the_wall(tm
     recovered = [t for t in trials if t["outcome"] == "recovered"]
     assert len(recovered) >= 2, [(t["outcome"], t["summary"]) for t in trials]
     # It flew its own robot: the mass its parts sum to (the [reference] mass is only a check).
-    # (to the URDF's written digits: its masses are rounded to 0.01 g a link)
-    assert trials[0]["conditions"]["vehicle_mass_kg"] == pytest.approx(vehicle_mass_properties(after).mass, abs=1e-4)
+    # (to 0.02 g: the flown body's mass leaves out the URDF's twelve 1 mg frame links)
+    assert trials[0]["conditions"]["vehicle_mass_kg"] == pytest.approx(vehicle_mass_properties(after).mass, abs=2e-5)
     assert all(2.4 < t["summary"]["contact_speed_m_s"] < 2.8 for t in recovered)
