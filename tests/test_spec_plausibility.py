@@ -225,9 +225,11 @@ MESH_CASES = [
     ("flat_with_mass", lambda: _binary_stl(FLAT_SQUARE), MASS, ": is flat (0 mm thick)"),
     ("inside_out", _inside_out, "", " encloses a negative volume (-6.74e-05 m^3): its triangles face inwards"),
 ]
-MESH_READERS = (("urdf", "build"), ("springs", "size"), ("springs", "verify"), ("springs", "identify"))
-"""The commands that draw the parts themselves (the springs need the model's masses); the others fly or
-show a URDF, which `urdf build` refuses to make from such a mesh."""
+MESH_READERS = (("urdf", "build"), ("springs", "size"), ("springs", "verify"), ("springs", "identify"),
+                ("rig", "run"), ("validate", "--quick"))
+"""The commands that draw the parts themselves: the springs need the model's masses, and a command that
+flies checks the [reference] figures and the control loops against the sum of the parts before it
+looks for a URDF; the others show a URDF, which `urdf build` refuses to make from such a mesh."""
 
 
 @pytest.mark.parametrize("case", MESH_CASES, ids=[c[0] for c in MESH_CASES])

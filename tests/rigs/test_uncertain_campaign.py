@@ -80,7 +80,8 @@ def test_validate_puts_the_rows_under_uncertainty_beside_the_nominal_ones(ws):
     line = next(x for x in report.splitlines() if x.startswith("| Wall, one arm | ") and " / " in x)
     assert line.count(" / ") >= 7  # success, five figures and the mass flown, each nominal / uncertain
     data = json.loads((out / "results.json").read_text())
-    assert data["uncertain"]["prototype"]["uncertain"]["numbers_drawn"] == 65  # (rotors.max_thrust_n, not two ratios)
+    # (rotors.max_thrust_n, not two ratios; the cage by its factors and its strength: tests/test_uncertainty.py)
+    assert data["uncertain"]["prototype"]["uncertain"]["numbers_drawn"] == 66
     assert data["uncertain"]["rows"]["wall_one_arm"]["trials"] == 2
 
 
