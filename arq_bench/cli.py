@@ -12,6 +12,7 @@ import os
 import sys
 from pathlib import Path
 
+from .cliargs import check_output
 from .errors import ArqError
 
 
@@ -158,6 +159,8 @@ def _cmd_validate(args) -> int:
     prototype = Prototype.of(ws, spec=args.spec)
     baseline = Prototype.of(ws, spec=args.baseline) if args.baseline else None
     out = _report_dir(args, ws, prototype)
+    check_output(out, "--out", folder=True)  # (the default too: before any work)
+    _reach(args)
     if args.fresh and (out / "results.sqlite").exists():
         for suffix in ("", "-wal", "-shm"):
             p = out / f"results.sqlite{suffix}"
@@ -188,6 +191,13 @@ def _cmd_validate(args) -> int:
     return 0
 
 
+def _reach(args) -> None:
+    """``--scheduler``: it must answer before anything is opened or written."""
+    from .campaign import reach_scheduler
+
+    reach_scheduler(getattr(args, "scheduler", None))
+
+
 def _num(v, scale: float = 1.0, fmt: str = ".2f") -> str:
     return "-" if v is None else format(v * scale, fmt)
 
@@ -202,7 +212,8 @@ def _cmd_rig_run(args) -> int:
     scenario = load_scenario(args.scenario, overrides, ws)
     prototype = _prototype(args, ws, scenario)
     trials = campaign_trials(scenario, overrides, prototype, args.trials)  # refuses what cannot run
-    db = Path(args.db) if args.db else ws.results_dir / "rigs.sqlite"
+    db = check_output(args.db or ws.results_dir / "rigs.sqlite", "--db")
+    _reach(args)
     with ResultStore(db) as store:
         name, summary = run_scenario_campaign(args.name, scenario, overrides, store, prototype,
                                               workers=args.workers, scheduler=args.scheduler,
@@ -266,8 +277,10 @@ def _cmd_envelope(args) -> int:
     scenario = load_scenario(args.scenario, overrides, ws)
     prototype = _prototype(args, ws, scenario)
     prototype.check_built(scenario.vehicle.variant)
-    out = Path(args.out) if args.out else ws.results_dir / f"envelope-{scenario.name}-{prototype.name}"
-    db = Path(args.db) if args.db else ws.results_dir / "rigs.sqlite"
+    out = check_output(args.out or ws.results_dir / f"envelope-{scenario.name}-{prototype.name}", "--out",
+                       folder=True)
+    db = check_output(args.db or ws.results_dir / "rigs.sqlite", "--db")
+    _reach(args)
     with ResultStore(db) as store:
         env = run_envelope(args.scenario, axes, prototype, ws, store, overrides, target=args.target,
                            trials=args.trials, adaptive=args.adaptive, along=args.along, workers=args.workers,
@@ -313,7 +326,10 @@ def _cmd_design_search(args) -> int:
         ws.check_writable(f"--write {args.write}")
         if Path(args.write).exists():
             raise ArqError(f"--write {args.write}: already exists; give a new name")
-    db = Path(args.db) if args.db else ws.results_dir / "rigs.sqlite"
+        check_output(args.write, "--write")
+    check_output(ws.results_dir, "the study's folder (under results/)", folder=True)
+    db = check_output(args.db or ws.results_dir / "rigs.sqlite", "--db")
+    _reach(args)
     with ResultStore(db) as store:
         study = Study(args.scenario, axes, args.objective, ws, store, base_spec=args.spec, base_overrides=overrides,
                       trials=args.trials, speeds=speeds, target=args.target, max_mass_gain=args.max_mass_gain,
@@ -360,6 +376,9 @@ def _cmd_design_search(args) -> int:
               f"(baseline {w['baseline_held_out']})")
     print(f"wrote {_rel(study.folder / 'design.json')}, " + ", ".join(_rel(f) for f in figures)
           + f"; the study in {_rel(study.folder / 'optuna.sqlite')}, campaigns in {_rel(db)}")
+    return 0
+
+
 SENSITIVITY_ROWS = 15
 """The ranked numbers the sensitivity command prints (all of them are in sensitivity.json)."""
 
@@ -376,8 +395,10 @@ def _cmd_sensitivity(args) -> int:
     prototype = _prototype(args, ws, scenario)
     factors_of(prototype.spec, args.params)  # refuse what cannot run before the database is opened
     campaign_trials(scenario, overrides, prototype, args.trials)
-    out = Path(args.out) if args.out else ws.results_dir / f"sensitivity-{scenario.name}-{prototype.name}"
-    db = Path(args.db) if args.db else ws.results_dir / "rigs.sqlite"
+    out = check_output(args.out or ws.results_dir / f"sensitivity-{scenario.name}-{prototype.name}", "--out",
+                       folder=True)
+    db = check_output(args.db or ws.results_dir / "rigs.sqlite", "--db")
+    _reach(args)
     with ResultStore(db) as store:
         result = run_sensitivity(args.scenario, prototype, ws, store, overrides, params=args.params,
                                  method=args.method, trials=args.trials, trajectories=args.trajectories,

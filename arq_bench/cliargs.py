@@ -98,8 +98,12 @@ def scheduler_address(text: str) -> str:
 
 
 def _writable_folder(path: Path, target: Path) -> None:
-    """The nearest existing folder at or above ``path`` must be a folder we may write in (to make
-    ``target``)."""
+    """The nearest existing folder at or above ``path`` must be a folder that can hold files (to
+    make ``target``): tried by making a file there and removing it (a permission bit does not
+    tell: root may write anywhere the bits allow, yet not under ``/proc``, a read-only mount or a
+    full disk)."""
+    import tempfile
+
     here = path
     while not here.exists():
         if here.parent == here:
@@ -107,8 +111,12 @@ def _writable_folder(path: Path, target: Path) -> None:
         here = here.parent
     if not here.is_dir():
         _fail(f"{here} is a file, not a folder, so {target} cannot be made")
-    if not os.access(here, os.W_OK | os.X_OK):
-        _fail(f"{here}: no permission to write there")
+    try:
+        fd, probe = tempfile.mkstemp(dir=here, prefix=".arq-bench-probe-")
+    except OSError as exc:
+        _fail(f"{here}: cannot write there ({exc.strerror or exc}), so {target} cannot be made")
+    os.close(fd)
+    os.unlink(probe)
 
 
 def output_file(text: str) -> Path:
@@ -127,3 +135,15 @@ def output_dir(text: str) -> Path:
         _fail(f"{path} is a file, not a folder")
     _writable_folder(path, path)
     return path
+
+
+def check_output(path: str | Path, what: str, folder: bool = False) -> Path:
+    """The same checks for an output a command chose itself (a default such as the workspace's
+    ``results/rigs.sqlite``), before any work: one line naming ``what`` (the flag whose default it
+    is) if it cannot be written."""
+    from .errors import ArqError
+
+    try:
+        return (output_dir if folder else output_file)(str(path))
+    except argparse.ArgumentTypeError as exc:
+        raise ArqError(f"{what}: {exc}") from None

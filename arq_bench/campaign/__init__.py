@@ -7,7 +7,7 @@
 Nothing here imports PyBullet: the trial function does, inside the worker.
 """
 
-from .runner import CampaignSummary, TrialSpec, run_campaign, seeded_trials
+from .runner import CampaignSummary, TrialSpec, reach_scheduler, run_campaign, seeded_trials
 from .store import DuplicateTrialError, ResultStore
 
-__all__ = ["CampaignSummary", "DuplicateTrialError", "ResultStore", "TrialSpec", "run_campaign", "seeded_trials"]
+__all__ = ["CampaignSummary", "DuplicateTrialError", "ResultStore", "TrialSpec", "reach_scheduler", "run_campaign", "seeded_trials"]

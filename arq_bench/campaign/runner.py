@@ -236,6 +236,15 @@ def _dask_client(scheduler: str, connect_timeout_s: float):
                        f"({type(exc).__name__}); is it running and is the address right?") from None
 
 
+def reach_scheduler(scheduler: str | None, connect_timeout_s: float = CONNECT_TIMEOUT_S) -> None:
+    """Refuse (one line) a Dask scheduler that does not answer, before a command opens or writes
+    anything (a study would otherwise find it out campaign by campaign). None: nothing to reach."""
+    if scheduler is None:
+        return
+    _check_scheduler(scheduler)
+    _dask_client(scheduler, connect_timeout_s).close()
+
+
 def _dask(trial_fn: TrialFn, todo: Sequence[TrialSpec], scheduler: str,
           connect_timeout_s: float) -> Iterator[tuple[TrialSpec, dict, float]]:
     client = _dask_client(scheduler, connect_timeout_s)

@@ -121,9 +121,15 @@ class ResultStore:
 
     def __init__(self, path: str | Path):
         self.path = path if str(path) == ":memory:" else Path(path)
+        self._made: list[Path] = []
+        self._opened: set[str] = set()
+        """What opening the store created (the file, then its missing folders, nearest first): a
+        command that fails before any trial is stored leaves none of it behind (``__exit__``)."""
         if isinstance(self.path, Path):
             if self.path.is_dir():
                 raise ArqError(f"{self.path}: is a folder, not a results database")
+            if not self.path.exists():
+                self._made = [self.path, *(p for p in self.path.parents if not p.exists())]
             self.path.parent.mkdir(parents=True, exist_ok=True)
         self._db = self._connect()
 
@@ -172,6 +178,7 @@ class ResultStore:
             if row is None:
                 self._db.execute("INSERT INTO campaigns (name, created, config) VALUES (?, ?, ?)",
                                  (name, _now(), text))
+                self._opened.add(name)
                 return
         if row[0] != text:
             old, new = json.loads(row[0]), json.loads(text)
@@ -281,5 +288,28 @@ class ResultStore:
     def __enter__(self) -> ResultStore:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, exc_type, exc, tb) -> None:
+        empty = exc_type is not None and bool(self._made) and self._empty()
         self.close()
+        if empty:
+            self.remove_made()
+
+    def _empty(self) -> bool:
+        try:  # (no trial, and no campaign but this store's: another process may have opened the new file too)
+            names = {n for (n,) in self._db.execute("SELECT name FROM campaigns")}
+            return self._db.execute("SELECT COUNT(*) FROM trials").fetchone()[0] == 0 and names <= self._opened
+        except sqlite3.Error:
+            return False
+
+    def remove_made(self) -> None:
+        """Remove the database this store created, and the folders made for it (once closed; a
+        folder only if it is empty)."""
+        file, *folders = self._made
+        for suffix in ("", "-wal", "-shm", "-journal"):
+            Path(f"{file}{suffix}").unlink(missing_ok=True)
+        for folder in folders:
+            try:
+                folder.rmdir()
+            except OSError:
+                break
+        self._made = []

@@ -185,8 +185,8 @@ def run_validation(out_dir: Path, prototype: Prototype | None = None, workspace:
                 p.check_built(scenario.vehicle.variant)
                 if p.uncertain:  # (and every robot it will draw)
                     campaign_trials(scenario, row.overrides, p, _count(row, scenario, quick))
-    out_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
+    # (The store makes out_dir; a validation refused before any trial is stored leaves neither behind.)
     with ResultStore(out_dir / "results.sqlite") as store:
         results = {"generator": f"arq-bench {__version__}", "quick": quick,
                    **validate_prototype(prototype, workspace, store, quick, workers, scheduler, progress, rows)}

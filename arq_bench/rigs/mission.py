@@ -70,6 +70,30 @@ class Approach:
         object.__setattr__(self, "_cruise", (cruise_start, v, self.t_start + t_a))
         object.__setattr__(self, "t_contact_planned", self.t_start + t_a + t_c)
 
+    def t_travelled(self, distance_m: float) -> float:
+        """When the reference has gone ``distance_m`` along the approach past the planned contact
+        point (``math.inf`` if it stops short of it: it cruises on for ``CRUISE_THROUGH_S`` and
+        stops ``OVERRUN_M`` further)."""
+        import math
+
+        v = self.speed
+        if distance_m <= CRUISE_THROUGH_S * v:
+            return self.t_contact_planned + distance_m / v
+        if distance_m >= CRUISE_THROUGH_S * v + OVERRUN_M:
+            return math.inf
+        seg_b = self._segments[1]
+        c0 = self.contact_point
+
+        def gone(t: float) -> float:
+            p = seg_b.reference(t).position
+            return sum((a - b) * k for a, b, k in zip(p, c0, self.direction))
+
+        lo, hi = seg_b.t_start, seg_b.t_start + seg_b.duration  # (the stopping segment moves on monotonically)
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if gone(mid) < distance_m else (lo, mid)
+        return hi
+
     def reference(self, t: float) -> TrackingReference:
         seg_a, seg_b = self._segments
         if t < self.t_start:

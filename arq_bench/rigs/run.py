@@ -27,7 +27,7 @@ from ..stamp import fresh_urdf
 from ..uncertainty import check_drawable, check_drawn_robots, tolerance_digest, trial_draw
 from ..workspace import Workspace, package_sources_digest, urdf_dir_for
 from .scenario import Scenario, load_scenario, to_raw
-from .trial import check_duration, draw_variation, planned_contact_s, run_trial
+from .trial import check_duration, draw_variation, planned_arrival_s, run_trial
 
 
 @dataclass(frozen=True)
@@ -101,6 +101,23 @@ def trial_task(spec: TrialSpec) -> dict:
     return out
 
 
+RECORDED_TRIAL = 0
+"""The trial of a campaign whose time series is kept (for the report's plots)."""
+
+
+def trial_base(scenario: Scenario, overrides: dict, prototype: Prototype) -> dict:
+    """The params every trial of a scenario's campaign shares: what a worker loads (the files,
+    the overrides, the URDFs) and how its robot is drawn. :func:`campaign_config` holds all of
+    it, so two campaigns whose stored trials would differ never share a name."""
+    base = {"scenario": str(Path(scenario.source_path).resolve()), "overrides": overrides,
+            "spec": str(Path(prototype.spec.source_path).resolve()), "urdf_dir": str(prototype.urdf_dir.resolve())}
+    if prototype.overrides:
+        base["spec_overrides"] = prototype.overrides
+    if prototype.uncertain:
+        base["uncertain"] = True
+    return base
+
+
 def campaign_trials(scenario: Scenario, overrides: dict, prototype: Prototype,
                     count: int | None = None) -> list[TrialSpec]:
     """The seeded trials of a scenario flown by a prototype: variation drawn per trial, the first
@@ -109,22 +126,17 @@ def campaign_trials(scenario: Scenario, overrides: dict, prototype: Prototype,
     fit together."""
     prototype.check_built(scenario.vehicle.variant)
     n = count or scenario.trials.count
-    base = {"scenario": str(Path(scenario.source_path).resolve()), "overrides": overrides,
-            "spec": str(Path(prototype.spec.source_path).resolve()), "urdf_dir": str(prototype.urdf_dir.resolve())}
-    if prototype.overrides:
-        base["spec_overrides"] = prototype.overrides
-    if prototype.uncertain:
-        base["uncertain"] = True
+    base = trial_base(scenario, overrides, prototype)
     trials = seeded_trials(scenario.trials.seed, n, lambda i, rng: {
-        **base, "record": i == 0, "variation": draw_variation(scenario, rng)})
+        **base, "record": i == RECORDED_TRIAL, "variation": draw_variation(scenario, rng)})
     if prototype.uncertain:  # every robot drawn must fit together
         check_drawn_robots(prototype.spec, [t.seed for t in trials], prototype.overrides)
     # Before any worker starts: the slowest approach must reach its obstacle within the trial.
     slowest = min((t.params["variation"] for t in trials), key=lambda v: v["speed_m_s"], default=None)
     if slowest is not None:
-        t_contact = planned_contact_s(scenario, prototype.spec, slowest, prototype.urdf_dir)
-        if t_contact:
-            check_duration(scenario, t_contact, slowest["speed_m_s"])
+        t_arrival = planned_arrival_s(scenario, prototype.spec, slowest, prototype.urdf_dir)
+        if t_arrival:
+            check_duration(scenario, t_arrival, slowest["speed_m_s"])
     return trials
 
 
@@ -144,11 +156,15 @@ def code_digest() -> str:
 
 
 def campaign_config(scenario: Scenario, overrides: dict, prototype: Prototype) -> dict:
-    """What a stored trial must have been run with to be reused on resume. (Not the trial count:
-    trial i is the same whatever the count, so a campaign can be extended.) Under uncertainty, the
-    tolerances drawn from (their hash) too."""
+    """What a stored trial must have been run with to be reused on resume: every param its
+    trials share (:func:`trial_base`: the files, the URDFs' folder, a candidate's numbers), which
+    trial is recorded, and the hashes of the scenario, the spec's values and the code. (Not the
+    trial count: trial i is the same whatever the count, so a campaign can be extended.) Under
+    uncertainty, the tolerances drawn from (their hash) too. The campaign's name hashes all of it
+    (:func:`campaign_name`), so whatever makes a stored trial differ makes another campaign."""
     config = {"scenario": scenario.name, "overrides": overrides, "scenario_sha": scenario_digest(scenario),
-              "spec": prototype.name, "spec_sha": prototype.digest, "code": code_digest()}
+              "spec": prototype.name, "spec_sha": prototype.digest, "code": code_digest(),
+              "trial": {**trial_base(scenario, overrides, prototype), "recorded": RECORDED_TRIAL}}
     if prototype.uncertain:
         config["uncertain"] = tolerance_digest(prototype.spec)
     return config

@@ -174,7 +174,7 @@ def load_scenario(path_or_name: str | Path, overrides: dict[str, Any] | None = N
         for key in parents:
             node = node.setdefault(key, {})
             if not isinstance(node, dict):
-                raise ScenarioError(f"{path}: override {dotted}: {key} is not a section")
+                raise ScenarioError(f"override {dotted}={value!r}: {key} is not a section")
         node[leaf] = value
     from .kinds import rig_classes
 
@@ -184,6 +184,11 @@ def load_scenario(path_or_name: str | Path, overrides: dict[str, Any] | None = N
     try:
         values = build_dataclass(Scenario, raw)
     except FieldError as exc:
+        # A field an override set (or made, under a section it named) is the override's fault, not the file's.
+        by = next((k for k in (overrides or {}) if exc.where == k or exc.where.startswith(k + ".")
+                   or k.startswith(exc.where + ".")), None)
+        if by is not None:
+            raise ScenarioError(f"override {by}={overrides[by]!r}: {exc.where}: {exc.reason}") from None
         raise ScenarioError(f"{path}: {exc.where}: {exc.reason}") from None
     f = values.get("faults")
     if f is not None and f.kind in ("noise", "offset") and f.value is None:
@@ -192,16 +197,68 @@ def load_scenario(path_or_name: str | Path, overrides: dict[str, Any] | None = N
     return Scenario(**values, source_path=str(path))
 
 
-def parse_override(text: str) -> tuple[str, Any]:
-    """``conditions.speed_m_s=2.0`` -> ("conditions.speed_m_s", 2.0), values read as TOML."""
+def parse_override(text: str, flag: str = "--set") -> tuple[str, Any]:
+    """``conditions.speed_m_s=2.0`` -> ("conditions.speed_m_s", 2.0): the value read against the
+    field's type in the scenario schema (a word field, such as ``faults.kind``, takes ``nan`` as
+    the word; a number field refuses ``nan`` and ``inf``), an unknown field refused; every
+    refusal is one line naming ``flag`` and the field."""
     if "=" not in text:
-        raise ScenarioError(f"override {text!r}: expected section.field=value")
-    key, value = text.split("=", 1)
+        raise ScenarioError(f"{flag} {text!r}: expected section.field=value")
+    key, value = (part.strip() for part in text.split("=", 1))
+    return key, override_value(key, value, flag)
+
+
+def _schema_field(key: str, flag: str, value: str):
+    """The type and metadata of a scenario field by its dotted name; an unknown one refused."""
+    import typing
+
+    cls, parts = Scenario, key.split(".")
+    for i, part in enumerate(parts):
+        fields = {f.name: f for f in dataclasses.fields(cls) if not f.metadata.get("internal")}
+        if part not in fields:
+            where = ".".join(parts[:i]) or "the scenario"
+            raise ScenarioError(f"{flag} {key}={value}: unknown field {part!r} of {where} (expected one of: "
+                                f"{', '.join(sorted(fields))})")
+        f = fields[part]
+        tp = typing.get_type_hints(cls)[part]
+        if i == len(parts) - 1:
+            return tp, f.metadata
+        if not dataclasses.is_dataclass(tp):
+            raise ScenarioError(f"{flag} {key}={value}: {'.'.join(parts[:i + 1])} is a field, not a section")
+        cls = tp
+    raise ScenarioError(f"{flag} {key}={value}: {key} is a section, not a field")  # pragma: no cover
+
+
+def _words(tp) -> bool:
+    """Whether a field takes words (a string or one of listed words) rather than numbers or true/false."""
+    import typing
+
+    if typing.get_origin(tp) is typing.Literal:
+        return all(isinstance(a, str) for a in typing.get_args(tp))
+    return tp is str
+
+
+def override_value(key: str, text: str, flag: str = "--set") -> Any:
+    """The value of ``key`` written as ``text`` on the command line, read as the field's type and
+    checked as the file's would be (one line naming ``flag`` and the field if it does not fit)."""
+    from ..spec.loader import _convert
+
+    if "." not in key and key not in {f.name for f in dataclasses.fields(Scenario)}:
+        raise ScenarioError(f"{flag} {key}={text}: expected section.field=value, e.g. conditions.speed_m_s=2.0")
+    tp, meta = _schema_field(key, flag, text)
+    if dataclasses.is_dataclass(tp):
+        raise ScenarioError(f"{flag} {key}={text}: {key} is a section, not a field")
     try:
-        parsed = tomllib.loads(f"v = {value}")["v"]
+        parsed = tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
-        parsed = value  # a bare word: a string
-    return key.strip(), parsed
+        parsed = text  # a bare word
+    if _words(tp) and not isinstance(parsed, str):
+        parsed = text  # a word field takes the text as written (``nan``, ``inf``, ``1``)
+    try:
+        _convert(tp, parsed, key, meta, None)
+    except FieldError as exc:
+        raise ScenarioError(f"{flag} {key}={text}: {exc.reason}") from None
+    return parsed
 
 
 def to_raw(obj: Any) -> Any:

@@ -28,7 +28,8 @@ from .outcome import HoverWatch, Limits, TrialSummary, classify, decided
 from .probes import ArmLoads, ContactIntensity, Contacts, HallPeaks, Motion
 from .scenario import Scenario, ScenarioError, to_raw
 
-__all__ = ["TrialResult", "check_duration", "draw_variation", "make_rig", "planned_contact_s", "run_trial"]
+__all__ = ["TrialResult", "check_duration", "draw_variation", "make_rig", "planned_arrival_s", "planned_contact_s",
+           "run_trial"]
 
 OBSTACLE_DIR = Path(tempfile.gettempdir()) / "arq_bench_obstacles"
 """Where generated obstacle URDFs are written (named by their parameters, shared by trials)."""
@@ -67,13 +68,25 @@ MIN_AFTER_CONTACT_S = 0.5
 """A trial must run at least this long past its planned contact."""
 
 
+def planned_arrival_s(scenario: Scenario, spec: PrototypeSpec | None = None, variation: dict | None = None,
+                      urdf_dir: Path | None = None) -> float:
+    """When the commanded approach brings the cage to the obstacle's face (s from the start; 0
+    for the rigs without an approach; ``math.inf`` if the commanded trajectory stops short)."""
+    variation = variation or draw_variation(scenario, None)
+    return make_rig(scenario, 0, spec or load_spec(), variation, urdf_dir).t_arrival_planned
+
+
 def check_duration(scenario: Scenario, t_contact: float, speed: float) -> None:
-    """Refuse a trial that would end before its approach reaches the obstacle (one line)."""
+    """Refuse a trial whose approach cannot reach the obstacle within it (one line): ``t_contact``
+    is when the commanded approach arrives at the obstacle (:func:`planned_arrival_s`; ``inf``:
+    never, the trajectory stops short of it at this speed)."""
     if scenario.trials.duration_s < t_contact + MIN_AFTER_CONTACT_S:
+        when = ("never reaches the obstacle: the commanded trajectory stops short of it" if t_contact == math.inf
+                else f"reaches the obstacle at {t_contact:.1f} s (+{MIN_AFTER_CONTACT_S:g} s)")
         raise ScenarioError(
-            f"{scenario.source_path}: trials.duration_s = {scenario.trials.duration_s:g} s ends before the approach "
-            f"reaches the obstacle at {t_contact:.1f} s (+{MIN_AFTER_CONTACT_S:g} s) at {speed:.2f} m/s; "
-            "raise trials.duration_s or shorten conditions.run_up_m / conditions.cruise_s")
+            f"{scenario.source_path}: at {speed:.3g} m/s the approach {when}, after trials.duration_s = "
+            f"{scenario.trials.duration_s:g} s; raise conditions.speed_m_s or trials.duration_s, or shorten "
+            "conditions.run_up_m / conditions.cruise_s")
 
 
 def run_trial(scenario: Scenario, seed: int, spec: PrototypeSpec | None = None,
@@ -99,8 +112,8 @@ def run_trial(scenario: Scenario, seed: int, spec: PrototypeSpec | None = None,
     spec = spec or load_spec()
     urdf_dir = Path(urdf_dir) if urdf_dir else urdf_dir_for(spec.source_path)
     rig = make_rig(scenario, seed, spec, variation, urdf_dir, Path(workdir) if workdir else None)
-    if rig.t_contact_planned:
-        check_duration(scenario, rig.t_contact_planned, rig.speed)
+    if rig.t_arrival_planned:
+        check_duration(scenario, rig.t_arrival_planned, rig.speed)
     if free_flight is None:
         free_flight = on_step is None
     if stop_when_decided is None:

@@ -87,17 +87,27 @@ class Axis:
                 values = tuple(round(lo + (hi - lo) * i / (DEFAULT_POINTS - 1), 12) for i in range(DEFAULT_POINTS))
                 values = tuple(dict.fromkeys(values))  # (LO = HI: one value)
         else:
-            values = tuple(_scalar(v.strip()) for v in spec.split(",") if v.strip())
+            from ..rigs.scenario import override_value
+
+            # Each value read against the field's type, as --set reads it (a word field keeps ``nan``).
+            values = tuple(override_value(key, v.strip(), "--vary") for v in spec.split(",") if v.strip())
             if not values:
                 raise ArqError(f"--vary {text!r}: no values")
+            return cls(key, values)
+        from ..rigs.scenario import override_value
+
+        if _whole_field(key, spec) and all(float(v).is_integer() for v in values):
+            values = tuple(int(v) for v in values)  # (a whole-number field: 1:3 is 1, 2, 3)
+        for v in (values[0], values[-1]):  # the field must exist and take these numbers
+            override_value(key, repr(v), "--vary")
         return cls(key, values)
 
 
-def _scalar(text: str):
-    try:
-        return float(text) if any(c in text for c in ".eE") else int(text)
-    except ValueError:
-        return {"true": True, "false": False}.get(text, text)
+def _whole_field(key: str, text: str) -> bool:
+    from ..rigs.scenario import _schema_field
+
+    tp, _ = _schema_field(key, "--vary", text)
+    return tp is int or tp == "int"
 
 
 def limiting_quantity(outcome: str, summary: dict, criterion: dict) -> str | None:

@@ -290,7 +290,8 @@ class CampaignEvaluator:
                           for k in range(NOISE_SETS)]  # (refuses what cannot run)
 
     def __call__(self, factors: Sequence[Factor], points: list[dict]) -> list[dict]:
-        config = {**campaign_config(self.scenario, self.overrides, self.prototype),
+        config = campaign_config(self.scenario, self.overrides, self.prototype)
+        config = {**config, "trial": {**config["trial"], "recorded": None},  # (no point's trial is recorded)
                   "sensitivity": {"factors": [[f.field, list(f.lows), list(f.highs)] for f in factors],
                                   "trials_per_point": self.trials}}
         name = campaign_name(f"sensitivity/{self.scenario.name}", self.prototype, config)

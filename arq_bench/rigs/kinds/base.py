@@ -102,6 +102,9 @@ class Rig:
         """The collision's direction in the world (unit), where the rig has one."""
         self.t_contact_planned = 0.0
         """When the mission plans to reach the obstacle (0: no approach)."""
+        self.t_arrival_planned = 0.0
+        """When the commanded approach brings the cage to the obstacle's face (past the planned
+        contact point by the standoff; ``math.inf`` if it stops short of it; 0: no approach)."""
         self.start_velocity = (0.0, 0.0, 0.0)
         """The vehicle's velocity at the start (a warm-started approach starts at speed)."""
         self.build()
@@ -163,6 +166,7 @@ class ApproachRig(Rig):
             self.start_velocity = tuple(self.speed * d for d in direction)
         self.direction = direction
         self.t_contact_planned = self.mission.t_contact_planned
+        self.t_arrival_planned = self.mission.t_travelled(APPROACH_STANDOFF_M / max(direction[0], 1e-9))
 
     def place(self) -> None:
         """Put the obstacle in :attr:`obstacles` and set :attr:`yaw`."""
