@@ -61,8 +61,10 @@ def design_grid(rec: Recommendation, n: int = 19, span: float = 4.0) -> DesignGr
     return DesignGrid(ks, cs, sp.preload_n, acc, ret, feas, viol)
 
 
-def plot_chart(rec: Recommendation, grid: DesignGrid, out: str | Path) -> Path:
-    """Draw the chart to a PNG and return its path."""
+def plot_chart(rec: Recommendation, grid: DesignGrid, out: str | Path, tolerance=None) -> Path:
+    """Draw the chart to a PNG and return its path (``tolerance``: a
+    :class:`~arq_bench.springs.robust.SpringTolerance`, drawn as the box around the recommended
+    spring that a spring of that tolerance may fall in)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -80,6 +82,12 @@ def plot_chart(rec: Recommendation, grid: DesignGrid, out: str | Path) -> Path:
         ax.clabel(cs, fontsize=7, fmt="%.0f")
         ax.contour(k, c, grid.feasible.astype(float), levels=[0.5], colors="green", linewidths=1.5)
         ax.plot(sp.stiffness_n_m / 1e3, sp.damping_n_s_m, "r*", ms=14, label="recommended")
+        if tolerance is not None:
+            k0, c0 = sp.stiffness_n_m / 1e3, sp.damping_n_s_m
+            tk, tc = tolerance.stiffness_rel, tolerance.damping_rel
+            ax.plot([k0 * (1 - tk), k0 * (1 + tk), k0 * (1 + tk), k0 * (1 - tk), k0 * (1 - tk)],
+                    [c0 * (1 - tc), c0 * (1 - tc), c0 * (1 + tc), c0 * (1 + tc), c0 * (1 - tc)], "r--", lw=1,
+                    label=f"its tolerance (±{tk * 100:g} %, ±{tc * 100:g} %)")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("stiffness (kN/m)")

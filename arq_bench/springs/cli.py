@@ -5,7 +5,10 @@ Text tables by default, ``--json`` for machines. Bad input: one line naming the 
 number), no spring that meets every constraint (``size``) or a rig that disagrees
 beyond the tolerance, where the hard stop is not reached, with the prediction of the linear model
 on the cage of the spec's contact parameters (``verify``; the sizing's own whole-hoop cage is
-shown beside it, on the safe side): exit 1.
+shown beside it, on the safe side), or a verify flight that never touched the wall: exit 1.
+``size``, ``chart`` and ``verify --recommended`` recommend by default the spring that keeps every
+constraint over the spring's tolerance (:mod:`arq_bench.springs.robust`; ``--nominal``: at its
+nominal values only), and say how far it may move.
 """
 
 from __future__ import annotations
@@ -128,6 +131,51 @@ def _fmt(v, scale=1.0, f=".1f"):
     return "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v * scale, f)
 
 
+def recommendation_of(args, spec, req, suggest: bool = True):
+    """The spring a command recommends: by default the one that keeps every constraint over the
+    spring's tolerance (:func:`~arq_bench.springs.robust.recommend_robust`), with ``--nominal``
+    the one that meets them at its nominal values only. Returns ``(recommendation, robust)``,
+    ``robust`` None under ``--nominal``."""
+    if getattr(args, "nominal", False):
+        from .design import recommend
+
+        return recommend(req, suggest=suggest), None
+    from .robust import recommend_robust, spring_tolerance
+
+    rr = recommend_robust(req, spring_tolerance(spec), suggest=suggest)
+    return rr.recommendation, rr
+
+
+def _pct(move: dict) -> str:
+    return f"{move['rel'] * 100:.1f} % ({move['fails']} fails)"
+
+
+def print_robustness(rr) -> None:
+    """How far the recommended spring may be off (``springs size``, ``springs chart``)."""
+    r, t = rr.robustness, rr.robustness.tolerance
+    print(f"tolerance: stiffness ±{t.stiffness_rel * 100:g} % ({t.stiffness_from}), damping "
+          f"±{t.damping_rel * 100:g} % ({t.damping_from})")
+    for key, label in (("stiffness_n_m", "stiffness"), ("damping_n_s_m", "damping")):
+        m = r.moves[key]
+        down = "no limit within -95 %" if m["down"]["rel"] is None else _pct(m["down"])
+        up = "no limit within +400 %" if m["up"]["rel"] is None else _pct(m["up"])
+        print(f"  {label:9s} may move down {down}, up {up}")
+    w = r.worst
+    box = (f"every constraint holds at all {len(r.points)} points of the tolerance box (corners and edges); "
+           f"the closest: {w['worst']} {w['margin'] * 100:+.1f} % at stiffness {w['stiffness_n_m']:.0f} N/m, "
+           f"damping {w['damping_n_s_m']:.1f} N s/m") if r.holds else (
+        f"{sum(not p['feasible'] for p in r.points)} of the {len(r.points)} points of the tolerance box fail; the "
+        f"worst: {w['worst']} {w['margin'] * 100:+.1f} % at stiffness {w['stiffness_n_m']:.0f} N/m, damping "
+        f"{w['damping_n_s_m']:.1f} N s/m")
+    print(f"  {box}")
+    if not rr.robust:
+        n = rr.nominal.design.spring
+        print(f"note: no spring keeps every constraint over the spring's tolerance ({rr.why}); recommended: the "
+              f"spring whose worst tolerance point fails by the least (the nominal optimum, {n.stiffness_n_m:.0f} "
+              f"N/m, {n.damping_n_s_m:.1f} N s/m, {n.preload_n:.2f} N, sits on its constraints at +0 %: `--nominal`); "
+              "the box shrinks with the spring's tolerance (written in the spec: tolerance = ...)")
+
+
 def _print_design(rec) -> None:
     d, r, req = rec.design, rec.design.response, rec.request
     sp, pa, m = d.spring, d.per_arm, d.modes
@@ -201,14 +249,18 @@ def cmd_size(args) -> int:
 
         path = spec_path_of(args)[1]
         home_of(path).check_writable(f"springs size --write {path}")
-    rec = recommend(req)
+    rec, rr = recommendation_of(args, spec, req)
     out = rec.as_dict()
+    if rr is not None:
+        out["robustness"] = rr.as_dict()
     if args.chart:
         grid = design_grid(rec)
         path = plot_chart(rec, grid, args.chart)
         out["chart"] = str(path)
     if not args.json:
         _print_design(rec)
+        if rr is not None:
+            print_robustness(rr)
     if not rec.feasible:
         worst = min(rec.design.violated, key=lambda c: c.margin)
         s = rec.suggestions
@@ -236,9 +288,16 @@ def cmd_size(args) -> int:
         cmd = "arq-bench springs size " + " ".join(_options_of(args))
         note = (f"{cmd}: {req.speed_m_s:g} m/s {req.contact}, {req.vehicle_mass_kg:.3f} kg; binding: "
                 f"{', '.join(c.name for c in rec.design.binding) or 'none'}")
+        tolerances = None
+        if rr is not None:  # the tolerance it was sized for, written with it (else "derived"'s default)
+            from ..spec.tolerance import Tolerance
+
+            t = rr.robustness.tolerance
+            tolerances = {"stiffness_n_m": Tolerance(relative=t.stiffness_rel),
+                          "damping_n_s_m": Tolerance(relative=t.damping_rel)}
         new = write_springs(path, {"stiffness_n_m": round(sp.stiffness_n_m, 1),
                                    "damping_n_s_m": round(sp.damping_n_s_m, 2),
-                                   "preload_n": round(sp.preload_n, 2)}, "derived", note)
+                                   "preload_n": round(sp.preload_n, 2)}, "derived", note, tolerances)
         report = build(new)
         out["written"] = {"spec": str(path), "urdf": list(report.written)}
         if not args.json:
@@ -254,16 +313,19 @@ def cmd_size(args) -> int:
 
 def cmd_chart(args) -> int:
     from .chart import design_grid, plot_chart
-    from .design import recommend
 
-    _, req = request_of(args)
-    rec = recommend(req, suggest=False)
+    spec, req = request_of(args)
+    rec, rr = recommendation_of(args, spec, req, suggest=False)
     grid = design_grid(rec, n=args.n)
-    path = plot_chart(rec, grid, args.output)
+    box = rr.robustness.tolerance if rr is not None else None
+    path = plot_chart(rec, grid, args.output, tolerance=box)
     if args.json:
-        print(_json({"chart": str(path), "recommended": rec.design.as_dict()["spring"], "grid": grid.as_dict()}))
+        print(_json({"chart": str(path), "recommended": rec.design.as_dict()["spring"], "grid": grid.as_dict(),
+                     **({"robustness": rr.as_dict()} if rr is not None else {})}))
     else:
         print(f"{int(grid.feasible.sum())}/{grid.feasible.size} grid points feasible at preload {grid.preload_n:.2f} N")
+        if rr is not None:
+            print_robustness(rr)
         print(f"wrote {_rel(path)}")
     return 0
 
@@ -352,7 +414,7 @@ def cmd_identify(args) -> int:
 
 def cmd_verify(args) -> int:
     from .design import Spring
-    from .verify import verify
+    from .verify import VerificationFailed, verify
 
     spec, req = request_of(args)
     sp = Spring(args.stiffness if args.stiffness is not None else spec.springs.stiffness_n_m,
@@ -363,12 +425,17 @@ def cmd_verify(args) -> int:
             need = "positive" if name == "stiffness" else "non-negative"
             raise ArqError(f"springs verify: --{name} = {v!r}: must be {need}")
     if args.recommended:
-        from .design import recommend
-
-        rec = recommend(req, suggest=False)
+        rec, _ = recommendation_of(args, spec, req, suggest=False)
         sp = rec.design.spring
     ws, path = spec_path_of(args)
-    v = verify(req, sp, spec_path=path, workspace=ws)
+    try:
+        v = verify(req, sp, spec_path=path, workspace=ws)
+    except VerificationFailed as exc:  # a failed flight fails the verification: exit 1, not bad input's 2
+        if args.json:
+            print(_json({"spring": sp.__dict__, "speed_m_s": req.speed_m_s, "agrees": False, "message": str(exc)}))
+        else:
+            print(str(exc), file=sys.stderr)
+        return 1
     if args.json:
         print(_json(v.as_dict()))
     else:
@@ -390,6 +457,13 @@ def cmd_verify(args) -> int:
     return 0
 
 
+def _nominal_arg(p) -> None:
+    p.add_argument("--nominal", action="store_true",
+                   help="recommend the spring that meets every constraint at its nominal values only (default: the "
+                        "one that keeps them over the spring's tolerance, the spec's on springs.stiffness_n_m and "
+                        "damping_n_s_m)")
+
+
 def add_parser(sub, parser_class) -> None:
     """Add ``springs`` and its sub-commands to the top-level sub-parsers."""
     springs = sub.add_parser("springs", help="size, chart, identify and verify the arms' shock absorbers")
@@ -397,6 +471,7 @@ def add_parser(sub, parser_class) -> None:
     s = ssub.add_parser("size", help="recommend stiffness, damping and preload for a prototype and a speed")
     add_request_args(s)
     s.add_argument("--write", action="store_true", help="put the spring into --spec and regenerate its URDFs")
+    _nominal_arg(s)
     s.add_argument("--chart", metavar="PNG", type=output_file, help="also draw the design chart")
     s.add_argument("--json", action="store_true", help="machine-readable output")
     s.set_defaults(func=cmd_size)
@@ -407,6 +482,7 @@ def add_parser(sub, parser_class) -> None:
     c.add_argument("--n", type=whole(3, 201), default=19, help="grid points per axis (default 19; odd: the recommended "
                    "spring is the centre point)")
     c.add_argument("--json", action="store_true", help="machine-readable output")
+    _nominal_arg(c)
     c.set_defaults(func=cmd_chart)
     i = ssub.add_parser("identify", help="absorber (and cage) stiffness from a measured contact")
     _common_args(i, "prototype spec (masses, stroke, preload)")
@@ -426,5 +502,6 @@ def add_parser(sub, parser_class) -> None:
     v.add_argument("--damping", type=real(ge=0), help="N s/m (default: the spec's)")
     v.add_argument("--preload", type=real(ge=0), help="N (default: the spec's)")
     v.add_argument("--recommended", action="store_true", help="verify what `springs size` recommends instead")
+    _nominal_arg(v)
     v.add_argument("--json", action="store_true", help="machine-readable output")
     v.set_defaults(func=cmd_verify)

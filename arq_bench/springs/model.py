@@ -244,7 +244,10 @@ def modes(chain: ImpactChain) -> dict:
     arm's return and its ``control.step_info`` (settling time, overshoot)."""
     out = {}
     for name, sys in (("contact", contact_system(chain, True)), ("free", contact_system(chain, False))):
-        wn, zeta, poles = control.damp(sys, doprint=False)
+        # A rigid-body pole at exactly 0 makes control.damp divide 0 by 0 for its zeta (numpy's
+        # RuntimeWarning on the user's terminal); that pole is dropped below, its zeta unused.
+        with np.errstate(divide="ignore", invalid="ignore"):
+            wn, zeta, poles = control.damp(sys, doprint=False)
         seen = []
         rigid = 1e-6 * float(np.max(wn))  # the free piece's rigid-body poles, 0 up to rounding of the mass matrix
         for w, z, p in sorted(zip(wn, zeta, poles), key=lambda r: r[0]):
@@ -253,8 +256,9 @@ def modes(chain: ImpactChain) -> dict:
             seen.append((float(w), float(z)))
         out[name] = seen
     tf = absorber_return_tf(chain)
-    wn, zeta, _ = control.damp(tf, doprint=False)
-    info = control.step_info(tf, SettlingTimeThreshold=RETURN_TOLERANCE)
+    with np.errstate(divide="ignore", invalid="ignore"):  # (an undamped return: step_info's overshoot of 0/0)
+        wn, zeta, _ = control.damp(tf, doprint=False)
+        info = control.step_info(tf, SettlingTimeThreshold=RETURN_TOLERANCE)
     out["absorber"] = {"wn_rad_s": float(wn[0]), "zeta": float(zeta[0]),
                        "settling_time_s": float(info["SettlingTime"]), "overshoot_pct": float(info["Overshoot"])}
     return out

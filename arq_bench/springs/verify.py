@@ -42,6 +42,11 @@ NOMINAL = {"variation.speed_rel": 0.0, "variation.yaw_deg": 0.0, "variation.late
            "variation.sensor_noise": False}
 
 
+class VerificationFailed(Exception):
+    """The rig's flight gave nothing to compare (it never touched the wall): the verification
+    fails (``springs verify`` exits 1 with this message), the input was not bad."""
+
+
 @dataclass
 class Verification:
     """Prediction and simulation side by side (``rows``: quantity, predicted, simulated, relative difference)."""
@@ -150,7 +155,7 @@ def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float
     """
     from ..rigs.probes import first_touch
     from ..rigs.scenario import load_scenario
-    from ..rigs.trial import planned_contact_s, run_trial
+    from ..rigs.trial import planned_arrival_s, planned_contact_s, run_trial
     from ..spec import load_spec
     from ..workspace import packaged
 
@@ -165,15 +170,20 @@ def verify(req: SizingRequest, spring: Spring, spec_path=None, duration_s: float
     if duration_s is None:
         base = load_scenario(name, overrides, workspace)
         judge = base.criterion.time_limit_s + base.criterion.hover_hold_s
-        duration_s = planned_contact_s(base, spec) + max(AFTER_CONTACT_S, judge)
+        arrival = planned_arrival_s(base, spec)
+        if not math.isfinite(arrival):
+            raise ArqError(f"springs verify: at {req.speed_m_s:g} m/s the {name} approach stops short of the wall "
+                           "(its commanded trajectory never reaches it): give a higher --speed")
+        duration_s = max(planned_contact_s(base, spec), arrival) + max(AFTER_CONTACT_S, judge)
     scenario = load_scenario(name, {**overrides, "trials.duration_s": duration_s}, workspace)
     a = math.radians(scenario.conditions.approach_angle_deg)
     arms = [0, 1] if req.contact == "two_arms" else [0]
     log = _StepLog(arms, (math.cos(a), math.sin(a), 0.0))
     res = run_trial(scenario, 0, spec=spec, record=False, on_step=log)
     s = res.summary
-    if s.contact_time_s is None:
-        raise ArqError(f"springs verify: the {name} trial never touched the wall within {duration_s:g} s")
+    if s.contact_time_s is None:  # a flight that failed: the verification's failure (exit 1), not bad input
+        raise VerificationFailed(f"springs verify: the {name} trial never touched the wall within {duration_s:g} s "
+                                 f"(outcome {s.outcome}): nothing to compare")
     stroke = spec.geometry.stroke_m
     rows_log = np.array(log.rows)
     v_contact = s.contact_speed_m_s or req.speed_m_s

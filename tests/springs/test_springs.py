@@ -561,7 +561,9 @@ def test_sizing_on_the_spec_cage_is_proved_by_the_rig(spec, capsys):
     from arq_bench.springs.design import spec_cage_points
     from arq_bench.springs.verify import TOLERANCE, verify
 
-    assert main(["springs", "size", "--spec-cage", "--detect-from", "0.6", "--json"]) == 0
+    # (--nominal: the spring of the nominal search, which this test proves in the rig; the default one
+    # keeps the constraints over the spring's tolerance: tests/springs/test_robust.py)
+    assert main(["springs", "size", "--spec-cage", "--detect-from", "0.6", "--nominal", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     req = replace(request_from_spec(spec, detect_from_m_s=0.6), cage_points=spec_cage_points(spec))
     rec = recommend(req)
