@@ -82,6 +82,31 @@ def compare_rows(results: dict) -> dict:
     return out
 
 
+def _pole_direction(r: dict) -> list[str]:
+    """Why the pole's Ψ_B lies across the body's x axis from the contact normal, from the trials'
+    own figures: where the robot was touched (the contact's bearing) against the normal there."""
+    sums = [x for x in r.get("summaries", []) if None not in (x.get("direction_deg"), x.get("true_direction_deg"),
+                                                               x.get("contact_bearing_deg"))]
+    across = [x for x in sums if x["direction_deg"] * x["true_direction_deg"] < 0]
+    if not across:
+        return []
+    side = [x for x in across if x["direction_deg"] * x["contact_bearing_deg"] > 0]
+
+    def mean(key, rows):
+        return sum(abs(x[key]) for x in rows) / len(rows)
+
+    parts = sorted({x.get("contact_part") for x in across if x.get("contact_part")})
+    text = (f"In {len(across)}/{len(sums)} trials Ψ_B lies across the body's x axis from the contact normal "
+            f"(|Ψ_B| {mean('direction_deg', across):.0f}° on one side, the normal {mean('true_direction_deg', across):.0f}° "
+            f"on the other, on average). Measured: the pole, wider than the notch between two cages' arcs, first "
+            f"touches one cage on its side ({', '.join(parts) or 'a cage'}), at a bearing of "
+            f"{mean('contact_bearing_deg', across):.0f}° on Ψ_B's side in {len(side)} of them, where the normal "
+            "points back across the axis towards the pole's centre. The Hall sensors see only along the arms: Ψ_B "
+            "follows the arm the touched cage pushes in, not the normal (physics, not a sign error: the "
+            "projection is checked against the paper's arithmetic in tests/onboard/test_characterize.py).")
+    return [text]
+
+
 def _reasons(name: str, r: dict, p: dict, results: dict) -> list[str]:
     """What the model itself says about this row: each sentence follows from the row's figures."""
     s = r["stats"]
@@ -108,6 +133,7 @@ def _reasons(name: str, r: dict, p: dict, results: dict) -> list[str]:
             why.append(f"Intensity {s['intensity']['mean']:.2f} against {wall['mean']:.2f} on the wall"
                        + (": much smaller, as in the paper, since the pole meets the cages between two arms and at "
                           "an angle." if smaller else ": not much smaller than the wall's, unlike the paper."))
+        why += _pole_direction(r)
     if name.startswith("passive_hit"):
         v = s["vehicle_speed_after_hit_m_s"]
         if v:

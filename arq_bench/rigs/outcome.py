@@ -52,6 +52,8 @@ class TrialSummary:
     direction_deg: float | None = None  # Ψ_B reported
     true_direction_deg: float | None = None  # contact direction in the body frame
     contact_normal: list[float] | None = None  # the first contact's normal, into the obstacle (world)
+    contact_bearing_deg: float | None = None  # where on the robot the first contact is: its bearing, body frame
+    contact_part: str | None = None  # what it touched first: "cage k", "arm k" or "body"
     max_compression_m: list[float] = field(default_factory=list)
     max_d: list[float] = field(default_factory=list)
     target: list[float] | None = None

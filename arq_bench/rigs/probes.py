@@ -180,6 +180,12 @@ class Contacts(Probe):
             r = state.rotation_rows
             yaw = math.atan2(r[1][0], r[0][0])
             s.true_direction_deg = math.degrees(math.remainder(math.atan2(ny, nx) - yaw, 2 * math.pi))
+            # Where the robot is touched (the bearing of the point, not of the normal: on a cage's
+            # side the two differ, see the pole row of the report)
+            dx, dy, dz = (touching.position[i] - state.position[i] for i in range(3))
+            s.contact_bearing_deg = math.degrees(math.atan2(r[0][1] * dx + r[1][1] * dy + r[2][1] * dz,
+                                                            r[0][0] * dx + r[1][0] * dy + r[2][0] * dz))
+            s.contact_part = part_of(touching, state, world.arm_angles_rad)
 
 
 class ContactIntensity(Probe):

@@ -157,7 +157,8 @@ def _run(scenario: Scenario, seed: int, spec: PrototypeSpec, world: World, rig: 
     sim_step, contacts_of, arms, compliant = sim.step, world.contacts, world.arms, bool(world.arm_joints)
     sup, actuate = flight.supervisor, rig.actuate
     limits = Limits(spec.springs.hard_stop_load_limit_n, spec.contact.cage_load_limit_n, crit.max_tilt_deg)
-    time_limit, hold, planned = crit.time_limit_s, crit.hover_hold_s, rig.t_contact_planned
+    # (no contact is judged from when the approach arrives at the obstacle, not from the planned contact point)
+    time_limit, hold, planned = crit.time_limit_s, crit.hover_hold_s, rig.t_arrival_planned
     for n in range(steps):
         if actuate is not None:
             actuate(world, world.t)

@@ -123,6 +123,13 @@ class Study:
         for a in axes:  # every field must be a spec number, and both ends of its range a valid spec
             self._spec_of({a.field: a.low})
             self._spec_of({a.field: a.high})
+        # The slowest approach the search flies must reach the obstacle within the trial (refused
+        # here, once, rather than candidate by candidate).
+        slowest = {"conditions.speed_m_s": min(self.speeds.values)} if self.speeds is not None and \
+            self.speeds.field == "conditions.speed_m_s" else {}
+        base_proto = Prototype(self.base, urdf_dir_for(self.base_path))
+        campaign_trials(load_scenario(scenario_ref, {**self.base_overrides, **slowest}, workspace),
+                        {**self.base_overrides, **slowest}, base_proto, trials)
         key = json.dumps({"scenario": self.scenario.name, "spec": self.base.canonical_json, "objective": objective,
                           "axes": [[a.field, a.low, a.high, a.log] for a in axes], "trials": trials,
                           "speeds": list(self.speeds.values) if self.speeds else None, "target": target,

@@ -218,7 +218,7 @@ class _Runner:
         cell.ci95 = wilson_interval(cell.successes, cell.trials)
 
 
-def check_axes(axes: list[Axis], runner: _Runner) -> None:
+def check_axes(axes: list[Axis], runner: _Runner, trials: int | None = None) -> None:
     """Every value of every axis must make a valid scenario (one line naming the field if not);
     every cell's slowest approach must reach its obstacle (checked by building its trials)."""
     fields = [a.field for a in axes]
@@ -227,6 +227,9 @@ def check_axes(axes: list[Axis], runner: _Runner) -> None:
     for a in axes:
         for v in a.values:
             runner.scenario_of({a.field: v})
+    for combo in itertools.product(*(a.values for a in axes)):  # (every cell: its approach must arrive in time)
+        scenario, overrides = runner.scenario_of(dict(zip(fields, combo)))
+        campaign_trials(scenario, overrides, runner.prototype, trials)
 
 
 def run_envelope(scenario_ref: str, axes: list[Axis], prototype: Prototype, workspace: Workspace, store,
@@ -263,8 +266,8 @@ def run_envelope(scenario_ref: str, axes: list[Axis], prototype: Prototype, work
     base_overrides = dict(base_overrides or {})
     base = load_scenario(scenario_ref, base_overrides, workspace)
     runner = _Runner(base, scenario_ref, base_overrides, prototype, workspace, store, workers, scheduler, progress)
-    check_axes(axes, runner)
     n = trials or base.trials.count
+    check_axes(axes, runner, n)
     speed = _speed_axis(axes, along)
     if adaptive and speed is None:
         raise ArqError("envelope --adaptive: vary a speed (" + " or ".join(SPEED_FIELDS) + ") or name it with --along")

@@ -166,11 +166,17 @@ class ApproachRig(Rig):
             self.start_velocity = tuple(self.speed * d for d in direction)
         self.direction = direction
         self.t_contact_planned = self.mission.t_contact_planned
-        self.t_arrival_planned = self.mission.t_travelled(APPROACH_STANDOFF_M / max(direction[0], 1e-9))
+        self.t_arrival_planned = self.mission.t_travelled(self.arrival_distance_m(contact_point, direction))
 
     def place(self) -> None:
         """Put the obstacle in :attr:`obstacles` and set :attr:`yaw`."""
         raise NotImplementedError
+
+    def arrival_distance_m(self, contact_point, direction) -> float:
+        """How far past the planned contact point the cage meets the obstacle, along the approach:
+        a face at x = :data:`SURFACE_X_M` (the cage's reach along x is the plan's), the standoff
+        over the approach's cosine (a rig whose obstacle is not a plane says otherwise)."""
+        return APPROACH_STANDOFF_M / max(direction[0], 1e-9)
 
     def probes(self) -> list:
         from ..probes import FullStop
