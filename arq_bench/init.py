@@ -93,7 +93,10 @@ def init_workspace(target: Path, from_spec: str | Path | None = None) -> Made:
     parent = target.resolve().parent
     if not parent.is_dir():
         raise ArqError(f"{target}: its parent folder {parent} does not exist")
-    stage = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=parent))
+    try:
+        stage = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=parent))
+    except OSError as exc:  # (root under /proc, a read-only mount: the permission bits do not tell)
+        raise ArqError(f"{target}: cannot write in {parent} ({exc.strerror or exc})") from None
     try:
         made = Made(stage)
         name = target.name

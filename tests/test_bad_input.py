@@ -177,6 +177,7 @@ FLAGS = [
     (["springs", "identify", "--trace", "{ws}/a_folder", "--speed", "2"], "is a directory"),
     (["springs", "identify", "--trace", "{ws}/none.csv", "--speed", "2"], "file not found"),
     (["init", "{ws}"], "not an empty folder"),
+    (["init", "/proc/arq-bench-ws"], "cannot write in /proc"),
     (["init", "{ws}/a_file/sub"], "does not exist"),
     (["init", "{ws}/new", "--from", "{ws}/nothing.toml"], "file not found"),
 ]

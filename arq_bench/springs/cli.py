@@ -247,8 +247,11 @@ def cmd_size(args) -> int:
     if args.write:  # refused before the work if the spec may not be written
         from ..workspace import home_of
 
+        from ..cliargs import check_output
+
         path = spec_path_of(args)[1]
         home_of(path).check_writable(f"springs size --write {path}")
+        check_output(path, "springs size --write")
     rec, rr = recommendation_of(args, spec, req)
     out = rec.as_dict()
     if rr is not None:
