@@ -269,7 +269,7 @@ def _cmd_rig_run(args) -> int:
 def _cmd_envelope(args) -> int:
     from .campaign import ResultStore
     from .rigs.scenario import load_scenario, parse_override
-    from .studies.envelope import Axis, run_envelope, write_envelope
+    from .studies.envelope import Axis, check_envelope, run_envelope, write_envelope
 
     ws = _workspace(args)
     overrides = dict(parse_override(o) for o in args.set or [])
@@ -280,6 +280,7 @@ def _cmd_envelope(args) -> int:
     out = check_output(args.out or ws.results_dir / f"envelope-{scenario.name}-{prototype.name}", "--out",
                        folder=True)
     db = check_output(args.db or ws.results_dir / "rigs.sqlite", "--db")
+    check_envelope(args.scenario, axes, prototype, ws, overrides, trials=args.trials)  # before anything is opened
     _reach(args)
     with ResultStore(db) as store:
         env = run_envelope(args.scenario, axes, prototype, ws, store, overrides, target=args.target,
@@ -329,12 +330,14 @@ def _cmd_design_search(args) -> int:
         check_output(args.write, "--write")
     check_output(ws.results_dir, "the study's folder (under results/)", folder=True)
     db = check_output(args.db or ws.results_dir / "rigs.sqlite", "--db")
+    # (the study refuses what cannot run before the database is opened)
+    study = Study(args.scenario, axes, args.objective, ws, None, base_spec=args.spec, base_overrides=overrides,
+                  trials=args.trials, speeds=speeds, target=args.target, max_mass_gain=args.max_mass_gain,
+                  seed=args.seed, workers=args.workers, scheduler=args.scheduler, progress=not args.no_progress,
+                  uncertain=args.uncertain)
     _reach(args)
     with ResultStore(db) as store:
-        study = Study(args.scenario, axes, args.objective, ws, store, base_spec=args.spec, base_overrides=overrides,
-                      trials=args.trials, speeds=speeds, target=args.target, max_mass_gain=args.max_mass_gain,
-                      seed=args.seed, workers=args.workers, scheduler=args.scheduler, progress=not args.no_progress,
-                      uncertain=args.uncertain)
+        study.store = store
         opt = study.run(args.budget)
         result = summary(study, opt)
         if args.write and result["best"] is not None:

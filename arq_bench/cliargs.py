@@ -111,12 +111,17 @@ def _writable_folder(path: Path, target: Path) -> None:
         here = here.parent
     if not here.is_dir():
         _fail(f"{here} is a file, not a folder, so {target} cannot be made")
+    before = here.stat()
     try:
         fd, probe = tempfile.mkstemp(dir=here, prefix=".arq-bench-probe-")
     except OSError as exc:
         _fail(f"{here}: cannot write there ({exc.strerror or exc}), so {target} cannot be made")
     os.close(fd)
     os.unlink(probe)
+    try:  # (the folder as it was: a refused command leaves nothing changed, not even its time stamp)
+        os.utime(here, ns=(before.st_atime_ns, before.st_mtime_ns))
+    except OSError:
+        pass
 
 
 def output_file(text: str) -> Path:

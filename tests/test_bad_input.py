@@ -109,7 +109,7 @@ FLAGS = [
     (["rig", "run", "wall_one_arm", "--set", "conditions.speed_m_s=inf"], "--set conditions.speed_m_s=inf: must be"),
     (["rig", "run", "wall_one_arm", "--set", "faults.value=nan"], "--set faults.value=nan: must be finite"),
     (["rig", "run", "wall_one_arm", "--set", "conditions.speed_m_s=0.001"], "approach reaches the obstacle at"),
-    (["rig", "run", "pole", "--set", "conditions.speed_m_s=0.02"], "approach reaches the obstacle at"),
+    (["rig", "run", "pole", "--set", "conditions.speed_m_s=0.005"], "approach reaches the obstacle at"),
     (["rig", "run", "wall_one_arm", "--trials", "1", "--scheduler", "tcp://127.0.0.1:9"], "cannot reach the Dask"),
     (["rig", "run", "wall_one_arm", "--db", "/proc/arq-bench-test/rigs.sqlite"], "/proc: cannot write there"),
     (["envelope", "wall_one_arm", "--vary", "conditions.speed_m_s=0.001,2"], "approach reaches the obstacle at"),

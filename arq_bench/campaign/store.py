@@ -130,6 +130,8 @@ class ResultStore:
                 raise ArqError(f"{self.path}: is a folder, not a results database")
             if not self.path.exists():
                 self._made = [self.path, *(p for p in self.path.parents if not p.exists())]
+                here = next(p for p in self.path.parents if p.exists())
+                self._kept = (here, here.stat())  # (its time stamps, put back if what was made is removed)
             self.path.parent.mkdir(parents=True, exist_ok=True)
         self._db = self._connect()
 
@@ -312,4 +314,10 @@ class ResultStore:
                 folder.rmdir()
             except OSError:
                 break
+        else:
+            here, st = self._kept
+            try:
+                os.utime(here, ns=(st.st_atime_ns, st.st_mtime_ns))
+            except OSError:
+                pass
         self._made = []

@@ -232,6 +232,16 @@ def check_axes(axes: list[Axis], runner: _Runner, trials: int | None = None) -> 
         campaign_trials(scenario, overrides, runner.prototype, trials)
 
 
+def check_envelope(scenario_ref: str, axes: list[Axis], prototype: Prototype, workspace: Workspace,
+                   base_overrides: dict | None = None, trials: int | None = None) -> None:
+    """Refuse (one line) an envelope that cannot run, before any database is opened: every value
+    of every axis a valid scenario, every cell's approach arriving within its trials."""
+    base_overrides = dict(base_overrides or {})
+    base = load_scenario(scenario_ref, base_overrides, workspace)
+    runner = _Runner(base, scenario_ref, base_overrides, prototype, workspace, None, None, None, False)
+    check_axes(axes, runner, trials or base.trials.count)
+
+
 def run_envelope(scenario_ref: str, axes: list[Axis], prototype: Prototype, workspace: Workspace, store,
                  base_overrides: dict | None = None, target: float = 0.95, trials: int | None = None,
                  adaptive: bool = False, along: str | None = None, workers: int | None = None,

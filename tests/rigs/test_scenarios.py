@@ -47,9 +47,10 @@ def test_a_malformed_scenario_gets_one_line_and_exit_2(text, message, tmp_path, 
 
 
 @pytest.mark.parametrize("override, message", [
-    ("conditions.speed_m_s=-2", "conditions.speed_m_s: negative"),
-    ("conditions.pole_diameter_m=0", "conditions.pole_diameter_m: out of range"),
-    ("conditions.run_up_m=10", "trials.duration_s = 11 s ends before the approach reaches the obstacle"),
+    # (the --set flag is named: the value is checked against its field when the flag is read)
+    ("conditions.speed_m_s=-2", "--set conditions.speed_m_s=-2: negative"),
+    ("conditions.pole_diameter_m=0", "--set conditions.pole_diameter_m=0: out of range"),
+    ("conditions.run_up_m=10", "the approach reaches the obstacle at 12.1 s (+0.5 s), after trials.duration_s = 11 s"),
 ])
 def test_an_impossible_override_gets_one_line_and_exit_2(override, message, tmp_path, capsys):
     status = main(["rig", "run", "pole", "--set", override, "--set", "trials.warm_start=false", "--db",
