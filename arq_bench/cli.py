@@ -1,7 +1,8 @@
 """The ``arq-bench`` command line.
 
 Every command prints what it did and where it wrote it. Bad input gets one line,
-``error: <file or field>: <reason>``, and exit status 2; a stale URDF under ``--check`` exits 1.
+``error: <file or field>: <reason>``, and exit status 2; a stale URDF under ``--check`` exits 1, and
+so does a ``rig run`` whose success rate is below its ``--fail-under``.
 """
 
 from __future__ import annotations
@@ -46,13 +47,27 @@ def _prototype(args, ws, scenario=None):
     """The prototype a command flies (``--spec``), drawn per trial with ``--uncertain``."""
     from .rigs.run import Prototype
 
-    return Prototype.of(ws, scenario, getattr(args, "spec", None), uncertain=getattr(args, "uncertain", False))
+    prototype = Prototype.of(ws, scenario, getattr(args, "spec", None), uncertain=getattr(args, "uncertain", False))
+    _report_reference(prototype.spec)
+    return prototype
+
+
+def _report_reference(spec) -> None:
+    """One line on stderr for each ``[reference]`` figure the model misses (never changes the model)."""
+    from .model.reference import report_reference
+
+    try:
+        report_reference(spec)
+    except ArqError:  # a part that cannot be read: the command refuses it itself, in its own words
+        pass
 
 
 def _cmd_init(args) -> int:
     from .init import init_workspace
 
     made = init_workspace(Path(args.dir), args.from_spec)
+    for where, note in made.rewritten:
+        print(f"rewrote {where} as assumed: {note}")
     print(f"made workspace {_rel(made.root)}: {', '.join(made.written)}")
     print(f"next: cd {_rel(made.root)} && arq-bench rig run wall_one_arm --trials 3 "
           f"(more in {_rel(made.root)}/README.md)")
@@ -77,10 +92,17 @@ def _cmd_urdf_build(args) -> int:
     report = build(spec, out, meshes, check=args.check, force=args.force)
     ref = spec.reference
     for variant, (urdf, total) in report.totals_kg.items():
-        # The paper's mass for this variant: with or without the battery, plus the jigs if rigid.
+        # The reference mass for this variant: with or without the battery, plus the jigs if rigid.
         paper = ref.mass_without_battery_kg if variant.endswith("no_battery") else ref.total_mass_kg
         paper += spec.rigid.jig_mass_kg if variant.startswith("rigid") else 0.0
-        print(f"{_rel(urdf)}: total mass {total * 1e3:.1f} g (paper: {paper * 1e3:.1f} g)")
+        print(f"{_rel(urdf)}: total mass {total * 1e3:.1f} g (reference: {paper * 1e3:.1f} g)")
+    from .model.reference import reference_checks
+
+    for check in reference_checks(spec):  # checks only: a miss is told, the model stays its parts'
+        if check.passed:
+            print(f"reference check: {check.line()}")
+        else:
+            _note(f"reference check failed: {check.line()}")
     if args.check:
         if report.stale:
             for urdf, changes in report.stale.items():
@@ -158,6 +180,7 @@ def _cmd_validate(args) -> int:
     ws = _workspace(args)
     prototype = Prototype.of(ws, spec=args.spec)
     baseline = Prototype.of(ws, spec=args.baseline) if args.baseline else None
+    _report_reference(prototype.spec)
     out = _report_dir(args, ws, prototype)
     check_output(out, "--out", folder=True)  # (the default too: before any work)
     _reach(args)
@@ -168,6 +191,10 @@ def _cmd_validate(args) -> int:
                 p.unlink()
     results = run_validation(out, prototype, ws, quick=args.quick, workers=args.workers, scheduler=args.scheduler,
                              progress=not args.no_progress, baseline=baseline, uncertain=args.uncertain)
+    if baseline is None and not prototype.is_paper_arq:  # said once the campaign ran: a refusal stays one line
+        _note(f"{prototype.name} is not the paper's ARQ (values hash {prototype.digest}): its rows are not judged "
+              "against the paper's figures (another robot's); give --baseline SPEC to judge them against a "
+              "prototype of your own")
     rows = results["rows"]
     from .report.compare import compare_rows
 
@@ -178,7 +205,7 @@ def _cmd_validate(args) -> int:
         print(json.dumps(data, indent=2))
         return 0
     for name, r in rows.items():
-        line = f"{r['title']:45s} {r['successes']}/{r['trials']}  {verdicts[name]['verdict']}"
+        line = f"{r['title']:45s} {r['successes']}/{r['trials']}  {verdicts[name]['verdict_text']}"
         if args.uncertain:
             u = results["uncertain"]["rows"][name]
             line += f"   (uncertain: {u['successes']}/{u['trials']})"
@@ -206,6 +233,7 @@ def _cmd_rig_run(args) -> int:
     from .campaign import ResultStore
     from .rigs.run import campaign_trials, run_scenario_campaign
     from .rigs.scenario import load_scenario, parse_override
+    from .rigs.trial import planned_contact_s
 
     ws = _workspace(args)
     overrides = dict(parse_override(o) for o in args.set or [])
@@ -220,6 +248,11 @@ def _cmd_rig_run(args) -> int:
                                               progress=not args.no_progress, trials=trials)
         wanted = {t.key for t in trials}
         records = [r for r in store.results(name) if r["key"] in wanted]
+    note = no_contact_note(records, lambda variation: planned_contact_s(scenario, prototype.spec, variation,
+                                                                          prototype.urdf_dir))
+    if note:
+        print(f"note: {note}", file=sys.stderr)
+    status = _fail_under(records, args.fail_under)
     if args.json:
         print(json.dumps({"campaign": name, "db": str(db), "spec": prototype.spec.source_path,
                           "outcomes": summary.outcomes, "ran": summary.ran, "resumed": summary.resumed,
@@ -228,7 +261,7 @@ def _cmd_rig_run(args) -> int:
                                       "summary": r["result"].get("summary"), "error": r["result"].get("error"),
                                       **({"draw": r["result"]["draw"]} if "draw" in r["result"] else {})}
                                      for r in records]}, indent=2))
-        return 0
+        return status
     print(summary)
     for rec in records:
         s = rec["result"].get("summary", {})
@@ -263,13 +296,61 @@ def _cmd_rig_run(args) -> int:
         flown += (f" under uncertainty: {len(uncertain_numbers(prototype.spec))} numbers drawn per trial "
                   "(--json shows each draw)")
     print(f"flown: {flown}; results in {_rel(db)} (campaign {name!r})")
-    return 0
+    return status
+
+
+def _fail_under(records: list[dict], rate: float | None) -> int:
+    """``rig run --fail-under RATE``: 1 (and one line on stderr) when the campaign's success rate,
+    the point rate successes / trials (a trial that errored counts as a failure), is below RATE;
+    else 0."""
+    from .rigs.outcome import succeeded
+
+    if rate is None:
+        return 0
+    k, n = sum(succeeded(r["outcome"]) for r in records), len(records)
+    if n and k / n >= rate:
+        return 0
+    print(f"fail: success {k}/{n} ({k / n if n else 0.0:.2f}) is below --fail-under {rate:g}", file=sys.stderr)
+    return 1
+
+
+def no_contact_note(records: list[dict], planned_contact) -> str | None:
+    """One line when every trial of a campaign ended ``no_contact`` (the robot never touched the
+    obstacle), with what that usually means; None otherwise. ``planned_contact(variation)``: when
+    a trial's approach was planned to reach the obstacle (s), to tell a detection before it."""
+    if not records or any(r["outcome"] != "no_contact" for r in records):
+        return None
+    early = []
+    for r in records:
+        t = (r["result"].get("summary") or {}).get("detection_time_s")
+        if t is not None:
+            early.append((t, planned_contact(r["result"].get("variation"))))
+    text = (f"every trial ({len(records)}/{len(records)}) ended without touching the obstacle (no_contact): "
+            "the robot never reached it, so nothing here measures a collision")
+    if early:
+        first = min(early)
+        text += (f"; {len(early)} of them detected a collision before any contact (the earliest at {first[0]:.2f} s, "
+                 f"{first[1] - first[0]:.2f} s before the approach was planned to reach the obstacle): a false "
+                 "detection turned the robot back (the detector's threshold against the Hall noise, or the "
+                 "approach's own accelerations)")
+    else:
+        text += ("; no collision was detected either: the approach stopped short of the obstacle or missed it "
+                 "(its speed, run-up, approach angle or lateral offset: the scenario's [conditions])")
+    return text
 
 
 def _cmd_envelope(args) -> int:
     from .campaign import ResultStore
     from .rigs.scenario import load_scenario, parse_override
-    from .studies.envelope import Axis, check_envelope, run_envelope, write_envelope
+    from .studies.envelope import (
+        Axis,
+        check_envelope,
+        min_trials_to_meet,
+        needed_text,
+        run_envelope,
+        wilson_bounds,
+        write_envelope,
+    )
 
     ws = _workspace(args)
     overrides = dict(parse_override(o) for o in args.set or [])
@@ -277,6 +358,13 @@ def _cmd_envelope(args) -> int:
     scenario = load_scenario(args.scenario, overrides, ws)
     prototype = _prototype(args, ws, scenario)
     prototype.check_built(scenario.vehicle.variant)
+    n = args.trials or scenario.trials.count
+    least = min_trials_to_meet(args.target)
+    if least is None or n < least:
+        _note(f"no cell of {n} trials can meet --target {args.target:g}: a cell meets it only when its 95 % "
+              f"interval's lower bound does, and {n}/{n} gives {wilson_bounds(1.0, n)[0]:.2f}; "
+              + (f"it takes --trials {least} or more" if least else "none can meet a target of 1")
+              + " (the cells will be misses or undecided)")
     out = check_output(args.out or ws.results_dir / f"envelope-{scenario.name}-{prototype.name}", "--out",
                        folder=True)
     db = check_output(args.db or ws.results_dir / "rigs.sqlite", "--db")
@@ -298,14 +386,17 @@ def _cmd_envelope(args) -> int:
     for c in env.cells:
         vals = "  ".join(f"{str(c.values[a.field]):>18s}" for a in env.axes)
         lo, hi = c.ci95
-        verdict = "meets" if c.meets else "misses" if c.meets is False else ""
-        print(f"  {vals}   {c.successes:3d}/{c.trials:<3d} ({lo:.2f}-{hi:.2f}) {verdict:6s} {c.limiting or ''}")
+        why = c.limiting or "" if c.meets is not None else f"({needed_text(c.needed)})"
+        print(f"  {vals}   {c.successes:3d}/{c.trials:<3d} ({lo:.2f}-{hi:.2f}) {c.verdict:9s} {why}")
     for lim in env.limits:
         where = ", ".join(f"{k.rsplit('.', 1)[-1]} {v}" for k, v in lim["fixed"].items()) or "all"
         speed = lim["limit_speed_m_s"]
         said = (f"{lim['bound']} {speed:g}" if speed is not None and lim["bound"] else
-                f"{speed:g}" if speed is not None else lim["bound"])
+                f"{speed:g}" if speed is not None else "unknown" if lim["bound"] == "undecided" else lim["bound"])
         limit = f"; limited by {lim['limiting_quantity']}" if lim["limiting_quantity"] else ""
+        if "undecided_speed_m_s" in lim:
+            limit += (f"; the cell at {lim['undecided_speed_m_s']:g} is undecided: "
+                      f"{needed_text(lim['trials_needed'])}")
         print(f"limit speed ({where}): {said}{limit}")
     print(f"{sum(c.trials for c in env.cells)} trials; wrote {', '.join(_rel(p) for p in written)}; "
           f"campaigns in {_rel(db)}")
@@ -328,6 +419,10 @@ def _cmd_design_search(args) -> int:
         if Path(args.write).exists():
             raise ArqError(f"--write {args.write}: already exists; give a new name")
         check_output(args.write, "--write")
+    if args.objective == "limit-speed":
+        from .studies.design import check_meetable
+
+        check_meetable(args.target, args.trials)  # before the database is opened
     check_output(ws.results_dir, "the study's folder (under results/)", folder=True)
     db = check_output(args.db or ws.results_dir / "rigs.sqlite", "--db")
     # (the study refuses what cannot run before the database is opened)
@@ -354,7 +449,7 @@ def _cmd_design_search(args) -> int:
                 if result["baseline"] else None
             result["written"] = {"spec": str(path), "held_out": held.value, "held_out_details": held.details,
                                  "baseline_held_out": base_held.value if base_held else None}
-    figures = study_figures(opt, study.folder)
+    figures = study_figures(opt, study.folder, len(study.axes))
     result["figures"] = [str(f) for f in figures]
     from .files import write_atomic
 
@@ -373,6 +468,8 @@ def _cmd_design_search(args) -> int:
         print(f"  {label:8s} {r['value']:.4g}   ({vals}; trial {r['number']})")
     if result["importances"]:
         print("  importance: " + ", ".join(f"{k} {v:.2f}" for k, v in result["importances"].items()))
+    elif result.get("importances_withheld"):
+        print(f"  importance: not ranked: {result['importances_withheld']}")
     if "written" in result:
         w = result["written"]
         print(f"wrote {_rel(w['spec'])} and its URDFs; on seeds the search never saw: {w['held_out']} "
@@ -535,6 +632,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--workers", type=whole(1, 1024), help="local worker processes (default: all cores)")
     r.add_argument("--scheduler", type=scheduler_address, help="tcp://HOST:PORT of a Dask distributed scheduler")
     r.add_argument("--json", action="store_true", help="the trials' summaries as JSON on stdout")
+    r.add_argument("--fail-under", type=real(ge=0, le=1), metavar="RATE",
+                   help="exit 1 when the success rate (successes / trials, an errored trial a failure) is below "
+                        "RATE (0 to 1)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.set_defaults(func=_cmd_rig_run)
 
@@ -621,6 +721,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .springs.cli import add_parser as add_springs_parser
 
     add_springs_parser(sub, _Parser)
+    from .spec.cli import add_parser as add_spec_parser
+
+    add_spec_parser(sub, _Parser)
     return parser
 
 

@@ -13,6 +13,11 @@ the numbers that are never drawn)::
 
     damping_n_s_m = { value = 15.0, source = "assumed", tolerance = 0.5 }
 
+and a derived or calibrated number names what it was computed from (each a field of the spec,
+or a glob pattern of them; :mod:`arq_bench.spec.diff` flags it when one changes)::
+
+    mass_kg = { value = 0.299, source = "derived", inputs = ["reference.total_mass_kg"], note = "..." }
+
 Anything that does not fit the schema (a wrong type, a missing or unknown key, a value out of
 its bounds or, without a reason, out of its plausible range) or does not fit together
 (``consistency.py``: rates, arms, rotors, cages, components) raises :class:`SpecError` naming
@@ -35,6 +40,7 @@ from typing import Any
 from ..errors import ArqError
 from ..files import read_text
 from .consistency import check_consistency
+from .fields import check_inputs
 from .schema import BEYOND_PLAUSIBLE, SOURCES, FieldError, PrototypeSpec, Provenance
 from .tolerance import SOFTWARE_SECTIONS, TOLERANCE, TOLERANCE_ABS, Tolerance, default_tolerance, never_drawn
 
@@ -115,10 +121,30 @@ def _load(path: Path, text: str, overrides: dict[str, Any] | None) -> PrototypeS
             provenance=types.MappingProxyType(provenance),
             canonical_json=json.dumps(_values_only(raw), sort_keys=True, separators=(",", ":")),
         )
+        check_inputs(spec)
         check_consistency(spec)
+        spec = _with_cage(spec)
     except FieldError as exc:
         raise SpecError(f"{path}: {exc.where}: {exc.reason}") from None
     return spec
+
+
+def _with_cage(spec: PrototypeSpec) -> PrototypeSpec:
+    """The spec with its cage's derived numbers (``contact.stiffness_n_m``, ``cage_load_limit_n``,
+    ``cage_series_stiffness_n_m``) filled from the cage's own model (:mod:`arq_bench.parts.cage`)."""
+    from ..parts.cage import cage_contact
+
+    c = spec.contact
+    try:
+        cage = cage_contact(spec, c.cage_contact_factor, c.cage_series_factor, c.cage_strength_factor)
+    except ValueError:
+        name = spec.parts.cage.material
+        raise FieldError(f"materials.{name}" if name else "parts.cage.material",
+                         "the cage's material needs youngs_modulus_pa and strength_pa (its stiffness and breaking "
+                         "load are modelled from its section and material: arq_bench/parts/cage.py)") from None
+    contact = dataclasses.replace(c, stiffness_n_m=cage.per_point_stiffness_n_m, cage_load_limit_n=cage.load_limit_n,
+                                  cage_series_stiffness_n_m=cage.series_stiffness_n_m)
+    return dataclasses.replace(spec, contact=contact)
 
 
 def _values_only(node: Any) -> Any:
@@ -136,10 +162,15 @@ KEPT_DEFAULT = "__tolerance_kept__"
 """Marks the tolerance an override carried over from the file (written there, or its source's
 default): fitted by the draw to the field's range around the new value, as a default is, rather
 than refused by the loader. Written by the loader only."""
-_NUMBER_KEYS = {"value", "source", "note", BEYOND_PLAUSIBLE, TOLERANCE, TOLERANCE_ABS, KEPT_DEFAULT}
+INPUTS = "inputs"
+"""The key of a derived or calibrated number's table that names what it was computed from."""
+_NUMBER_KEYS = {"value", "source", "note", BEYOND_PLAUSIBLE, TOLERANCE, TOLERANCE_ABS, KEPT_DEFAULT, INPUTS}
 
 
 def _apply_override(raw: dict, dotted: str, value: Any, path: Path) -> None:
+    if dotted in _DERIVED:
+        raise SpecError(f"{path}: override {dotted}: derived from the cage's own model now (arq_bench/parts/cage.py): "
+                        "override the cage's geometry, its material or a contact.cage_*_factor instead")
     *parents, leaf = dotted.split(".")
     node = raw
     for key in parents:
@@ -162,6 +193,10 @@ def _apply_override(raw: dict, dotted: str, value: Any, path: Path) -> None:
         raise SpecError(f"{path}: override {dotted}: no such field")
 
 
+_DERIVED = ("contact.stiffness_n_m", "contact.cage_load_limit_n", "contact.cage_series_stiffness_n_m")
+"""The numbers the loader derives (from the cage model): never written, never overridden."""
+
+
 def _kept_tolerance(dotted: str, current: dict) -> dict:
     """The tolerance keys an override of ``dotted`` carries over from the file's entry: the one
     written, or its source's default, marked as kept (the draw fits it to the field's range around
@@ -181,6 +216,17 @@ def _join(where: str, key: str) -> str:
     return f"{where}.{key}" if where else key
 
 
+MOVED = {
+    "rotors.max_thrust_to_weight": "no longer an input: a rotor's maximum thrust comes from its own parts "
+    "(rotors.thrust_coefficient_n_s2_rad2 or a datasheet's rotors.max_thrust_n, at rotors.max_speed_rad_s); "
+    "the measured ratio, if any, is a check in reference.max_thrust_to_weight",
+    "rotors.thrust_cap_to_weight": "no longer an input: the PWM cap is the flight controller's "
+    "rotors.pwm_cap_fraction of the maximum thrust; the measured ratio, if any, is a check in "
+    "reference.thrust_cap_to_weight",
+}
+"""Keys an older spec file may still have, with where their numbers went."""
+
+
 def build_dataclass(cls: type, table: Any, where: str = "", provenance: dict | None = None) -> dict:
     """Check a parsed TOML table against a dataclass schema; return the constructor arguments.
 
@@ -197,11 +243,21 @@ def _build(cls: type, table: Any, where: str, provenance: dict | None) -> dict:
     fields = [f for f in dataclasses.fields(cls) if not f.metadata.get("internal")]
     names = {f.name for f in fields}
     for key in table:
+        derived = next((f for f in fields if f.name == key and f.metadata.get("derived")), None)
+        if derived is not None:
+            raise FieldError(_join(where, key), "derived now, from the cage's own section, material and arc "
+                             "(arq_bench/parts/cage.py): set the cage's geometry, its material's youngs_modulus_pa "
+                             "and strength_pa, or contact.cage_contact_factor / cage_series_factor / "
+                             "cage_strength_factor instead")
         if key not in names:
+            if _join(where, key) in MOVED:
+                raise FieldError(_join(where, key), MOVED[_join(where, key)])
             raise FieldError(_join(where, key), f"unknown key (expected one of: {', '.join(sorted(names))})")
     out = {}
     for f in fields:
         at = _join(where, f.name)
+        if f.metadata.get("derived"):
+            continue
         if f.name not in table:
             has_default = f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING
             if has_default:
@@ -289,7 +345,7 @@ def _unwrap(raw: Any, where: str, provenance: dict) -> Any:
     extra = set(raw) - _NUMBER_KEYS
     if extra:
         raise FieldError(_join(where, sorted(extra)[0]), f"unknown key (expected value, source, note, "
-                         f"{BEYOND_PLAUSIBLE}, {TOLERANCE}, {TOLERANCE_ABS})")
+                         f"{BEYOND_PLAUSIBLE}, {TOLERANCE}, {TOLERANCE_ABS}, {INPUTS})")
     if "value" not in raw:
         raise FieldError(_join(where, "value"), "missing")
     source = raw.get("source")
@@ -303,8 +359,22 @@ def _unwrap(raw: Any, where: str, provenance: dict) -> Any:
     reason = raw.get(BEYOND_PLAUSIBLE, "")
     if not isinstance(reason, str) or (BEYOND_PLAUSIBLE in raw and not reason.strip()):
         raise FieldError(_join(where, BEYOND_PLAUSIBLE), "must be a string giving the reason")
-    provenance[where] = Provenance(source, note, reason.strip(), _tolerance(raw, where))
+    provenance[where] = Provenance(source, note, reason.strip(), _tolerance(raw, where), _inputs(raw, where, source))
     return raw["value"]
+
+
+def _inputs(raw: dict, where: str, source: str) -> tuple[str, ...]:
+    """The fields a derived or calibrated number names as computed from (checked against the whole
+    spec once it is built: :func:`~arq_bench.spec.fields.check_inputs`)."""
+    if INPUTS not in raw:
+        return ()
+    names = raw[INPUTS]
+    at = _join(where, INPUTS)
+    if source not in ("derived", "calibrated"):
+        raise FieldError(at, f"only a derived or calibrated number is computed from others (this one is {source})")
+    if not isinstance(names, list) or not names or not all(isinstance(n, str) and n.strip() for n in names):
+        raise FieldError(at, 'must be a list of field names, e.g. ["reference.total_mass_kg", "components.*.mass_kg"]')
+    return tuple(n.strip() for n in names)
 
 
 def _tolerance(raw: dict, where: str) -> Tolerance | None:

@@ -240,14 +240,12 @@ def _options_of(args) -> list[str]:
 def cmd_size(args) -> int:
     from ..model.urdf import build
     from .chart import design_grid, plot_chart
-    from .design import recommend
     from .specfile import write_springs
 
     spec, req = request_of(args)
     if args.write:  # refused before the work if the spec may not be written
-        from ..workspace import home_of
-
         from ..cliargs import check_output
+        from ..workspace import home_of
 
         path = spec_path_of(args)[1]
         home_of(path).check_writable(f"springs size --write {path}")

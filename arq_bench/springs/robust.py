@@ -31,9 +31,23 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .design import (BISECTION_STEPS, DETECTION_PRELOAD_REL, DETECTION_ROUNDS, K_RANGE_N_M, PRELOAD_FRACTIONS,
-                     ZETA_GRID, Recommendation, SizingRequest, Spring, chain_of, damping_for, detection_intensity,
-                     evaluate, free_flight_load, recommend)
+from .design import (
+    BISECTION_STEPS,
+    DETECTION_PRELOAD_REL,
+    DETECTION_ROUNDS,
+    K_RANGE_N_M,
+    PRELOAD_FRACTIONS,
+    ZETA_GRID,
+    Recommendation,
+    SizingRequest,
+    Spring,
+    chain_of,
+    damping_for,
+    detection_intensity,
+    evaluate,
+    free_flight_load,
+    recommend,
+)
 from .model import impact_response
 
 MOVE_LIMIT_REL = (0.95, 4.0)

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import itertools
 import json
-import shutil
 
 import pytest
 
@@ -26,7 +25,7 @@ def configurations(built):
     nominal = Prototype.of(ws, scenario)
     spec = nominal.spec
     same_k = {"springs.stiffness_n_m": spec.springs.stiffness_n_m}  # a design search's baseline: the spec's value
-    copy = Prototype.of(ws, scenario, spec=built / "cad" / "arq.toml")  # the same values in another file and URDF folder
+    copy = Prototype.of(ws, scenario, spec=built / "cad" / "arq.toml")  # the same values, another file and URDFs
     out = {"nominal": (scenario, {}, nominal),
            "baseline candidate": (scenario, {}, Prototype(spec, nominal.urdf_dir, dict(same_k))),
            "uncertain": (scenario, {}, nominal.under_uncertainty()),
