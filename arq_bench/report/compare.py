@@ -226,7 +226,8 @@ def _pole_direction(r: dict) -> list[str]:
     parts = sorted({x.get("contact_part") for x in across if x.get("contact_part")})
     psi, normal = mean("direction_deg", across), mean("true_direction_deg", across)
     text = (f"In {len(across)}/{len(sums)} trials Ψ_B lies across the body's x axis from the contact normal "
-            f"(|Ψ_B| {psi:.0f}° on one side, the normal {normal:.0f}° on the other, on average). Measured: the pole, wider than the notch between two cages' arcs, first "
+            f"(|Ψ_B| {psi:.0f}° on one side, the normal {normal:.0f}° on the other, on average). Measured: the "
+            "pole, wider than the notch between two cages' arcs, first "
             f"touches one cage on its side ({', '.join(parts) or 'a cage'}), at a bearing of "
             f"{mean('contact_bearing_deg', across):.0f}° on Ψ_B's side in {len(side)} of them, where the normal "
             "points back across the axis towards the pole's centre. The Hall sensors see only along the arms: Ψ_B "
