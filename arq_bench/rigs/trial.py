@@ -19,6 +19,7 @@ from ..physics.hall import HallFault, bench_calibration
 from ..physics.sim import Simulation
 from ..physics.world import World
 from ..spec import PrototypeSpec, load_spec
+from ..spec.schema import GRAVITY_M_S2
 from ..uncertainty import Draw
 from ..workspace import urdf_dir_for
 from .flight import OnboardFlight
@@ -132,10 +133,17 @@ def _run(scenario: Scenario, seed: int, spec: PrototypeSpec, world: World, rig: 
     """The trial loop: step the simulation, feed the probes the events they handle, then judge."""
     mass, inertia = world.model_mass_properties()
     params = from_spec(world.model_spec, mass, inertia)
+    # The tare (onboard/tare.py): the first detection.tare_samples of the hover before the mission or,
+    # when the trial's hover is shorter (a warm start, the drop), as many rest readings before the trial.
+    window = params.detection.tare_samples
+    in_hover = rig.mission_start_s * spec.hall.rate_hz >= window
     flight = OnboardFlight(params, rig.mission, _calibration_of(spec), scenario.vehicle.detector,
-                           scenario.vehicle.recovery, spec.imu.rate_hz, motors=rig.motors)
+                           scenario.vehicle.recovery, spec.imu.rate_hz, motors=rig.motors,
+                           tare_until_s=window / spec.hall.rate_hz if in_hover else 0.0)
     sim = Simulation(world, flight, seed=seed, noise=scenario.variation.sensor_noise,
                      hall_faults=hall_faults(scenario, spec.arm_count))
+    if not in_hover:  # (the arms at rest, the motors at hover speed; off for a drop)
+        flight.tare_before(sim.hall.rest_readings(window, 0.0, _hover_speed(spec, world) if rig.motors else 0.0))
     rig.setup(world)
     s = TrialSummary(rig=scenario.rig, seed=seed, speed_m_s=rig.speed)
     crit = scenario.criterion
@@ -231,6 +239,13 @@ def hall_faults(scenario: Scenario, arms: int) -> tuple[HallFault, ...]:
         raise ScenarioError(f"{scenario.source_path}: faults.arm = {f.arm}: the prototype has {arms} arms")
     end = math.inf if f.duration_s is None else f.start_s + f.duration_s
     return (HallFault(f.kind, f.arm - 1, f.start_s, end, f.value),)
+
+
+def _hover_speed(spec: PrototypeSpec, world: World) -> float:
+    """The rotors' speed in hover (rad/s): thrust goes with the square of the speed, the maximum
+    thrust at the maximum speed."""
+    hover_n = world.mass_kg * GRAVITY_M_S2 / spec.arm_count
+    return spec.rotors.max_speed_rad_s * math.sqrt(min(1.0, hover_n / spec.rotor_thrust_limits_n[0]))
 
 
 _CALIBRATIONS: dict = {}

@@ -42,8 +42,8 @@ from .design import (
     SizingRequest,
     Spring,
     chain_of,
+    _reads,
     damping_for,
-    detection_intensity,
     evaluate,
     free_flight_load,
     recommend,
@@ -209,9 +209,8 @@ def _robust_detection_limited(req: SizingRequest, zeta: float, f0_min: float, st
     need = req.detection_safety * req.detection_threshold
     last, sp = None, start
     for _ in range(DETECTION_ROUNDS):
-        def detects(f0, sp=sp):
-            return all(detection_intensity(req, c, req.detect_from_m_s) >= need
-                       for c in _corners(replace(sp, preload_n=f0), tol))
+        def detects(f0, sp=sp):  # (the nominal search's own reading of the detection: design._reads)
+            return all(_reads(req, c, req.detect_from_m_s, need) for c in _corners(replace(sp, preload_n=f0), tol))
 
         lo, hi = f0_min, req.max_preload_share * sp.stiffness_n_m * (1 - tol.stiffness_rel) * req.stroke_m
         if hi <= lo or not detects(lo) or detects(hi):
