@@ -170,10 +170,12 @@ def print_robustness(rr) -> None:
     print(f"  {box}")
     if not rr.robust:
         n = rr.nominal.design.spring
-        print(f"note: no spring keeps every constraint over the spring's tolerance ({rr.why}); recommended: the "
-              f"spring whose worst tolerance point fails by the least (the nominal optimum, {n.stiffness_n_m:.0f} "
-              f"N/m, {n.damping_n_s_m:.1f} N s/m, {n.preload_n:.2f} N, sits on its constraints at +0 %: `--nominal`); "
-              "the box shrinks with the spring's tolerance (written in the spec: tolerance = ...)")
+        held = ("the spring that holds over the largest share of it" if rr.held_share else
+                "the nominal optimum (no share of the tolerance can be held)")
+        print(f"note: no spring keeps every constraint over the spring's tolerance ({rr.why}); recommended: {held} "
+              f"(the nominal optimum, {n.stiffness_n_m:.0f} N/m, {n.damping_n_s_m:.1f} N s/m, {n.preload_n:.2f} N, "
+              "sits on its constraints at +0 %: `--nominal`); a spring of a tighter tolerance (written in the spec: "
+              "tolerance = ...) holds over more of its box")
 
 
 def _print_design(rec) -> None:

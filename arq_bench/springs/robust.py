@@ -16,9 +16,9 @@ Here:
   instead of at the nominal spring: the damping-ratio band narrowed by what the tolerances do to
   ``zeta = c / (2 sqrt(k mu))``, the softest spring whose *worst* box point keeps to the stroke,
   the largest preload that every box point still detects with. Among the springs whose whole box
-  is feasible, the lowest nominal peak deceleration. When there is none, said so: of the springs
-  feasible at their nominal values, the one whose worst box point fails by the least, with its
-  margins.
+  is feasible, the lowest nominal peak deceleration. When there is none, said so: the spring that
+  holds over the largest share of the tolerance (the same search over a smaller box), with its
+  margins against the whole tolerance.
 
 (The constraints themselves are :func:`~arq_bench.springs.design.evaluate`'s; this module only
 searches and reports.)
@@ -41,8 +41,8 @@ from .design import (
     Recommendation,
     SizingRequest,
     Spring,
-    chain_of,
     _reads,
+    chain_of,
     damping_for,
     evaluate,
     free_flight_load,
@@ -236,9 +236,13 @@ class RobustRecommendation:
     nominal: Recommendation
     why: str = ""
     """When ``robust`` is False: why no spring holds over the tolerance."""
+    held_share: float = 1.0
+    """The share of the tolerance (both ends alike) the recommended spring holds over: 1 when
+    ``robust``; when not, the largest the search found (0: none, the nominal recommendation)."""
 
     def as_dict(self) -> dict:
-        return {"robust": self.robust, "robustness": self.robustness.as_dict(), "why_not_robust": self.why or None,
+        return {"robust": self.robust, "held_share_of_tolerance": self.held_share,
+                "robustness": self.robustness.as_dict(), "why_not_robust": self.why or None,
                 "nominal_spring": self.nominal.design.spring.__dict__, "nominal_feasible": self.nominal.feasible}
 
 
@@ -247,14 +251,9 @@ def _box_worst(req: SizingRequest, spring: Spring, tol: SpringTolerance) -> floa
     return min(min(c.margin for c in evaluate(req, sp, analyse=False).constraints) for _, _, sp in box(spring, tol))
 
 
-def recommend_robust(req: SizingRequest, tol: SpringTolerance, suggest: bool = True) -> RobustRecommendation:
-    """The spring that keeps every constraint over the spring's tolerance (module docstring).
-
-    When none does (``robust`` False, with the reason): of the springs that meet every constraint
-    at their nominal values (the search's and the nominal recommendation), the one whose worst
-    point of the tolerance box fails by the least; the nominal recommendation when the nominal
-    search finds none."""
-    nominal = recommend(req, suggest=suggest)
+def _held(req: SizingRequest, tol: SpringTolerance) -> tuple[list[Spring], int]:
+    """The springs of the robust search that keep every constraint over the box of ``tol``, and
+    how many it tried."""
     lo, hi = req.zeta_band
     fmin, fmax = _zeta_factors(tol)
     zlo, zhi = lo / fmin, hi / fmax
@@ -271,19 +270,51 @@ def recommend_robust(req: SizingRequest, tol: SpringTolerance, suggest: bool = T
                     lim = _robust_detection_limited(req, z, f0_min, sp, tol)
                     if lim is not None:
                         found.append(lim)
-    held = [sp for sp in found if _box_feasible(req, sp, tol)]
+    return [sp for sp in found if _box_feasible(req, sp, tol)], len(found)
+
+
+def _gentlest(req: SizingRequest, springs: list[Spring]) -> Spring:
+    return min(springs, key=lambda sp: evaluate(req, sp, analyse=False).response.peak_deceleration_m_s2)
+
+
+SHARE_STEPS = 5
+"""Bisection steps on the share of the tolerance a spring can hold over, when none holds over all
+of it (to 1/32 of it)."""
+
+
+def recommend_robust(req: SizingRequest, tol: SpringTolerance, suggest: bool = True) -> RobustRecommendation:
+    """The spring that keeps every constraint over the spring's tolerance (module docstring).
+
+    When none does (``robust`` False, with the reason): the spring that holds over the largest share
+    of the tolerance (both ends scaled alike, by bisection, :data:`SHARE_STEPS`), its robustness
+    reported against the whole tolerance; the nominal recommendation when not even a small share
+    can be held (or the nominal search finds no spring)."""
+    nominal = recommend(req, suggest=suggest)
+    held, tried = _held(req, tol)
     if held:
-        best = min(held, key=lambda sp: evaluate(req, sp, analyse=False).response.peak_deceleration_m_s2)
-        rec = Recommendation(req, evaluate(req, best), True, free_flight_load(req), nominal.candidates + len(found))
+        best = _gentlest(req, held)
+        rec = Recommendation(req, evaluate(req, best), True, free_flight_load(req), nominal.candidates + tried)
         return RobustRecommendation(rec, True, robustness(req, best, tol), nominal)
-    if zlo > zhi:
-        why = (f"the damping-ratio band {lo:g}-{hi:g} is narrower than the tolerances spread zeta "
-               f"(x{fmin:.2f} to x{fmax:.2f} of its nominal value)")
-    else:
-        why = "no spring of the search keeps every constraint at every point of the tolerance box"
-    if not nominal.feasible:
-        return RobustRecommendation(nominal, False, robustness(req, nominal.design.spring, tol), nominal, why)
-    ok = [sp for sp in found if evaluate(req, sp, analyse=False).feasible] + [nominal.design.spring]
-    best = max(ok, key=lambda sp: _box_worst(req, sp, tol))
-    rec = Recommendation(req, evaluate(req, best), True, free_flight_load(req), nominal.candidates + len(found))
-    return RobustRecommendation(rec, False, robustness(req, best, tol), nominal, why)
+    lo, hi = req.zeta_band
+    fmin, fmax = _zeta_factors(tol)
+    why = (f"the damping-ratio band {lo:g}-{hi:g} is narrower than the tolerances spread zeta (x{fmin:.2f} to "
+           f"x{fmax:.2f} of its nominal value)" if lo / fmin > hi / fmax else
+           "no spring of the search keeps every constraint at every point of the tolerance box")
+    best, share = None, 0.0
+    if nominal.feasible:
+        a, b = 0.0, 1.0
+        for _ in range(SHARE_STEPS):
+            mid = 0.5 * (a + b)
+            part = SpringTolerance(tol.stiffness_rel * mid, tol.damping_rel * mid)
+            ok, n = _held(req, part)
+            tried += n
+            if ok:
+                a, best, share = mid, _gentlest(req, ok), mid
+            else:
+                b = mid
+    if best is None:
+        return RobustRecommendation(nominal, False, robustness(req, nominal.design.spring, tol), nominal, why, 0.0)
+    why += (f"; the recommended spring holds over {share * 100:.0f} % of it (stiffness "
+            f"±{tol.stiffness_rel * share * 100:.1f} %, damping ±{tol.damping_rel * share * 100:.1f} %)")
+    rec = Recommendation(req, evaluate(req, best), True, free_flight_load(req), nominal.candidates + tried)
+    return RobustRecommendation(rec, False, robustness(req, best, tol), nominal, why, share)

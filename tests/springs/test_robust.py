@@ -67,18 +67,25 @@ def _check_moves(req, r):
 
 
 def test_the_paper_arq_has_no_spring_that_holds_over_its_tolerance_and_says_so(spec, tol):
-    """The nominal optimum sits on three constraints at +0 % (stroke, damping ratio, detection):
-    10 % softer it bottoms, 10 % stiffer a 0.5 m/s bump is not detected. No spring of the search
-    keeps both the stroke at the softest corner and the detection at the stiffest (measured:
-    the least-failing misses the detection margin by 5.6 % at k +10 %)."""
+    """The nominal optimum sits on its constraints at +0 % (stroke, damping ratio, detection): a
+    little softer it bottoms, a little stiffer a 0.5 m/s bump does not read the detection margin
+    through the Hall chain. No spring keeps both the stroke at the softest corner of the box and the
+    detection at the stiffest; the recommended one holds over the largest share of the tolerance the
+    search finds (measured: 1/16 of it, stiffness +-0.6 %, damping +-1.9 %)."""
     req = request_from_spec(spec)
     rr = robust.recommend_robust(req, tol, suggest=False)
     nominal = recommend(req, suggest=False)
     assert not rr.robust and rr.why
     assert rr.nominal.design.spring == nominal.design.spring
     assert rr.recommendation.feasible and evaluate(req, rr.recommendation.design.spring).feasible
+    share = rr.held_share
+    assert 0 < share < 1 and f"holds over {share * 100:.0f} % of it" in rr.why
+    part = robust.SpringTolerance(tol.stiffness_rel * share, tol.damping_rel * share)
+    for _, _, sp in robust.box(rr.recommendation.design.spring, part):  # (re-predicted over its share)
+        assert evaluate(req, sp, analyse=False).feasible
+    assert not robust.robustness(req, nominal.design.spring, part).holds  # the nominal optimum does not hold there
     worst = robust._box_worst(req, rr.recommendation.design.spring, tol)
-    assert worst < 0  # (it does not hold ...)
+    assert worst < 0  # (over the whole tolerance it does not hold ...)
     assert worst > robust._box_worst(req, nominal.design.spring, tol)  # (... but fails by less than the nominal)
     r0 = robust.robustness(req, nominal.design.spring, tol)
     moved = [m["rel"] for w in r0.moves.values() for m in w.values()]
