@@ -13,6 +13,7 @@ import os
 import sys
 from pathlib import Path
 
+from .cliargs import check_output
 from .errors import ArqError
 
 
@@ -181,6 +182,8 @@ def _cmd_validate(args) -> int:
     baseline = Prototype.of(ws, spec=args.baseline) if args.baseline else None
     _report_reference(prototype.spec)
     out = _report_dir(args, ws, prototype)
+    check_output(out, "--out", folder=True)  # (the default too: before any work)
+    _reach(args)
     if args.fresh and (out / "results.sqlite").exists():
         for suffix in ("", "-wal", "-shm"):
             p = out / f"results.sqlite{suffix}"
@@ -215,6 +218,13 @@ def _cmd_validate(args) -> int:
     return 0
 
 
+def _reach(args) -> None:
+    """``--scheduler``: it must answer before anything is opened or written."""
+    from .campaign import reach_scheduler
+
+    reach_scheduler(getattr(args, "scheduler", None))
+
+
 def _num(v, scale: float = 1.0, fmt: str = ".2f") -> str:
     return "-" if v is None else format(v * scale, fmt)
 
@@ -230,7 +240,8 @@ def _cmd_rig_run(args) -> int:
     scenario = load_scenario(args.scenario, overrides, ws)
     prototype = _prototype(args, ws, scenario)
     trials = campaign_trials(scenario, overrides, prototype, args.trials)  # refuses what cannot run
-    db = Path(args.db) if args.db else ws.results_dir / "rigs.sqlite"
+    db = check_output(args.db or ws.results_dir / "rigs.sqlite", "--db")
+    _reach(args)
     with ResultStore(db) as store:
         name, summary = run_scenario_campaign(args.name, scenario, overrides, store, prototype,
                                               workers=args.workers, scheduler=args.scheduler,
@@ -331,7 +342,15 @@ def no_contact_note(records: list[dict], planned_contact) -> str | None:
 def _cmd_envelope(args) -> int:
     from .campaign import ResultStore
     from .rigs.scenario import load_scenario, parse_override
-    from .studies.envelope import Axis, min_trials_to_meet, needed_text, run_envelope, wilson_bounds, write_envelope
+    from .studies.envelope import (
+        Axis,
+        check_envelope,
+        min_trials_to_meet,
+        needed_text,
+        run_envelope,
+        wilson_bounds,
+        write_envelope,
+    )
 
     ws = _workspace(args)
     overrides = dict(parse_override(o) for o in args.set or [])
@@ -346,8 +365,11 @@ def _cmd_envelope(args) -> int:
               f"interval's lower bound does, and {n}/{n} gives {wilson_bounds(1.0, n)[0]:.2f}; "
               + (f"it takes --trials {least} or more" if least else "none can meet a target of 1")
               + " (the cells will be misses or undecided)")
-    out = Path(args.out) if args.out else ws.results_dir / f"envelope-{scenario.name}-{prototype.name}"
-    db = Path(args.db) if args.db else ws.results_dir / "rigs.sqlite"
+    out = check_output(args.out or ws.results_dir / f"envelope-{scenario.name}-{prototype.name}", "--out",
+                       folder=True)
+    db = check_output(args.db or ws.results_dir / "rigs.sqlite", "--db")
+    check_envelope(args.scenario, axes, prototype, ws, overrides, trials=args.trials)  # before anything is opened
+    _reach(args)
     with ResultStore(db) as store:
         env = run_envelope(args.scenario, axes, prototype, ws, store, overrides, target=args.target,
                            trials=args.trials, adaptive=args.adaptive, along=args.along, workers=args.workers,
@@ -396,16 +418,21 @@ def _cmd_design_search(args) -> int:
         ws.check_writable(f"--write {args.write}")
         if Path(args.write).exists():
             raise ArqError(f"--write {args.write}: already exists; give a new name")
+        check_output(args.write, "--write")
     if args.objective == "limit-speed":
         from .studies.design import check_meetable
 
         check_meetable(args.target, args.trials)  # before the database is opened
-    db = Path(args.db) if args.db else ws.results_dir / "rigs.sqlite"
+    check_output(ws.results_dir, "the study's folder (under results/)", folder=True)
+    db = check_output(args.db or ws.results_dir / "rigs.sqlite", "--db")
+    # (the study refuses what cannot run before the database is opened)
+    study = Study(args.scenario, axes, args.objective, ws, None, base_spec=args.spec, base_overrides=overrides,
+                  trials=args.trials, speeds=speeds, target=args.target, max_mass_gain=args.max_mass_gain,
+                  seed=args.seed, workers=args.workers, scheduler=args.scheduler, progress=not args.no_progress,
+                  uncertain=args.uncertain)
+    _reach(args)
     with ResultStore(db) as store:
-        study = Study(args.scenario, axes, args.objective, ws, store, base_spec=args.spec, base_overrides=overrides,
-                      trials=args.trials, speeds=speeds, target=args.target, max_mass_gain=args.max_mass_gain,
-                      seed=args.seed, workers=args.workers, scheduler=args.scheduler, progress=not args.no_progress,
-                      uncertain=args.uncertain)
+        study.store = store
         opt = study.run(args.budget)
         result = summary(study, opt)
         if args.write and result["best"] is not None:
@@ -449,6 +476,9 @@ def _cmd_design_search(args) -> int:
               f"(baseline {w['baseline_held_out']})")
     print(f"wrote {_rel(study.folder / 'design.json')}, " + ", ".join(_rel(f) for f in figures)
           + f"; the study in {_rel(study.folder / 'optuna.sqlite')}, campaigns in {_rel(db)}")
+    return 0
+
+
 SENSITIVITY_ROWS = 15
 """The ranked numbers the sensitivity command prints (all of them are in sensitivity.json)."""
 
@@ -465,8 +495,10 @@ def _cmd_sensitivity(args) -> int:
     prototype = _prototype(args, ws, scenario)
     factors_of(prototype.spec, args.params)  # refuse what cannot run before the database is opened
     campaign_trials(scenario, overrides, prototype, args.trials)
-    out = Path(args.out) if args.out else ws.results_dir / f"sensitivity-{scenario.name}-{prototype.name}"
-    db = Path(args.db) if args.db else ws.results_dir / "rigs.sqlite"
+    out = check_output(args.out or ws.results_dir / f"sensitivity-{scenario.name}-{prototype.name}", "--out",
+                       folder=True)
+    db = check_output(args.db or ws.results_dir / "rigs.sqlite", "--db")
+    _reach(args)
     with ResultStore(db) as store:
         result = run_sensitivity(args.scenario, prototype, ws, store, overrides, params=args.params,
                                  method=args.method, trials=args.trials, trajectories=args.trajectories,

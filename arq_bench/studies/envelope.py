@@ -95,17 +95,27 @@ class Axis:
                 values = tuple(round(lo + (hi - lo) * i / (DEFAULT_POINTS - 1), 12) for i in range(DEFAULT_POINTS))
                 values = tuple(dict.fromkeys(values))  # (LO = HI: one value)
         else:
-            values = tuple(_scalar(v.strip()) for v in spec.split(",") if v.strip())
+            from ..rigs.scenario import override_value
+
+            # Each value read against the field's type, as --set reads it (a word field keeps ``nan``).
+            values = tuple(override_value(key, v.strip(), "--vary") for v in spec.split(",") if v.strip())
             if not values:
                 raise ArqError(f"--vary {text!r}: no values")
+            return cls(key, values)
+        from ..rigs.scenario import override_value
+
+        if _whole_field(key, spec) and all(float(v).is_integer() for v in values):
+            values = tuple(int(v) for v in values)  # (a whole-number field: 1:3 is 1, 2, 3)
+        for v in (values[0], values[-1]):  # the field must exist and take these numbers
+            override_value(key, repr(v), "--vary")
         return cls(key, values)
 
 
-def _scalar(text: str):
-    try:
-        return float(text) if any(c in text for c in ".eE") else int(text)
-    except ValueError:
-        return {"true": True, "false": False}.get(text, text)
+def _whole_field(key: str, text: str) -> bool:
+    from ..rigs.scenario import _schema_field
+
+    tp, _ = _schema_field(key, "--vary", text)
+    return tp is int or tp == "int"
 
 
 def limiting_quantity(outcome: str, summary: dict, criterion: dict) -> str | None:
@@ -301,7 +311,7 @@ class _Runner:
         cell.ci95 = wilson_interval(cell.successes, cell.trials)
 
 
-def check_axes(axes: list[Axis], runner: _Runner) -> None:
+def check_axes(axes: list[Axis], runner: _Runner, trials: int | None = None) -> None:
     """Every value of every axis must make a valid scenario (one line naming the field if not);
     every cell's slowest approach must reach its obstacle (checked by building its trials)."""
     fields = [a.field for a in axes]
@@ -310,6 +320,19 @@ def check_axes(axes: list[Axis], runner: _Runner) -> None:
     for a in axes:
         for v in a.values:
             runner.scenario_of({a.field: v})
+    for combo in itertools.product(*(a.values for a in axes)):  # (every cell: its approach must arrive in time)
+        scenario, overrides = runner.scenario_of(dict(zip(fields, combo)))
+        campaign_trials(scenario, overrides, runner.prototype, trials)
+
+
+def check_envelope(scenario_ref: str, axes: list[Axis], prototype: Prototype, workspace: Workspace,
+                   base_overrides: dict | None = None, trials: int | None = None) -> None:
+    """Refuse (one line) an envelope that cannot run, before any database is opened: every value
+    of every axis a valid scenario, every cell's approach arriving within its trials."""
+    base_overrides = dict(base_overrides or {})
+    base = load_scenario(scenario_ref, base_overrides, workspace)
+    runner = _Runner(base, scenario_ref, base_overrides, prototype, workspace, None, None, None, False)
+    check_axes(axes, runner, trials or base.trials.count)
 
 
 def run_envelope(scenario_ref: str, axes: list[Axis], prototype: Prototype, workspace: Workspace, store,
@@ -346,8 +369,8 @@ def run_envelope(scenario_ref: str, axes: list[Axis], prototype: Prototype, work
     base_overrides = dict(base_overrides or {})
     base = load_scenario(scenario_ref, base_overrides, workspace)
     runner = _Runner(base, scenario_ref, base_overrides, prototype, workspace, store, workers, scheduler, progress)
-    check_axes(axes, runner)
     n = trials or base.trials.count
+    check_axes(axes, runner, n)
     speed = _speed_axis(axes, along)
     if adaptive and speed is None:
         raise ArqError("envelope --adaptive: vary a speed (" + " or ".join(SPEED_FIELDS) + ") or name it with --along")
