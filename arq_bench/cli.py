@@ -358,6 +358,11 @@ def _cmd_envelope(args) -> int:
     scenario = load_scenario(args.scenario, overrides, ws)
     prototype = _prototype(args, ws, scenario)
     prototype.check_built(scenario.vehicle.variant, scenario)
+    out = check_output(args.out or ws.results_dir / f"envelope-{scenario.name}-{prototype.name}", "--out",
+                       folder=True)
+    db = check_output(args.db or ws.results_dir / "rigs.sqlite", "--db")
+    check_envelope(args.scenario, axes, prototype, ws, overrides, trials=args.trials)  # before anything is opened
+    _reach(args)
     n = args.trials or scenario.trials.count
     least = min_trials_to_meet(args.target)
     if least is None or n < least:
@@ -365,11 +370,6 @@ def _cmd_envelope(args) -> int:
               f"interval's lower bound does, and {n}/{n} gives {wilson_bounds(1.0, n)[0]:.2f}; "
               + (f"it takes --trials {least} or more" if least else "none can meet a target of 1")
               + " (the cells will be misses or undecided)")
-    out = check_output(args.out or ws.results_dir / f"envelope-{scenario.name}-{prototype.name}", "--out",
-                       folder=True)
-    db = check_output(args.db or ws.results_dir / "rigs.sqlite", "--db")
-    check_envelope(args.scenario, axes, prototype, ws, overrides, trials=args.trials)  # before anything is opened
-    _reach(args)
     with ResultStore(db) as store:
         env = run_envelope(args.scenario, axes, prototype, ws, store, overrides, target=args.target,
                            trials=args.trials, adaptive=args.adaptive, along=args.along, workers=args.workers,
@@ -420,8 +420,15 @@ def _cmd_design_search(args) -> int:
             raise ArqError(f"--write {args.write}: already exists; give a new name")
         check_output(args.write, "--write")
     if args.objective == "limit-speed":
-        from .studies.design import check_meetable
+        from .studies.design import check_meetable, meetable_target
+        from .studies.envelope import min_trials_to_meet
 
+        if args.target is None:
+            args.target = min(0.95, meetable_target(args.trials))
+            if args.target < 0.95:
+                _note(f"--target not given: {args.target:g}, the most a cell of --trials {args.trials} can meet (its "
+                      f"95 % interval's lower bound at {args.trials}/{args.trials}); 0.95 takes --trials "
+                      f"{min_trials_to_meet(0.95)}")
         check_meetable(args.target, args.trials)  # before the database is opened
     check_output(ws.results_dir, "the study's folder (under results/)", folder=True)
     db = check_output(args.db or ws.results_dir / "rigs.sqlite", "--db")
@@ -674,7 +681,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="rig trials per measurement (default 10)")
     ds.add_argument("--speeds", metavar="LO:HI:STEP", help="the speeds for limit-speed (default: 0.75 to 2.25 "
                     "times the scenario's by 0.125)")
-    ds.add_argument("--target", type=real(gt=0, le=1), default=0.95, help="success rate for limit-speed (0.95)")
+    ds.add_argument("--target", type=real(gt=0, le=1), default=None,
+                    help="success rate for limit-speed (default: 0.95, or the most a cell of --trials can meet)")
     ds.add_argument("--max-mass-gain", type=real(ge=0), help="refuse candidates heavier than this share over the "
                     "prototype (e.g. 0.15)")
     ds.add_argument("--seed", type=whole(0), default=0, help="the sampler's seed (default 0)")

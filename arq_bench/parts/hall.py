@@ -65,6 +65,7 @@ its rail in the last 0.1 mm, 0.2 mm with every other number of the chain at its 
 from __future__ import annotations
 
 import bisect
+import functools
 import itertools
 import math
 from dataclasses import asdict, dataclass, replace
@@ -400,6 +401,7 @@ class HallFigures:
 
 
 
+@functools.lru_cache(maxsize=256)  # keyed by the chain's own numbers: a spec loaded again is not analysed again
 def hall_figures(chain: HallChainDesign, arm_angles_deg, threshold: float, flight_motor_fraction: float,
                  sensitivity_tolerance: float = 0.0, quiescent_tolerance: float = 0.0) -> HallFigures:
     """The design figures of a chain (module docstring).

@@ -102,6 +102,14 @@ def check_meetable(target: float, trials: int) -> None:
                       if least else "a target of 1 cannot be met"))
 
 
+def meetable_target(trials: int, step: float = 0.05) -> float:
+    """The highest target, in steps of ``step``, that a cell of ``trials`` trials can meet (all of
+    them successes: its 95 % Wilson lower bound), for a limit-speed search given no ``--target``."""
+    from .envelope import wilson_bounds
+
+    return math.floor(wilson_bounds(1.0, trials)[0] / step + 1e-9) * step
+
+
 @dataclass
 class Evaluation:
     """What one candidate's campaigns measured."""

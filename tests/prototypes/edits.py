@@ -118,7 +118,10 @@ LARGE_MAGNET = [
 def arq10(magnet: str = "large") -> str:
     """The user's 2.2 kg, 10-inch robot; ``magnet`` "paper" keeps the paper's 6 x 3 mm magnet, which
     its 20 mm stroke cannot read (issue 20's report), "large" the 1/2 inch x 5 mm disc that works."""
-    text = apply(paper_text(), ARQ10_FRAME + ARQ10_POWER + (LARGE_MAGNET if magnet == "large" else []))
+    text = paper_text().replace("# The ARQ of Liu & Karydis (the paper in shared/seed/): every number of the prototype.",
+                                "# ARQ10: a 2.2 kg compliant quadrotor on 10-inch propellers, its numbers changed from the "
+                                "paper ARQ's.", 1).replace('name = "ARQ"', 'name = "ARQ10"', 1)
+    text = apply(text, ARQ10_FRAME + ARQ10_POWER + (LARGE_MAGNET if magnet == "large" else []))
     text = part_mass(text, "motor", 0.085, "4114 700 KV with wires")
     return part_mass(text, "propeller", 0.016, "10x4.5 two-blade")
 

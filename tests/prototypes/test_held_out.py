@@ -13,6 +13,7 @@ from arq_bench.cli import main
 from arq_bench.model.assembly import vehicle_mass_properties
 from arq_bench.spec import load_spec
 
+from conftest import REPO
 from specfiles import snapshot
 from . import edits
 
@@ -62,3 +63,9 @@ def test_a_prototype_of_its_own_parts_is_tuned_sized_and_recovers_on_the_wall(tm
     # (to 0.02 g: the flown body's mass leaves out the URDF's twelve 1 mg frame links)
     assert trials[0]["conditions"]["vehicle_mass_kg"] == pytest.approx(vehicle_mass_properties(after).mass, abs=2e-5)
     assert all(2.4 < t["summary"]["contact_speed_m_s"] < 2.8 for t in recovered)
+
+
+def test_the_readme_s_second_prototype_is_the_one_flown_here():
+    """docs/examples/arq10.toml (README's worked example) is the user's robot these tests fly: the paper
+    ARQ's spec with the numbers of edits.arq10 changed (regenerate it from there after a change)."""
+    assert (REPO / "docs" / "examples" / "arq10.toml").read_text() == edits.arq10()

@@ -165,3 +165,14 @@ def test_a_limit_speed_search_no_speed_could_meet_is_refused_before_anything_is_
     assert "--target 0.95 with --trials 10: no speed can meet it" in err and "--trials 73 or more" in err
     assert "--target of at most 0.72" in err
     assert not (tmp_path / "ws" / "results" / "rigs.sqlite").exists()
+
+
+def test_a_limit_speed_search_given_no_target_takes_the_most_its_trials_can_meet():
+    from arq_bench.studies.design import check_meetable, meetable_target
+    from arq_bench.studies.envelope import wilson_bounds
+
+    for n in (3, 10, 20, 73, 200):
+        t = meetable_target(n)
+        assert wilson_bounds(1.0, n)[0] >= t > wilson_bounds(1.0, n)[0] - 0.05  # the step below n/n's bound
+        check_meetable(t, n)  # a default the search accepts
+    assert meetable_target(10) == pytest.approx(0.7) and meetable_target(73) == pytest.approx(0.95)
