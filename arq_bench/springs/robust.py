@@ -26,6 +26,8 @@ searches and reports.)
 
 from __future__ import annotations
 
+import functools
+
 import math
 from dataclasses import dataclass, field, replace
 
@@ -282,6 +284,7 @@ SHARE_STEPS = 5
 of it (to 1/32 of it)."""
 
 
+@functools.lru_cache(maxsize=32)  # keyed by the request's and the tolerance's numbers: the same sizing is not searched twice
 def recommend_robust(req: SizingRequest, tol: SpringTolerance, suggest: bool = True) -> RobustRecommendation:
     """The spring that keeps every constraint over the spring's tolerance (module docstring).
 
