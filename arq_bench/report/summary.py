@@ -211,7 +211,8 @@ def summary_lines(s: dict) -> list[str]:
                      f"margin {k['margin'] * 100:+.0f} %{'' if k['ok'] else '  VIOLATED'}")
     lines += ["", "control loops (the spec's gains on this body)"]
     for lm in s["control"]["loops"]:
-        lines.append(f"  {lm['name']:18s} crossover {lm['crossover_rad_s']:5.1f} rad/s  GM {lm['gain_margin_db']:5.1f} dB  "
+        lines.append(f"  {lm['name']:18s} crossover {lm['crossover_rad_s']:5.1f} rad/s  "
+                     f"GM {lm['gain_margin_db']:5.1f} dB  "
                      f"PM {lm['phase_margin_deg']:5.1f} deg  DM {lm['delay_margin_s'] * 1e3:6.1f} ms"
                      f"{'  BELOW: ' + lm['failure'] if lm['failure'] else ''}")
     return lines

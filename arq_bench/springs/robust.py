@@ -27,7 +27,6 @@ searches and reports.)
 from __future__ import annotations
 
 import functools
-
 import math
 from dataclasses import dataclass, field, replace
 
@@ -284,7 +283,8 @@ SHARE_STEPS = 5
 of it (to 1/32 of it)."""
 
 
-@functools.lru_cache(maxsize=32)  # keyed by the request's and the tolerance's numbers: the same sizing is not searched twice
+# Keyed by the request's and the tolerance's numbers: the same sizing is not searched twice.
+@functools.lru_cache(maxsize=32)
 def recommend_robust(req: SizingRequest, tol: SpringTolerance, suggest: bool = True) -> RobustRecommendation:
     """The spring that keeps every constraint over the spring's tolerance (module docstring).
 

@@ -68,7 +68,8 @@ def paper_text() -> str:
 # -- the user's robot of issue 20: 2.2 kg, 10-inch propellers, 700 KV on 4S, a 20 mm stroke, arms of 210 mm
 
 ARQ10_FRAME = [
-    Number("geometry", "prop_tip_to_tip_m", "0.674", "assumed", "motor radius 0.210 + a 10-inch prop 0.127, both sides"),
+    Number("geometry", "prop_tip_to_tip_m", "0.674", "assumed",
+           "motor radius 0.210 + a 10-inch prop 0.127, both sides"),
     Number("geometry", "cage_tip_to_tip_m", "0.700", "assumed", "a 140 mm cage arc around each motor at 210 mm"),
     Number("geometry", "prop_radius_m", "0.127", "datasheet", "10-inch propellers"),
     Number("geometry", "joint_radius_m", "0.150", "assumed", "the sliding joint 60 mm inside the motor"),
@@ -90,14 +91,16 @@ ARQ10_POWER = [
     Number("reference", "max_thrust_to_weight", "2.2", "assumed", "the motor's table: 1.22 kg a rotor on 4S"),
     Number("reference", "thrust_cap_to_weight", "2.0", "assumed", "the cap set in PX4"),
     Number("rotors", "pwm_cap_fraction", "0.9", "assumed", "PX4's output limited to 90 % of full thrust"),
-    Number("rotors", "max_speed_rad_s", "922.0", "datasheet", "700 KV x 14.8 V x 2 pi / 60 = 1085 rad/s no-load, 0.85 loaded"),
+    Number("rotors", "max_speed_rad_s", "922.0", "datasheet",
+           "700 KV x 14.8 V x 2 pi / 60 = 1085 rad/s no-load, 0.85 loaded"),
     Number("rotors", "torque_to_thrust_m", "0.016", "assumed", "10x4.5 propeller"),
     Number("rotors", "motor_time_constant_s", "0.05", "assumed", "4114 motor with a 10-inch prop"),
     Number("rotors", "drag_coefficient_kg_rad", "2.4e-4", "derived",
            "k_d = 2.14 T_h / (omega_h^2 R) = 2.14 x 5.4 / (619^2 x 0.127)"),
     Number("rotors", "motor_kv_rpm_per_v", "700.0", "datasheet", "4114 700 KV"),
     Number("rotors", "motor_resistance_ohm", "0.11", "datasheet", "4114 700 KV winding"),
-    Number("rotors", "rotor_inertia_kg_m2", "1.0e-4", "derived", "prop 0.016 x 0.127^2 / 3 = 8.6e-5 plus the bell 1.6e-5"),
+    Number("rotors", "rotor_inertia_kg_m2", "1.0e-4", "derived",
+           "prop 0.016 x 0.127^2 / 3 = 8.6e-5 plus the bell 1.6e-5"),
     Number("rotors", "battery_voltage_v", "14.8", "datasheet", "4S LiPo"),
     Number("rotors", "battery_resistance_ohm", "0.02", "assumed", "4S 5000 mAh pack with leads"),
     Number("rotors", "max_thrust_n", "12.0", "datasheet", "10x4.5 on a 4114 700 KV at 14.8 V: 1.22 kg"),
@@ -118,9 +121,9 @@ LARGE_MAGNET = [
 def arq10(magnet: str = "large") -> str:
     """The user's 2.2 kg, 10-inch robot; ``magnet`` "paper" keeps the paper's 6 x 3 mm magnet, which
     its 20 mm stroke cannot read (issue 20's report), "large" the 1/2 inch x 5 mm disc that works."""
-    text = paper_text().replace("# The ARQ of Liu & Karydis (the paper in shared/seed/): every number of the prototype.",
-                                "# ARQ10: a 2.2 kg compliant quadrotor on 10-inch propellers, its numbers changed from the "
-                                "paper ARQ's.", 1).replace('name = "ARQ"', 'name = "ARQ10"', 1)
+    header = "# The ARQ of Liu & Karydis (the paper in shared/seed/): every number of the prototype."
+    mine = "# ARQ10: a 2.2 kg compliant quadrotor on 10-inch propellers, its numbers changed from the paper ARQ's."
+    text = paper_text().replace(header, mine, 1).replace('name = "ARQ"', 'name = "ARQ10"', 1)
     text = apply(text, ARQ10_FRAME + ARQ10_POWER + (LARGE_MAGNET if magnet == "large" else []))
     text = part_mass(text, "motor", 0.085, "4114 700 KV with wires")
     return part_mass(text, "propeller", 0.016, "10x4.5 two-blade")

@@ -8,13 +8,13 @@ from __future__ import annotations
 import json
 
 import pytest
+from conftest import REPO
+from specfiles import snapshot
 
 from arq_bench.cli import main
 from arq_bench.model.assembly import vehicle_mass_properties
 from arq_bench.spec import load_spec
 
-from conftest import REPO
-from specfiles import snapshot
 from . import edits
 
 FLOWN = {"arq10": edits.arq10, "petg_cage": edits.petg_cage, "four_cell": edits.four_cell_battery}
