@@ -158,7 +158,8 @@ def test_a_limit_speed_search_no_speed_could_meet_is_refused_before_anything_is_
     assert main(["init", str(tmp_path / "ws")]) == 0
     capsys.readouterr()
     argv = ["design", "search", "wall_one_arm", "--project", str(tmp_path / "ws"), "--vary",
-            "springs.stiffness_n_m=6000:20000", "--objective", "limit-speed", "--trials", "10", "--no-progress"]
+            "springs.stiffness_n_m=6000:20000", "--objective", "limit-speed", "--trials", "10", "--target", "0.95",
+            "--no-progress"]
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1
