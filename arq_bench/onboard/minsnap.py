@@ -6,9 +6,9 @@ multi-waypoint trajectories the rigs fly into obstacles:
 * per axis and per segment a polynomial P(t) = Σ_{i=0}^{9} c_i t^i (10 coefficients, local
   time from the start of the segment);
 * cost J = ∫_0^T (P⁽⁴⁾)² dt = cᵀ Q c with the exact Hessian
-  Q_ij = [i!/(i-4)!][j!/(j-4)!] T^(i+j-7)/(i+j-7) for i, j >= 4 (zero otherwise);
+  ``Q_ij = [i!/(i-4)!][j!/(j-4)!] T^(i+j-7)/(i+j-7)`` for i, j >= 4 (zero otherwise);
 * equality constraints A c = b, solved as the equality-constrained QP it is, through its KKT
-  system [2Q Aᵀ; A 0][c; λ] = [0; b];
+  system ``[2Q Aᵀ; A 0][c; λ] = [0; b]``;
 * the paper's single segment: x(0) = x0, ẋ(0) = v0, x(T) = x_d, ẋ(T) = 0, ẍ(T) = 0 and ẍ(0)
   free (mocap gives no acceleration); yaw is held.
 
@@ -191,7 +191,7 @@ def _as_axes(value, dims: int | None = None) -> np.ndarray:
 
 
 def solve_kkt(q: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Solve min cᵀ Q c s.t. A c = b through [2Q Aᵀ; A 0][c; λ] = [0; b].
+    """Solve min cᵀ Q c s.t. A c = b through ``[2Q Aᵀ; A 0][c; λ] = [0; b]``.
 
     ``b`` may have several columns (one per axis); returns c with the same number of columns.
     """

@@ -111,6 +111,8 @@ class HoverWatch:
     time_limit_s
         ... and begin at most this long after the first contact (``criterion.time_limit_s``).
 
+    Notes
+    -----
     After :meth:`update` has seen such a hover, :attr:`hover_again_s` is when it began, from
     the first contact (None until then; once set it does not change).
     """
