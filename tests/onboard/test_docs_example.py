@@ -1,23 +1,23 @@
-"""The onboard example in README.md runs, and the docstring examples hold."""
+"""The onboard example of docs/onboard.md runs, and the docstring examples hold."""
 
 from __future__ import annotations
 
 import doctest
-import re
-from pathlib import Path
 
 import pytest
+from docs_examples import DOCS, runnable_blocks
 
 import arq_bench.onboard.controller
 import arq_bench.onboard.detector
 import arq_bench.onboard.minsnap
 
-DOC = Path(__file__).resolve().parents[2] / "README.md"
+DOC = DOCS / "onboard.md"
 
 
-def test_docs_example_runs():
-    blocks = re.findall(r"```python\n(.*?)```", DOC.read_text(encoding="utf-8"), re.S)
+def test_docs_example_runs(tmp_path, monkeypatch):
+    blocks = runnable_blocks(DOC)
     assert blocks
+    monkeypatch.chdir(tmp_path)
     for block in blocks:
         exec(compile(block, str(DOC), "exec"), {})
 
