@@ -31,6 +31,7 @@ import numpy as np
 
 from ..spec import PrototypeSpec
 from ..spec.schema import GRAVITY_M_S2
+from .filters import RateLowPass
 
 G = GRAVITY_M_S2
 ARRIVAL_SLACK_S = 1e-12
@@ -148,8 +149,6 @@ class AttitudeEstimate:
         self._normal = NormalStream(seed, "attitude")
         self._lowpass = None
         if spec.fidelity.gyro_lowpass:
-            from .estimators import RateLowPass
-
             self._lowpass = RateLowPass(spec.rates.inner_loop_hz, spec.imu.gyro_cutoff_hz)
 
     def estimate(self, quat_wxyz, rates):
