@@ -14,7 +14,7 @@ The package follows the data flow of SPEC.md §4:
   the validation report and spring sizing, built on the above.
 """
 
-__version__ = "0.1.0"
+from .version import __version__
 
 # The small public API of the onboard stack, imported on first use so that `import arq_bench`
 # stays light (no numpy, and never pybullet or trimesh).

@@ -15,13 +15,13 @@ import json
 import re
 from pathlib import Path
 
-from . import __version__
 from .errors import ArqError
 from .spec import PrototypeSpec
+from .version import __version__
 from .workspace import package_sources_digest
 
 _METADATA = re.compile(r"<!-- arq-bench metadata (\{.*?\}) -->", re.DOTALL)
-GENERATOR_SOURCES = ("cad/mass.py", "cad/parts.py", "cad/meshes.py", "model/assembly.py",
+GENERATOR_SOURCES = ("cad/mass.py", "cad/parts.py", "cad/meshes.py", "model/assembly.py", "parts/cage.py",
                      "model/urdf.py", "model/obstacles.py")
 """The modules a URDF's content depends on (their text is part of its digest)."""
 VARIANTS = ("compliant", "rigid", "no_battery", "rigid_no_battery")

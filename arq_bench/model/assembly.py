@@ -23,7 +23,6 @@ primitives for Bullet, where a moving concave mesh would collide as its convex h
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -31,10 +30,10 @@ import numpy as np
 from ..cad.mass import MassProperties, box_inertia, combine, rotation_z
 from ..cad.meshes import ResolvedPart, resolve_parts
 from ..cad.parts import OUTER_ARM_START_M, arm_layout
+from ..parts.cage import CAGE_SEGMENTS, cage_spheres  # noqa: F401  (CAGE_SEGMENTS: the model's public name)
 from ..spec import PrototypeSpec
 from ..stamp import VARIANTS
 
-CAGE_SEGMENTS = 13
 JIG_SIZE_M = (0.020, 0.016, 0.012)
 FRAME_MASS_KG = 1e-6
 """Mass given to the massless frame links (rotor, Hall, magnet): PyBullet gives a link with no
@@ -242,16 +241,6 @@ def _part_mass_field(spec: PrototypeSpec, name: str) -> str:
     if part.mass_kg is not None:
         return f"parts.{name}.mass_kg"
     return f"materials.{part.material}.density_kg_m3" if part.material else ""
-
-
-def cage_spheres(spec: PrototypeSpec) -> tuple[float, float, tuple[float, ...]]:
-    """The cage's collision spheres: their radius (half the band height), the radius of the circle
-    their centres lie on (inside the band's outer face) and their angles to the arm axis (rad)."""
-    g = spec.geometry
-    half = math.radians(g.cage_arc_half_angle_deg)
-    step = 2 * half / CAGE_SEGMENTS
-    r = g.cage_band_height_m / 2
-    return r, g.cage_arc_radius_m - r, tuple(-half + (k + 0.5) * step for k in range(CAGE_SEGMENTS))
 
 
 def _arm_collisions(spec: PrototypeSpec) -> tuple[Collision, ...]:

@@ -17,10 +17,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from .. import __version__
 from ..files import write_atomic
 from ..spec import PrototypeSpec
 from ..stamp import input_digest, read_metadata, variant_filename
+from ..version import __version__
 from ..workspace import mesh_dir_for, urdf_dir_for
 from .obstacles import obstacle_files
 

@@ -231,6 +231,20 @@ class CageContact:
     load_limit_n: float
 
 
+CAGE_SEGMENTS = 13
+"""Collision spheres per cage arc (:func:`cage_spheres`; an odd count, so one sits on the tip)."""
+
+
+def cage_spheres(spec) -> tuple[float, float, tuple[float, ...]]:
+    """The cage's collision spheres: their radius (half the band height), the radius of the circle
+    their centres lie on (inside the band's outer face) and their angles to the arm axis (rad)."""
+    g = spec.geometry
+    half = math.radians(g.cage_arc_half_angle_deg)
+    step = 2 * half / CAGE_SEGMENTS
+    r = g.cage_band_height_m / 2
+    return r, g.cage_arc_radius_m - r, tuple(-half + (k + 0.5) * step for k in range(CAGE_SEGMENTS))
+
+
 CONTACT_DIGITS = 10
 """The derived per-point contact stiffness is rounded to 10 significant digits (far below any
 tolerance, far above the rounding of the model's arithmetic), so that the paper ARQ's calibration
@@ -239,8 +253,6 @@ gives back exactly its 800 N/m on any machine, and its trials stay the same."""
 
 def cage_contact(spec, contact_factor: float, series_factor: float, strength_factor: float) -> CageContact:
     """The cage's model and its calibrated use (:class:`CageContact`) for a spec's cage."""
-    from ..model.assembly import cage_spheres
-
     model = cage_model(spec)
     k, (p_break, mode) = model.tip_stiffness_n_m, model.breaking()
     _, big_r, angles = cage_spheres(spec)

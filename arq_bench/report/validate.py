@@ -18,13 +18,13 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .. import __version__
 from ..campaign import ResultStore, TrialSpec, run_campaign
 from ..errors import ArqError
 from ..rigs.outcome import succeeded
 from ..rigs.run import Prototype, campaign_config, campaign_name, campaign_trials, trial_task
 from ..rigs.scenario import load_scenario
 from ..stamp import read_metadata, variant_filename
+from ..version import __version__
 from ..workspace import Workspace, packaged
 
 

@@ -319,13 +319,13 @@ def spec_cage_points(spec, angle_deg: float = 0.0) -> tuple[tuple[float, float, 
     """One cage's contact points as the spec makes them: ``(gap_m, k, c)`` per collision sphere.
 
     The cage is ``CAGE_SEGMENTS`` spheres of radius ``r`` (half the band height) on a circle of
-    radius ``R = cage_arc_radius - r`` (``arq_bench.model.assembly``), at angles ``a_i`` to the
+    radius ``R = cage_arc_radius - r`` (``arq_bench.parts.cage``), at angles ``a_i`` to the
     arm axis. Against a wall square to a direction at ``angle_deg`` to the arm, sphere ``i``
     reaches ``R (1 - cos(a_i - angle))`` less far than a sphere at that angle would: its gap
     behind the first sphere to touch is that less the smallest. Each sphere is one point of
     PyBullet's soft contact, ``contact.stiffness_n_m`` and ``contact.damping_n_s_m``: it pushes
     with ``k (x - gap) + c x'`` once the cage is ``x`` into the wall and never pulls."""
-    from ..model.assembly import cage_spheres
+    from ..parts.cage import cage_spheres
 
     _, big_r, angles = cage_spheres(spec)
     th = math.radians(angle_deg)
