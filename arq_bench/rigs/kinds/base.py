@@ -26,7 +26,7 @@ from ...files import write_atomic
 from ...physics.world import Obstacle, World, obstacle_urdf
 from ...spec import PrototypeSpec
 from ..mission import Approach
-from ..scenario import Scenario
+from ..schema import Scenario
 
 SURFACE_X_M = 3.0
 """Where an approach rig's obstacle face stands (the robot starts its run-up behind x = 0)."""
