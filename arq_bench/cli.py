@@ -342,13 +342,13 @@ def no_contact_note(records: list[dict], planned_contact) -> str | None:
 def _cmd_envelope(args) -> int:
     from .campaign import ResultStore
     from .rigs.scenario import load_scenario, parse_override
+    from .stats import wilson_bounds
     from .studies.envelope import (
         Axis,
         check_envelope,
         min_trials_to_meet,
         needed_text,
         run_envelope,
-        wilson_bounds,
         write_envelope,
     )
 

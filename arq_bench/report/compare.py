@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import math
 
+from ..stats import mean_difference, rate_difference
+
 INTENSITY_TOLERANCE = 0.1
 STOP_TOLERANCE = 0.3
 
@@ -118,39 +120,6 @@ def compare_with_paper(results: dict) -> dict:
 BASELINE_FIGURES = (("intensity", 1.0, "", 2, "C_B"), ("full_stop_after_contact_s", 1e3, " ms", 1, "Full stop"),
                     ("hover_again_s", 1.0, " s", 2, "Hovering again"))
 """The figures of a row compared with the baseline's: key, scale, unit, digits, name."""
-
-
-def rate_difference(k1: int, n1: int, k2: int, n2: int) -> tuple[float, float, float] | None:
-    """The difference of two success rates k1/n1 - k2/n2 and its 95 % interval: Newcombe's
-    hybrid score interval (his method 10), from the two rates' Wilson intervals; None without
-    trials on either side."""
-    if not n1 or not n2:
-        return None
-    from .validate import wilson_interval
-
-    p1, p2 = k1 / n1, k2 / n2
-    (l1, u1), (l2, u2) = wilson_interval(k1, n1), wilson_interval(k2, n2)
-    d = p1 - p2
-    return d, d - math.sqrt((p1 - l1) ** 2 + (u2 - p2) ** 2), d + math.sqrt((u1 - p1) ** 2 + (p2 - l2) ** 2)
-
-
-def mean_difference(a: dict | None, b: dict | None) -> dict | None:
-    """The difference of two figures' means (``_stats`` dicts: mean, population sd, n) and, when
-    both have at least two trials, its 95 % Welch interval; None when either is missing."""
-    if not a or not b:
-        return None
-    d = a["mean"] - b["mean"]
-    if a["n"] < 2 or b["n"] < 2:
-        return {"difference": d, "ci95": None}
-    va, vb = (s["sd"] ** 2 * s["n"] / (s["n"] - 1) / s["n"] for s in (a, b))  # squared standard errors
-    se = math.sqrt(va + vb)
-    if se == 0.0:
-        return {"difference": d, "ci95": [d, d]}
-    from scipy.stats import t
-
-    dof = se ** 4 / (va ** 2 / (a["n"] - 1) + vb ** 2 / (b["n"] - 1))
-    half = float(t.ppf(0.975, dof)) * se
-    return {"difference": d, "ci95": [d - half, d + half]}
 
 
 def _trials_phrase(n1: int, n2: int) -> str:

@@ -15,7 +15,6 @@ import math
 import statistics
 import sys
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..campaign import ResultStore, TrialSpec, run_campaign
@@ -24,52 +23,10 @@ from ..rigs.outcome import succeeded
 from ..rigs.run import Prototype, campaign_config, campaign_name, campaign_trials, trial_task
 from ..rigs.scenario import load_scenario
 from ..stamp import read_metadata, variant_filename
+from ..stats import wilson_interval
 from ..version import __version__
 from ..workspace import Workspace, packaged
-
-
-@dataclass(frozen=True)
-class Row:
-    """One row of the validation: a scenario, a configuration, how many trials."""
-
-    name: str
-    title: str
-    scenario: str
-    overrides: dict = field(default_factory=dict)
-    trials: int | None = None  # default: the scenario's count
-    group: str = ""
-
-
-ROWS = (
-    Row("passive_hit", "Passive hit (Hall detector)", "passive_hit", group="detectors"),
-    Row("passive_hit_imu", "Passive hit (IMU detector)", "passive_hit", {"vehicle.detector": "imu"},
-        group="detectors"),
-    Row("wall_one_arm", "Wall, one arm", "wall_one_arm"),
-    Row("wall_two_arms", "Wall, two arms", "wall_two_arms"),
-    Row("pole", "Pole, 300 mm", "pole"),
-    Row("unstructured", "Unstructured surface (step ladder)", "unstructured"),
-    Row("drop", "Free fall 1.8 m onto one arm's cage, compliant, no battery", "drop", group="drop"),
-    Row("drop_rigid", "Free fall 1.8 m onto one arm's cage, rigid, no battery", "drop",
-        {"vehicle.variant": "rigid_no_battery"}, group="drop"),
-    Row("ablation_a", "Ablation (a): compliant + recovery", "ablation", group="ablation"),
-    Row("ablation_b", "Ablation (b): compliant, no recovery", "ablation", {"vehicle.recovery": False},
-        group="ablation"),
-    Row("ablation_c", "Ablation (c): rigid (+25 g), no recovery", "ablation",
-        {"vehicle.recovery": False, "vehicle.variant": "rigid"}, group="ablation"),
-    Row("wall_one_arm_hall_lost", "Wall, one arm, its Hall channel lost (beyond the paper)", "wall_one_arm_hall_lost",
-        group="faults"),
-)
-QUICK_TRIALS = 2
-
-
-def wilson_interval(k: int, n: int) -> tuple[float, float]:
-    """95 % Wilson score interval of a success rate k/n (scipy's binomial test); (0, 1) for no trials."""
-    if n == 0:
-        return (0.0, 1.0)
-    from scipy.stats import binomtest
-
-    ci = binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
-    return (float(ci.low), float(ci.high))
+from .rows import QUICK_TRIALS, ROWS, Row
 
 
 def _stats(values) -> dict | None:

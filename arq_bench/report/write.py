@@ -12,11 +12,10 @@ import os
 from pathlib import Path
 
 from .compare import compare_rows
+from .rows import QUICK_TRIALS
 
 
 def _quick_note() -> str:
-    from .validate import QUICK_TRIALS
-
     return f" in quick mode ({QUICK_TRIALS} trials per row: a first look, not a result)"
 
 

@@ -89,7 +89,8 @@ def check_meetable(target: float, trials: int) -> None:
     """Refuse (one line) a limit-speed search whose cells of ``trials`` trials could never meet
     ``target`` (the envelope's rule: the 95 % Wilson lower bound at least the target), so that
     every candidate would score the same."""
-    from .envelope import min_trials_to_meet, wilson_bounds
+    from ..stats import wilson_bounds
+    from .envelope import min_trials_to_meet
 
     least = min_trials_to_meet(target)
     if least is not None and trials >= least:
@@ -105,7 +106,7 @@ def check_meetable(target: float, trials: int) -> None:
 def meetable_target(trials: int, step: float = 0.05) -> float:
     """The highest target, in steps of ``step``, that a cell of ``trials`` trials can meet (all of
     them successes: its 95 % Wilson lower bound), for a limit-speed search given no ``--target``."""
-    from .envelope import wilson_bounds
+    from ..stats import wilson_bounds
 
     return math.floor(wilson_bounds(1.0, trials)[0] / step + 1e-9) * step
 

@@ -41,6 +41,7 @@ from ..errors import ArqError
 from ..rigs.outcome import succeeded
 from ..rigs.run import Prototype, campaign_config, campaign_name, campaign_trials, run_scenario_campaign
 from ..rigs.scenario import Scenario, load_scenario
+from ..stats import Z95, wilson_bounds, wilson_interval
 from ..workspace import Workspace
 
 SPEED_FIELDS = ("conditions.speed_m_s", "conditions.hitter_speed_m_s")
@@ -173,27 +174,12 @@ class Cell:
                 "outcomes": self.outcomes, "failure_causes": self.causes, "limiting_quantity": self.limiting}
 
 
-Z95 = 1.959963984540054
-"""The normal quantile of a two-sided 95 % interval (what scipy's Wilson interval uses)."""
-
-
-def wilson_bounds(rate: float, n: float) -> tuple[float, float]:
-    """The 95 % Wilson score interval of an observed rate over n trials (n need not be whole:
-    the rate held over more trials)."""
-    z2 = Z95 * Z95
-    centre = (rate + z2 / (2 * n)) / (1 + z2 / n)
-    half = Z95 / (1 + z2 / n) * math.sqrt(rate * (1 - rate) / n + z2 / (4 * n * n))
-    return max(0.0, centre - half), min(1.0, centre + half)
-
-
 def verdict(successes: int, trials: int, target: float) -> bool | None:
     """True when the 95 % Wilson interval of successes/trials lies at or above ``target`` (its
     lower bound at least the target), False when wholly below it, None (undecided) when it
     straddles it, or without trials."""
     if not trials:
         return None
-    from ..report.validate import wilson_interval
-
     lo, hi = wilson_interval(successes, trials)
     return True if lo >= target else False if hi < target else None
 
@@ -298,8 +284,6 @@ class _Runner:
         wanted = {t.key for t in trials}
         records = [r for r in self.store.results(name) if r["key"] in wanted]
         crit = {"max_tilt_deg": scenario.criterion.max_tilt_deg}
-        from ..report.validate import wilson_interval
-
         cell.campaign, cell.trials = name, len(records)
         cell.successes = sum(succeeded(r["outcome"]) for r in records)
         cell.outcomes, cell.causes = {}, {}

@@ -50,8 +50,8 @@ def test_a_row_agrees_only_when_every_figure_is_within_its_tolerance(intensity, 
 
 # -- a prototype that is not the paper's ARQ: judged against its baseline -----------------------------
 
-from arq_bench.report.compare import mean_difference, rate_difference  # noqa: E402
 from arq_bench.report.validate import ROWS, aggregate  # noqa: E402
+from arq_bench.stats import mean_difference, rate_difference  # noqa: E402
 
 WALL = next(r for r in ROWS if r.name == "wall_one_arm")
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import json
 
-from arq_bench.report.validate import ROWS, run_validation, wilson_interval
+from arq_bench.report.validate import ROWS, run_validation
+from arq_bench.stats import wilson_interval
 
 
 def test_wilson_interval_against_hand_values():

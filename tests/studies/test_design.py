@@ -168,8 +168,8 @@ def test_a_limit_speed_search_no_speed_could_meet_is_refused_before_anything_is_
 
 
 def test_a_limit_speed_search_given_no_target_takes_the_most_its_trials_can_meet():
+    from arq_bench.stats import wilson_bounds
     from arq_bench.studies.design import check_meetable, meetable_target
-    from arq_bench.studies.envelope import wilson_bounds
 
     for n in (3, 10, 20, 73, 200):
         t = meetable_target(n)

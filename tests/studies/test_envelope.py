@@ -12,10 +12,9 @@ import pytest
 from arq_bench.campaign import ResultStore
 from arq_bench.cli import main
 from arq_bench.errors import ArqError
-from arq_bench.report.validate import wilson_interval
 from arq_bench.rigs.run import Prototype
+from arq_bench.stats import Z95, wilson_interval
 from arq_bench.studies.envelope import (
-    Z95,
     Axis,
     Cell,
     _decide,
