@@ -4,16 +4,18 @@ design search did, after printing its result)."""
 from __future__ import annotations
 
 import ast
+import importlib
 import inspect
+import pkgutil
 
 import pytest
 
 from arq_bench import cli
-from arq_bench.springs import cli as springs_cli
 
 
 def _commands():
-    for module in (cli, springs_cli):
+    for info in pkgutil.iter_modules(cli.__path__):  # every command group of the command line
+        module = importlib.import_module(f"{cli.__name__}.{info.name}")
         for name, fn in vars(module).items():
             if (name.startswith("_cmd_") or name.startswith("cmd_")) and inspect.isfunction(fn):
                 yield f"{module.__name__}.{name}", fn

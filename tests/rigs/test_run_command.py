@@ -9,7 +9,8 @@ import json
 import pytest
 
 import arq_bench.rigs.run as run
-from arq_bench.cli import main, no_contact_note
+from arq_bench.cli import main
+from arq_bench.cli.rig import no_contact_note
 
 
 def _fake(outcomes: dict[int, str], detection: float | None = None):

@@ -502,7 +502,7 @@ def test_write_puts_the_spring_into_a_copy_and_regenerates_the_urdf(tmp_path, ca
 def test_the_provenance_note_names_every_option_that_shaped_the_spring():
     import argparse
 
-    from arq_bench.springs.cli import _options_of
+    from arq_bench.cli.springs import _options_of
 
     opts = _options_of(argparse.Namespace(speed=2.2, contact="two_arms", spec_cage=True, zeta=None))
     assert opts == ["--speed", "2.2", "--contact", "two_arms", "--spec-cage"]  # (--spec-cage was left out)

@@ -6,6 +6,8 @@ import json
 import math
 import sys
 
+from .common import json_arg, project_arg, spec_arg
+
 _WRITTEN = ("rate_p", "rate_i", "rate_d", "attitude_p", "k_x", "k_v", "k_r", "k_omega")
 _DIGITS = 4
 
@@ -37,9 +39,9 @@ def _json(obj) -> str:
 
 
 def _model(args):
-    from ..cli import _workspace
     from ..spec import load_spec
-    from .check import model_of
+    from ..tuning.check import model_of
+    from .common import _workspace
 
     ws = _workspace(args)
     path = ws.spec_path(args.spec)
@@ -48,8 +50,8 @@ def _model(args):
 
 
 def cmd_margins(args) -> int:
-    from .check import loop_report
-    from .loops import Gains
+    from ..tuning.check import loop_report
+    from ..tuning.loops import Gains
 
     _, path, spec, model = _model(args)
     report = loop_report(model, Gains.of(spec))
@@ -62,9 +64,9 @@ def cmd_margins(args) -> int:
 
 def cmd_tune(args) -> int:
     from ..spec.writer import rewrite_numbers
-    from .check import loop_report
-    from .design import DESIGN_TARGET, design_gains
-    from .loops import Gains
+    from ..tuning.check import loop_report
+    from ..tuning.design import DESIGN_TARGET, design_gains
+    from ..tuning.loops import Gains
 
     ws, path, spec, model = _model(args)
     if args.write:
@@ -126,10 +128,9 @@ def add_parser(sub, parser_class) -> None:
                              ("margins", cmd_margins, "gain, phase and delay margins of the spec's loops "
                                                       "(exit 1 if one is below the minimum)")):
         p = csub.add_parser(name, help=what)
-        p.add_argument("--spec", help="prototype spec: a name in the workspace's cad/ or a path to a .toml "
-                                      "(default: the workspace's default spec)")
-        p.add_argument("--project", metavar="DIR", help="the workspace (default: found from the current directory up)")
-        p.add_argument("--json", action="store_true", help="machine-readable output")
+        spec_arg(p)
+        project_arg(p)
+        json_arg(p)
         if name == "tune":
             p.add_argument("--write", action="store_true", help="write the designed gains into --spec")
         p.set_defaults(func=func)

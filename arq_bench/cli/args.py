@@ -53,7 +53,7 @@ def real(gt: float | None = None, ge: float | None = None, lt: float | None = No
 
 def schema_field(cls: type, name: str):
     """The value of a schema field (a dataclass with ``num`` bounds), checked as the file's is."""
-    from .spec.loader import FieldError, _number
+    from ..spec.loader import FieldError, _number
 
     f = next(f for f in dataclasses.fields(cls) if f.name == name)
     tp = int if f.type in (int, "int") else float
@@ -146,7 +146,7 @@ def check_output(path: str | Path, what: str, folder: bool = False) -> Path:
     """The same checks for an output a command chose itself (a default such as the workspace's
     ``results/rigs.sqlite``), before any work: one line naming ``what`` (the flag whose default it
     is) if it cannot be written."""
-    from .errors import ArqError
+    from ..errors import ArqError
 
     try:
         return (output_dir if folder else output_file)(str(path))

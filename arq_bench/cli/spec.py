@@ -10,14 +10,8 @@ from __future__ import annotations
 
 import json
 import math
-import os
 
-
-def _rel(path) -> str:
-    try:
-        return os.path.relpath(path)
-    except ValueError:
-        return str(path)
+from .common import _rel, _workspace, json_arg, project_arg, spec_arg
 
 
 def _clean(o):
@@ -31,10 +25,9 @@ def _clean(o):
 
 
 def _cmd_diff(args) -> int:
-    from ..cli import _workspace
+    from ..spec import load_spec
+    from ..spec.diff import diff_specs, fix, report_lines
     from ..workspace import packaged, workspace_of
-    from . import load_spec
-    from .diff import diff_specs, fix, report_lines
 
     ws = _workspace(args)
     new_path = ws.spec_path(args.new)
@@ -60,9 +53,8 @@ def _cmd_diff(args) -> int:
 
 
 def _cmd_summary(args) -> int:
-    from ..cli import _workspace
     from ..report.summary import summarise, summary_lines
-    from . import load_spec
+    from ..spec import load_spec
 
     path = _workspace(args).spec_path(args.spec)
     s = summarise(load_spec(path))
@@ -84,13 +76,12 @@ def add_parser(sub, parser_class) -> None:
     d.add_argument("--against", metavar="OLD", help="the spec it was made from (default: the paper ARQ)")
     d.add_argument("--fix", action="store_true", help="rewrite NEW's flagged numbers as assumed, with a note "
                    "saying what they were (their values unchanged)")
-    d.add_argument("--json", action="store_true", help="machine-readable output")
-    d.add_argument("--project", metavar="DIR", help="the workspace (default: found from the current directory up)")
+    json_arg(d)
+    project_arg(d)
     d.set_defaults(func=_cmd_diff)
     s = ssub.add_parser("summary", help="one page: mass properties, thrust, hover power and endurance, and the "
                         "designed parts' margins")
-    s.add_argument("--spec", help="prototype spec: a name in the workspace's cad/ or a path to a .toml "
-                                  "(default: the workspace's default spec)")
-    s.add_argument("--json", action="store_true", help="machine-readable output")
-    s.add_argument("--project", metavar="DIR", help="the workspace (default: found from the current directory up)")
+    spec_arg(s)
+    json_arg(s)
+    project_arg(s)
     s.set_defaults(func=_cmd_summary)

@@ -15,20 +15,13 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import shlex
 import sys
 
-from ..cliargs import output_file, real, whole
 from ..errors import ArqError
 from ..spec.schema import GRAVITY_M_S2
-
-
-def _rel(path) -> str:
-    try:
-        return os.path.relpath(path)
-    except ValueError:
-        return str(path)
+from .args import output_file, real, whole
+from .common import _rel, _workspace, json_arg, project_arg, spec_arg
 
 
 def _json(obj) -> str:
@@ -57,7 +50,8 @@ SPEED = real(gt=0, le=30)
 
 def add_request_args(p) -> None:
     """The sizing request's options (each overrides what the spec gives)."""
-    _common_args(p)
+    spec_arg(p)
+    project_arg(p)
     p.add_argument("--speed", type=SPEED,
                    help="target collision speed, m/s (default: the paper's wall test, 2.58 one arm, 1.92 two)")
     p.add_argument("--mass", type=real(gt=0, le=100), help="vehicle mass, kg (default: the spec's model)")
@@ -85,23 +79,15 @@ def add_request_args(p) -> None:
     p.add_argument("--return-limit", type=real(gt=0), help="arm return time limit, s (default 1)")
 
 
-def _common_args(p, what: str = "prototype spec") -> None:
-    p.add_argument("--spec", help=f"{what}: a name in the workspace's cad/ or a path to a .toml "
-                                  "(default: the workspace's default spec)")
-    p.add_argument("--project", metavar="DIR", help="the workspace (default: found from the current directory up)")
-
-
 def spec_path_of(args):
     """The workspace of the command and the spec file it names."""
-    from ..cli import _workspace
-
     ws = _workspace(args)
     return ws, ws.spec_path(args.spec)
 
 
 def request_of(args):
     from ..spec import load_spec
-    from .design import request_from_spec
+    from ..springs.design import request_from_spec
 
     _, path = spec_path_of(args)
     spec = load_spec(path)
@@ -120,7 +106,7 @@ def request_of(args):
             raise ArqError("springs: --spec-cage and --cage-stiffness/--cage-damping: choose one cage")
         from dataclasses import replace
 
-        from .design import spec_cage_points
+        from ..springs.design import spec_cage_points
 
         req = replace(req, cage_points=spec_cage_points(spec, req.impact_angle_deg),
                       detection_cage_points=spec_cage_points(spec, 0.0) if req.impact_angle_deg else ())
@@ -137,10 +123,10 @@ def recommendation_of(args, spec, req, suggest: bool = True):
     the one that meets them at its nominal values only. Returns ``(recommendation, robust)``,
     ``robust`` None under ``--nominal``."""
     if getattr(args, "nominal", False):
-        from .design import recommend
+        from ..springs.design import recommend
 
         return recommend(req, suggest=suggest), None
-    from .robust import recommend_robust, spring_tolerance
+    from ..springs.robust import recommend_robust, spring_tolerance
 
     rr = recommend_robust(req, spring_tolerance(spec), suggest=suggest)
     return rr.recommendation, rr
@@ -246,13 +232,13 @@ def _options_of(args) -> list[str]:
 
 def cmd_size(args) -> int:
     from ..model.urdf import build
-    from .chart import design_grid, plot_chart
-    from .specfile import write_springs
+    from ..springs.chart import design_grid, plot_chart
+    from ..springs.specfile import write_springs
 
     spec, req = request_of(args)
     if args.write:  # refused before the work if the spec may not be written
-        from ..cliargs import check_output
         from ..workspace import home_of
+        from .args import check_output
 
         path = spec_path_of(args)[1]
         home_of(path).check_writable(f"springs size --write {path}")
@@ -332,7 +318,7 @@ def cmd_size(args) -> int:
 
 
 def cmd_chart(args) -> int:
-    from .chart import design_grid, plot_chart
+    from ..springs.chart import design_grid, plot_chart
 
     spec, req = request_of(args)
     rec, rr = recommendation_of(args, spec, req, suggest=False)
@@ -370,11 +356,11 @@ def _read_trace(path: str):
 
 def cmd_identify(args) -> int:
     from ..spec import load_spec
-    from .identify import RESIDUAL_LIMIT, fit_trace, identify_from_figures
+    from ..springs.identify import RESIDUAL_LIMIT, fit_trace, identify_from_figures
 
     spec = load_spec(spec_path_of(args)[1])
     if args.trace:
-        from .design import Spring, chain_of, request_from_spec
+        from ..springs.design import Spring, chain_of, request_from_spec
 
         if args.speed is None:
             raise ArqError("springs identify: --trace needs --speed (the impact speed)")
@@ -433,8 +419,8 @@ def cmd_identify(args) -> int:
 
 
 def cmd_verify(args) -> int:
-    from .design import Spring
-    from .verify import VerificationFailed, verify
+    from ..springs.design import Spring
+    from ..springs.verify import VerificationFailed, verify
 
     spec, req = request_of(args)
     sp = Spring(args.stiffness if args.stiffness is not None else spec.springs.stiffness_n_m,
@@ -493,7 +479,7 @@ def add_parser(sub, parser_class) -> None:
     s.add_argument("--write", action="store_true", help="put the spring into --spec and regenerate its URDFs")
     _nominal_arg(s)
     s.add_argument("--chart", metavar="PNG", type=output_file, help="also draw the design chart")
-    s.add_argument("--json", action="store_true", help="machine-readable output")
+    json_arg(s)
     s.set_defaults(func=cmd_size)
     c = ssub.add_parser("chart", help="feasible region of stiffness and damping, as a picture")
     add_request_args(c)
@@ -501,11 +487,12 @@ def add_parser(sub, parser_class) -> None:
                    help="PNG to write (default springs_chart.png)")
     c.add_argument("--n", type=whole(3, 201), default=19, help="grid points per axis (default 19; odd: the recommended "
                    "spring is the centre point)")
-    c.add_argument("--json", action="store_true", help="machine-readable output")
+    json_arg(c)
     _nominal_arg(c)
     c.set_defaults(func=cmd_chart)
     i = ssub.add_parser("identify", help="absorber (and cage) stiffness from a measured contact")
-    _common_args(i, "prototype spec (masses, stroke, preload)")
+    spec_arg(i, "prototype spec (masses, stroke, preload)")
+    project_arg(i)
     i.add_argument("--speed", type=SPEED, help="impact speed, m/s (default: the paper's one-arm wall test)")
     i.add_argument("--stop-time", type=real(gt=0, le=10),
                    help="time from contact to full stop, s (default: the paper's)")
@@ -514,7 +501,7 @@ def add_parser(sub, parser_class) -> None:
                    "preload; refused (exit 1) when the fit does not explain the trace")
     i.add_argument("--preload", type=real(ge=0), help="the preload for --trace, N: given, not fitted")
     i.add_argument("--cage-stiffness", type=real(gt=0), help="cage stiffness for --trace, N/m")
-    i.add_argument("--json", action="store_true", help="machine-readable output")
+    json_arg(i)
     i.set_defaults(func=cmd_identify)
     v = ssub.add_parser("verify", help="run the wall rig with a spring and compare with the prediction")
     add_request_args(v)
@@ -523,5 +510,5 @@ def add_parser(sub, parser_class) -> None:
     v.add_argument("--preload", type=real(ge=0), help="N (default: the spec's)")
     v.add_argument("--recommended", action="store_true", help="verify what `springs size` recommends instead")
     _nominal_arg(v)
-    v.add_argument("--json", action="store_true", help="machine-readable output")
+    json_arg(v)
     v.set_defaults(func=cmd_verify)

@@ -1,0 +1,162 @@
+"""``arq-bench rig run``: a campaign of one scenario on the virtual test rigs."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from .args import check_output, real, schema_field
+from .common import (
+    _prototype,
+    _reach,
+    _rel,
+    _workspace,
+    db_arg,
+    json_arg,
+    no_progress_arg,
+    project_arg,
+    scheduler_arg,
+    set_arg,
+    spec_arg,
+    uncertain_arg,
+    workers_arg,
+)
+
+
+def _num(v, scale: float = 1.0, fmt: str = ".2f") -> str:
+    return "-" if v is None else format(v * scale, fmt)
+
+
+def _cmd_rig_run(args) -> int:
+    from ..campaign import ResultStore
+    from ..rigs.run import campaign_trials, run_scenario_campaign
+    from ..rigs.scenario import load_scenario, parse_override
+    from ..rigs.trial import planned_contact_s
+
+    ws = _workspace(args)
+    overrides = dict(parse_override(o) for o in args.set or [])
+    scenario = load_scenario(args.scenario, overrides, ws)
+    prototype = _prototype(args, ws, scenario)
+    trials = campaign_trials(scenario, overrides, prototype, args.trials)  # refuses what cannot run
+    db = check_output(args.db or ws.results_dir / "rigs.sqlite", "--db")
+    _reach(args)
+    with ResultStore(db) as store:
+        name, summary = run_scenario_campaign(args.name, scenario, overrides, store, prototype,
+                                              workers=args.workers, scheduler=args.scheduler,
+                                              progress=not args.no_progress, trials=trials)
+        wanted = {t.key for t in trials}
+        records = [r for r in store.results(name) if r["key"] in wanted]
+    note = no_contact_note(records, lambda variation: planned_contact_s(scenario, prototype.spec, variation,
+                                                                          prototype.urdf_dir))
+    if note:
+        print(f"note: {note}", file=sys.stderr)
+    status = _fail_under(records, args.fail_under)
+    if args.json:
+        print(json.dumps({"campaign": name, "db": str(db), "spec": prototype.spec.source_path,
+                          "outcomes": summary.outcomes, "ran": summary.ran, "resumed": summary.resumed,
+                          "trials": [{"key": r["key"], "seed": r["seed"], "outcome": r["outcome"],
+                                      "conditions": r["result"].get("conditions"),
+                                      "summary": r["result"].get("summary"), "error": r["result"].get("error"),
+                                      **({"draw": r["result"]["draw"]} if "draw" in r["result"] else {})}
+                                     for r in records]}, indent=2))
+        return status
+    print(summary)
+    for rec in records:
+        s = rec["result"].get("summary", {})
+        if rec["outcome"] == "error":
+            print(f"  trial {rec['key']}: error: {rec['result'].get('error')}")
+            continue
+        if s.get("rig") == "drop":
+            q = max(s.get("max_compression_m") or [0.0])
+            print(f"  trial {rec['key']}: {rec['outcome']:10s} first on the floor {s.get('first_contact_part')} at "
+                  f"{_num(s.get('contact_speed_m_s'))} m/s, arm in {q * 1e3:.1f} mm, "
+                  f"hard stop {_num(s.get('peak_stop_impulse_n_s'), fmt='.3f')} N s, "
+                  f"cage {_num(s.get('peak_cage_force_n'), fmt='.0f')} N, "
+                  f"body {_num(s.get('first_impact_peak_acc_m_s2'), 1 / 9.81, '.0f')} g before it touches, "
+                  f"meets the floor at {_num(s.get('body_touchdown_speed_m_s'))} m/s, "
+                  f"{_num(s.get('peak_body_acc_m_s2'), 1 / 9.81, '.0f')} g, "
+                  f"end tilt {_num(s.get('end_tilt_deg'), fmt='.0f')} deg")
+            continue
+        print(f"  trial {rec['key']}: {rec['outcome']:10s} speed {_num(s.get('contact_speed_m_s'))} m/s, "
+              f"C_B {_num(s.get('intensity'))}, Psi_B {_num(s.get('direction_deg'), fmt='.0f')} deg "
+              f"(true {_num(s.get('true_direction_deg'), fmt='.0f')}), "
+              f"stop {_num(s.get('full_stop_after_contact_s'), 1e3, '.0f')} ms, "
+              f"hover again {_num(s.get('hover_again_s'))} s, "
+              f"max tilt {_num(s.get('max_tilt_deg'), fmt='.0f')} deg")
+    masses = [r["result"]["conditions"].get("vehicle_mass_kg") for r in records if r["outcome"] != "error"]
+    masses = [m for m in masses if m]
+    grams = "" if not masses else f", {min(masses) * 1e3:.0f} g" if max(masses) - min(masses) < 5e-4 else (
+        f", {min(masses) * 1e3:.0f}-{max(masses) * 1e3:.0f} g")
+    flown = f"{prototype.spec.name} ({_rel(prototype.spec.source_path)}{grams})"
+    if prototype.uncertain:
+        from ..uncertainty import uncertain_numbers
+
+        flown += (f" under uncertainty: {len(uncertain_numbers(prototype.spec))} numbers drawn per trial "
+                  "(--json shows each draw)")
+    print(f"flown: {flown}; results in {_rel(db)} (campaign {name!r})")
+    return status
+
+
+def _fail_under(records: list[dict], rate: float | None) -> int:
+    """``rig run --fail-under RATE``: 1 (and one line on stderr) when the campaign's success rate,
+    the point rate successes / trials (a trial that errored counts as a failure), is below RATE;
+    else 0."""
+    from ..rigs.outcome import succeeded
+
+    if rate is None:
+        return 0
+    k, n = sum(succeeded(r["outcome"]) for r in records), len(records)
+    if n and k / n >= rate:
+        return 0
+    print(f"fail: success {k}/{n} ({k / n if n else 0.0:.2f}) is below --fail-under {rate:g}", file=sys.stderr)
+    return 1
+
+
+def no_contact_note(records: list[dict], planned_contact) -> str | None:
+    """One line when every trial of a campaign ended ``no_contact`` (the robot never touched the
+    obstacle), with what that usually means; None otherwise. ``planned_contact(variation)``: when
+    a trial's approach was planned to reach the obstacle (s), to tell a detection before it."""
+    if not records or any(r["outcome"] != "no_contact" for r in records):
+        return None
+    early = []
+    for r in records:
+        t = (r["result"].get("summary") or {}).get("detection_time_s")
+        if t is not None:
+            early.append((t, planned_contact(r["result"].get("variation"))))
+    text = (f"every trial ({len(records)}/{len(records)}) ended without touching the obstacle (no_contact): "
+            "the robot never reached it, so nothing here measures a collision")
+    if early:
+        first = min(early)
+        text += (f"; {len(early)} of them detected a collision before any contact (the earliest at {first[0]:.2f} s, "
+                 f"{first[1] - first[0]:.2f} s before the approach was planned to reach the obstacle): a false "
+                 "detection turned the robot back (the detector's threshold against the Hall noise, or the "
+                 "approach's own accelerations)")
+    else:
+        text += ("; no collision was detected either: the approach stopped short of the obstacle or missed it "
+                 "(its speed, run-up, approach angle or lateral offset: the scenario's [conditions])")
+    return text
+
+
+def add_parser(sub, parser_class) -> None:
+    """Add these commands to the top-level sub-parsers."""
+    from ..rigs.scenario import Trials
+
+    rig = sub.add_parser("rig", help="run the virtual test rigs")
+    rsub = rig.add_subparsers(dest="rig_command", required=True, parser_class=parser_class)
+    r = rsub.add_parser("run", help="run a campaign of one scenario (testbench name or file)")
+    r.add_argument("scenario", help="e.g. wall_one_arm, pole, passive_hit, or a path to a .toml")
+    spec_arg(r, "the prototype to fly (default: the scenario's vehicle.spec, else the workspace's default)")
+    project_arg(r)
+    r.add_argument("--trials", type=schema_field(Trials, "count"), help="number of trials (default: the scenario's)")
+    uncertain_arg(r)
+    set_arg(r, "override a scenario field, e.g. conditions.speed_m_s=2.0 (repeatable)")
+    db_arg(r)
+    r.add_argument("--name", help="campaign name in the database (default: scenario/spec-hash of its configuration)")
+    workers_arg(r)
+    scheduler_arg(r)
+    json_arg(r, "the trials' summaries as JSON on stdout")
+    r.add_argument("--fail-under", type=real(ge=0, le=1), metavar="RATE",
+                   help="exit 1 when the success rate (successes / trials, an errored trial a failure) is below "
+                        "RATE (0 to 1)")
+    no_progress_arg(r)
+    r.set_defaults(func=_cmd_rig_run)
