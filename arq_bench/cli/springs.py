@@ -420,7 +420,7 @@ def cmd_identify(args) -> int:
 
 def cmd_verify(args) -> int:
     from ..springs.design import Spring
-    from ..springs.verify import VerificationFailed, verify
+    from ..checks.verify import VerificationFailed, verify
 
     spec, req = request_of(args)
     sp = Spring(args.stiffness if args.stiffness is not None else spec.springs.stiffness_n_m,

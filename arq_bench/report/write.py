@@ -377,7 +377,7 @@ def render_markdown(results: dict, comparisons: dict, figures) -> str:
             "Two physical parameters were calibrated once, on one row, and every other row follows from them: "
             "the shock absorber's stiffness and the cage's contact stiffness, fitted to the paper's one-arm wall "
             f"test (full stop {cal['full_stop_s'] * 1e3:.0f} ms after contact, intensity {cal['intensity']} at "
-            f"{cal['speed_m_s']} m/s; `python -m arq_bench.rigs.calibration`). The one-arm wall's stop time and "
+            f"{cal['speed_m_s']} m/s; `python -m arq_bench.checks.calibration`). The one-arm wall's stop time and "
             "intensity therefore agree by construction on its nominal trial; its success rate and hovering time, and "
             "every other row, are predictions. The total mass is matched to the paper's by one calibrated lumped "
             "component. Everything else is from the paper, a datasheet or an assumption, each stated in cad/arq.toml.",

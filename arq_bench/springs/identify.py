@@ -7,7 +7,7 @@ Two kinds of measurement:
   absorber and cage in series, ``k_eff = M (pi / (2 t))^2``, peak force ``v sqrt(k_eff M)``;
   the absorber reaching ``intensity x stroke`` under that force (less its preload) gives
   ``k_s``, and the cage is what is left in series, ``1/k_c = 1/k_eff - 1/k_s``. This is the
-  one implementation (``arq_bench.rigs.calibration`` imports it). :func:`identify_from_figures`
+  one implementation (``arq_bench.checks.calibration`` imports it). :func:`identify_from_figures`
   then refines ``(k_s, k_c)`` so that the piecewise-linear model (sliding mass, preload
   phase) reproduces the two figures exactly (``scipy.optimize.least_squares``);
 * a logged compression trace ``q(t)`` at a known speed: :func:`fit_trace` fits ``(k, c, F0)``

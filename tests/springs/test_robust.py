@@ -148,7 +148,7 @@ def test_control_modes_never_warn():
 
 
 def test_a_verify_flight_that_never_touches_the_wall_fails_with_exit_1(monkeypatch, capsys):
-    from arq_bench.springs import verify as v
+    from arq_bench.checks import verify as v
 
     def failed(*args, **kwargs):
         raise v.VerificationFailed("springs verify: the wall_one_arm trial never touched the wall within 9 s")

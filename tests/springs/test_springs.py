@@ -309,7 +309,7 @@ def test_identify_paper_figures_gives_the_default_spec_calibration(spec):
 
 
 def test_calibration_uses_the_one_series_estimate():
-    from arq_bench.rigs import calibration
+    from arq_bench.checks import calibration
 
     assert calibration.series_estimate is identify.series_estimate
 
@@ -393,7 +393,7 @@ IMPACT_ONLY_TWO_ARMS_S = 8.0
 def test_verify_says_when_the_hard_stop_is_reached(req, spec):
     """The spec's spring at 3 m/s bottoms (calibrated to the paper's C_B 0.97 at 2.58 m/s, it
     comes within 0.3 mm of the stop there)."""
-    from arq_bench.springs.verify import verify
+    from arq_bench.checks.verify import verify
 
     v = verify(design.replace(req, speed_m_s=3.0), Spring.of_spec(spec), duration_s=IMPACT_ONLY_S)
     assert v.hard_stop_sim and v.hard_stop_model
@@ -402,7 +402,7 @@ def test_verify_says_when_the_hard_stop_is_reached(req, spec):
 
 @pytest.fixture(scope="module")
 def verified(req, rec):
-    from arq_bench.springs.verify import verify
+    from arq_bench.checks.verify import verify
 
     return verify(req, rec.design.spring, duration_s=IMPACT_ONLY_S)
 
@@ -410,7 +410,7 @@ def verified(req, rec):
 @pytest.fixture(scope="module")
 def verified_spec_spring(req, spec):
     # The spec's own spring, below the speed at which it reaches the hard stop.
-    from arq_bench.springs.verify import verify
+    from arq_bench.checks.verify import verify
 
     return verify(design.replace(req, speed_m_s=1.8), Spring.of_spec(spec))
 
@@ -434,7 +434,7 @@ def test_verify_agrees_with_the_rig_within_10_percent_without_the_hard_stop(veri
     """The recommended spring at the paper's speed. (Measured: -1 %, -0 %, +0 %. Before the arm's
     damper took the cage's push of the same sub-step the rig's arm went 13 % too far in: 7.96 mm
     at 1 kHz, converging on the model's 6.9 mm only as the step shrank.)"""
-    from arq_bench.springs.verify import TOLERANCE
+    from arq_bench.checks.verify import TOLERANCE
 
     v = verified
     assert not v.hard_stop_sim and not v.hard_stop_model
@@ -444,7 +444,7 @@ def test_verify_agrees_with_the_rig_within_10_percent_without_the_hard_stop(veri
 
 
 def test_verify_agrees_with_the_rig_within_10_percent_for_the_spec_spring_below_the_hard_stop(verified_spec_spring):
-    from arq_bench.springs.verify import TOLERANCE
+    from arq_bench.checks.verify import TOLERANCE
 
     v = verified_spec_spring
     assert not v.hard_stop_sim and not v.hard_stop_model
@@ -565,8 +565,8 @@ def test_sizing_on_the_spec_cage_is_proved_by_the_rig(spec, capsys):
     alone asked 1.8 mm and suggested 0.58 m/s), hence ``--detect-from 0.65``."""
     from dataclasses import replace
 
+    from arq_bench.checks.verify import TOLERANCE, verify
     from arq_bench.springs.design import spec_cage_points
-    from arq_bench.springs.verify import TOLERANCE, verify
 
     # (--nominal: the spring of the nominal search, which this test proves in the rig; the default one
     # keeps the constraints over the spring's tolerance: tests/springs/test_robust.py)
@@ -585,7 +585,7 @@ def test_sizing_on_the_spec_cage_is_proved_by_the_rig(spec, capsys):
 
 @pytest.fixture(scope="module")
 def verified_two_arms(spec):
-    from arq_bench.springs.verify import verify
+    from arq_bench.checks.verify import verify
 
     req = request_from_spec(spec, contact="two_arms")
     return verify(req, recommend(req, suggest=False).design.spring, duration_s=IMPACT_ONLY_TWO_ARMS_S)
@@ -596,7 +596,7 @@ def test_two_arm_verify_agrees_with_the_rig_on_its_wall_friction(verified_two_ar
     of Bullet's product). (Measured: 3.11 mm predicted, 3.17 mm in the rig, -2 %, -2 %, -0 %.
     Without the sliding parts' motion along the wall and its friction the spec cage missed the rig
     by +41 % in compression.)"""
-    from arq_bench.springs.verify import TOLERANCE
+    from arq_bench.checks.verify import TOLERANCE
 
     v = verified_two_arms
     assert v.spec_cage["friction"] == pytest.approx(spec.contact.friction)
@@ -613,7 +613,7 @@ def test_on_a_frictionless_wall_the_cage_above_the_centre_of_mass_pitches_the_bo
     rotation. (Measured: 10.8 rad/s, +4 %, -12 %, +22 %; with every fidelity effect off 13.5 rad/s.
     With the band 12 mm above the centre of mass it agreed, +1 %, -3 %, +5 %: the friction of any
     real wall holds the cages, see docs/fidelity.md.)"""
-    from arq_bench.springs.verify import verify
+    from arq_bench.checks.verify import verify
 
     req = request_from_spec(spec, contact="two_arms")
     v = verify(req, recommend(req, suggest=False).design.spring, duration_s=IMPACT_ONLY_TWO_ARMS_S,

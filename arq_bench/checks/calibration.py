@@ -27,7 +27,7 @@ The cage's contact damping is assumed, not calibrated: 15 N s/m per contact poin
 at 2.58 m/s a 30 N s/m damper alone stops the vehicle in 29 ms whatever the contact stiffness
 (200 to 1200 N/m), so no point of the grid could reach the paper's 32 ms.)
 
-    python -m arq_bench.rigs.calibration
+    python -m arq_bench.checks.calibration
 """
 
 from __future__ import annotations
@@ -38,10 +38,10 @@ import math
 from ..errors import ArqError
 from ..model.assembly import vehicle_mass_properties
 from ..parts.cage import cage_contact
+from ..rigs.scenario import load_scenario
+from ..rigs.trial import run_trial
 from ..spec import load_spec
 from ..springs.identify import series_estimate  # the one implementation (re-exported here)
-from .scenario import load_scenario
-from .trial import run_trial
 
 STIFFNESS_GRID_N_M = (9000.0, 10500.0, 12000.0, 13500.0, 15000.0)
 CONTACT_GRID_N_M = (450.0, 600.0, 800.0, 1000.0, 1200.0)

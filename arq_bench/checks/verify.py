@@ -34,8 +34,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..errors import ArqError
-from .design import SizingRequest, Spring, evaluate, spec_cage_points
-from .model import RETURN_TOLERANCE, first_crossing, last_above
+from ..springs.design import SizingRequest, Spring, evaluate, spec_cage_points
+from ..springs.model import RETURN_TOLERANCE, first_crossing, last_above
 
 TOLERANCE = 0.10
 NOMINAL = {"variation.speed_rel": 0.0, "variation.yaw_deg": 0.0, "variation.lateral_m": 0.0,
