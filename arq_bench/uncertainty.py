@@ -97,7 +97,22 @@ def number(spec: PrototypeSpec, where: str) -> Value:
     return tuple(float(v) for v in value) if isinstance(value, tuple) else float(value)
 
 
-_NUMBERS: dict[int, tuple[PrototypeSpec, tuple[Uncertain, ...]]] = {}
+@dataclass(frozen=True)
+class SpecContent:
+    """What a spec's uncertain numbers and its drawn robots are made of, as a cache key: its file
+    (a draw is loaded from it), its values (``canonical_json``) and every number's provenance (its
+    source and tolerance, which the values' hash leaves out); never the object's identity."""
+
+    source_path: str
+    values: str
+    provenance: tuple
+
+    @classmethod
+    def of(cls, spec: PrototypeSpec) -> SpecContent:
+        return cls(spec.source_path, spec.canonical_json, tuple(sorted(spec.provenance.items(), key=lambda i: i[0])))
+
+
+_NUMBERS: dict[SpecContent, tuple[Uncertain, ...]] = {}
 
 
 def _uncertain_numbers(spec: PrototypeSpec) -> tuple[Uncertain, ...]:
@@ -124,12 +139,12 @@ def uncertain_numbers(spec: PrototypeSpec) -> tuple[Uncertain, ...]:
     A default tolerance that would take a number past its bounds or its plausible range is
     narrowed, symmetrically, to the widest that keeps it inside (a written one that would is
     refused when the spec is loaded)."""
-    hit = _NUMBERS.get(id(spec))
-    if hit is None or hit[0] is not spec:
+    key = SpecContent.of(spec)
+    if key not in _NUMBERS:
         if len(_NUMBERS) >= 32:
             _NUMBERS.clear()
-        hit = _NUMBERS[id(spec)] = (spec, _uncertain_numbers(spec))  # (the spec kept: its id is not reused)
-    return hit[1]
+        _NUMBERS[key] = _uncertain_numbers(spec)
+    return _NUMBERS[key]
 
 
 def _fitted(tol: Tolerance, value: Value, meta: dict, plausible: bool) -> Tolerance:
@@ -250,26 +265,27 @@ def check_drawable(spec: PrototypeSpec, base_overrides: Mapping[str, Any] | None
             _ = Draw(spec, corner, dict(base_overrides or {})).spec
 
 
-_CHECKED: dict[int, tuple[PrototypeSpec, set]] = {}
+_CHECKED: dict[tuple[SpecContent, str], set] = {}
 
 
 def check_drawn_robots(spec: PrototypeSpec, seeds, base_overrides: Mapping[str, Any] | None = None) -> None:
     """Refuse (one line, naming the seed) a campaign under uncertainty one of whose trials would fly
     a robot that does not fit together (a check across fields fails for its draw), before any of
     them runs; each seed is checked once per process. ``base_overrides``: those ``spec`` was loaded with."""
-    entry = _CHECKED.get(id(spec))
-    if entry is None or entry[0] is not spec:
+    key = (SpecContent.of(spec), repr(sorted((base_overrides or {}).items())))
+    if key not in _CHECKED:
         if len(_CHECKED) >= 32:
             _CHECKED.clear()
-        entry = _CHECKED[id(spec)] = (spec, set())  # (the spec kept: its id is not reused)
+        _CHECKED[key] = set()
+    checked = _CHECKED[key]
     for seed in seeds:
-        if seed in entry[1]:
+        if seed in checked:
             continue
         try:
             _ = Draw(spec, draw_values(spec, seed), dict(base_overrides or {})).spec
         except ArqError as exc:
             raise ArqError(f"the trial of seed {seed}: {exc}") from None
-        entry[1].add(seed)
+        checked.add(seed)
 
 
 # -- the URDF's inertials under a draw ------------------------------------------------------------
