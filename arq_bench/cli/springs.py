@@ -419,8 +419,8 @@ def cmd_identify(args) -> int:
 
 
 def cmd_verify(args) -> int:
-    from ..springs.design import Spring
     from ..checks.verify import VerificationFailed, verify
+    from ..springs.design import Spring
 
     spec, req = request_of(args)
     sp = Spring(args.stiffness if args.stiffness is not None else spec.springs.stiffness_n_m,
