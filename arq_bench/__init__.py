@@ -11,7 +11,10 @@ The package follows the data flow of SPEC.md §4:
   inspection and rendering of what PyBullet loads;
 * ``arq_bench.onboard`` the flight software of the robot; never imports PyBullet;
 * ``arq_bench.rigs``, ``campaign``, ``report``, ``springs`` the test rigs, campaigns of trials,
-  the validation report and spring sizing, built on the above.
+  the validation report and spring sizing, built on the above; ``arq_bench.checks`` the
+  calibration and the spring's verification, which fly the rigs; ``arq_bench.stats`` the
+  statistics the report and the studies judge with;
+* ``arq_bench.cli`` the command line, on top (the layers: tests/test_layers.py).
 """
 
 from .version import __version__
