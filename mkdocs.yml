@@ -73,3 +73,4 @@ nav:
       - arq_bench.springs: api/springs.md
       - arq_bench.studies: api/studies.md
       - arq_bench.tuning: api/tuning.md
+      - arq_bench.checks: api/checks.md
