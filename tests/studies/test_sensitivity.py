@@ -99,7 +99,8 @@ def test_a_stand_in_evaluator_of_spec_numbers_is_ranked_through_the_whole_study(
     result = run_sensitivity("wall_one_arm", proto, ws, None, method="sobol", trajectories=6, samples=256, keep=3,
                              evaluate=stand_in)
     m = result.screening
-    assert m.points == 6 * (66 + 1 + 1)  # 66 drawn numbers (tests/test_uncertainty.py) and the re-seeding, + each trajectory's start
+    # 66 drawn numbers (tests/test_uncertainty.py) and the re-seeding, + each trajectory's start
+    assert m.points == 6 * (66 + 1 + 1)
     per = m.indices["success"]
     # mu*: the whole range of each (2 x 0.1 k0, 2 x 5 mm, 2 x 1.2 N) times its slope; scores in units
     # of the noise's mu*.
