@@ -1,20 +1,21 @@
 """Running a campaign: N seeded trials on a local process pool or a Dask cluster, each committed as it ends.
 
-A campaign is a name, a list of :class:`TrialSpec` and a trial function. :func:`run_campaign`
-skips the keys the :class:`~arq_bench.campaign.store.ResultStore` already holds (that is the
-resume), runs the rest, and commits each result in the parent process the moment it arrives,
-in whatever order trials finish. Results depend only on each trial's spec (its seed and
-params), never on the worker count, the engine or the order.
+A campaign is a name, a list of trials (:class:`TrialSpec`, or any :class:`Trial`) and a trial
+function. :func:`run_campaign` skips the keys the :class:`~arq_bench.campaign.store.ResultStore`
+already holds (that is the resume), runs the rest on an :class:`Engine`, and commits each result
+in the parent process the moment it arrives, in whatever order trials finish. Results depend only
+on each trial (its seed and params), never on the worker count, the engine or the order.
 
-Engines:
+An :class:`Engine` is opened once per command or study and reused by all its campaigns:
 
 * ``workers=1``: in this process, one trial after another (debugging, profiling);
-* default: a ``concurrent.futures.ProcessPoolExecutor`` of ``os.cpu_count()`` workers. On Linux,
-  when the campaign process has no thread but its main one, they are forked from it (the
-  progress bar's thread starts after), so a worker starts with everything imported instead of paying the imports
-  (about 0.4 s each, which halved the gain of a second worker on a short campaign); a worker
-  drops the PyBullet clients it inherits (``arq_bench.physics.client``) and never touches the
-  results database (only the campaign process writes it). Elsewhere ``forkserver``, or
+* default: a ``concurrent.futures.ProcessPoolExecutor`` of ``os.cpu_count()`` workers, started by
+  the first batch that needs it and kept until the engine closes. On Linux, when the campaign
+  process has no thread but its main one, they are forked from it (the progress bar's and the
+  lease's threads start after), so a worker starts with everything imported instead of paying
+  the imports (about 0.4 s each, which halved the gain of a second worker on a short campaign); a
+  worker drops the PyBullet clients it inherits (``arq_bench.physics.client``) and never touches
+  the results database (only the campaign process writes it). Elsewhere ``forkserver``, or
   ``spawn`` where there is none;
 * ``scheduler="tcp://host:port"``: an existing Dask distributed cluster (the ``cluster`` extra).
   Its workers must be able to import the trial function's module.
@@ -33,12 +34,13 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, Protocol
 
 from ..errors import ArqError
 from .store import LEASE_BEAT_S, ResultStore, to_json
 
-TrialFn = Callable[["TrialSpec"], dict[str, Any]]
+TrialFn = Callable[[Any], dict[str, Any]]
+"""A trial function: a :class:`Trial` in, its JSON-serializable result (with ``"outcome"``) out."""
 
 CLUSTER_EXTRA_MESSAGE = "the cluster engine needs the 'cluster' extra: pip install arq-bench[cluster]"
 CONNECT_TIMEOUT_S = 5.0
@@ -61,6 +63,19 @@ class TrialSpec:
     key: str
     seed: int
     params: dict[str, Any] = field(default_factory=dict)
+
+
+class Trial(Protocol):
+    """What the engine needs of a trial: its key, its seed and the params stored with it (JSON).
+    The trial function gets the trial object itself, so a trial may carry typed inputs beside
+    them (``arq_bench.rigs.run.TrialRequest``: the loaded scenario and prototype). An optional
+    ``weight`` (expected relative cost) sends heavier trials first."""
+
+    key: str
+    seed: int
+
+    @property
+    def params(self) -> dict[str, Any]: ...
 
 
 @dataclass(frozen=True)
@@ -137,7 +152,7 @@ def seeded_trials(base_seed: int, n: int,
 
 
 # ---- running one trial (in a worker) ------------------------------------------------------------
-def _run_one(trial_fn: TrialFn, spec: TrialSpec) -> tuple[dict[str, Any], float]:
+def _run_one(trial_fn: TrialFn, spec: Trial) -> tuple[dict[str, Any], float]:
     """``(result, wall_s)`` of one trial; a trial that raises or returns a bad result gives outcome "error".
 
     Runs where the trial runs (worker, cluster node or this process), so the traceback and the
@@ -188,40 +203,160 @@ def _pool_context() -> multiprocessing.context.BaseContext:
     return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
 
 
-# ---- engines: each yields (spec, result, wall_s) as trials finish ----------------------------------
-def _in_process(trial_fn: TrialFn, todo: Sequence[TrialSpec]) -> Iterator[tuple[TrialSpec, dict, float]]:
-    for spec in todo:
-        yield (spec, *_run_one(trial_fn, spec))
+# ---- the engine: where a command's campaigns run ---------------------------------------------------
+def _weight(trial) -> float:
+    return float(getattr(trial, "weight", 0.0))
 
 
-def _process_pool(trial_fn: TrialFn, todo: Sequence[TrialSpec],
-                  workers: int) -> Iterator[tuple[TrialSpec, dict, float]]:
-    """Start the workers and submit every trial now (before the caller starts its progress bar's
-    thread); the returned iterator yields the trials as they finish."""
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=_pool_context(),
-                               initializer=_exit_with_campaign, initargs=(os.getpid(),))
-    try:
-        futures = {pool.submit(_run_one, trial_fn, spec): spec for spec in todo}
-    except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
-        raise
-    return _pool_results(pool, futures)
+class Engine:
+    """Where a command's campaigns run: this process, a local process pool or a Dask cluster.
 
+    Opened once per command or study and passed to every :func:`run_campaign` it makes, so a
+    study of many small batches (an envelope's cells, a design search's candidates) starts its
+    workers once, not per batch::
 
-def _pool_results(pool: ProcessPoolExecutor, futures: dict) -> Iterator[tuple[TrialSpec, dict, float]]:
-    try:
-        for fut in as_completed(futures):
-            try:
-                result, wall_s = fut.result()
-            except BrokenProcessPool as exc:
-                # A worker died (a segfault in native code, the OOM killer). Which trial killed it
-                # is unknown, so nothing more is recorded; the finished trials are committed.
-                raise ArqError("a campaign worker process died (a crash in the trial code or out of "
-                               "memory); the finished trials are stored, run the campaign again to "
-                               "resume") from exc
-            yield futures[fut], result, wall_s
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+        with Engine(workers=2) as engine:
+            run_campaign("a", trials_a, trial_fn, store, engine)
+            run_campaign("b", trials_b, trial_fn, store, engine)
+
+    The pool is started by the first batch that needs it (more than one trial to run, ``workers``
+    above 1) and shut down when the engine closes; a batch of one trial before that runs in this
+    process. On Linux, when this process has no thread but its main one, the workers are forked
+    from it (see the module docstring). Trials are submitted heaviest first (a trial's optional
+    ``weight``: the recorded trial, which runs its whole duration, before the early-stopped ones),
+    so a slow trial does not start last and leave the other workers idle. Results depend only on
+    each trial, never on the engine, the worker count or the order.
+
+    Parameters
+    ----------
+    workers
+        Local processes; default ``os.cpu_count()``. ``1`` runs every trial in this process.
+    scheduler
+        ``"tcp://host:port"`` of a Dask distributed scheduler: run there instead of locally.
+    progress
+        A progress bar per campaign on stderr when stderr is a terminal; ``"force"`` shows it
+        anyway, ``False`` never.
+    connect_timeout_s
+        How long to try reaching ``scheduler``.
+    """
+
+    def __init__(self, workers: int | None = None, scheduler: str | None = None,
+                 progress: bool | Literal["force"] = True, connect_timeout_s: float = CONNECT_TIMEOUT_S):
+        if scheduler is not None:
+            _check_scheduler(scheduler)
+        workers = (os.cpu_count() or 1) if workers is None else workers
+        if workers < 1:
+            raise ArqError(f"workers={workers}: need at least 1")
+        self.workers, self.scheduler, self.progress = workers, scheduler, progress
+        self.connect_timeout_s = connect_timeout_s
+        self._pool: ProcessPoolExecutor | None = None
+        self._client = None
+
+    def __enter__(self) -> Engine:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Shut the pool down (the trials running finish first) or leave the cluster."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+        if self._client is not None:
+            self._client.close()
+            self._client = None
+
+    def describe(self, todo: int) -> str:
+        """What runs a batch of ``todo`` trials: ``"in-process"``, ``"process pool (N workers)"``
+        or ``"dask tcp://..."``."""
+        if self.scheduler is not None:
+            return f"dask {self.scheduler}"
+        if self._in_process(todo):
+            return "in-process"
+        return f"process pool ({self.workers} workers)"
+
+    def _in_process(self, todo: int) -> bool:
+        return self.workers == 1 or (self._pool is None and todo <= 1)
+
+    def run(self, trial_fn: TrialFn, todo: Sequence[Any]) -> Iterator[tuple[Any, dict, float]]:
+        """Start ``todo`` now (before the caller starts its progress bar's and heartbeat's threads,
+        so a new pool's workers are forked from a single-threaded process); the returned iterator
+        yields ``(trial, result, wall_s)`` as trials finish. Closing it early cancels the trials
+        not started."""
+        todo = sorted(todo, key=_weight, reverse=True)  # (stable: equal weights keep their order)
+        if not todo:
+            return iter(())
+        if self.scheduler is not None:
+            return self._dask(trial_fn, todo)
+        if self._in_process(len(todo)):
+            return ((trial, *_run_one(trial_fn, trial)) for trial in todo)
+        if self._pool is None:
+            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=_pool_context(),
+                                             initializer=_exit_with_campaign, initargs=(os.getpid(),))
+        try:
+            futures = {self._pool.submit(_run_one, trial_fn, trial): trial for trial in todo}
+        except BaseException:
+            self._broken()
+            raise
+        return self._pool_results(futures)
+
+    def _broken(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = None
+
+    def _pool_results(self, futures: dict) -> Iterator[tuple[Any, dict, float]]:
+        try:
+            for fut in as_completed(futures):
+                try:
+                    result, wall_s = fut.result()
+                except BrokenProcessPool as exc:
+                    # A worker died (a segfault in native code, the OOM killer). Which trial killed it
+                    # is unknown, so nothing more is recorded; the finished trials are committed.
+                    self._broken()
+                    raise ArqError("a campaign worker process died (a crash in the trial code or out of "
+                                   "memory); the finished trials are stored, run the campaign again to "
+                                   "resume") from exc
+                yield futures[fut], result, wall_s
+        finally:
+            for fut in futures:  # (interrupted: the trials not started are not run)
+                fut.cancel()
+
+    def _dask(self, trial_fn: TrialFn, todo: Sequence[Any]) -> Iterator[tuple[Any, dict, float]]:
+        if self._client is None:
+            self._client = _dask_client(self.scheduler, self.connect_timeout_s)
+        client = self._client
+        # pure=False: never let Dask hand back a cached result in place of running the trial.
+        run = uuid.uuid4().hex[:8]
+        futures = {client.submit(_run_one, trial_fn, trial, pure=False, key=f"arq-trial-{trial.key}-{run}"): trial
+                   for trial in todo}
+        return self._dask_results(futures)
+
+    def _dask_results(self, futures: dict) -> Iterator[tuple[Any, dict, float]]:
+        from dask.distributed import as_completed as dask_as_completed
+
+        client = self._client
+        try:
+            # loop=: the client is not the process-wide default, so as_completed must be told its loop.
+            for fut in dask_as_completed(list(futures), loop=client.loop):
+                try:
+                    result, wall_s = fut.result()
+                except Exception as exc:
+                    # _run_one catches what the trial raises, so this is the cluster's own verdict:
+                    # KilledWorker (the trial took its worker down on every allowed try) is the
+                    # trial's fault and is stored; a lost scheduler stops the campaign.
+                    if type(exc).__name__ != "KilledWorker":
+                        raise ArqError(f"the Dask cluster at {self.scheduler} failed: {type(exc).__name__}: "
+                                       f"{exc}; the finished trials are stored, run the campaign again to "
+                                       "resume") from exc
+                    result, wall_s = {"outcome": "error", "error": f"KilledWorker: {exc}"}, 0.0
+                yield futures[fut], result, wall_s
+                fut.release()
+        finally:
+            left = [f for f in futures if not f.done()]
+            if left:
+                client.cancel(left)
 
 
 def _dask_client(scheduler: str, connect_timeout_s: float):
@@ -245,43 +380,16 @@ def reach_scheduler(scheduler: str | None, connect_timeout_s: float = CONNECT_TI
     _dask_client(scheduler, connect_timeout_s).close()
 
 
-def _dask(trial_fn: TrialFn, todo: Sequence[TrialSpec], scheduler: str,
-          connect_timeout_s: float) -> Iterator[tuple[TrialSpec, dict, float]]:
-    client = _dask_client(scheduler, connect_timeout_s)
-    from dask.distributed import as_completed as dask_as_completed
-
-    try:
-        # pure=False: never let Dask hand back a cached result in place of running the trial.
-        run = uuid.uuid4().hex[:8]
-        futures = {client.submit(_run_one, trial_fn, spec, pure=False, key=f"arq-trial-{spec.key}-{run}"): spec
-                   for spec in todo}
-        # loop=: the client is not the process-wide default, so as_completed must be told its loop.
-        for fut in dask_as_completed(list(futures), loop=client.loop):
-            try:
-                result, wall_s = fut.result()
-            except Exception as exc:
-                # _run_one catches what the trial raises, so this is the cluster's own verdict:
-                # KilledWorker (the trial took its worker down on every allowed try) is the
-                # trial's fault and is stored; a lost scheduler stops the campaign.
-                if type(exc).__name__ != "KilledWorker":
-                    raise ArqError(f"the Dask cluster at {scheduler} failed: {type(exc).__name__}: {exc}; "
-                                   f"the finished trials are stored, run the campaign again to resume") from exc
-                result, wall_s = {"outcome": "error", "error": f"KilledWorker: {exc}"}, 0.0
-            yield futures[fut], result, wall_s
-            fut.release()
-    finally:
-        client.close()
-
-
 def _check_scheduler(scheduler: str) -> None:
     if "://" not in scheduler or not scheduler.split("://", 1)[1]:
         raise ArqError(f"--scheduler {scheduler!r}: expected an address like tcp://HOST:PORT")
 
 
 # ---- the campaign ----------------------------------------------------------------------------------
-def run_campaign(name: str, trials: Iterable[TrialSpec], trial_fn: TrialFn, store: ResultStore,
+def run_campaign(name: str, trials: Iterable[Trial], trial_fn: TrialFn, store: ResultStore,
+                 engine: Engine | None = None, *, config: dict[str, Any] | None = None,
                  workers: int | None = None, scheduler: str | None = None,
-                 progress: bool | Literal["force"] = True, config: dict[str, Any] | None = None,
+                 progress: bool | Literal["force"] = True,
                  connect_timeout_s: float = CONNECT_TIMEOUT_S) -> CampaignSummary:
     """Run the trials of campaign ``name`` not yet in ``store``, committing each as it finishes.
 
@@ -290,25 +398,22 @@ def run_campaign(name: str, trials: Iterable[TrialSpec], trial_fn: TrialFn, stor
     name
         The campaign; running the same name again resumes it.
     trials
-        The campaign's trials; keys must be unique.
+        The campaign's trials (:class:`TrialSpec`, or any :class:`Trial`: a key, a seed and the
+        JSON params stored with it); keys must be unique.
     trial_fn
-        A module-level (picklable) function ``trial_fn(spec) -> dict`` whose dict is
+        A module-level (picklable) function ``trial_fn(trial) -> dict`` whose dict is
         JSON-serializable and holds ``"outcome"`` (str). A trial that raises is stored with
         outcome ``"error"`` and the exception text; it is not retried.
     store
         Where results go; only this process writes to it.
-    workers
-        Local processes; default ``os.cpu_count()``. ``1`` runs in this process, without a pool.
-    scheduler
-        ``"tcp://host:port"`` of a Dask distributed scheduler: run there instead of locally.
-    progress
-        A progress bar on stderr (trials done / total, rate, time left) when stderr is a
-        terminal; ``"force"`` shows it anyway, ``False`` never.
+    engine
+        Where the trials run (:class:`Engine`), opened by the caller and reused for its other
+        campaigns; None: an engine of ``workers``, ``scheduler``, ``progress`` and
+        ``connect_timeout_s``, for this campaign alone (those four are ignored when ``engine``
+        is given).
     config
         What defines the campaign beyond its trials (rig file, spec hash, ...); stored with it,
         and a resume under a different config is refused.
-    connect_timeout_s
-        How long to try reaching ``scheduler``.
 
     Returns
     -------
@@ -321,55 +426,43 @@ def run_campaign(name: str, trials: Iterable[TrialSpec], trial_fn: TrialFn, stor
         Duplicate keys, params that are not JSON, a stored trial whose seed or params differ
         from its spec, an unreachable scheduler, Dask missing, or a worker process that died.
     """
+    if engine is None:
+        with Engine(workers, scheduler, progress, connect_timeout_s) as own:
+            return run_campaign(name, trials, trial_fn, store, own, config=config)
     t0 = time.perf_counter()
     trials = list(trials)
     _check_trials(trials)
-    if scheduler is not None:
-        _check_scheduler(scheduler)
-    if workers is None:
-        workers = os.cpu_count() or 1
-    if workers < 1:
-        raise ArqError(f"workers={workers}: need at least 1")
     store.open_campaign(name, {"trial_fn": _qualname(trial_fn), **(config or {})})
     store.claim(name)  # one process runs a campaign: a second is refused while this one lives
     try:
-        return _run_claimed(name, trials, trial_fn, store, workers, scheduler, progress, connect_timeout_s, t0)
+        return _run_claimed(name, trials, trial_fn, store, engine, t0)
     finally:
         store.release(name)
 
 
-def _run_claimed(name, trials, trial_fn, store, workers, scheduler, progress, connect_timeout_s, t0):
+def _run_claimed(name, trials, trial_fn, store, engine: Engine, t0):
     _check_stored_match(name, trials, store)
     done = store.done_keys(name)
     todo = [t for t in trials if t.key not in done]
-    if scheduler is not None:
-        engine = f"dask {scheduler}"
-        finished = _dask(trial_fn, todo, scheduler, connect_timeout_s) if todo else iter(())
-    elif workers == 1 or len(todo) <= 1:
-        engine = "in-process"
-        finished = _in_process(trial_fn, todo)
-    else:
-        workers = min(workers, len(todo))
-        engine = f"process pool ({workers} workers)"
-        finished = _process_pool(trial_fn, todo, workers)
-
-    # (Threads only now: the pool's workers are forked from a single-threaded process.)
+    described = engine.describe(len(todo))
+    finished = engine.run(trial_fn, todo)
+    # (Threads only now: a new pool's workers are forked from a single-threaded process.)
     heart = _Heartbeat(store, name)
-    bar = _progress_bar(name, len(trials), len(trials) - len(todo), progress)
+    bar = _progress_bar(name, len(trials), len(trials) - len(todo), engine.progress)
     ran = 0
     try:
-        for spec, result, wall_s in finished:
-            store.add_result(name, spec.key, spec.seed, spec.params, result, wall_s)
+        for trial, result, wall_s in finished:
+            store.add_result(name, trial.key, trial.seed, trial.params, result, wall_s)
             ran += 1
             bar.update(1)
     finally:
         close = getattr(finished, "close", None)
         if close is not None:
-            close()  # shuts the pool / client down even when a commit or Ctrl-C interrupted us
+            close()  # cancels what has not started even when a commit or Ctrl-C interrupted us
         bar.close()
         heart.stop()
     return CampaignSummary(name, len(trials), len(trials) - len(todo), ran, store.outcome_counts(name),
-                           time.perf_counter() - t0, engine)
+                           time.perf_counter() - t0, described)
 
 
 class _Heartbeat:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import sys
+from typing import TYPE_CHECKING
 
 from .args import check_output, real, schema_field
 from .common import (
@@ -22,14 +23,17 @@ from .common import (
     workers_arg,
 )
 
+if TYPE_CHECKING:
+    from ..rigs.run import StoredTrial
+
 
 def _num(v, scale: float = 1.0, fmt: str = ".2f") -> str:
     return "-" if v is None else format(v * scale, fmt)
 
 
 def _cmd_rig_run(args) -> int:
-    from ..campaign import ResultStore
-    from ..rigs.run import campaign_trials, run_scenario_campaign
+    from ..campaign import Engine, ResultStore
+    from ..rigs.run import ScenarioCampaign
     from ..rigs.scenario import load_scenario, parse_override
     from ..rigs.trial import planned_contact_s
 
@@ -37,15 +41,13 @@ def _cmd_rig_run(args) -> int:
     overrides = dict(parse_override(o) for o in args.set or [])
     scenario = load_scenario(args.scenario, overrides, ws)
     prototype = _prototype(args, ws, scenario)
-    trials = campaign_trials(scenario, overrides, prototype, args.trials)  # refuses what cannot run
+    # (refuses what cannot run, before the database is opened)
+    campaign = ScenarioCampaign.of(scenario, overrides, prototype, args.trials, name=args.name)
     db = check_output(args.db or ws.results_dir / "rigs.sqlite", "--db")
     _reach(args)
-    with ResultStore(db) as store:
-        name, summary = run_scenario_campaign(args.name, scenario, overrides, store, prototype,
-                                              workers=args.workers, scheduler=args.scheduler,
-                                              progress=not args.no_progress, trials=trials)
-        wanted = {t.key for t in trials}
-        records = [r for r in store.results(name) if r["key"] in wanted]
+    with ResultStore(db) as store, Engine(args.workers, args.scheduler, not args.no_progress) as engine:
+        done = campaign.run(store, engine)
+    name, summary, records = done.name, done.summary, done.trials
     note = no_contact_note(records, lambda variation: planned_contact_s(scenario, prototype.spec, variation,
                                                                           prototype.urdf_dir))
     if note:
@@ -54,21 +56,20 @@ def _cmd_rig_run(args) -> int:
     if args.json:
         print(json.dumps({"campaign": name, "db": str(db), "spec": prototype.spec.source_path,
                           "outcomes": summary.outcomes, "ran": summary.ran, "resumed": summary.resumed,
-                          "trials": [{"key": r["key"], "seed": r["seed"], "outcome": r["outcome"],
-                                      "conditions": r["result"].get("conditions"),
-                                      "summary": r["result"].get("summary"), "error": r["result"].get("error"),
-                                      **({"draw": r["result"]["draw"]} if "draw" in r["result"] else {})}
-                                     for r in records]}, indent=2))
+                          "trials": [{"key": t.key, "seed": t.seed, "outcome": t.outcome,
+                                      "conditions": t.result.get("conditions"), "summary": t.result.get("summary"),
+                                      "error": t.error, **({"draw": t.draw} if "draw" in t.result else {})}
+                                     for t in records]}, indent=2))
         return status
     print(summary)
     for rec in records:
-        s = rec["result"].get("summary", {})
-        if rec["outcome"] == "error":
-            print(f"  trial {rec['key']}: error: {rec['result'].get('error')}")
+        s = rec.summary
+        if rec.errored:
+            print(f"  trial {rec.key}: error: {rec.error}")
             continue
         if s.get("rig") == "drop":
             q = max(s.get("max_compression_m") or [0.0])
-            print(f"  trial {rec['key']}: {rec['outcome']:10s} first on the floor {s.get('first_contact_part')} at "
+            print(f"  trial {rec.key}: {rec.outcome:10s} first on the floor {s.get('first_contact_part')} at "
                   f"{_num(s.get('contact_speed_m_s'))} m/s, arm in {q * 1e3:.1f} mm, "
                   f"hard stop {_num(s.get('peak_stop_impulse_n_s'), fmt='.3f')} N s, "
                   f"cage {_num(s.get('peak_cage_force_n'), fmt='.0f')} N, "
@@ -77,13 +78,13 @@ def _cmd_rig_run(args) -> int:
                   f"{_num(s.get('peak_body_acc_m_s2'), 1 / 9.81, '.0f')} g, "
                   f"end tilt {_num(s.get('end_tilt_deg'), fmt='.0f')} deg")
             continue
-        print(f"  trial {rec['key']}: {rec['outcome']:10s} speed {_num(s.get('contact_speed_m_s'))} m/s, "
+        print(f"  trial {rec.key}: {rec.outcome:10s} speed {_num(s.get('contact_speed_m_s'))} m/s, "
               f"C_B {_num(s.get('intensity'))}, Psi_B {_num(s.get('direction_deg'), fmt='.0f')} deg "
               f"(true {_num(s.get('true_direction_deg'), fmt='.0f')}), "
               f"stop {_num(s.get('full_stop_after_contact_s'), 1e3, '.0f')} ms, "
               f"hover again {_num(s.get('hover_again_s'))} s, "
               f"max tilt {_num(s.get('max_tilt_deg'), fmt='.0f')} deg")
-    masses = [r["result"]["conditions"].get("vehicle_mass_kg") for r in records if r["outcome"] != "error"]
+    masses = [t.conditions.get("vehicle_mass_kg") for t in records if not t.errored]
     masses = [m for m in masses if m]
     grams = "" if not masses else f", {min(masses) * 1e3:.0f} g" if max(masses) - min(masses) < 5e-4 else (
         f", {min(masses) * 1e3:.0f}-{max(masses) * 1e3:.0f} g")
@@ -97,7 +98,7 @@ def _cmd_rig_run(args) -> int:
     return status
 
 
-def _fail_under(records: list[dict], rate: float | None) -> int:
+def _fail_under(records: list[StoredTrial], rate: float | None) -> int:
     """``rig run --fail-under RATE``: 1 (and one line on stderr) when the campaign's success rate,
     the point rate successes / trials (a trial that errored counts as a failure), is below RATE;
     else 0."""
@@ -105,24 +106,24 @@ def _fail_under(records: list[dict], rate: float | None) -> int:
 
     if rate is None:
         return 0
-    k, n = sum(succeeded(r["outcome"]) for r in records), len(records)
+    k, n = sum(succeeded(t.outcome) for t in records), len(records)
     if n and k / n >= rate:
         return 0
     print(f"fail: success {k}/{n} ({k / n if n else 0.0:.2f}) is below --fail-under {rate:g}", file=sys.stderr)
     return 1
 
 
-def no_contact_note(records: list[dict], planned_contact) -> str | None:
+def no_contact_note(records: list[StoredTrial], planned_contact) -> str | None:
     """One line when every trial of a campaign ended ``no_contact`` (the robot never touched the
     obstacle), with what that usually means; None otherwise. ``planned_contact(variation)``: when
     a trial's approach was planned to reach the obstacle (s), to tell a detection before it."""
-    if not records or any(r["outcome"] != "no_contact" for r in records):
+    if not records or any(r.outcome != "no_contact" for r in records):
         return None
     early = []
     for r in records:
-        t = (r["result"].get("summary") or {}).get("detection_time_s")
+        t = r.summary.get("detection_time_s")
         if t is not None:
-            early.append((t, planned_contact(r["result"].get("variation"))))
+            early.append((t, planned_contact(r.variation)))
     text = (f"every trial ({len(records)}/{len(records)}) ended without touching the obstacle (no_contact): "
             "the robot never reached it, so nothing here measures a collision")
     if early:

@@ -1,32 +1,43 @@
-"""Campaigns of rig trials: the trial task the campaign engine runs, and how a scenario becomes trials.
+"""Campaigns of rig trials: the trial request a worker runs, and a scenario's campaign.
 
-``trial_task`` is the module-level function a worker process (or a Dask worker) calls; all it
-gets is a :class:`~arq_bench.campaign.TrialSpec`: the scenario file, its overrides, the
-prototype (its spec file and the folder of its URDFs), the trial's seed and its drawn
-variation, and, when its robot is not the nominal one, that it is drawn from the seed
-(``uncertain``) or which numbers are set (``numbers``: a sensitivity study's sample point). It
-returns the trial's summary, its outcome, the draw it flew and, for the first trial of each
-campaign, the time series the report plots.
+A :class:`TrialRequest` is one trial as the worker gets it: the loaded scenario, the prototype
+(its spec, its overrides, the folder of its URDFs), the trial's seed, its drawn variation, and,
+when its robot is not the nominal one, that it is drawn from the seed (``prototype.uncertain``)
+or which numbers are set (``numbers``: a sensitivity study's sample point). It travels to the
+worker as it is (pickled): the scenario as its values, the prototype as its file, overrides and
+values hash, loaded once per worker process (``load_spec`` keeps what it loaded, keyed by the
+file's text) and refused if the file changed since the campaign checked it. :func:`trial_task`
+runs it and returns the trial's summary, its outcome, the draw it flew and, for the recorded
+trial, the time series the report plots.
 
-A campaign checks before it starts what every trial would need (the URDFs built and current,
-the approach long enough), so that bad input is refused with one line and nothing is stored.
+A :class:`ScenarioCampaign` is the recipe every command and study follows: a scenario flown by
+a prototype becomes seeded trials (:func:`campaign_trials`), a configuration
+(:func:`campaign_config`) and a name that hashes it (:func:`campaign_name`); it runs on an
+engine (:class:`~arq_bench.campaign.Engine`) and gives back its stored trials, picked by key
+(:class:`CampaignRun` of :class:`StoredTrial`). Everything every trial would need is checked
+once, in the campaign process, before any trial starts (the URDFs built and current, the
+obstacle models, the loops' margins, the approach long enough, every drawn robot fitting
+together), so bad input is refused with one line and nothing is stored.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..campaign import ResultStore, TrialSpec, run_campaign, seeded_trials
+from ..campaign import CampaignSummary, Engine, ResultStore, run_campaign, seeded_trials
+from ..campaign.store import to_json
 from ..errors import ArqError
 from ..spec import PrototypeSpec, load_spec
 from ..stamp import fresh_urdf
 from ..uncertainty import check_drawable, check_drawn_robots, tolerance_digest, trial_draw
 from ..workspace import Workspace, package_sources_digest, urdf_dir_for
-from .scenario import Scenario, load_scenario, to_raw
+from .scenario import Scenario, to_raw
 from .trial import check_duration, draw_variation, planned_arrival_s, run_trial
 
 
@@ -65,6 +76,12 @@ class Prototype:
         path = workspace.spec_path(ref)
         loaded = load_spec(path, overrides)
         return cls(loaded, urdf_dir_for(path), dict(overrides or {}), uncertain=uncertain)
+
+    def __reduce__(self):
+        """A prototype travels to a worker as its file, its overrides and its values hash (a loaded
+        spec holds read-only mappings, which do not pickle); the worker loads it once
+        (:func:`load_spec` keeps it) and refuses a file changed since."""
+        return (_travelled, (self.spec.source_path, self.overrides, str(self.urdf_dir), self.uncertain, self.digest))
 
     def under_uncertainty(self) -> Prototype:
         """The same prototype, its robot drawn per trial."""
@@ -108,56 +125,115 @@ def paper_arq_digest() -> str:
     return _PAPER_DIGEST[0]
 
 
-def trial_task(spec: TrialSpec) -> dict:
-    """Run one trial of a campaign (in a worker)."""
-    p = spec.params
-    scenario = load_scenario(p["scenario"], p.get("overrides") or {})
-    proto = load_spec(p["spec"], p.get("spec_overrides"))
-    draw = trial_draw(proto, spec.seed, bool(p.get("uncertain")), p.get("numbers"), p.get("spec_overrides"))
-    result = run_trial(scenario, spec.seed, spec=proto, urdf_dir=p["urdf_dir"], record=bool(p.get("record")),
-                       variation=p.get("variation"), draw=draw)
-    out = result.as_dict()
-    out["outcome"] = result.summary.outcome
-    out["variation"] = p.get("variation")
-    if draw is not None:
-        out["draw"] = draw.as_record()
-    if p.get("record"):
-        out["series"] = result.series
-    return out
+RECORDED_TRIAL = 0
+"""The trial of a campaign whose time series is kept (for the report's plots)."""
+
+
+def _travelled(path: str, overrides: dict, urdf_dir: str, uncertain: bool, digest: str) -> Prototype:
+    """A :class:`Prototype` as it arrives in a worker (:meth:`Prototype.__reduce__`)."""
+    prototype = Prototype(load_spec(path, overrides or None), Path(urdf_dir), dict(overrides), uncertain)
+    if prototype.digest != digest:
+        raise ArqError(f"{path}: changed since the campaign started (its values hash is {prototype.digest}, the "
+                       f"campaign's {digest}); run the campaign again")
+    return prototype
 
 
 RECORDED_TRIAL = 0
 """The trial of a campaign whose time series is kept (for the report's plots)."""
 
 
-def trial_base(scenario: Scenario, overrides: dict, prototype: Prototype) -> dict:
-    """The params every trial of a scenario's campaign shares: what a worker loads (the files,
-    the overrides, the URDFs) and how its robot is drawn. :func:`campaign_config` holds all of
-    it, so two campaigns whose stored trials would differ never share a name."""
-    base = {"scenario": str(Path(scenario.source_path).resolve()), "overrides": overrides,
-            "spec": str(Path(prototype.spec.source_path).resolve()), "urdf_dir": str(prototype.urdf_dir.resolve())}
+@dataclass(frozen=True)
+class TrialRequest:
+    """One trial of a scenario's campaign, as the worker gets it (see the module docstring).
+
+    Attributes
+    ----------
+    key
+        Unique within the campaign; the resume key (``"0007"``, ``"row/0007"``, ``"POINT/0007"``).
+    seed
+        The trial's seed (its sensor noise and, under uncertainty, its robot).
+    scenario
+        The scenario, loaded with ``overrides``.
+    overrides
+        The scenario's overrides (stored with the trial: what the report re-runs it with).
+    prototype
+        The robot flown.
+    variation
+        The trial's drawn conditions (:func:`~arq_bench.rigs.trial.draw_variation`, as JSON values).
+    record
+        Keep the time series, and run the whole duration (no early stop).
+    numbers
+        Spec numbers set for this trial (a sensitivity study's sample point); None: none.
+    """
+
+    key: str
+    seed: int
+    scenario: Scenario
+    overrides: dict
+    prototype: Prototype
+    variation: dict
+    record: bool = False
+    numbers: dict | None = None
+
+    @functools.cached_property
+    def params(self) -> dict:
+        """What is stored with the trial (JSON): the files the scenario and the spec were loaded
+        from, their overrides, the URDFs' folder, how the robot is drawn, what is recorded, the
+        variation; :func:`campaign_config` holds all of it but the last two, so two campaigns whose
+        stored trials would differ never share a name."""
+        params = {**_shared_params(self.scenario, self.overrides, self.prototype), "record": self.record,
+                  "variation": self.variation}
+        if self.numbers is not None:
+            params["numbers"] = self.numbers
+        return json.loads(to_json(params))
+
+    @property
+    def weight(self) -> float:
+        """The recorded trial runs its whole duration, the others stop once decided: it goes first."""
+        return 1.0 if self.record else 0.0
+
+
+def _shared_params(scenario: Scenario, overrides: dict, prototype: Prototype) -> dict:
+    shared = {"scenario": str(Path(scenario.source_path).resolve()), "overrides": overrides,
+              "spec": str(Path(prototype.spec.source_path).resolve()), "urdf_dir": str(prototype.urdf_dir.resolve())}
     if prototype.overrides:
-        base["spec_overrides"] = prototype.overrides
+        shared["spec_overrides"] = prototype.overrides
     if prototype.uncertain:
-        base["uncertain"] = True
-    return base
+        shared["uncertain"] = True
+    return shared
+
+
+def trial_task(trial: TrialRequest) -> dict:
+    """Run one trial of a campaign (in a worker): its result as stored."""
+    proto = trial.prototype
+    draw = trial_draw(proto.spec, trial.seed, proto.uncertain, trial.numbers, proto.overrides or None)
+    result = run_trial(trial.scenario, trial.seed, spec=proto.spec, urdf_dir=proto.urdf_dir.resolve(),
+                       record=trial.record, variation=trial.variation, draw=draw)
+    out = result.as_dict()
+    out["outcome"] = result.summary.outcome
+    out["variation"] = trial.variation
+    if draw is not None:
+        out["draw"] = draw.as_record()
+    if trial.record:
+        out["series"] = result.series
+    return out
 
 
 def campaign_trials(scenario: Scenario, overrides: dict, prototype: Prototype,
-                    count: int | None = None) -> list[TrialSpec]:
+                    count: int | None = None) -> list[TrialRequest]:
     """The seeded trials of a scenario flown by a prototype: variation drawn per trial, the first
     one recorded. Refuses (one line) what could not run: URDFs missing or stale, an approach that
     would not reach its obstacle within the trial, under uncertainty a drawn robot that does not
     fit together."""
     prototype.check_built(scenario.vehicle.variant, scenario)
     n = count or scenario.trials.count
-    base = trial_base(scenario, overrides, prototype)
-    trials = seeded_trials(scenario.trials.seed, n, lambda i, rng: {
-        **base, "record": i == RECORDED_TRIAL, "variation": draw_variation(scenario, rng)})
+    seeded = seeded_trials(scenario.trials.seed, n, lambda i, rng: {"variation": draw_variation(scenario, rng)})
+    trials = [TrialRequest(t.key, t.seed, scenario, overrides, prototype, t.params["variation"],
+                           record=i == RECORDED_TRIAL) for i, t in enumerate(seeded)]
     if prototype.uncertain:  # every robot drawn must fit together
         check_drawn_robots(prototype.spec, [t.seed for t in trials], prototype.overrides)
     # Before any worker starts: the slowest approach must reach its obstacle within the trial.
-    slowest = min((t.params["variation"] for t in trials), key=lambda v: v["speed_m_s"], default=None)
+    slowest = min((t.variation for t in trials), key=lambda v: v["speed_m_s"], default=None)
     if slowest is not None:
         t_arrival = planned_arrival_s(scenario, prototype.spec, slowest, prototype.urdf_dir)
         if t_arrival:
@@ -182,14 +258,14 @@ def code_digest() -> str:
 
 def campaign_config(scenario: Scenario, overrides: dict, prototype: Prototype) -> dict:
     """What a stored trial must have been run with to be reused on resume: every param its
-    trials share (:func:`trial_base`: the files, the URDFs' folder, a candidate's numbers), which
-    trial is recorded, and the hashes of the scenario, the spec's values and the code. (Not the
+    trials share (the files, the URDFs' folder, a candidate's numbers: :attr:`TrialRequest.params`),
+    which trial is recorded, and the hashes of the scenario, the spec's values and the code. (Not the
     trial count: trial i is the same whatever the count, so a campaign can be extended.) Under
     uncertainty, the tolerances drawn from (their hash) too. The campaign's name hashes all of it
     (:func:`campaign_name`), so whatever makes a stored trial differ makes another campaign."""
     config = {"scenario": scenario.name, "overrides": overrides, "scenario_sha": scenario_digest(scenario),
               "spec": prototype.name, "spec_sha": prototype.digest, "code": code_digest(),
-              "trial": {**trial_base(scenario, overrides, prototype), "recorded": RECORDED_TRIAL}}
+              "trial": {**_shared_params(scenario, overrides, prototype), "recorded": RECORDED_TRIAL}}
     if prototype.uncertain:
         config["uncertain"] = tolerance_digest(prototype.spec)
     return config
@@ -203,14 +279,120 @@ def campaign_name(stem: str, prototype: Prototype, config: dict) -> str:
     return f"{stem}/{prototype.name}{'-uncertain' if prototype.uncertain else ''}-{h}"
 
 
-def run_scenario_campaign(name: str | None, scenario: Scenario, overrides: dict, store: ResultStore,
-                          prototype: Prototype, count: int | None = None, workers: int | None = None,
-                          scheduler: str | None = None, progress=True, trials: list[TrialSpec] | None = None):
-    """Run (or resume) the campaign of one scenario; returns ``(campaign name, summary)``.
-    ``trials``: :func:`campaign_trials` of the same arguments, when the caller has built them
-    already; ``name`` None: :func:`campaign_name`."""
-    trials = trials if trials is not None else campaign_trials(scenario, overrides, prototype, count)
-    config = campaign_config(scenario, overrides, prototype)
-    name = name or campaign_name(scenario.name, prototype, config)
-    return name, run_campaign(name, trials, trial_task, store, workers=workers, scheduler=scheduler,
-                              progress=progress, config=config)
+@dataclass(frozen=True)
+class StoredTrial:
+    """One stored trial of a campaign, as :meth:`ScenarioCampaign.run` gives it back.
+
+    Attributes
+    ----------
+    key, seed
+        The trial's.
+    outcome
+        Its outcome (``"recovered"``, ... or ``"error"``).
+    result
+        Everything the trial function returned (JSON): ``summary``, ``conditions``, ``variation``,
+        ``draw``, ``series`` (the recorded trial), ``error`` (a trial that raised).
+    params
+        What it was run with (:attr:`TrialRequest.params`).
+    wall_s
+        Its wall time, seconds.
+    """
+
+    key: str
+    seed: int
+    outcome: str
+    result: dict
+    params: dict
+    wall_s: float = 0.0
+
+    @classmethod
+    def of(cls, row: dict) -> StoredTrial:
+        """From a row of :meth:`~arq_bench.campaign.ResultStore.results`."""
+        return cls(row["key"], row["seed"], row["outcome"], row["result"], row["params"], row["wall_s"])
+
+    @property
+    def summary(self) -> dict:
+        """The trial's summary (:meth:`~arq_bench.rigs.outcome.TrialSummary.as_dict`; empty for an error)."""
+        return self.result.get("summary") or {}
+
+    @property
+    def conditions(self) -> dict:
+        return self.result.get("conditions") or {}
+
+    @property
+    def variation(self) -> dict | None:
+        return self.result.get("variation")
+
+    @property
+    def draw(self) -> dict | None:
+        """The drawn numbers of its robot (under uncertainty), else None."""
+        return self.result.get("draw")
+
+    @property
+    def error(self) -> str | None:
+        return self.result.get("error")
+
+    @property
+    def errored(self) -> bool:
+        return self.outcome == "error"
+
+
+@dataclass(frozen=True)
+class CampaignRun:
+    """What :meth:`ScenarioCampaign.run` did: the campaign's name, the engine's summary, and the
+    campaign's stored trials that it asked for (ordered by key)."""
+
+    name: str
+    summary: CampaignSummary
+    trials: list[StoredTrial]
+
+    def part(self, label: str) -> list[StoredTrial]:
+        """The trials of one part of a campaign of several (keys ``label/...``: :meth:`ScenarioCampaign.of_parts`)."""
+        return [t for t in self.trials if t.key.split("/", 1)[0] == label]
+
+
+@dataclass(frozen=True)
+class ScenarioCampaign:
+    """One campaign of rig trials: its name, its trials and its configuration (see the module
+    docstring). Build it with :meth:`of` (a scenario flown by a prototype) or :meth:`of_parts`
+    (several in one campaign: the validation table's rows); run it with :meth:`run`.
+
+    Examples
+    --------
+    The recipe of ``rig run`` (``engine``: an open :class:`~arq_bench.campaign.Engine`)::
+
+        campaign = ScenarioCampaign.of(scenario, overrides, prototype, count=3)
+        done = campaign.run(store, engine)
+        rates = [t.outcome for t in done.trials]
+    """
+
+    name: str
+    trials: tuple[TrialRequest, ...]
+    config: dict
+
+    @classmethod
+    def of(cls, scenario: Scenario, overrides: dict, prototype: Prototype, count: int | None = None, *,
+           stem: str | None = None, name: str | None = None) -> ScenarioCampaign:
+        """The campaign of ``count`` trials (default: the scenario's) of a scenario loaded with
+        ``overrides``, flown by ``prototype``; named ``name``, else :func:`campaign_name` of
+        ``stem`` (default: the scenario's name). Refuses (one line) what could not run."""
+        trials = campaign_trials(scenario, overrides, prototype, count)
+        config = campaign_config(scenario, overrides, prototype)
+        return cls(name or campaign_name(stem or scenario.name, prototype, config), tuple(trials), config)
+
+    @classmethod
+    def of_parts(cls, stem: str, prototype: Prototype, parts: Mapping[str, ScenarioCampaign]) -> ScenarioCampaign:
+        """One campaign made of several (each flown by ``prototype``), keys ``label/0000``: one pool of
+        workers serves them all and a killed run resumes trial by trial. Its configuration is each
+        part's with its trial count."""
+        trials = tuple(dataclasses.replace(t, key=f"{label}/{t.key}") for label, part in parts.items()
+                       for t in part.trials)
+        config = {"rows": {label: {**part.config, "trials": len(part.trials)} for label, part in parts.items()}}
+        return cls(campaign_name(stem, prototype, config), trials, config)
+
+    def run(self, store: ResultStore, engine: Engine) -> CampaignRun:
+        """Run (or resume) the campaign on ``engine``; its stored trials back, by key."""
+        summary = run_campaign(self.name, self.trials, trial_task, store, engine, config=self.config)
+        wanted = {t.key for t in self.trials}
+        return CampaignRun(self.name, summary, [StoredTrial.of(r) for r in store.results(self.name)
+                                                if r["key"] in wanted])

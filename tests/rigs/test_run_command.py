@@ -11,6 +11,7 @@ import pytest
 import arq_bench.rigs.run as run
 from arq_bench.cli import main
 from arq_bench.cli.rig import no_contact_note
+from arq_bench.rigs.run import StoredTrial
 
 
 def _fake(outcomes: dict[int, str], detection: float | None = None):
@@ -79,8 +80,8 @@ def test_one_contact_is_enough_for_no_note(ws, monkeypatch, capsys):
 
 
 def test_the_note_names_a_false_detection_before_the_planned_contact():
-    records = [{"outcome": "no_contact", "result": {"summary": {"detection_time_s": t}, "variation": {"v": t}}}
-               for t in (1.25, 1.5)]
+    records = [StoredTrial(f"{i:04d}", i, "no_contact", {"summary": {"detection_time_s": t}, "variation": {"v": t}},
+                           {}) for i, t in enumerate((1.25, 1.5))]
     note = no_contact_note(records, lambda variation: 2.0)  # every approach planned to touch at 2.0 s
     assert "2 of them detected a collision before any contact (the earliest at 1.25 s, 0.75 s before" in note
     assert no_contact_note([], lambda v: 0.0) is None
