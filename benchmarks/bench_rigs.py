@@ -21,10 +21,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from arq_bench.campaign import ResultStore
+from arq_bench.campaign import Engine, ResultStore
 from arq_bench.physics.client import pb
 from arq_bench.physics.world import GRAVITY, Obstacle, World, obstacle_urdf
-from arq_bench.rigs.run import Prototype, run_scenario_campaign
+from arq_bench.rigs.run import Prototype, ScenarioCampaign
 from arq_bench.rigs.scenario import load_scenario
 from arq_bench.rigs.trial import run_trial
 from arq_bench.spec import load_spec
@@ -72,8 +72,8 @@ def throughput(workers: int, n: int) -> float:
     with tempfile.TemporaryDirectory() as tmp:
         with ResultStore(Path(tmp) / "bench.sqlite") as store:
             t0 = time.perf_counter()
-            run_scenario_campaign("bench", scenario, {}, store, Prototype.of(packaged()), count=n, workers=workers,
-                                  progress=False)
+            with Engine(workers, progress=False) as engine:
+                ScenarioCampaign.of(scenario, {}, Prototype.of(packaged()), n, name="bench").run(store, engine)
             return n / (time.perf_counter() - t0)
 
 

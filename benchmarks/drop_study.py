@@ -23,10 +23,10 @@ import sys
 import tempfile
 from pathlib import Path
 
-from arq_bench.campaign import ResultStore
+from arq_bench.campaign import Engine, ResultStore
 from arq_bench.physics.world import CONTACT_ERP
 from arq_bench.rigs.kinds.drop import axial_share, tilt_toward, touch_order
-from arq_bench.rigs.run import Prototype, run_scenario_campaign
+from arq_bench.rigs.run import Prototype, ScenarioCampaign
 from arq_bench.rigs.scenario import load_scenario
 from arq_bench.spec import load_spec
 from arq_bench.workspace import Workspace, packaged
@@ -79,7 +79,8 @@ def orientations(trials: int, workers: int) -> None:
           "(bottomed) | hard stop N (N·s) | cage N | body, 1st impact g | body meets floor m/s | body peak g "
           "| outcomes | upside down |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    with tempfile.TemporaryDirectory() as tmp, ResultStore(Path(tmp) / "drop.sqlite") as store:
+    with tempfile.TemporaryDirectory() as tmp, ResultStore(Path(tmp) / "drop.sqlite") as store, \
+            Engine(workers, progress=False) as engine:
         for label, (roll, pitch) in ORIENTATIONS:
             first = touch_order(spec, "no_battery", roll, pitch)[0].part
             arm = max(range(1, 5), key=lambda a: axial_share(spec, roll, pitch, a))
@@ -89,9 +90,8 @@ def orientations(trials: int, workers: int) -> None:
                              "vehicle.variant": variant, "trials.count": trials}
                 scenario = load_scenario("drop", overrides, ws)
                 prototype = Prototype.of(ws, scenario)
-                cname, _ = run_scenario_campaign(None, scenario, overrides, store, prototype, workers=workers,
-                                                 progress=False)
-                sums = [r["result"]["summary"] for r in store.results(cname) if r["outcome"] != "error"]
+                done = ScenarioCampaign.of(scenario, overrides, prototype).run(store, engine)
+                sums = [t.summary for t in done.trials if not t.errored]
                 outcomes: dict[str, int] = {}
                 for s in sums:
                     outcomes[s["outcome"]] = outcomes.get(s["outcome"], 0) + 1

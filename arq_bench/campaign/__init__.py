@@ -7,8 +7,17 @@
 Nothing here imports PyBullet: the trial function does, inside the worker.
 """
 
-from .runner import CampaignSummary, Engine, Trial, TrialSpec, reach_scheduler, run_campaign, seeded_trials
+from .runner import (
+    CampaignSummary,
+    Engine,
+    Trial,
+    TrialSpec,
+    opened,
+    reach_scheduler,
+    run_campaign,
+    seeded_trials,
+)
 from .store import DuplicateTrialError, ResultStore
 
-__all__ = ["CampaignSummary", "DuplicateTrialError", "Engine", "ResultStore", "Trial", "TrialSpec", "reach_scheduler",
-           "run_campaign", "seeded_trials"]
+__all__ = ["CampaignSummary", "DuplicateTrialError", "Engine", "ResultStore", "Trial", "TrialSpec", "opened",
+           "reach_scheduler", "run_campaign", "seeded_trials"]

@@ -33,6 +33,7 @@ import uuid
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any, Literal, Protocol
 
@@ -357,6 +358,18 @@ class Engine:
             left = [f for f in futures if not f.done()]
             if left:
                 client.cancel(left)
+
+
+@contextmanager
+def opened(engine: Engine | None) -> Iterator[Engine]:
+    """``engine`` as it is (its owner closes it), or, for None, a default :class:`Engine` (all cores,
+    a progress bar) closed at the end of the block: what a library study does when its caller
+    gives it no engine."""
+    if engine is not None:
+        yield engine
+        return
+    with Engine() as own:
+        yield own
 
 
 def _dask_client(scheduler: str, connect_timeout_s: float):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shlex
 import sys
 from pathlib import Path
 
@@ -27,7 +28,7 @@ from .common import (
 
 
 def _cmd_envelope(args) -> int:
-    from ..campaign import ResultStore
+    from ..campaign import Engine, ResultStore
     from ..rigs.scenario import load_scenario, parse_override
     from ..stats import wilson_bounds
     from ..studies.envelope import (
@@ -57,10 +58,9 @@ def _cmd_envelope(args) -> int:
               f"interval's lower bound does, and {n}/{n} gives {wilson_bounds(1.0, n)[0]:.2f}; "
               + (f"it takes --trials {least} or more" if least else "none can meet a target of 1")
               + " (the cells will be misses or undecided)")
-    with ResultStore(db) as store:
+    with ResultStore(db) as store, Engine(args.workers, args.scheduler, not args.no_progress) as engine:
         env = run_envelope(args.scenario, axes, prototype, ws, store, overrides, target=args.target,
-                           trials=args.trials, adaptive=args.adaptive, along=args.along, workers=args.workers,
-                           scheduler=args.scheduler, progress=not args.no_progress)
+                           trials=args.trials, adaptive=args.adaptive, along=args.along, engine=engine)
     written = write_envelope(env, out)
     if args.json:
         print(json.dumps(env.as_dict(), indent=2))
@@ -91,10 +91,9 @@ def _cmd_envelope(args) -> int:
 
 
 def _cmd_design_search(args) -> int:
-    from ..campaign import ResultStore
+    from ..campaign import Engine, ResultStore
     from ..rigs.scenario import parse_override
-    from ..studies.design import HELD_OUT_SEED_OFFSET, DesignAxis, Study, summary, write_best
-    from ..studies.design import figures as study_figures
+    from ..studies.design import DesignAxis, Study
     from ..studies.envelope import Axis
 
     ws = _workspace(args)
@@ -122,32 +121,13 @@ def _cmd_design_search(args) -> int:
     # (the study refuses what cannot run before the database is opened)
     study = Study(args.scenario, axes, args.objective, ws, None, base_spec=args.spec, base_overrides=overrides,
                   trials=args.trials, speeds=speeds, target=args.target, max_mass_gain=args.max_mass_gain,
-                  seed=args.seed, workers=args.workers, scheduler=args.scheduler, progress=not args.no_progress,
-                  uncertain=args.uncertain)
+                  seed=args.seed, uncertain=args.uncertain)
     _reach(args)
-    with ResultStore(db) as store:
-        study.store = store
-        opt = study.run(args.budget)
-        result = summary(study, opt)
-        if args.write and result["best"] is not None:
-            import shlex
-
-            command = "arq-bench design search " + " ".join(shlex.quote(a) for a in sys.argv[3:] if a)
-            path = write_best(study, result["best"]["values"], Path(args.write), command)
-            from ..model.urdf import build
-            from ..spec import load_spec
-
-            build(load_spec(path))
-            held = study.evaluate(result["best"]["values"], seed_offset=HELD_OUT_SEED_OFFSET)
-            base_held = study.evaluate(result["baseline"]["values"], seed_offset=HELD_OUT_SEED_OFFSET) \
-                if result["baseline"] else None
-            result["written"] = {"spec": str(path), "held_out": held.value, "held_out_details": held.details,
-                                 "baseline_held_out": base_held.value if base_held else None}
-    figures = study_figures(opt, study.folder, len(study.axes))
-    result["figures"] = [str(f) for f in figures]
-    from ..files import write_atomic
-
-    write_atomic(study.folder / "design.json", json.dumps(result, indent=2, default=str).encode())
+    command = "arq-bench design search " + " ".join(shlex.quote(a) for a in sys.argv[3:] if a)
+    with ResultStore(db) as store, Engine(args.workers, args.scheduler, not args.no_progress) as engine:
+        study.store, study.engine = store, engine
+        result = study.run(args.budget, write=args.write, command=command)
+    figures = result["figures"]
     if args.json:
         print(json.dumps(result, indent=2, default=str))
         return 0
@@ -178,8 +158,8 @@ SENSITIVITY_ROWS = 15
 
 
 def _cmd_sensitivity(args) -> int:
-    from ..campaign import ResultStore
-    from ..rigs.run import campaign_trials
+    from ..campaign import Engine, ResultStore
+    from ..rigs.run import ScenarioCampaign
     from ..rigs.scenario import load_scenario, parse_override
     from ..studies.sensitivity import NOISE, OUTCOMES, factors_of, run_sensitivity, write_sensitivity
 
@@ -188,16 +168,15 @@ def _cmd_sensitivity(args) -> int:
     scenario = load_scenario(args.scenario, overrides, ws)
     prototype = _prototype(args, ws, scenario)
     factors_of(prototype.spec, args.params)  # refuse what cannot run before the database is opened
-    campaign_trials(scenario, overrides, prototype, args.trials)
+    ScenarioCampaign.of(scenario, overrides, prototype, args.trials)
     out = check_output(args.out or ws.results_dir / f"sensitivity-{scenario.name}-{prototype.name}", "--out",
                        folder=True)
     db = check_output(args.db or ws.results_dir / "rigs.sqlite", "--db")
     _reach(args)
-    with ResultStore(db) as store:
+    with ResultStore(db) as store, Engine(args.workers, args.scheduler, not args.no_progress) as engine:
         result = run_sensitivity(args.scenario, prototype, ws, store, overrides, params=args.params,
                                  method=args.method, trials=args.trials, trajectories=args.trajectories,
-                                 samples=args.samples, keep=args.keep, workers=args.workers,
-                                 scheduler=args.scheduler, progress=not args.no_progress)
+                                 samples=args.samples, keep=args.keep, engine=engine)
     written = write_sensitivity(result, out)
     if args.json:
         print(json.dumps(result.as_dict(), indent=2))

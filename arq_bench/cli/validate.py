@@ -30,6 +30,7 @@ def _report_dir(args, ws, prototype) -> Path:
 
 
 def _cmd_validate(args) -> int:
+    from ..campaign import Engine
     from ..report.validate import run_validation
     from ..rigs.run import Prototype
 
@@ -45,8 +46,9 @@ def _cmd_validate(args) -> int:
             p = out / f"results.sqlite{suffix}"
             if p.exists():
                 p.unlink()
-    results = run_validation(out, prototype, ws, quick=args.quick, workers=args.workers, scheduler=args.scheduler,
-                             progress=not args.no_progress, baseline=baseline, uncertain=args.uncertain)
+    with Engine(args.workers, args.scheduler, not args.no_progress) as engine:
+        results = run_validation(out, prototype, ws, quick=args.quick, engine=engine, baseline=baseline,
+                                 uncertain=args.uncertain)
     if baseline is None and not prototype.is_paper_arq:  # said once the campaign ran: a refusal stays one line
         _note(f"{prototype.name} is not the paper's ARQ (values hash {prototype.digest}): its rows are not judged "
               "against the paper's figures (another robot's); give --baseline SPEC to judge them against a "

@@ -17,10 +17,10 @@ import sys
 import time
 from pathlib import Path
 
-from ..campaign import ResultStore, TrialSpec, run_campaign
+from ..campaign import Engine, ResultStore, opened
 from ..errors import ArqError
 from ..rigs.outcome import succeeded
-from ..rigs.run import Prototype, campaign_config, campaign_name, campaign_trials, trial_task
+from ..rigs.run import Prototype, ScenarioCampaign, StoredTrial
 from ..rigs.scenario import load_scenario
 from ..stamp import read_metadata, variant_filename
 from ..stats import wilson_interval
@@ -37,14 +37,14 @@ def _stats(values) -> dict | None:
             "min": min(vals), "max": max(vals), "n": len(vals)}
 
 
-def aggregate(row: Row, records: list[dict]) -> dict:
+def aggregate(row: Row, records: list[StoredTrial]) -> dict:
     """The figures of one row from its stored trials."""
-    summaries = [r["result"]["summary"] for r in records if r["outcome"] != "error"]
-    errors = [r["result"].get("error", "") for r in records if r["outcome"] == "error"]
+    summaries = [r.summary for r in records if not r.errored]
+    errors = [r.error or "" for r in records if r.errored]
     outcomes: dict[str, int] = {}
     for r in records:
-        outcomes[r["outcome"]] = outcomes.get(r["outcome"], 0) + 1
-    k = sum(succeeded(r["outcome"]) for r in records)
+        outcomes[r.outcome] = outcomes.get(r.outcome, 0) + 1
+    k = sum(succeeded(r.outcome) for r in records)
     n = len(records)
     lo, hi = wilson_interval(k, n)
     field_stats = {
@@ -58,8 +58,7 @@ def aggregate(row: Row, records: list[dict]) -> dict:
     dir_err = [abs(math.remainder(math.radians(s["direction_deg"] - s["true_direction_deg"]), 2 * math.pi))
                for s in summaries if s.get("direction_deg") is not None and s.get("true_direction_deg") is not None]
     field_stats["direction_error_deg"] = _stats(math.degrees(e) for e in dir_err)
-    field_stats["vehicle_mass_kg"] = _stats(r["result"].get("conditions", {}).get("vehicle_mass_kg")
-                                            for r in records if r["outcome"] != "error")
+    field_stats["vehicle_mass_kg"] = _stats(r.conditions.get("vehicle_mass_kg") for r in records if not r.errored)
     detected = sum(1 for s in summaries if s.get("detection_time_s") is not None)
     contacted = sum(1 for s in summaries if s.get("contact_time_s") is not None)
     return {"name": row.name, "title": row.title, "scenario": row.scenario, "overrides": row.overrides,
@@ -69,35 +68,25 @@ def aggregate(row: Row, records: list[dict]) -> dict:
             "errors": errors, "summaries": summaries}
 
 
-def validate_prototype(prototype: Prototype, workspace: Workspace, store: ResultStore, quick: bool = False,
-                       workers: int | None = None, scheduler: str | None = None, progress=True,
-                       rows=ROWS) -> dict:
+def validate_prototype(prototype: Prototype, workspace: Workspace, store: ResultStore, engine: Engine,
+                       quick: bool = False, rows=ROWS) -> dict:
     """Run (or resume) every row of the table flown by one prototype; its aggregated rows.
 
-    All rows go to the campaign engine as one campaign (keys ``row/0000``), so one pool of
-    workers serves the whole table and a killed validation resumes trial by trial. Every row
-    flies ``prototype`` (a scenario's own ``vehicle.spec`` does not apply here).
+    All rows go to the campaign engine as one campaign (keys ``row/0000``:
+    :meth:`~arq_bench.rigs.run.ScenarioCampaign.of_parts`), so one pool of workers serves the
+    whole table and a killed validation resumes trial by trial. Every row flies ``prototype`` (a
+    scenario's own ``vehicle.spec`` does not apply here).
     """
-    trials, config, scenarios = [], {"rows": {}}, {}
+    scenarios = {row.name: load_scenario(row.scenario, row.overrides, workspace) for row in rows}
+    parts = {row.name: ScenarioCampaign.of(scenarios[row.name], row.overrides, prototype,
+                                           _count(row, scenarios[row.name], quick)) for row in rows}
+    done = ScenarioCampaign.of_parts("validate_quick" if quick else "validate", prototype, parts).run(store, engine)
+    print(done.summary, file=sys.stderr, flush=True)
+    out: dict = {"prototype": _describe(prototype), "campaign": done.name, "rows": {}, "paper": {}, "criteria": {}}
     for row in rows:
-        scenario = load_scenario(row.scenario, row.overrides, workspace)
-        n = _count(row, scenario, quick)
-        scenarios[row.name] = scenario
-        config["rows"][row.name] = {**campaign_config(scenario, row.overrides, prototype), "trials": n}
-        for t in campaign_trials(scenario, row.overrides, prototype, n):
-            trials.append(TrialSpec(f"{row.name}/{t.key}", t.seed, t.params))
-    name = campaign_name("validate_quick" if quick else "validate", prototype, config)
-    summary = run_campaign(name, trials, trial_task, store, workers=workers, scheduler=scheduler,
-                           progress=progress, config=config)
-    print(summary, file=sys.stderr, flush=True)
-    records = store.results(name)
-    wanted = {t.key for t in trials}
-    out: dict = {"prototype": _describe(prototype), "campaign": name, "rows": {}, "paper": {}, "criteria": {}}
-    for row in rows:
-        mine = [r for r in records if r["key"].split("/", 1)[0] == row.name and r["key"] in wanted]
+        mine = done.part(row.name)
         agg = aggregate(row, mine)
-        agg["featured"] = next(({**r["result"], "params": r["params"]} for r in mine if "series" in r["result"]),
-                               None)
+        agg["featured"] = next(({**r.result, "params": r.params} for r in mine if "series" in r.result), None)
         out["rows"][row.name] = agg
         out["paper"][row.name] = _paper(scenarios[row.name])
         out["criteria"][row.name] = dataclasses.asdict(scenarios[row.name].criterion)
@@ -124,14 +113,15 @@ def _describe(prototype: Prototype) -> dict:
 
 
 def run_validation(out_dir: Path, prototype: Prototype | None = None, workspace: Workspace | None = None,
-                   quick: bool = False, workers: int | None = None, scheduler: str | None = None, progress=True,
-                   rows=ROWS, baseline: Prototype | None = None, uncertain: bool = False) -> dict:
+                   quick: bool = False, engine: Engine | None = None, rows=ROWS, baseline: Prototype | None = None,
+                   uncertain: bool = False) -> dict:
     """Validate a prototype (default: the workspace's default spec; workspace default: the
     packaged paper ARQ) and write the report directory; return the results. With ``baseline``,
     a second prototype's rows go beside each row of the first (both campaigns in one database,
     each resumed on its own). With ``uncertain``, the same rows flown by the prototype under
     uncertainty (each trial's robot drawn from the spec's tolerances, the same seeds) go beside
-    its nominal rows (``results["uncertain"]``)."""
+    its nominal rows (``results["uncertain"]``). ``engine``: where the trials run (default: an
+    engine of all cores, opened for this validation)."""
     workspace = workspace or packaged()
     prototype = prototype or Prototype.of(workspace)
     drawn = prototype.under_uncertainty() if uncertain else None
@@ -140,20 +130,16 @@ def run_validation(out_dir: Path, prototype: Prototype | None = None, workspace:
         if p is not None:
             for row in rows:
                 scenario = load_scenario(row.scenario, row.overrides, workspace)
-                p.check_built(scenario.vehicle.variant, scenario)
-                if p.uncertain:  # (and every robot it will draw)
-                    campaign_trials(scenario, row.overrides, p, _count(row, scenario, quick))
+                ScenarioCampaign.of(scenario, row.overrides, p, _count(row, scenario, quick))
     t0 = time.perf_counter()
     # (The store makes out_dir; a validation refused before any trial is stored leaves neither behind.)
-    with ResultStore(out_dir / "results.sqlite") as store:
+    with ResultStore(out_dir / "results.sqlite") as store, opened(engine) as engine:
         results = {"generator": f"arq-bench {__version__}", "quick": quick,
-                   **validate_prototype(prototype, workspace, store, quick, workers, scheduler, progress, rows)}
+                   **validate_prototype(prototype, workspace, store, engine, quick, rows)}
         if drawn is not None:
-            results["uncertain"] = validate_prototype(drawn, workspace, store, quick, workers, scheduler, progress,
-                                                      rows)
+            results["uncertain"] = validate_prototype(drawn, workspace, store, engine, quick, rows)
         if baseline is not None:
-            results["baseline"] = validate_prototype(baseline, workspace, store, quick, workers, scheduler,
-                                                     progress, rows)
+            results["baseline"] = validate_prototype(baseline, workspace, store, engine, quick, rows)
     results["wall_s"] = time.perf_counter() - t0
     from .write import write_report
 

@@ -95,8 +95,11 @@ class Prototype:
         from ..tuning.check import check_loops
         from .kinds import rig_classes
 
-        if scenario is None or rig_classes()[scenario.rig].motors:  # (once per body and gains)
-            check_loops(self.spec, variant=variant)
+        if scenario is None or rig_classes()[scenario.rig].motors:
+            key = (self.spec.source_path, self.spec.canonical_json, variant)
+            if key not in _LOOPS_CHECKED:  # (a few tenths of a second: once per body and gains in a process)
+                check_loops(self.spec, variant=variant)
+                _LOOPS_CHECKED.add(key)
         fresh_urdf(self.spec, variant, self.urdf_dir)
         if self.uncertain:
             check_drawable(self.spec, self.overrides)
@@ -112,6 +115,10 @@ class Prototype:
                 raise ArqError(f"{path}: missing or out of date; run `arq-bench urdf build --spec "
                                f"{self.spec.source_path}`")
 
+
+_LOOPS_CHECKED: set[tuple[str, str, str]] = set()
+"""The (spec file, spec values, variant) whose loops passed :func:`~arq_bench.tuning.check.check_loops`
+in this process (a study checks each candidate before each of its batches)."""
 
 _PAPER_DIGEST: list[str] = []
 

@@ -28,17 +28,19 @@ trials to support them (:func:`importance_gate`: at least 20, and 6 per varied n
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..campaign import Engine, opened
 from ..errors import ArqError
 from ..rigs.outcome import succeeded
-from ..rigs.run import Prototype, campaign_config, campaign_name, campaign_trials, run_scenario_campaign
+from ..rigs.run import Prototype, ScenarioCampaign
 from ..rigs.scenario import load_scenario
 from ..spec import load_spec
 from ..spec.writer import rewrite_numbers
@@ -120,13 +122,20 @@ class Evaluation:
 
 
 class Study:
-    """A design search over a scenario (see the module docstring)."""
+    """A design search over a scenario (see the module docstring).
+
+    ``Study(...).run(budget, write=...)`` is the whole procedure (what ``arq-bench design search``
+    does): the search, and with ``write`` the best candidate written as a spec, its URDFs built
+    and its objective measured again on held-out seeds, then ``design.json`` and the figures in
+    :attr:`folder`. Building the study refuses what cannot run before any database is opened;
+    ``store`` (the results database) may be set afterwards. ``engine``: where the trials run,
+    every candidate's batches on it (default: an engine of all cores, opened per :meth:`run`).
+    """
 
     def __init__(self, scenario_ref: str, axes: list[DesignAxis], objective: str, workspace: Workspace, store,
                  base_spec: str | Path | None = None, base_overrides: dict | None = None, trials: int = 10,
                  speeds: Axis | None = None, target: float = 0.95, max_mass_gain: float | None = None,
-                 seed: int = 0, workers: int | None = None, scheduler: str | None = None, progress=True,
-                 uncertain: bool = False):
+                 seed: int = 0, engine: Engine | None = None, uncertain: bool = False):
         if objective not in OBJECTIVES:
             raise ArqError(f"--objective {objective!r}: one of {', '.join(OBJECTIVES)}")
         if not axes:
@@ -140,7 +149,8 @@ class Study:
         self.base_path = workspace.spec_path(base_spec or self.scenario.vehicle.spec or None)
         self.base = load_spec(self.base_path)
         self.trials, self.target, self.max_mass_gain, self.seed = trials, target, max_mass_gain, seed
-        self.workers, self.scheduler, self.progress = workers, scheduler, progress
+        self.engine = engine
+        self._engine: Engine | None = None  # (the engine open while the study runs)
         self.uncertain = uncertain  # every candidate's trials fly robots drawn from its tolerances
         if objective == "limit-speed":
             check_meetable(target, trials)
@@ -158,8 +168,8 @@ class Study:
         slowest = {"conditions.speed_m_s": min(self.speeds.values)} if self.speeds is not None and \
             self.speeds.field == "conditions.speed_m_s" else {}
         base_proto = Prototype(self.base, urdf_dir_for(self.base_path))
-        campaign_trials(load_scenario(scenario_ref, {**self.base_overrides, **slowest}, workspace),
-                        {**self.base_overrides, **slowest}, base_proto, trials)
+        ScenarioCampaign.of(load_scenario(scenario_ref, {**self.base_overrides, **slowest}, workspace),
+                            {**self.base_overrides, **slowest}, base_proto, trials)
         key = json.dumps({"scenario": self.scenario.name, "spec": self.base.canonical_json, "objective": objective,
                           "axes": [[a.field, a.low, a.high, a.log] for a in axes], "trials": trials,
                           "speeds": list(self.speeds.values) if self.speeds else None, "target": target,
@@ -217,10 +227,13 @@ class Study:
         overrides = dict(self.base_overrides)
         if seed_offset:
             overrides["trials.seed"] = self.scenario.trials.seed + seed_offset
+        with self._engine_open() as engine:
+            return self._measure(proto, overrides, details, engine)
+
+    def _measure(self, proto: Prototype, overrides: dict, details: dict, engine: Engine) -> Evaluation:
         if self.objective == "limit-speed":
             env = run_envelope(self.scenario_ref, [self.speeds], proto, self.ws, self.store, overrides,
-                               target=self.target, trials=self.trials, adaptive=True, workers=self.workers,
-                               scheduler=self.scheduler, progress=self.progress)
+                               target=self.target, trials=self.trials, adaptive=True, engine=engine)
             (lim,) = env.limits
             speed = lim["limit_speed_m_s"]
             lowest = self.speeds.values[0]
@@ -229,28 +242,69 @@ class Study:
             value = speed if speed is not None else lowest - (self.speeds.values[1] - lowest)
             return Evaluation(value, details)
         scenario = load_scenario(self.scenario_ref, overrides, self.ws)
-        trials = campaign_trials(scenario, overrides, proto, self.trials)
-        config = campaign_config(scenario, overrides, proto)
-        name = campaign_name(f"design/{scenario.name}", proto, config)
-        run_scenario_campaign(name, scenario, overrides, self.store, proto, workers=self.workers,
-                              scheduler=self.scheduler, progress=self.progress, trials=trials)
-        wanted = {t.key for t in trials}
-        records = [r for r in self.store.results(name) if r["key"] in wanted]
+        done = ScenarioCampaign.of(scenario, overrides, proto, self.trials, stem=f"design/{scenario.name}").run(
+            self.store, engine)
+        records = done.trials
         outcomes: dict = {}
         for r in records:
-            outcomes[r["outcome"]] = outcomes.get(r["outcome"], 0) + 1
-        details.update(campaign=name, outcomes=outcomes, trials_run=len(records))
+            outcomes[r.outcome] = outcomes.get(r.outcome, 0) + 1
+        details.update(campaign=done.name, outcomes=outcomes, trials_run=len(records))
         if self.objective == "success":
-            return Evaluation(sum(succeeded(r["outcome"]) for r in records) / len(records), details)
+            return Evaluation(sum(succeeded(r.outcome) for r in records) / len(records), details)
         limit_stop, limit_cage = proto.spec.springs.hard_stop_load_limit_n, proto.spec.contact.cage_load_limit_n
-        shares = [max(r["result"]["summary"].get("peak_stop_force_n", 0.0) / limit_stop,
-                      r["result"]["summary"].get("peak_cage_force_n", 0.0) / limit_cage)
-                  for r in records if r["outcome"] != "error"]
+        shares = [max(r.summary.get("peak_stop_force_n", 0.0) / limit_stop,
+                      r.summary.get("peak_cage_force_n", 0.0) / limit_cage)
+                  for r in records if not r.errored]
         return Evaluation(sum(shares) / len(shares) if shares else None, details)
 
+    @contextlib.contextmanager
+    def _engine_open(self) -> Iterator[Engine]:
+        """The study's engine, open for the block (one opened for the outermost block, reused within)."""
+        if self._engine is not None:
+            yield self._engine
+            return
+        with opened(self.engine) as engine:
+            self._engine = engine
+            try:
+                yield engine
+            finally:
+                self._engine = None
+
     # -- the search ---------------------------------------------------------------------------
-    def run(self, budget: int):
-        """Run (or resume) the search to ``budget`` finished trials; returns the Optuna study."""
+    def run(self, budget: int, write: str | Path | None = None, command: str | None = None) -> dict:
+        """The whole design search: run (or resume) the search to ``budget`` finished trials; with
+        ``write``, save the best candidate as that new spec (:func:`write_best`; ``command`` is
+        what its changed numbers' notes name), build its URDFs and measure it and the baseline
+        again on seeds the search never saw (:data:`HELD_OUT_SEED_OFFSET`); write ``design.json``
+        and the figures into :attr:`folder`. Returns what ``design.json`` holds (:func:`summary`,
+        ``written``, ``figures``)."""
+        from ..files import write_atomic
+
+        with self._engine_open():
+            opt = self.search(budget)
+            result = summary(self, opt)
+            if write is not None and result["best"] is not None:
+                result["written"] = self.write_and_check(result, Path(write), command or f"design search {self.name}")
+        result["figures"] = [str(f) for f in figures(opt, self.folder, len(self.axes))]
+        write_atomic(self.folder / "design.json", json.dumps(result, indent=2, default=str).encode())
+        return result
+
+    def write_and_check(self, result: dict, path: Path, command: str) -> dict:
+        """Write the search's best candidate as the spec ``path``, build its URDFs, and measure it
+        and the baseline on held-out seeds; what ``design.json`` says of it."""
+        from ..model.urdf import build
+
+        written = write_best(self, result["best"]["values"], path, command)
+        build(load_spec(written))
+        with self._engine_open():
+            held = self.evaluate(result["best"]["values"], seed_offset=HELD_OUT_SEED_OFFSET)
+            base_held = self.evaluate(result["baseline"]["values"], seed_offset=HELD_OUT_SEED_OFFSET) \
+                if result["baseline"] else None
+        return {"spec": str(written), "held_out": held.value, "held_out_details": held.details,
+                "baseline_held_out": base_held.value if base_held else None}
+
+    def search(self, budget: int):
+        """Run (or resume) the search alone to ``budget`` finished trials; returns the Optuna study."""
         import warnings
 
         import optuna
@@ -290,7 +344,8 @@ class Study:
 
         done = sum(1 for t in study.trials if t.state.is_finished())
         if done < budget:
-            study.optimize(objective, n_trials=budget - done, catch=())
+            with self._engine_open():
+                study.optimize(objective, n_trials=budget - done, catch=())
         return study
 
 

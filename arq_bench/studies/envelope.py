@@ -37,9 +37,10 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..campaign import Engine, opened
 from ..errors import ArqError
 from ..rigs.outcome import succeeded
-from ..rigs.run import Prototype, campaign_config, campaign_name, campaign_trials, run_scenario_campaign
+from ..rigs.run import Prototype, ScenarioCampaign
 from ..rigs.scenario import Scenario, load_scenario
 from ..stats import Z95, wilson_bounds, wilson_interval
 from ..workspace import Workspace
@@ -261,41 +262,44 @@ class Envelope:
 
 
 class _Runner:
-    """Runs (and resumes) the campaign of a cell, to a given number of its trials."""
+    """Runs (and resumes) the campaign of a cell, to a given number of its trials, on the study's engine."""
 
-    def __init__(self, base: Scenario, ref: str, base_overrides: dict, prototype: Prototype, workspace: Workspace,
-                 store, workers, scheduler, progress):
-        self.base, self.ref, self.base_overrides = base, ref, base_overrides
-        self.prototype, self.workspace, self.store = prototype, workspace, store
-        self.workers, self.scheduler, self.progress = workers, scheduler, progress
+    def __init__(self, ref: str, base_overrides: dict, prototype: Prototype, workspace: Workspace, store,
+                 engine: Engine | None):
+        self.ref, self.base_overrides = ref, base_overrides
+        self.prototype, self.workspace, self.store, self.engine = prototype, workspace, store, engine
+        self._scenarios: dict[str, tuple[Scenario, dict]] = {}
 
     def scenario_of(self, values: dict) -> tuple[Scenario, dict]:
-        overrides = {**self.base_overrides, **values}
-        return load_scenario(self.ref, overrides, self.workspace), overrides
+        """The scenario of a cell (loaded once per cell) and its overrides."""
+        key = repr(sorted(values.items()))
+        if key not in self._scenarios:
+            overrides = {**self.base_overrides, **values}
+            self._scenarios[key] = load_scenario(self.ref, overrides, self.workspace), overrides
+        return self._scenarios[key]
+
+    def campaign(self, values: dict, n: int) -> ScenarioCampaign:
+        """The campaign of the first ``n`` trials of a cell (refuses what could not run)."""
+        scenario, overrides = self.scenario_of(values)
+        label = ",".join(f"{k.rsplit('.', 1)[-1]}={v}" for k, v in values.items())
+        return ScenarioCampaign.of(scenario, overrides, self.prototype, n, stem=f"envelope/{scenario.name}/{label}")
 
     def run(self, cell: Cell, n: int) -> None:
-        scenario, overrides = self.scenario_of(cell.values)
-        trials = campaign_trials(scenario, overrides, self.prototype, n)
-        label = ",".join(f"{k.rsplit('.', 1)[-1]}={v}" for k, v in cell.values.items())
-        config = campaign_config(scenario, overrides, self.prototype)
-        name = campaign_name(f"envelope/{scenario.name}/{label}", self.prototype, config)
-        run_scenario_campaign(name, scenario, overrides, self.store, self.prototype, workers=self.workers,
-                              scheduler=self.scheduler, progress=self.progress, trials=trials)
-        wanted = {t.key for t in trials}
-        records = [r for r in self.store.results(name) if r["key"] in wanted]
+        scenario, _ = self.scenario_of(cell.values)
+        done = self.campaign(cell.values, n).run(self.store, self.engine)
         crit = {"max_tilt_deg": scenario.criterion.max_tilt_deg}
-        cell.campaign, cell.trials = name, len(records)
-        cell.successes = sum(succeeded(r["outcome"]) for r in records)
+        cell.campaign, cell.trials = done.name, len(done.trials)
+        cell.successes = sum(succeeded(t.outcome) for t in done.trials)
         cell.outcomes, cell.causes = {}, {}
-        for r in records:
-            cell.outcomes[r["outcome"]] = cell.outcomes.get(r["outcome"], 0) + 1
-            cause = limiting_quantity(r["outcome"], r["result"].get("summary", {}), crit)
+        for t in done.trials:
+            cell.outcomes[t.outcome] = cell.outcomes.get(t.outcome, 0) + 1
+            cause = limiting_quantity(t.outcome, t.summary, crit)
             if cause is not None:
                 cell.causes[cause] = cell.causes.get(cause, 0) + 1
         cell.ci95 = wilson_interval(cell.successes, cell.trials)
 
 
-def check_axes(axes: list[Axis], runner: _Runner, trials: int | None = None) -> None:
+def check_axes(axes: list[Axis], runner: _Runner, trials: int) -> None:
     """Every value of every axis must make a valid scenario (one line naming the field if not);
     every cell's slowest approach must reach its obstacle (checked by building its trials)."""
     fields = [a.field for a in axes]
@@ -303,10 +307,9 @@ def check_axes(axes: list[Axis], runner: _Runner, trials: int | None = None) -> 
         raise ArqError(f"--vary: a field is given twice ({', '.join(fields)})")
     for a in axes:
         for v in a.values:
-            runner.scenario_of({a.field: v})
+            load_scenario(runner.ref, {**runner.base_overrides, a.field: v}, runner.workspace)
     for combo in itertools.product(*(a.values for a in axes)):  # (every cell: its approach must arrive in time)
-        scenario, overrides = runner.scenario_of(dict(zip(fields, combo)))
-        campaign_trials(scenario, overrides, runner.prototype, trials)
+        runner.campaign(dict(zip(fields, combo)), trials)
 
 
 def check_envelope(scenario_ref: str, axes: list[Axis], prototype: Prototype, workspace: Workspace,
@@ -315,14 +318,13 @@ def check_envelope(scenario_ref: str, axes: list[Axis], prototype: Prototype, wo
     of every axis a valid scenario, every cell's approach arriving within its trials."""
     base_overrides = dict(base_overrides or {})
     base = load_scenario(scenario_ref, base_overrides, workspace)
-    runner = _Runner(base, scenario_ref, base_overrides, prototype, workspace, None, None, None, False)
+    runner = _Runner(scenario_ref, base_overrides, prototype, workspace, None, None)
     check_axes(axes, runner, trials or base.trials.count)
 
 
 def run_envelope(scenario_ref: str, axes: list[Axis], prototype: Prototype, workspace: Workspace, store,
                  base_overrides: dict | None = None, target: float = 0.95, trials: int | None = None,
-                 adaptive: bool = False, along: str | None = None, workers: int | None = None,
-                 scheduler: str | None = None, progress=True) -> Envelope:
+                 adaptive: bool = False, along: str | None = None, engine: Engine | None = None) -> Envelope:
     """Run (or resume) an envelope; see the module docstring.
 
     Parameters
@@ -345,6 +347,9 @@ def run_envelope(scenario_ref: str, axes: list[Axis], prototype: Prototype, work
         Find the limit along ``along`` by bisection with curtailed cells instead of the full grid.
     along
         The speed axis (default: the varied field among :data:`SPEED_FIELDS`).
+    engine
+        Where the trials run, every cell's batches on it (default: an engine of all cores,
+        opened for this envelope).
     """
     if not 0.0 < target <= 1.0:
         raise ArqError(f"--target {target:g}: must be in (0, 1]")
@@ -352,12 +357,21 @@ def run_envelope(scenario_ref: str, axes: list[Axis], prototype: Prototype, work
         raise ArqError("envelope: give at least one --vary FIELD=...")
     base_overrides = dict(base_overrides or {})
     base = load_scenario(scenario_ref, base_overrides, workspace)
-    runner = _Runner(base, scenario_ref, base_overrides, prototype, workspace, store, workers, scheduler, progress)
     n = trials or base.trials.count
-    check_axes(axes, runner, n)
     speed = _speed_axis(axes, along)
     if adaptive and speed is None:
         raise ArqError("envelope --adaptive: vary a speed (" + " or ".join(SPEED_FIELDS) + ") or name it with --along")
+    with opened(engine) as engine:
+        runner = _Runner(scenario_ref, base_overrides, prototype, workspace, store, engine)
+        check_axes(axes, runner, n)
+        cells, limits = _run_cells(axes, speed, runner, n, target, adaptive)
+    return Envelope(base.name, {"spec": prototype.name, "spec_path": prototype.spec.source_path,
+                                "spec_sha": prototype.digest, "uncertain": prototype.uncertain},
+                    axes, target, n, adaptive, cells, limits)
+
+
+def _run_cells(axes: list[Axis], speed: Axis | None, runner: _Runner, n: int, target: float,
+               adaptive: bool) -> tuple[list[Cell], list[dict]]:
     others = [a for a in axes if a is not speed]
     cells: list[Cell] = []
     limits: list[dict] = []
@@ -378,9 +392,7 @@ def run_envelope(scenario_ref: str, axes: list[Axis], prototype: Prototype, work
                 cell.decide(target)
         cells += [c for c in column if c.trials]
         limits.append(_limit(fixed, speed, column))
-    return Envelope(base.name, {"spec": prototype.name, "spec_path": prototype.spec.source_path,
-                                "spec_sha": prototype.digest, "uncertain": prototype.uncertain},
-                    axes, target, n, adaptive, cells, limits)
+    return cells, limits
 
 
 def _speed_axis(axes: list[Axis], along: str | None) -> Axis | None:

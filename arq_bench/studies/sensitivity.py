@@ -39,6 +39,7 @@ the plumbing can be checked on analytic functions with known indices.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 import statistics
@@ -48,11 +49,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..campaign import TrialSpec, run_campaign
+from ..campaign import Engine, opened
 from ..campaign.store import to_json
 from ..errors import ArqError
 from ..rigs.outcome import succeeded
-from ..rigs.run import Prototype, campaign_config, campaign_name, campaign_trials, trial_task
+from ..rigs.run import Prototype, ScenarioCampaign, StoredTrial, campaign_config, campaign_name
 from ..rigs.scenario import load_scenario
 from ..spec.tolerance import matches
 from ..uncertainty import Draw, uncertain_numbers
@@ -260,14 +261,14 @@ def sobol(factors: Sequence[Factor], evaluate: Evaluator, samples: int, seed: in
     return result
 
 
-def point_outcomes(records: list[dict]) -> dict:
+def point_outcomes(records: list[StoredTrial]) -> dict:
     """A sample point's outcomes from its stored trials: the success rate and the mean of each
     continuous outcome over the trials that have it (trials that ended in an error are left out)."""
-    done = [r for r in records if r["outcome"] != "error"]
+    done = [r for r in records if not r.errored]
     out: dict = {"trials": len(done), "errors": len(records) - len(done)}
-    out["success"] = statistics.fmean(succeeded(r["outcome"]) for r in done) if done else None
+    out["success"] = statistics.fmean(succeeded(r.outcome) for r in done) if done else None
     for o in OUTCOMES[1:]:
-        vals = [r["result"]["summary"].get(o.key) for r in done]
+        vals = [r.summary.get(o.key) for r in done]
         vals = [v for v in vals if v is not None and math.isfinite(v)]
         out[o.key] = statistics.fmean(vals) if vals else None
     return out
@@ -275,18 +276,18 @@ def point_outcomes(records: list[dict]) -> dict:
 
 class CampaignEvaluator:
     """Evaluates sample points as seeded trials of a scenario, all the points of one design in one
-    campaign (see the module docstring)."""
+    campaign (see the module docstring), on ``engine``."""
 
     def __init__(self, scenario_ref: str, prototype: Prototype, workspace: Workspace, store, overrides: dict,
-                 trials: int, workers=None, scheduler=None, progress=True):
+                 trials: int, engine: Engine):
         self.scenario = load_scenario(scenario_ref, overrides, workspace)
         self.overrides, self.prototype, self.store = overrides, prototype, store
-        self.trials, self.workers, self.scheduler, self.progress = trials, workers, scheduler, progress
+        self.trials, self.engine = trials, engine
         self.campaigns: list[str] = []
-        # The trials of a point, for each set of seeds the noise factor picks (set 0: the scenario's).
+        # The campaign of a point, for each set of seeds the noise factor picks (set 0: the scenario's).
         seed = self.scenario.trials.seed
-        self.seed_sets = [campaign_trials(load_scenario(scenario_ref, {**overrides, "trials.seed": seed + k},
-                                                        workspace), overrides, prototype, trials)
+        self.seed_sets = [ScenarioCampaign.of(load_scenario(scenario_ref, {**overrides, "trials.seed": seed + k},
+                                                            workspace), overrides, prototype, trials)
                           for k in range(NOISE_SETS)]  # (refuses what cannot run)
 
     def __call__(self, factors: Sequence[Factor], points: list[dict]) -> list[dict]:
@@ -296,7 +297,7 @@ class CampaignEvaluator:
                                   "trials_per_point": self.trials}}
         name = campaign_name(f"sensitivity/{self.scenario.name}", self.prototype, config)
         keys = [point_key(p) for p in points]
-        specs = {}
+        trials = {}
         for key, point in zip(keys, points):
             numbers = {k: v for k, v in point.items() if k != NOISE}
             try:  # every point's robot must fit together before any is flown
@@ -304,17 +305,16 @@ class CampaignEvaluator:
             except ArqError as exc:
                 raise ArqError(f"sensitivity: the point {key}: {exc}") from None
             seeds = self.seed_sets[min(int(point.get(NOISE, 0.0) * NOISE_SETS), NOISE_SETS - 1)]
-            for t in seeds:
+            for t in seeds.trials:
                 k = f"{key}/{t.key}"
-                if k not in specs:  # (a Morris design may visit a point twice)
-                    specs[k] = TrialSpec(k, t.seed, {**t.params, "record": False, "numbers": numbers})
-        run_campaign(name, list(specs.values()), trial_task, self.store, workers=self.workers,
-                     scheduler=self.scheduler, progress=self.progress, config=config)
+                if k not in trials:  # (a Morris design may visit a point twice)
+                    # (the scenario as the stored overrides say: the seed set is in the trial's seed)
+                    trials[k] = dataclasses.replace(t, key=k, scenario=self.scenario, record=False, numbers=numbers)
+        done = ScenarioCampaign(name, tuple(trials.values()), config).run(self.store, self.engine)
         self.campaigns.append(name)
         by_point: dict[str, list] = {}
-        for r in self.store.results(name):
-            if r["key"] in specs:
-                by_point.setdefault(r["key"].split("/", 1)[0], []).append(r)
+        for t in done.trials:
+            by_point.setdefault(t.key.split("/", 1)[0], []).append(t)
         return [point_outcomes(by_point.get(k, [])) for k in keys]
 
 
@@ -336,8 +336,8 @@ class Sensitivity:
 
 def run_sensitivity(scenario_ref: str, prototype: Prototype, workspace: Workspace, store, overrides: dict | None = None,
                     params: Sequence[str] | None = None, method: str = "morris", trials: int = 2,
-                    trajectories: int = 4, samples: int = 32, keep: int = 4, workers=None, scheduler=None,
-                    progress=True, evaluate: Evaluator | None = None) -> Sensitivity:
+                    trajectories: int = 4, samples: int = 32, keep: int = 4, engine: Engine | None = None,
+                    evaluate: Evaluator | None = None) -> Sensitivity:
     """Rank the toleranced numbers of ``prototype`` by their effect on a scenario's outcomes.
 
     Parameters
@@ -356,6 +356,8 @@ def run_sensitivity(scenario_ref: str, prototype: Prototype, workspace: Workspac
         Sobol' base sample (points: samples x (survivors + 2)); a power of two.
     keep
         At most this many survivors go on to Sobol'.
+    engine
+        Where the trials run (default: an engine of all cores, opened for this study).
     evaluate
         The evaluator (default: campaigns of the scenario, :class:`CampaignEvaluator`).
     """
@@ -365,8 +367,17 @@ def run_sensitivity(scenario_ref: str, prototype: Prototype, workspace: Workspac
     if prototype.uncertain:
         raise ArqError("sensitivity: the study sets the numbers itself; fly the nominal prototype")
     factors = [*factors_of(prototype.spec, params), NOISE_FACTOR]
-    evaluator = evaluate or CampaignEvaluator(scenario_ref, prototype, workspace, store, overrides, trials, workers,
-                                              scheduler, progress)
+    if evaluate is not None:
+        return _study(scenario_ref, prototype, workspace, overrides, method, trials, trajectories, samples, keep,
+                      factors, evaluate)
+    with opened(engine) as engine:
+        evaluator = CampaignEvaluator(scenario_ref, prototype, workspace, store, overrides, trials, engine)
+        return _study(scenario_ref, prototype, workspace, overrides, method, trials, trajectories, samples, keep,
+                      factors, evaluator)
+
+
+def _study(scenario_ref, prototype, workspace, overrides, method, trials, trajectories, samples, keep, factors,
+           evaluator) -> Sensitivity:
     scenario = load_scenario(scenario_ref, overrides, workspace)
     seed = scenario.trials.seed
     screening = morris(factors, evaluator, trajectories, seed)

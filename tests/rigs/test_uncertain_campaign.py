@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from arq_bench.campaign import ResultStore
+from arq_bench.campaign import Engine, ResultStore
 from arq_bench.cli import main
 from arq_bench.report.validate import ROWS, run_validation
 from arq_bench.rigs.run import Prototype
@@ -69,8 +69,9 @@ def test_validate_puts_the_rows_under_uncertainty_beside_the_nominal_ones(ws):
     rows = tuple(r for r in ROWS if r.name == "wall_one_arm")
     workspace = Workspace(ws)
     out = ws / "results" / "report-u"
-    results = run_validation(out, Prototype.of(workspace), workspace, quick=True, progress=False, rows=rows,
-                             uncertain=True)
+    with Engine(progress=False) as engine:
+        results = run_validation(out, Prototype.of(workspace), workspace, quick=True, engine=engine, rows=rows,
+                                 uncertain=True)
     nominal, drawn = results["rows"]["wall_one_arm"], results["uncertain"]["rows"]["wall_one_arm"]
     assert nominal["trials"] == drawn["trials"] == 2
     assert drawn["stats"]["vehicle_mass_kg"]["sd"] > 0 and nominal["stats"]["vehicle_mass_kg"]["sd"] == 0
@@ -91,9 +92,9 @@ def test_an_envelope_under_uncertainty_flies_drawn_robots_in_its_cells(ws):
     workspace = Workspace(ws)
     proto = Prototype.of(workspace, uncertain=True)
     cheap = {k: float(v) for k, v in (s.split("=") for s in CHEAP[1::2])}
-    with ResultStore(ws / "results" / "envelope.sqlite") as store:
+    with ResultStore(ws / "results" / "envelope.sqlite") as store, Engine(progress=False) as engine:
         env = run_envelope("wall_one_arm", [Axis.parse("conditions.speed_m_s=2.5")], proto, workspace, store, cheap,
-                           trials=2, progress=False)
+                           trials=2, engine=engine)
         (cell,) = env.cells
         records = store.results(cell.campaign)
     assert env.prototype["uncertain"] is True and "-uncertain-" in cell.campaign

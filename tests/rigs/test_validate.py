@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+from arq_bench.campaign import Engine
 from arq_bench.report.validate import ROWS, run_validation
 from arq_bench.stats import wilson_interval
 
@@ -16,7 +17,7 @@ def test_wilson_interval_against_hand_values():
 
 def test_a_reduced_validation_writes_the_report_and_resumes(tmp_path):
     rows = tuple(r for r in ROWS if r.name in ("wall_one_arm", "passive_hit"))
-    results = run_validation(tmp_path, quick=True, workers=1, progress=False, rows=rows)
+    results = run_validation(tmp_path, quick=True, engine=Engine(workers=1, progress=False), rows=rows)
     assert set(results["rows"]) == {"wall_one_arm", "passive_hit"}
     report = (tmp_path / "report.md").read_text()
     assert "| Wall, one arm | 8/10 |" in report
@@ -33,5 +34,5 @@ def test_a_reduced_validation_writes_the_report_and_resumes(tmp_path):
     for figure in ("tracking_wall_one_arm.png", "hall_wall_one_arm.png", "snapshots_wall_one_arm.png"):
         assert (tmp_path / figure).stat().st_size > 10_000
     # Run again: every trial is already stored, nothing is run twice.
-    again = run_validation(tmp_path, quick=True, workers=1, progress=False, rows=rows)
+    again = run_validation(tmp_path, quick=True, engine=Engine(workers=1, progress=False), rows=rows)
     assert again["rows"]["wall_one_arm"]["trials"] == 2

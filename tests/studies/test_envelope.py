@@ -9,7 +9,7 @@ import math
 
 import pytest
 
-from arq_bench.campaign import ResultStore
+from arq_bench.campaign import Engine, ResultStore
 from arq_bench.cli import main
 from arq_bench.errors import ArqError
 from arq_bench.rigs.run import Prototype
@@ -126,11 +126,12 @@ def test_the_adaptive_search_finds_the_grids_limit_with_a_third_of_its_trials(tm
     ws = packaged(tmp_path)
     proto = Prototype.of(ws)
     speed = Axis.parse("conditions.speed_m_s=2.5:5.25:0.25")
-    with ResultStore(tmp_path / "grid.sqlite") as store:
-        grid = run_envelope("wall_one_arm", [speed], proto, ws, store, target=0.7, trials=10, progress=False)
-    with ResultStore(tmp_path / "adaptive.sqlite") as store:
-        fast = run_envelope("wall_one_arm", [speed], proto, ws, store, target=0.7, trials=10, adaptive=True,
-                            progress=False)
+    with Engine(progress=False) as engine:
+        with ResultStore(tmp_path / "grid.sqlite") as store:
+            grid = run_envelope("wall_one_arm", [speed], proto, ws, store, target=0.7, trials=10, engine=engine)
+        with ResultStore(tmp_path / "adaptive.sqlite") as store:
+            fast = run_envelope("wall_one_arm", [speed], proto, ws, store, target=0.7, trials=10, adaptive=True,
+                                engine=engine)
     (g,), (a,) = grid.limits, fast.limits
     grid_trials = sum(c.trials for c in grid.cells)
     fast_trials = sum(c.trials for c in fast.cells)
