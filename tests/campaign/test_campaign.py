@@ -11,11 +11,12 @@ import subprocess
 import sys
 import time
 from collections import Counter
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
-from arq_bench.campaign import DuplicateTrialError, ResultStore, TrialSpec, run_campaign, seeded_trials
+from arq_bench.campaign import DuplicateTrialError, Engine, ResultStore, TrialSpec, run_campaign, seeded_trials
 from arq_bench.campaign._testing import EXECUTION_LOG_ENV, RUN_LABEL_ENV, sleepy_trial, wall_variation
 from arq_bench.errors import ArqError
 
@@ -287,3 +288,37 @@ def test_different_campaigns_started_at_once_on_a_new_database_all_finish(tmp_pa
     assert [p.returncode for p in procs] == [0] * 6, [err for _, err in results]
     for k in range(6):
         assert _row_counts(db, f"cell_{k}") == (6, 6)
+
+
+def test_one_engine_serves_every_campaign_of_a_study_with_the_same_workers(tmp_path):
+    """A study's batches reuse the engine's pool: the second campaign runs in the processes that ran
+    the first (no pool started per batch), and gives what a campaign on its own engine gives."""
+    log = tmp_path / "executions.txt"
+    with ResultStore(tmp_path / "study.sqlite") as store, Engine(workers=2, progress=False) as engine:
+        first = run_campaign("cell-a", _trials(4, log=str(log)), sleepy_trial, store, engine)
+        second = run_campaign("cell-b", _trials(4, log=str(log)), sleepy_trial, store, engine)
+        together = store.results("cell-b")
+    assert first.ran == second.ran == 4 and first.engine == second.engine == "process pool (2 workers)"
+    pids = [line.split()[2] for line in log.read_text().splitlines()]
+    assert len(pids) == 8 and len(set(pids)) <= 2 and str(os.getpid()) not in pids
+    with ResultStore(tmp_path / "alone.sqlite") as store:
+        run_campaign("cell-b", _trials(4, log=str(log)), sleepy_trial, store, workers=2, progress=False)
+        alone = store.results("cell-b")
+    assert _comparable(together) == _comparable(alone)
+
+
+@dataclass(frozen=True)
+class _Weighted:
+    key: str
+    seed: int
+    params: dict
+    weight: float = 0.0
+
+
+def test_the_heaviest_trials_are_started_first(tmp_path):
+    log = tmp_path / "executions.txt"
+    trials = [_Weighted(f"{i:04d}", i, {"sleep_s": 0.0, "log": str(log)}, weight=float(i == 2)) for i in range(4)]
+    with ResultStore(tmp_path / "w.sqlite") as store, Engine(workers=1, progress=False) as engine:
+        run_campaign("weighted", trials, sleepy_trial, store, engine)
+        assert [r["key"] for r in store.results("weighted")] == ["0000", "0001", "0002", "0003"]
+    assert [line.split()[1] for line in log.read_text().splitlines()] == ["0002", "0000", "0001", "0003"]
