@@ -153,22 +153,32 @@ def seeded_trials(base_seed: int, n: int,
 
 
 # ---- running one trial (in a worker) ------------------------------------------------------------
-def _run_one(trial_fn: TrialFn, spec: Trial) -> tuple[dict[str, Any], float]:
-    """``(result, wall_s)`` of one trial; a trial that raises or returns a bad result gives outcome "error".
+@dataclass(frozen=True)
+class _Done:
+    """A finished trial as it travels back: its outcome and its result already as JSON text (the
+    worker encodes it once, which also checks it; the campaign process stores the text as it is)."""
+
+    outcome: str
+    result_json: str
+    wall_s: float
+
+
+def _run_one(trial_fn: TrialFn, spec: Trial) -> _Done:
+    """One trial's :class:`_Done`; a trial that raises or returns a bad result gives outcome "error".
 
     Runs where the trial runs (worker, cluster node or this process), so the traceback and the
-    JSON check happen there and only plain data travels back.
+    JSON encoding happen there and only plain text travels back.
     """
     t0 = time.perf_counter()
     try:
         result = trial_fn(spec)
         if not isinstance(result, dict) or not isinstance(result.get("outcome"), str):
             raise TypeError(f"the trial function returned {type(result).__name__} without a str 'outcome'")
-        to_json(result)
+        text = to_json(result)
     except Exception as exc:  # the campaign goes on; the error is stored with the trial
-        result = {"outcome": "error", "error": f"{type(exc).__name__}: {exc}",
-                  "traceback": traceback.format_exc()}
-    return result, time.perf_counter() - t0
+        result = {"outcome": "error", "error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc()}
+        text = to_json(result)
+    return _Done(str(result["outcome"]), text, time.perf_counter() - t0)
 
 
 def _qualname(fn: Callable) -> str:
@@ -280,10 +290,10 @@ class Engine:
     def _in_process(self, todo: int) -> bool:
         return self.workers == 1 or (self._pool is None and todo <= 1)
 
-    def run(self, trial_fn: TrialFn, todo: Sequence[Any]) -> Iterator[tuple[Any, dict, float]]:
+    def run(self, trial_fn: TrialFn, todo: Sequence[Any]) -> Iterator[tuple[Any, _Done]]:
         """Start ``todo`` now (before the caller starts its progress bar's and heartbeat's threads,
         so a new pool's workers are forked from a single-threaded process); the returned iterator
-        yields ``(trial, result, wall_s)`` as trials finish. Closing it early cancels the trials
+        yields ``(trial, done)`` as trials finish. Closing it early cancels the trials
         not started."""
         todo = sorted(todo, key=_weight, reverse=True)  # (stable: equal weights keep their order)
         if not todo:
@@ -291,7 +301,7 @@ class Engine:
         if self.scheduler is not None:
             return self._dask(trial_fn, todo)
         if self._in_process(len(todo)):
-            return ((trial, *_run_one(trial_fn, trial)) for trial in todo)
+            return ((trial, _run_one(trial_fn, trial)) for trial in todo)
         if self._pool is None:
             self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=_pool_context(),
                                              initializer=_exit_with_campaign, initargs=(os.getpid(),))
@@ -307,11 +317,11 @@ class Engine:
             self._pool.shutdown(wait=False, cancel_futures=True)
             self._pool = None
 
-    def _pool_results(self, futures: dict) -> Iterator[tuple[Any, dict, float]]:
+    def _pool_results(self, futures: dict) -> Iterator[tuple[Any, _Done]]:
         try:
             for fut in as_completed(futures):
                 try:
-                    result, wall_s = fut.result()
+                    done = fut.result()
                 except BrokenProcessPool as exc:
                     # A worker died (a segfault in native code, the OOM killer). Which trial killed it
                     # is unknown, so nothing more is recorded; the finished trials are committed.
@@ -319,12 +329,12 @@ class Engine:
                     raise ArqError("a campaign worker process died (a crash in the trial code or out of "
                                    "memory); the finished trials are stored, run the campaign again to "
                                    "resume") from exc
-                yield futures[fut], result, wall_s
+                yield futures[fut], done
         finally:
             for fut in futures:  # (interrupted: the trials not started are not run)
                 fut.cancel()
 
-    def _dask(self, trial_fn: TrialFn, todo: Sequence[Any]) -> Iterator[tuple[Any, dict, float]]:
+    def _dask(self, trial_fn: TrialFn, todo: Sequence[Any]) -> Iterator[tuple[Any, _Done]]:
         if self._client is None:
             self._client = _dask_client(self.scheduler, self.connect_timeout_s)
         client = self._client
@@ -334,7 +344,7 @@ class Engine:
                    for trial in todo}
         return self._dask_results(futures)
 
-    def _dask_results(self, futures: dict) -> Iterator[tuple[Any, dict, float]]:
+    def _dask_results(self, futures: dict) -> Iterator[tuple[Any, _Done]]:
         from dask.distributed import as_completed as dask_as_completed
 
         client = self._client
@@ -342,7 +352,7 @@ class Engine:
             # loop=: the client is not the process-wide default, so as_completed must be told its loop.
             for fut in dask_as_completed(list(futures), loop=client.loop):
                 try:
-                    result, wall_s = fut.result()
+                    done = fut.result()
                 except Exception as exc:
                     # _run_one catches what the trial raises, so this is the cluster's own verdict:
                     # KilledWorker (the trial took its worker down on every allowed try) is the
@@ -351,8 +361,8 @@ class Engine:
                         raise ArqError(f"the Dask cluster at {self.scheduler} failed: {type(exc).__name__}: "
                                        f"{exc}; the finished trials are stored, run the campaign again to "
                                        "resume") from exc
-                    result, wall_s = {"outcome": "error", "error": f"KilledWorker: {exc}"}, 0.0
-                yield futures[fut], result, wall_s
+                    done = _Done("error", to_json({"outcome": "error", "error": f"KilledWorker: {exc}"}), 0.0)
+                yield futures[fut], done
                 fut.release()
         finally:
             left = [f for f in futures if not f.done()]
@@ -464,8 +474,8 @@ def _run_claimed(name, trials, trial_fn, store, engine: Engine, t0):
     bar = _progress_bar(name, len(trials), len(trials) - len(todo), engine.progress)
     ran = 0
     try:
-        for trial, result, wall_s in finished:
-            store.add_result(name, trial.key, trial.seed, trial.params, result, wall_s)
+        for trial, done in finished:
+            store.add_encoded(name, trial.key, trial.seed, trial.params, done.outcome, done.result_json, done.wall_s)
             ran += 1
             bar.update(1)
     finally:

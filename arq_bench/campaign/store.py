@@ -237,9 +237,13 @@ class ResultStore:
         DuplicateTrialError
             If ``key`` is already stored for ``campaign``.
         """
+        self.add_encoded(campaign, key, seed, params, str(result["outcome"]), to_json(result), wall_s)
+
+    def add_encoded(self, campaign: str, key: str, seed: int, params: dict[str, Any], outcome: str,
+                    result_json: str, wall_s: float) -> None:
+        """:meth:`add_result` of a result already encoded (:func:`to_json`, as a worker sends it back)."""
         cid = self._campaign_id(campaign)
-        row = (cid, key, int(seed), to_json(params), to_json(result), str(result["outcome"]),
-               float(wall_s), _now())
+        row = (cid, key, int(seed), to_json(params), result_json, outcome, float(wall_s), _now())
         try:
             with self._transaction():
                 self._db.execute("DELETE FROM trials WHERE campaign = ? AND key = ? AND outcome = 'error'", (cid, key))
