@@ -83,6 +83,32 @@ def test_a_search_writes_the_best_design_and_a_killed_search_resumes(tmp_path, c
         assert Path(png).stat().st_size > 5_000
 
 
+def test_a_library_caller_of_study_run_gets_what_the_command_gets(tmp_path):
+    """Study.run is the whole procedure: the search, the best written as a spec and built, it and
+    the baseline measured on held-out seeds, design.json in the study's folder."""
+    from arq_bench.campaign import Engine, ResultStore
+    from arq_bench.studies.design import Study
+    from arq_bench.workspace import Workspace
+
+    assert main(["init", str(tmp_path / "ws")]) == 0
+    ws = Workspace(tmp_path / "ws")
+    cheap = {"conditions.run_up_m": 1.0, "conditions.cruise_s": 0.1}
+    study = Study("wall_one_arm", [DesignAxis.parse("springs.stiffness_n_m=8000:16000")], "success", ws, None,
+                  base_overrides=cheap, trials=2, seed=1)
+    with ResultStore(ws.results_dir / "rigs.sqlite") as store, Engine(workers=1, progress=False) as engine:
+        study.store, study.engine = store, engine
+        result = study.run(2, write=ws.cad_dir / "lib.toml", command="a test")
+    assert result["finished"] == 2 and result["best"] is not None
+    assert json.loads((study.folder / "design.json").read_text()) == json.loads(json.dumps(result, default=str))
+    written = load_spec(ws.cad_dir / "lib.toml")
+    assert written.springs.stiffness_n_m == pytest.approx(result["best"]["values"]["springs.stiffness_n_m"])
+    assert written.provenance["springs.stiffness_n_m"].note.startswith("a test")
+    assert (ws.root / "urdf" / "lib.urdf").is_file()
+    held = result["written"]["held_out_details"]
+    assert result["written"]["held_out"] is not None and held["trials_run"] == 2
+    assert held["campaign"] != result["best"]["details"]["campaign"]  # (other seeds: another campaign)
+
+
 def test_a_search_under_uncertainty_flies_each_candidate_drawn_per_trial(tmp_path, capsys):
     """--uncertain: every candidate's campaign is an uncertain one (its name says so), each trial
     flies the robot its seed draws (the spec with the candidate's numbers, then the draw), the
