@@ -278,6 +278,15 @@ class Engine:
             self._client.close()
             self._client = None
 
+    def start(self) -> Engine:
+        """Start the workers now rather than at the first batch that needs them: a caller about to
+        start threads of its own (Optuna's heartbeat, in a design search) calls it first, so the
+        workers are still forked from a single-threaded process. Nothing for one worker or Dask."""
+        if self._pool is None and self.workers > 1 and self.scheduler is None:
+            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=_pool_context(),
+                                             initializer=_exit_with_campaign, initargs=(os.getpid(),))
+        return self
+
     def describe(self, todo: int) -> str:
         """What runs a batch of ``todo`` trials: ``"in-process"``, ``"process pool (N workers)"``
         or ``"dask tcp://..."``."""
@@ -302,9 +311,7 @@ class Engine:
             return self._dask(trial_fn, todo)
         if self._in_process(len(todo)):
             return ((trial, _run_one(trial_fn, trial)) for trial in todo)
-        if self._pool is None:
-            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=_pool_context(),
-                                             initializer=_exit_with_campaign, initargs=(os.getpid(),))
+        self.start()
         try:
             futures = {self._pool.submit(_run_one, trial_fn, trial): trial for trial in todo}
         except BaseException:

@@ -344,7 +344,8 @@ class Study:
 
         done = sum(1 for t in study.trials if t.state.is_finished())
         if done < budget:
-            with self._engine_open():
+            with self._engine_open() as engine:
+                engine.start()  # (before Optuna's heartbeat thread: the workers forked from one thread)
                 study.optimize(objective, n_trials=budget - done, catch=())
         return study
 
