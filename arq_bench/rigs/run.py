@@ -132,10 +132,6 @@ def paper_arq_digest() -> str:
     return _PAPER_DIGEST[0]
 
 
-RECORDED_TRIAL = 0
-"""The trial of a campaign whose time series is kept (for the report's plots)."""
-
-
 def _travelled(path: str, overrides: dict, urdf_dir: str, uncertain: bool, digest: str) -> Prototype:
     """A :class:`Prototype` as it arrives in a worker (:meth:`Prototype.__reduce__`)."""
     prototype = Prototype(load_spec(path, overrides or None), Path(urdf_dir), dict(overrides), uncertain)

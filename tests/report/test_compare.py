@@ -51,6 +51,7 @@ def test_a_row_agrees_only_when_every_figure_is_within_its_tolerance(intensity, 
 # -- a prototype that is not the paper's ARQ: judged against its baseline -----------------------------
 
 from arq_bench.report.validate import ROWS, aggregate  # noqa: E402
+from arq_bench.rigs.run import StoredTrial  # noqa: E402
 from arq_bench.stats import mean_difference, rate_difference  # noqa: E402
 
 WALL = next(r for r in ROWS if r.name == "wall_one_arm")
@@ -80,10 +81,10 @@ def test_the_figures_difference_interval_is_welchs():
     assert mean_difference(one, stats[1])["ci95"] is None and mean_difference(None, one) is None
 
 
-def _records(trials) -> list[dict]:
-    """Stored trial records as the campaign store returns them: (outcome, summary figures)."""
-    return [{"key": f"wall_one_arm/{i:04d}", "outcome": o,
-             "result": {"summary": {"outcome": o, **figs}, "conditions": {"vehicle_mass_kg": 1.42}}}
+def _records(trials) -> list[StoredTrial]:
+    """Stored trials as a campaign gives them back: (outcome, summary figures)."""
+    return [StoredTrial(f"wall_one_arm/{i:04d}", i, o, {"summary": {"outcome": o, **figs},
+                                                       "conditions": {"vehicle_mass_kg": 1.42}}, {})
             for i, (o, figs) in enumerate(trials)]
 
 
