@@ -632,22 +632,33 @@ def _detection_limited(req: SizingRequest, zeta: float, f0_min: float, design: D
     minimum already fails detection or the largest preload share passes it (the share
     families cover both)."""
     need = req.detection_safety * req.detection_threshold
-    last = None
+
+    def detects(d: Design, f0: float) -> bool:
+        return _reads(req, Spring(d.spring.stiffness_n_m, d.spring.damping_n_s_m, f0), req.detect_from_m_s, need)
+
+    return settle_preload(f0_min, design, detects,
+                          ceiling=lambda d: req.max_preload_share * d.spring.stiffness_n_m * req.stroke_m,
+                          relimit=lambda f0: _stroke_limited(req, zeta, lambda k: f0))
+
+
+def settle_preload(f0_min: float, start, detects, ceiling, relimit):
+    """The detection-limited search shared by the nominal and the robust sizing.
+
+    From ``start`` (a design), alternately the preload between ``f0_min`` and ``ceiling(design)``
+    at which ``detects(design, preload)`` just holds (bisection, ``BISECTION_STEPS``) and the
+    design ``relimit(preload)`` for it, until the preload settles (``DETECTION_PRELOAD_REL``, at
+    most ``DETECTION_ROUNDS`` rounds). None when ``f0_min`` already fails or the ceiling passes."""
+    last, design = None, start
     for _ in range(DETECTION_ROUNDS):
-        k, c = design.spring.stiffness_n_m, design.spring.damping_n_s_m
-
-        def detects(f0, k=k, c=c):
-            return _reads(req, Spring(k, c, f0), req.detect_from_m_s, need)
-
-        lo, hi = f0_min, req.max_preload_share * k * req.stroke_m
-        if hi <= lo or not detects(lo) or detects(hi):
+        lo, hi = f0_min, ceiling(design)
+        if hi <= lo or not detects(design, lo) or detects(design, hi):
             return None
         for _ in range(BISECTION_STEPS):
             mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if detects(mid) else (lo, mid)
+            lo, hi = (mid, hi) if detects(design, mid) else (lo, mid)
         if last is not None and abs(lo - last) <= DETECTION_PRELOAD_REL * last:
             break
-        design, last = _stroke_limited(req, zeta, lambda k, f0=lo: f0), lo
+        design, last = relimit(lo), lo
     return design
 
 

@@ -34,8 +34,6 @@ import numpy as np
 
 from .design import (
     BISECTION_STEPS,
-    DETECTION_PRELOAD_REL,
-    DETECTION_ROUNDS,
     K_RANGE_N_M,
     PRELOAD_FRACTIONS,
     ZETA_GRID,
@@ -48,6 +46,7 @@ from .design import (
     evaluate,
     free_flight_load,
     recommend,
+    settle_preload,
 )
 from .model import impact_response
 
@@ -208,21 +207,14 @@ def _robust_detection_limited(req: SizingRequest, zeta: float, f0_min: float, st
     """As :func:`~arq_bench.springs.design._detection_limited`, with the slowest collision detected
     at every box corner."""
     need = req.detection_safety * req.detection_threshold
-    last, sp = None, start
-    for _ in range(DETECTION_ROUNDS):
-        def detects(f0, sp=sp):  # (the nominal search's own reading of the detection: design._reads)
-            return all(_reads(req, c, req.detect_from_m_s, need) for c in _corners(replace(sp, preload_n=f0), tol))
 
-        lo, hi = f0_min, req.max_preload_share * sp.stiffness_n_m * (1 - tol.stiffness_rel) * req.stroke_m
-        if hi <= lo or not detects(lo) or detects(hi):
-            return None
-        for _ in range(BISECTION_STEPS):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if detects(mid) else (lo, mid)
-        if last is not None and abs(lo - last) <= DETECTION_PRELOAD_REL * last:
-            break
-        sp, last = _robust_stroke_limited(req, zeta, lambda k, f0=lo: f0, tol), lo
-    return sp
+    def detects(sp: Spring, f0: float) -> bool:  # (the nominal search's own reading of the detection)
+        return all(_reads(req, c, req.detect_from_m_s, need) for c in _corners(replace(sp, preload_n=f0), tol))
+
+    return settle_preload(f0_min, start, detects,
+                          ceiling=lambda sp: req.max_preload_share * sp.stiffness_n_m * (1 - tol.stiffness_rel)
+                          * req.stroke_m,
+                          relimit=lambda f0: _robust_stroke_limited(req, zeta, lambda k: f0, tol))
 
 
 @dataclass
