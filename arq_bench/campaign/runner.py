@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from ..errors import ArqError
-from .store import LEASE_BEAT_S, ResultStore, to_json
+from .store import ERROR_OUTCOME, LEASE_BEAT_S, ResultStore, to_json
 
 TrialFn = Callable[["TrialSpec"], dict[str, Any]]
 
@@ -150,7 +150,7 @@ def _run_one(trial_fn: TrialFn, spec: TrialSpec) -> tuple[dict[str, Any], float]
             raise TypeError(f"the trial function returned {type(result).__name__} without a str 'outcome'")
         to_json(result)
     except Exception as exc:  # the campaign goes on; the error is stored with the trial
-        result = {"outcome": "error", "error": f"{type(exc).__name__}: {exc}",
+        result = {"outcome": ERROR_OUTCOME, "error": f"{type(exc).__name__}: {exc}",
                   "traceback": traceback.format_exc()}
     return result, time.perf_counter() - t0
 
@@ -266,7 +266,7 @@ def _dask(trial_fn: TrialFn, todo: Sequence[TrialSpec], scheduler: str,
                 if type(exc).__name__ != "KilledWorker":
                     raise ArqError(f"the Dask cluster at {scheduler} failed: {type(exc).__name__}: {exc}; "
                                    f"the finished trials are stored, run the campaign again to resume") from exc
-                result, wall_s = {"outcome": "error", "error": f"KilledWorker: {exc}"}, 0.0
+                result, wall_s = {"outcome": ERROR_OUTCOME, "error": f"KilledWorker: {exc}"}, 0.0
             yield futures[fut], result, wall_s
             fut.release()
     finally:

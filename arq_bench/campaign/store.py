@@ -31,6 +31,10 @@ from typing import Any
 
 from ..errors import ArqError
 
+ERROR_OUTCOME = "error"
+"""The outcome stored for a trial that raised (or returned no result): not done, a resume runs it
+again (the rigs' :class:`arq_bench.rigs.outcome.Outcome` has it as ``ERROR``)."""
+
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS campaigns (
     id      INTEGER PRIMARY KEY,
@@ -242,7 +246,8 @@ class ResultStore:
                float(wall_s), _now())
         try:
             with self._transaction():
-                self._db.execute("DELETE FROM trials WHERE campaign = ? AND key = ? AND outcome = 'error'", (cid, key))
+                self._db.execute("DELETE FROM trials WHERE campaign = ? AND key = ? AND outcome = ?",
+                                 (cid, key, ERROR_OUTCOME))
                 self._db.execute("INSERT INTO trials VALUES (?, ?, ?, ?, ?, ?, ?, ?)", row)
         except sqlite3.IntegrityError as exc:
             raise DuplicateTrialError(f"trial '{key}' of campaign '{campaign}' is already in "
@@ -263,7 +268,7 @@ class ResultStore:
         a trial stored as an error is not done: a resume runs it again."""
         rows = self._db.execute(
             "SELECT t.key FROM trials t JOIN campaigns c ON t.campaign = c.id WHERE c.name = ? "
-            "AND t.outcome != 'error'", (campaign,)).fetchall()
+            "AND t.outcome != ?", (campaign, ERROR_OUTCOME)).fetchall()
         return {r[0] for r in rows}
 
     def results(self, campaign: str) -> list[dict[str, Any]]:

@@ -1,4 +1,7 @@
-"""``arq-bench rig run``: a campaign of one scenario on the virtual test rigs."""
+"""``arq-bench rig run``: a campaign of one scenario on the virtual test rigs; ``rig list``: the rigs.
+
+Neither names a rig: what a rig is and how a trial of it reads in a line are the rig's own
+(:func:`arq_bench.rigs.kinds.rig_classes`, :meth:`~arq_bench.rigs.kinds.base.Rig.trial_line`)."""
 
 from __future__ import annotations
 
@@ -23,12 +26,21 @@ from .common import (
 )
 
 
-def _num(v, scale: float = 1.0, fmt: str = ".2f") -> str:
-    return "-" if v is None else format(v * scale, fmt)
+def _cmd_rig_list(args) -> int:
+    """``rig list``: every rig a scenario can name (``rig = "..."``), with its one line."""
+    from ..rigs.kinds import rig_classes
+
+    rigs = rig_classes()
+    width = max(map(len, rigs))
+    for name, cls in sorted(rigs.items()):
+        print(f"{name:{width}s}  {cls.description}")
+    return 0
 
 
 def _cmd_rig_run(args) -> int:
     from ..campaign import ResultStore
+    from ..rigs.kinds import rig_classes
+    from ..rigs.outcome import Outcome
     from ..rigs.run import campaign_trials, run_scenario_campaign
     from ..rigs.scenario import load_scenario, parse_override
     from ..rigs.trial import planned_contact_s
@@ -61,29 +73,14 @@ def _cmd_rig_run(args) -> int:
                                      for r in records]}, indent=2))
         return status
     print(summary)
+    rigs = rig_classes()
     for rec in records:
         s = rec["result"].get("summary", {})
-        if rec["outcome"] == "error":
+        if rec["outcome"] == Outcome.ERROR:
             print(f"  trial {rec['key']}: error: {rec['result'].get('error')}")
             continue
-        if s.get("rig") == "drop":
-            q = max(s.get("max_compression_m") or [0.0])
-            print(f"  trial {rec['key']}: {rec['outcome']:10s} first on the floor {s.get('first_contact_part')} at "
-                  f"{_num(s.get('contact_speed_m_s'))} m/s, arm in {q * 1e3:.1f} mm, "
-                  f"hard stop {_num(s.get('peak_stop_impulse_n_s'), fmt='.3f')} N s, "
-                  f"cage {_num(s.get('peak_cage_force_n'), fmt='.0f')} N, "
-                  f"body {_num(s.get('first_impact_peak_acc_m_s2'), 1 / 9.81, '.0f')} g before it touches, "
-                  f"meets the floor at {_num(s.get('body_touchdown_speed_m_s'))} m/s, "
-                  f"{_num(s.get('peak_body_acc_m_s2'), 1 / 9.81, '.0f')} g, "
-                  f"end tilt {_num(s.get('end_tilt_deg'), fmt='.0f')} deg")
-            continue
-        print(f"  trial {rec['key']}: {rec['outcome']:10s} speed {_num(s.get('contact_speed_m_s'))} m/s, "
-              f"C_B {_num(s.get('intensity'))}, Psi_B {_num(s.get('direction_deg'), fmt='.0f')} deg "
-              f"(true {_num(s.get('true_direction_deg'), fmt='.0f')}), "
-              f"stop {_num(s.get('full_stop_after_contact_s'), 1e3, '.0f')} ms, "
-              f"hover again {_num(s.get('hover_again_s'))} s, "
-              f"max tilt {_num(s.get('max_tilt_deg'), fmt='.0f')} deg")
-    masses = [r["result"]["conditions"].get("vehicle_mass_kg") for r in records if r["outcome"] != "error"]
+        print(f"  trial {rec['key']}: {rigs[s.get('rig', scenario.rig)].trial_line(rec['outcome'], s)}")
+    masses = [r["result"]["conditions"].get("vehicle_mass_kg") for r in records if r["outcome"] != Outcome.ERROR]
     masses = [m for m in masses if m]
     grams = "" if not masses else f", {min(masses) * 1e3:.0f} g" if max(masses) - min(masses) < 5e-4 else (
         f", {min(masses) * 1e3:.0f}-{max(masses) * 1e3:.0f} g")
@@ -116,7 +113,9 @@ def no_contact_note(records: list[dict], planned_contact) -> str | None:
     """One line when every trial of a campaign ended ``no_contact`` (the robot never touched the
     obstacle), with what that usually means; None otherwise. ``planned_contact(variation)``: when
     a trial's approach was planned to reach the obstacle (s), to tell a detection before it."""
-    if not records or any(r["outcome"] != "no_contact" for r in records):
+    from ..rigs.outcome import Outcome
+
+    if not records or any(r["outcome"] != Outcome.NO_CONTACT for r in records):
         return None
     early = []
     for r in records:
@@ -160,3 +159,5 @@ def add_parser(sub, parser_class) -> None:
                         "RATE (0 to 1)")
     no_progress_arg(r)
     r.set_defaults(func=_cmd_rig_run)
+    rl = rsub.add_parser("list", help="list the rigs a scenario can name, one line each")
+    rl.set_defaults(func=_cmd_rig_list)

@@ -17,9 +17,17 @@ are due, in the schedule's order, then steps the world:
                  normalized motor commands the world applies until the next tick (and the
                  world's rotor drag of ``fidelity.rotor_drag`` is set from the state read there).
 
-The flight software is anything with the methods of :class:`FlightSoftware`; it is handed only
-what the real robot's software gets. Noise comes from per-sensor streams seeded by the trial
-seed, so the same seed gives the same run, bit for bit.
+then advances the world's clearance gate from the state it read (:meth:`World.advance_clearance`),
+steps the world and asks it for its contacts. :meth:`Simulation.step` returns what happened in
+the step (:class:`StepResult`): the state if it was read, the last Hall reading delivered, the
+collision events the software raised, the contacts after the step.
+
+The simulation is composed, not configured: it takes its world, its sensors (Hall chain, IMU,
+motion capture), PX4's estimators (attitude, local position) and the flight software as
+arguments; :meth:`Simulation.for_spec` builds the spec's (its ``[fidelity]`` flags pick the
+estimators). The flight software is anything with the methods of :class:`FlightSoftware`; it is
+handed only what the real robot's software gets. Noise comes from per-sensor streams seeded by
+the trial seed, so the same seed gives the same run, bit for bit.
 """
 
 from __future__ import annotations
@@ -27,15 +35,32 @@ from __future__ import annotations
 import collections
 import math
 from collections.abc import Sequence
-from typing import Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
 from ..spec import PrototypeSpec
+from .contacts import Contact
 from .estimators import GyroAttitudeEstimate, LocalPositionEstimate
 from .hall import HallChain, HallFault, HallReading
 from .sensors import ARRIVAL_SLACK_S, AttitudeEstimate, Imu, ImuSample, Mocap, MocapSample
 from .world import VehicleState, World
+
+NO_EVENTS: tuple = ()
+"""A step's events when the software raised none (the common case: no tuple is made)."""
+
+
+class StepResult(NamedTuple):
+    """What happened in one physics step (:meth:`Simulation.step`)."""
+
+    state: VehicleState | None
+    """The state read before the step (by the IMU, mocap or inner-loop task), or None if none was."""
+    hall: HallReading | None
+    """The last Hall reading delivered to the software in the step, or None."""
+    events: tuple
+    """What the software's ``on_hall`` and ``on_imu`` returned that was not None (its collision events)."""
+    contacts: tuple[Contact, ...]
+    """The vehicle's contact points after the step (:meth:`World.contacts`)."""
 
 
 class FlightSoftware(Protocol):
@@ -43,9 +68,9 @@ class FlightSoftware(Protocol):
 
     uses_imu: bool  # optional; False: the IMU is not sampled (read at each IMU slot: it may change)
 
-    def on_imu(self, sample: ImuSample) -> None: ...
+    def on_imu(self, sample: ImuSample) -> Any: ...  # an event raised on the sample, or None
 
-    def on_hall(self, reading: HallReading) -> None: ...
+    def on_hall(self, reading: HallReading) -> Any: ...  # an event raised on the reading, or None
 
     def on_mocap(self, sample: MocapSample) -> None: ...
 
@@ -55,27 +80,36 @@ class FlightSoftware(Protocol):
 
 
 class Simulation:
-    """A world, its sensors and a flight software, stepped on the schedule."""
+    """A world, its sensors, PX4's estimators and a flight software, stepped on the schedule.
 
-    def __init__(self, world: World, software: FlightSoftware, seed: int = 0, noise: bool = True,
-                 hall_faults: tuple[HallFault, ...] = ()):
-        spec: PrototypeSpec = world.spec
+    Parameters
+    ----------
+    world
+        The world stepped (its spec and schedule are the simulation's).
+    software
+        The flight software (:class:`FlightSoftware`).
+    hall, imu, mocap
+        The sensors: the Hall chain, the IMU, motion capture.
+    attitude
+        PX4's attitude estimate given to the inner loop (``estimate(q, rates)``; one that also
+        takes the IMU's samples, :class:`~arq_bench.physics.estimators.GyroAttitudeEstimate`, gets them).
+    local_position
+        PX4's local position estimate that motion capture goes through, or None: mocap goes
+        to the software as it arrives.
+
+    :meth:`for_spec` builds all but the world and the software from the spec.
+    """
+
+    def __init__(self, world: World, software: FlightSoftware, hall: HallChain, imu: Imu, mocap: Mocap,
+                 attitude, local_position: LocalPositionEstimate | None = None):
         self.world = world
         self.software = software
         self.schedule = world.schedule
-        self.hall = HallChain(spec, seed=seed, faults=hall_faults, noise=noise)
-        self.mocap = Mocap(spec, seed=seed, noise=noise)
-        self.imu = Imu(spec, seed=seed, noise=noise)
-        fid = spec.fidelity
-        self.attitude = (GyroAttitudeEstimate(spec, self.imu.gyro_bias, world.state().quaternion_wxyz)
-                         if fid.gyro_attitude else AttitudeEstimate(spec, seed=seed, noise=noise))
-        # The local position's stream starts at a phase of its own (the flight controller's clock
-        # is not the collision's), drawn from the seed, noise or not.
-        self.local_position = (LocalPositionEstimate(spec, self.imu.accel_bias,
-                                                     float(np.random.default_rng([seed, *b"stream phase"]).random()))
-                               if fid.ekf_odometry else None)
-        self._estimators_read_imu = fid.gyro_attitude or fid.ekf_odometry
-        self._drag = fid.rotor_drag
+        self.hall, self.imu, self.mocap = hall, imu, mocap
+        self.attitude = attitude
+        self.local_position = local_position
+        self._estimators_read_imu = isinstance(attitude, GyroAttitudeEstimate) or local_position is not None
+        self._drag = world.spec.fidelity.rotor_drag
         self._hall_queue: collections.deque[HallReading] = collections.deque()
         self._mocap_queue = self.mocap.queue
         self._imu_prev_velocity: tuple[float, float, float] | None = None
@@ -92,17 +126,39 @@ class Simulation:
         self._cycle = math.lcm(*periods)
         self._due = [tuple(n % q == 0 for q in periods) for n in range(self._cycle)]
 
+    @classmethod
+    def for_spec(cls, world: World, software: FlightSoftware, seed: int = 0, noise: bool = True,
+                 hall_faults: tuple[HallFault, ...] = ()) -> Simulation:
+        """The spec's sensors and estimators (of the world's spec: the robot flown), seeded by
+        ``seed``: ``fidelity.gyro_attitude`` picks PX4's gyro-integrating attitude estimate over
+        the truth with noise, ``fidelity.ekf_odometry`` puts the local position estimate between
+        motion capture and the software."""
+        spec: PrototypeSpec = world.spec
+        hall = HallChain(spec, seed=seed, faults=hall_faults, noise=noise)
+        mocap = Mocap(spec, seed=seed, noise=noise)
+        imu = Imu(spec, seed=seed, noise=noise)
+        fid = spec.fidelity
+        attitude = (GyroAttitudeEstimate(spec, imu.gyro_bias, world.state().quaternion_wxyz)
+                    if fid.gyro_attitude else AttitudeEstimate(spec, seed=seed, noise=noise))
+        # The local position's stream starts at a phase of its own (the flight controller's clock
+        # is not the collision's), drawn from the seed, noise or not.
+        local_position = (LocalPositionEstimate(spec, imu.accel_bias,
+                                                float(np.random.default_rng([seed, *b"stream phase"]).random()))
+                          if fid.ekf_odometry else None)
+        return cls(world, software, hall, imu, mocap, attitude, local_position)
+
     def _joint_compressions(self) -> list[float]:
         w = self.world
         if not w.arm_joints or w.free:  # (in free flight the arms are on their stops)
             return [0.0] * w.spec.arm_count
         return [s[0] for s in w.arms.peek()]  # the arm model reuses this read in the step
 
-    def step(self) -> VehicleState | None:
-        """One physics step with whatever tasks are due; returns the state if it was read."""
+    def step(self) -> StepResult:
+        """One physics step with whatever tasks are due; returns what happened in it."""
         w, sw = self.world, self.software
         n, t = w.steps, w.t
-        state = None
+        state = delivered = None
+        events = NO_EVENTS
         imu, hall, mocap, setpoint, inner = self._due[n % self._cycle]
         if imu and (self._estimators_read_imu or getattr(sw, "uses_imu", True)):
             state = w.state()
@@ -117,7 +173,9 @@ class Simulation:
                 if self._estimators_read_imu:
                     self._estimators_on_imu(sample, state)
                 if getattr(sw, "uses_imu", True):
-                    sw.on_imu(sample)
+                    event = sw.on_imu(sample)
+                    if event is not None:
+                        events += (event,)
                 self.calls["imu"] += 1
             self._imu_last = n
         if hall:
@@ -131,7 +189,10 @@ class Simulation:
             self.calls["mocap"] += 1
         hq, t_arrived = self._hall_queue, t + ARRIVAL_SLACK_S
         while hq and hq[0].t_arrival_s <= t_arrived:
-            sw.on_hall(hq.popleft())
+            delivered = hq.popleft()
+            event = sw.on_hall(delivered)
+            if event is not None:
+                events += (event,)
         mq = self._mocap_queue
         lp = self.local_position
         if mq and mq[0].t_arrival_s <= t_arrived:
@@ -153,8 +214,10 @@ class Simulation:
             if self._drag:
                 w.set_rotor_drag(state)
             self.calls["inner_loop"] += 1
+        if state is not None:
+            w.advance_clearance(state)
         w.step()
-        return state
+        return StepResult(state, delivered, events, w.contacts())
 
     def _estimators_on_imu(self, sample: ImuSample, state: VehicleState) -> None:
         """PX4's estimators take an IMU sample (the local position starts on the truth at its first)."""
@@ -171,6 +234,6 @@ class Simulation:
         """Run for ``duration_s``; ``on_step(sim, state_or_None)`` is called after every step."""
         steps = int(round(duration_s / self.schedule.dt_s))
         for _ in range(steps):
-            state = self.step()
+            state = self.step().state
             if on_step is not None:
                 on_step(self, state)

@@ -323,7 +323,7 @@ class World:
 
     def contacts(self) -> tuple[Contact, ...]:
         """The vehicle's contact points after the last step, or none without asking PyBullet
-        when the last state read proved that nothing can touch yet."""
+        when the clearance gate (:meth:`advance_clearance`) proved that nothing can touch yet."""
         if self.free or self.steps <= self._clear_until:
             return ()
         points = pb.getContactPoints(self.body, physicsClientId=self.client)  # (keyword: see physics/client.py)
@@ -558,8 +558,17 @@ class World:
         self.arms.resume()
         self.free = False
 
+    def advance_clearance(self, state: VehicleState) -> None:
+        """Advance the clearance gate from a state read at this step (the step loop does, after
+        its reads and before :meth:`step`): until which step no contact can happen, which
+        :meth:`contacts` and the free-flight switch read. A read alone (:meth:`state`) changes
+        nothing; a check that still vouches for more than two steps is kept."""
+        if self._gated and self.steps + 2 >= self._clear_until:  # (the last check still vouches)
+            self._update_clearance(state.position, state.velocity)
+
     # -- reading --------------------------------------------------------------------------
     def state(self) -> VehicleState:
+        """The vehicle's true state now (a pure read)."""
         if self.free:
             pos, orn, vel, omega = self._ff.base_state()
         else:
@@ -571,8 +580,6 @@ class World:
         else:
             x, y, z, w = pb.multiplyTransforms((0, 0, 0), orn, (0, 0, 0), self._inertial_inv_orn)[1]
         r0, r1, r2 = rows = _quat_rows(x, y, z, w)
-        if self._gated and self.steps + 2 >= self._clear_until:  # (the last check still vouches)
-            self._update_clearance(pos, vel)
         ox, oy, oz = omega
         rates = (r0[0] * ox + r1[0] * oy + r2[0] * oz, r0[1] * ox + r1[1] * oy + r2[1] * oz,
                  r0[2] * ox + r1[2] * oy + r2[2] * oz)

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 
+from ..rigs.outcome import Outcome
 from ..stats import mean_difference, rate_difference
 
 INTENSITY_TOLERANCE = 0.1
@@ -293,7 +294,7 @@ def _drop_notes(name: str, r: dict, results: dict) -> list[str]:
             if mine is not None and other_mean is not None:
                 out.append(f"{what[0].upper()}{what[1:]}: {mine * scale:.{digits}f}{unit} against "
                            f"{other_mean * scale:.{digits}f}{unit} for the {label} robot.")
-    over = [x["peak_cage_force_n"] for x in sums if x.get("outcome") == "overload" and x.get("peak_cage_force_n")]
+    over = [x["peak_cage_force_n"] for x in sums if x.get("outcome") == Outcome.OVERLOAD and x.get("peak_cage_force_n")]
     if over:
         out.append(f"{len(over)}/{len(sums)} trial(s) overloaded a cage ({min(over):.0f}–{max(over):.0f} N): at a "
                    "later impact, of a cage the spin from the first one swung down (docs/fidelity.md).")
@@ -333,7 +334,7 @@ def _fault_notes(r: dict) -> list[str]:
 def _stuck(r: dict) -> list[str]:
     """Why trials ended stuck, from their end states: still touching the obstacle, and how far from
     the recovery target (C_B metres back from the position at detection, SPEC.md §2)."""
-    stuck = [x for x in r.get("summaries", []) if x.get("outcome") == "stuck"]
+    stuck = [x for x in r.get("summaries", []) if x.get("outcome") == Outcome.STUCK]
     if not stuck:
         return []
     touching = [x for x in stuck if x.get("in_contact_at_end")]

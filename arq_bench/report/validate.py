@@ -19,7 +19,7 @@ from pathlib import Path
 
 from ..campaign import ResultStore, TrialSpec, run_campaign
 from ..errors import ArqError
-from ..rigs.outcome import succeeded
+from ..rigs.outcome import Outcome, succeeded
 from ..rigs.run import Prototype, campaign_config, campaign_name, campaign_trials, trial_task
 from ..rigs.scenario import load_scenario
 from ..stamp import read_metadata, variant_filename
@@ -39,8 +39,8 @@ def _stats(values) -> dict | None:
 
 def aggregate(row: Row, records: list[dict]) -> dict:
     """The figures of one row from its stored trials."""
-    summaries = [r["result"]["summary"] for r in records if r["outcome"] != "error"]
-    errors = [r["result"].get("error", "") for r in records if r["outcome"] == "error"]
+    summaries = [r["result"]["summary"] for r in records if r["outcome"] != Outcome.ERROR]
+    errors = [r["result"].get("error", "") for r in records if r["outcome"] == Outcome.ERROR]
     outcomes: dict[str, int] = {}
     for r in records:
         outcomes[r["outcome"]] = outcomes.get(r["outcome"], 0) + 1
@@ -59,7 +59,7 @@ def aggregate(row: Row, records: list[dict]) -> dict:
                for s in summaries if s.get("direction_deg") is not None and s.get("true_direction_deg") is not None]
     field_stats["direction_error_deg"] = _stats(math.degrees(e) for e in dir_err)
     field_stats["vehicle_mass_kg"] = _stats(r["result"].get("conditions", {}).get("vehicle_mass_kg")
-                                            for r in records if r["outcome"] != "error")
+                                            for r in records if r["outcome"] != Outcome.ERROR)
     detected = sum(1 for s in summaries if s.get("detection_time_s") is not None)
     contacted = sum(1 for s in summaries if s.get("contact_time_s") is not None)
     return {"name": row.name, "title": row.title, "scenario": row.scenario, "overrides": row.overrides,

@@ -23,6 +23,7 @@ from ..onboard import (
     Odometry,
     RecoverySupervisor,
 )
+from ..onboard.messages import CollisionEvent
 from ..onboard.messages import ImuSample as ImuMessage
 from ..onboard.tare import HallTare
 from ..physics.hall import HallCalibration, HallReading
@@ -83,7 +84,9 @@ class OnboardFlight:
         self.last_reference = None
 
     # -- sensors ----------------------------------------------------------------------------
-    def on_hall(self, reading: HallReading) -> None:
+    def on_hall(self, reading: HallReading) -> CollisionEvent | None:
+        """A Hall reading arrives: tare, or convert to d and feed the detector; returns the
+        collision event the supervisor raised on it (None: none)."""
         to_d, nan, tare = self.calibration.to_d, math.nan, self.tare
         armed = tare.taken
         if not armed:
@@ -100,7 +103,8 @@ class OnboardFlight:
         self.last_d = d
         self.hall_samples += 1
         if armed and self.detector_kind == "hall":
-            self.supervisor.on_sensor(HallSample(reading.t_arrival_s, d, valid))
+            return self.supervisor.on_sensor(HallSample(reading.t_arrival_s, d, valid))
+        return None
 
     def tare_before(self, readings) -> None:
         """Readings of the hover before the trial (a trial that starts at its mission), for the tare."""
@@ -114,12 +118,13 @@ class OnboardFlight:
         channel has read badly lately."""
         return self._imu_primary or self.supervisor.listens_to_fallback
 
-    def on_imu(self, sample: ImuSample) -> None:
+    def on_imu(self, sample: ImuSample) -> CollisionEvent | None:
+        """An IMU sample (to the IMU detector, or the Hall detector's fallback); returns the
+        collision event the supervisor raised on it (None: none)."""
         message = ImuMessage(sample.t_s, sample.specific_force, sample.rates)
         if self._imu_primary:
-            self.supervisor.on_sensor(message)
-        else:
-            self.supervisor.on_fallback_sensor(message)
+            return self.supervisor.on_sensor(message)
+        return self.supervisor.on_fallback_sensor(message)
 
     def on_mocap(self, sample: MocapSample) -> None:
         self._mocap = sample

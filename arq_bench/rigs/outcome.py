@@ -22,22 +22,51 @@ The outcome names the first thing that went wrong, in this order:
     no_contact  the trial never reached the obstacle (a rig problem, not a robot failure)
     stuck       detected (or recovery off) but not hovering again in time
     recovered   success (rigs with flight)
-    survived    success (the drop)
+    survived    success (a rig with no flight to sustain: the drop)
+
+and ``error`` for a trial that did not run to its end (it raised; the campaign runner records it).
+The outcome is an :class:`Outcome`, a ``str`` enum: ``outcome == "recovered"``, JSON and the
+result store see the plain string.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
+from enum import StrEnum
+from typing import ClassVar
 
-SUCCESS = ("recovered", "survived")
+from ..campaign.store import ERROR_OUTCOME
+
+
+class Outcome(StrEnum):
+    """A trial's outcome (see the module docstring); a ``str``, so stored and compared as its value."""
+
+    OVERLOAD = "overload"
+    UNDETECTED = "undetected"
+    FELL = "fell"
+    NO_CONTACT = "no_contact"
+    STUCK = "stuck"
+    RECOVERED = "recovered"
+    SURVIVED = "survived"
+    ERROR = ERROR_OUTCOME
+
+
+SUCCESS = (Outcome.RECOVERED, Outcome.SURVIVED)
 FIRST_IMPACT_S = 0.1
-OUTCOMES = ("overload", "undetected", "fell", "no_contact", "stuck", "recovered", "survived")
+OUTCOMES = tuple(o for o in Outcome if o is not Outcome.ERROR)
+"""The outcomes :func:`classify` gives (a trial that errored is the campaign runner's :attr:`Outcome.ERROR`)."""
 
 
 @dataclass
 class TrialSummary:
-    """Every figure of one trial (SI units; times from the start of the trial unless noted)."""
+    """Every figure of one trial (SI units; times from the start of the trial unless noted).
+
+    A rig with figures of its own declares a subclass with them (:attr:`arq_bench.rigs.kinds.base.Rig.summary`,
+    e.g. the drop's :class:`~arq_bench.rigs.kinds.drop.DropSummary`); :meth:`as_dict` holds them too."""
+
+    sustains_flight: ClassVar[bool] = True
+    """Whether the trial is judged on flying on after the collision (False: surviving is success, the drop)."""
 
     rig: str
     seed: int
@@ -73,14 +102,6 @@ class TrialSummary:
     peak_deceleration_m_s2: float = 0.0
     vehicle_speed_after_hit_m_s: float | None = None
     detected_by: str | None = None  # whose event was first: "hall", "imu", or the IMU as the Hall's fallback
-    # The drop (arq_bench/rigs/probes.py DropImpact): the centre body's acceleration is what an
-    # accelerometer on it reads, averaged over each physics step.
-    first_contact_part: str | None = None  # what met the floor first: "cage 1".."cage 4" or "body"
-    first_impact_peak_acc_m_s2: float | None = None  # centre body, from first contact until the body touches
-    peak_body_acc_m_s2: float = 0.0  # centre body, from first contact to the end
-    body_touchdown_speed_m_s: float | None = None  # the centre body's speed into the floor when it first touches
-    peak_stop_impulse_n_s: float = 0.0  # largest hard-stop impulse in one physics step (the preload's F0 dt at rest)
-    end_tilt_deg: float | None = None  # tilt at the end of the trial (over 90: landed upside down)
     channel_faults: dict = field(default_factory=dict)  # Hall channels refused: arm -> first time, reason
     overload: str = ""
     outcome: str = ""
@@ -177,7 +198,7 @@ def decided(s: TrialSummary, limits: Limits, t: float, time_limit_s: float, hold
     the first, as the spin the first one gave brings the centre body and the other cages down; the
     tilt it comes to rest at) is still to come when its first overload or its first landing is
     over (docs/fidelity.md, "The drop rig")."""
-    if s.rig == "drop":
+    if not s.sustains_flight:
         return False
     if s.peak_stop_force_n > limits.stop_n or s.peak_cage_force_n > limits.cage_n:
         return True
@@ -190,7 +211,7 @@ def decided(s: TrialSummary, limits: Limits, t: float, time_limit_s: float, hold
     return t_contact_planned > 0.0 and t > t_contact_planned + NO_CONTACT_MARGIN_S
 
 
-def classify(s: TrialSummary, limits: Limits) -> str:
+def classify(s: TrialSummary, limits: Limits) -> Outcome:
     """The outcome of a trial (see the module docstring); also sets ``s.overload``."""
     over = []
     if s.peak_stop_force_n > limits.stop_n:
@@ -199,18 +220,18 @@ def classify(s: TrialSummary, limits: Limits) -> str:
         over.append(f"cage {s.peak_cage_force_n:.0f} N > {limits.cage_n:.0f} N")
     s.overload = "; ".join(over)
     if over:
-        return "overload"
-    if s.rig == "drop":
-        return "survived"
+        return Outcome.OVERLOAD
+    if not s.sustains_flight:
+        return Outcome.SURVIVED
     if s.contact_time_s is not None and s.detection_time_s is None:
-        return "undetected"  # (not detected before any fall: the fall is its consequence)
+        return Outcome.UNDETECTED  # (not detected before any fall: the fall is its consequence)
     if s.touched_floor or s.max_tilt_deg > limits.max_tilt_deg:
-        return "fell"
+        return Outcome.FELL
     if s.contact_time_s is None:
-        return "no_contact"
+        return Outcome.NO_CONTACT
     if s.hover_again_s is None:
-        return "stuck"
-    return "recovered"
+        return Outcome.STUCK
+    return Outcome.RECOVERED
 
 
 def succeeded(outcome: str) -> bool:

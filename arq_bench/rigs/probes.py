@@ -1,6 +1,7 @@
 """Metric probes: each measures one thing of a trial and writes it into the trial's summary.
 
-The trial loop calls a probe only on the events it handles, each at most once a step:
+A probe is a :class:`Probe`: it overrides the hooks it needs (the others are no-ops), and the
+trial loop calls it only on those, each at most once a step (:func:`hooks`):
 
 * ``on_arms(arms)``: after a step in which an arm moved (not all on their outer stops);
 * ``on_hall(d)``: after a step in which the flight software got a new Hall sample;
@@ -13,28 +14,22 @@ The trial loop calls a probe only on the events it handles, each at most once a 
 * ``finish()``: once, at the end.
 
 Every probe is given the :class:`~arq_bench.rigs.outcome.TrialSummary` it fills and reads (the
-first contact's time, set by :class:`Contacts`, is what the others measure from). A rig adds
-the probes only it needs (:meth:`arq_bench.rigs.kinds.base.Rig.probes`).
+first contact's time, set by :class:`Contacts`, is what the others measure from). The probes
+here are the ones every trial has (:func:`common_probes`) and the ones several rigs share
+(:class:`FullStop`); a rig's own probes live in its module (:meth:`arq_bench.rigs.kinds.base.Rig.probes`:
+the drop's ``DropImpact``, the passive hit's ``SpeedAfterHit``).
 """
 
 from __future__ import annotations
 
-import collections
 import math
 
-from ..spec.schema import GRAVITY_M_S2
 from .outcome import FIRST_IMPACT_S, TrialSummary
 
 CAGE_MIN_RADIUS_M = 0.15
 """A contact farther than this from the body's z axis is on a cage (both variants)."""
-HIT_WINDOW_S = 0.6
-"""The vehicle's speed after a hit is its peak within this time of the first contact."""
 FLOOR_GRACE_S = 0.05
 """Floor contacts in the first steps are the vehicle settling at its start, not a fall."""
-ACC_WINDOW_S = 1e-3
-"""The drop's body acceleration is the velocity change over this window (the bench's physics step),
-whatever the physics step: a stiff contact stops its part within one step, so the same figure per
-step would grow as the step shrinks."""
 
 
 def first_touch(t_report: float, step_s: float, depth_m: float, speed_m_s: float) -> float:
@@ -51,10 +46,44 @@ def first_touch(t_report: float, step_s: float, depth_m: float, speed_m_s: float
 
 
 class Probe:
-    """A probe's hooks (each optional) and the summary it fills; see the module docstring."""
+    """A probe: the summary it fills and its hooks, each a no-op here (see the module docstring);
+    a probe overrides the ones it needs, and is called on those only."""
+
+    HOOKS = ("on_arms", "on_hall", "on_contacts", "on_state", "on_step", "finish")
+    """The hooks, in the order the trial loop calls them in a step (``finish`` once, at the end)."""
 
     def attach(self, s: TrialSummary, world, flight) -> None:
+        """Before the first step: the summary to fill, the world and the flight software to read."""
         self.s, self.world, self.flight = s, world, flight
+
+    def on_arms(self, arms) -> None:
+        """After a step in which an arm moved (:class:`~arq_bench.physics.arm.CompliantArms`)."""
+
+    def on_hall(self, d) -> None:
+        """After a step in which the flight software got a Hall sample (``d`` per arm, as converted)."""
+
+    def on_contacts(self, contacts, before) -> None:
+        """After a step with contacts (``before``: the last velocity read before the step, or None)."""
+
+    def on_state(self, state, before, t_before) -> None:
+        """After a step whose state was read, with the previous read's velocity and time."""
+
+    def on_step(self) -> None:
+        """After every physics step (after the contact events)."""
+
+    def finish(self) -> None:
+        """Once, after the last step."""
+
+
+def hooks(probes, name: str) -> list:
+    """The bound ``name`` hooks of the probes that override it (the loop calls no no-op)."""
+    base = getattr(Probe, name)
+    return [getattr(p, name) for p in probes if getattr(type(p), name) is not base]
+
+
+def common_probes(obstacle_ids, floor, direction) -> list[Probe]:
+    """The probes every trial has: loads, Hall peaks, the first contact, its intensity, the motion."""
+    return [ArmLoads(), HallPeaks(), Contacts(obstacle_ids, floor, direction), ContactIntensity(), Motion()]
 
 
 def cage_of(point, state, arm_angles_rad) -> int | None:
@@ -250,87 +279,3 @@ class FullStop(Probe):
             t_stop = t if before_toward <= 0.0 else t_before + (t - t_before) * before_toward / (before_toward - toward)
             s.full_stop_after_contact_s = max(t_stop, s.contact_time_s) - s.contact_time_s
             self._found = True
-
-
-class SpeedAfterHit(Probe):
-    """The paper's "collision speed" of a passive hit: the peak norm of the vehicle's velocity
-    within :data:`HIT_WINDOW_S` of the first contact."""
-
-    def on_state(self, state, before, t_before) -> None:
-        s = self.s
-        if s.contact_time_s is not None and state.t_s - s.contact_time_s <= HIT_WINDOW_S:
-            v = state.velocity
-            speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-            s.vehicle_speed_after_hit_m_s = max(s.vehicle_speed_after_hit_m_s or 0.0, speed)
-
-
-class DropImpact(Probe):
-    """The drop's impact, read at every physics step: what met the floor first (:func:`part_of`),
-    the centre body's acceleration (its velocity change over :data:`ACC_WINDOW_S`, gravity taken
-    out: what an accelerometer on it reads) over the first impact (until the centre body itself
-    touches) and over the whole trial, the speed at which the centre body meets the floor (its
-    contact point's, from the step before), the largest hard-stop impulse in one step, and the
-    tilt at the end.
-
-    Impulses and speeds are the figures that hold at any step size: a hard stop or the centre
-    body's contact stops its part within one step, so a load read as force (impulse over the step)
-    grows as the step shrinks (docs/fidelity.md, "The drop rig")."""
-
-    def attach(self, s, world, flight) -> None:
-        super().attach(s, world, flight)
-        self._prev = world.state()
-        self._window = collections.deque([(self._prev.t_s, self._prev.velocity)])
-        self._body_seen = False
-
-    def on_contacts(self, contacts, before) -> None:
-        s, world = self.s, self.world
-        floor = [p for p in contacts if p.distance_m <= 0.0 or p.normal_force_n > 0.0]
-        if not floor:
-            return
-        prev = self._prev
-        if s.first_contact_part is None:
-            s.first_contact_part = part_of(min(floor, key=lambda p: p.distance_m), prev, world.arm_angles_rad)
-        if self._body_seen:
-            return
-        body = [p for p in floor if p.link == -1]
-        if body:
-            self._body_seen = True
-            s.body_touchdown_speed_m_s = max(_speed_into(p, prev) for p in body)
-
-    def on_arms(self, arms) -> None:
-        j = max(arms.stop_impulse)
-        if j > self.s.peak_stop_impulse_n_s:
-            self.s.peak_stop_impulse_n_s = j
-
-    def on_step(self) -> None:
-        s, window = self.s, self._window
-        state = self._prev = self.world.state()
-        t = state.t_s
-        window.append((t, state.velocity))
-        while len(window) > 2 and t - window[1][0] >= ACC_WINDOW_S - 1e-9:
-            window.popleft()
-        if s.contact_time_s is None:
-            return
-        t0, u = window[0]
-        h, v = t - t0, state.velocity
-        acc = math.sqrt((v[0] - u[0]) ** 2 + (v[1] - u[1]) ** 2 + (v[2] - u[2] + GRAVITY_M_S2 * h) ** 2) / h
-        if acc > s.peak_body_acc_m_s2:
-            s.peak_body_acc_m_s2 = acc
-        if not self._body_seen and acc > (s.first_impact_peak_acc_m_s2 or 0.0):
-            s.first_impact_peak_acc_m_s2 = acc
-
-    def finish(self) -> None:
-        self.s.end_tilt_deg = math.degrees(math.acos(max(-1.0, min(1.0, self.world.state().rotation_rows[2][2]))))
-
-
-def _speed_into(p, state) -> float:
-    """How fast the vehicle's material point at contact ``p`` moved into the other body, from a
-    state read before the contact (rigid-body velocity at the point: v + omega x r)."""
-    r, w = state.rotation_rows, state.rates_body
-    wx, wy, wz = (r[i][0] * w[0] + r[i][1] * w[1] + r[i][2] * w[2] for i in range(3))
-    dx, dy, dz = (p.position[i] - state.position[i] for i in range(3))
-    vx = state.velocity[0] + wy * dz - wz * dy
-    vy = state.velocity[1] + wz * dx - wx * dz
-    vz = state.velocity[2] + wx * dy - wy * dx
-    n = p.normal
-    return -(vx * n[0] + vy * n[1] + vz * n[2])

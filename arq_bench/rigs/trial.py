@@ -26,7 +26,7 @@ from .flight import OnboardFlight
 from .kinds import rig_classes
 from .kinds.base import Rig, draw_variation
 from .outcome import HoverWatch, Limits, TrialSummary, classify, decided
-from .probes import ArmLoads, ContactIntensity, Contacts, HallPeaks, Motion
+from .probes import Probe, common_probes, hooks
 from .scenario import Scenario, ScenarioError, to_raw
 
 __all__ = ["TrialResult", "check_duration", "draw_variation", "make_rig", "planned_arrival_s", "planned_contact_s",
@@ -128,9 +128,37 @@ def run_trial(scenario: Scenario, seed: int, spec: PrototypeSpec | None = None,
         world.close()
 
 
+@dataclass
+class _Trial:
+    """One trial, composed (:func:`_build`): what the loop steps, feeds and judges."""
+
+    scenario: Scenario
+    seed: int
+    spec: PrototypeSpec  # the robot flown (a draw's under uncertainty)
+    world: World
+    rig: Rig
+    flight: OnboardFlight
+    sim: Simulation
+    summary: TrialSummary
+    probes: list[Probe]
+    hover: HoverWatch
+    limits: Limits
+    obstacle_ids: list[int]
+
+
 def _run(scenario: Scenario, seed: int, spec: PrototypeSpec, world: World, rig: Rig, record: bool,
          on_step, stop_when_decided: bool = False) -> TrialResult:
-    """The trial loop: step the simulation, feed the probes the events they handle, then judge."""
+    """The trial: build it, step it, judge it."""
+    trial = _build(scenario, seed, spec, world, rig)
+    series = {k: [] for k in SERIES} if record else None
+    events = _step(trial, series, on_step, stop_when_decided)
+    return _judge(trial, events, series)
+
+
+def _build(scenario: Scenario, seed: int, spec: PrototypeSpec, world: World, rig: Rig) -> _Trial:
+    """Compose the trial: the flight software (configured from the nominal model), the simulation
+    of the world with the spec's sensors and estimators, the rig's set-up, the summary of the
+    rig's kind and the probes (every trial's and the rig's own), attached to it."""
     mass, inertia = world.model_mass_properties()
     params = from_spec(world.model_spec, mass, inertia)
     # The tare (onboard/tare.py): the first detection.tare_samples of the hover before the mission or,
@@ -140,45 +168,50 @@ def _run(scenario: Scenario, seed: int, spec: PrototypeSpec, world: World, rig: 
     flight = OnboardFlight(params, rig.mission, _calibration_of(spec), scenario.vehicle.detector,
                            scenario.vehicle.recovery, spec.imu.rate_hz, motors=rig.motors,
                            tare_until_s=window / spec.hall.rate_hz if in_hover else 0.0)
-    sim = Simulation(world, flight, seed=seed, noise=scenario.variation.sensor_noise,
-                     hall_faults=hall_faults(scenario, spec.arm_count))
+    sim = Simulation.for_spec(world, flight, seed=seed, noise=scenario.variation.sensor_noise,
+                              hall_faults=hall_faults(scenario, spec.arm_count))
     if not in_hover:  # (the arms at rest, the motors at hover speed; off for a drop)
         flight.tare_before(sim.hall.rest_readings(window, 0.0, _hover_speed(spec, world) if rig.motors else 0.0))
     rig.setup(world)
-    s = TrialSummary(rig=scenario.rig, seed=seed, speed_m_s=rig.speed)
+    s = rig.summary(rig=scenario.rig, seed=seed, speed_m_s=rig.speed)
     crit = scenario.criterion
-    hover = HoverWatch(crit.hover_radius_m, crit.hover_speed_m_s, crit.hover_hold_s, crit.time_limit_s)
     obstacle_ids = rig.obstacle_ids(world)
-    probes = [ArmLoads(), HallPeaks(), Contacts(obstacle_ids, rig.fall_surface(world), rig.direction),
-              ContactIntensity(), Motion(), *rig.probes()]
+    probes = [*common_probes(obstacle_ids, rig.fall_surface(world), rig.direction), *rig.probes()]
     for p in probes:
         p.attach(s, world, flight)
-    on_arms = [p.on_arms for p in probes if hasattr(p, "on_arms")]
-    on_hall = [p.on_hall for p in probes if hasattr(p, "on_hall")]
-    on_contacts = [p.on_contacts for p in probes if hasattr(p, "on_contacts")]
-    on_state = [p.on_state for p in probes if hasattr(p, "on_state")]
-    after_step = [p.on_step for p in probes if hasattr(p, "on_step")]
-    series = {k: [] for k in SERIES}
-    steps = int(round(scenario.trials.duration_s / world.dt))
+    return _Trial(scenario, seed, spec, world, rig, flight, sim, s, probes,
+                  HoverWatch(crit.hover_radius_m, crit.hover_speed_m_s, crit.hover_hold_s, crit.time_limit_s),
+                  Limits(spec.springs.hard_stop_load_limit_n, spec.contact.cage_load_limit_n, crit.max_tilt_deg),
+                  obstacle_ids)
+
+
+def _step(trial: _Trial, series: dict | None, on_step, stop_when_decided: bool) -> list:
+    """The loop: step the simulation, feed the probes what each step brought, until the trial's
+    duration or (``stop_when_decided``) its outcome is settled; returns the collision events the
+    flight software raised, in order."""
+    world, flight, s, hover = trial.world, trial.flight, trial.summary, trial.hover
+    probes = trial.probes
+    on_arms, on_hall, on_contacts, on_state, after_step = (hooks(probes, h) for h in Probe.HOOKS[:5])
+    steps = int(round(trial.scenario.trials.duration_s / world.dt))
     prev_v, prev_t = None, 0.0
-    hall_seen = 0
-    sim_step, contacts_of, arms, compliant = sim.step, world.contacts, world.arms, bool(world.arm_joints)
-    sup, actuate = flight.supervisor, rig.actuate
-    limits = Limits(spec.springs.hard_stop_load_limit_n, spec.contact.cage_load_limit_n, crit.max_tilt_deg)
+    sim_step, arms, compliant = trial.sim.step, world.arms, bool(world.arm_joints)
+    sup, actuate = flight.supervisor, trial.rig.actuate
+    crit, limits = trial.scenario.criterion, trial.limits
     # (no contact is judged from when the approach arrives at the obstacle, not from the planned contact point)
-    time_limit, hold, planned = crit.time_limit_s, crit.hover_hold_s, rig.t_arrival_planned
+    time_limit, hold, planned = crit.time_limit_s, crit.hover_hold_s, trial.rig.t_arrival_planned
+    events = []
     for n in range(steps):
         if actuate is not None:
             actuate(world, world.t)
-        state = sim_step()
+        state, hall, raised, contacts = sim_step()
+        if raised:
+            events += raised
         if compliant and not arms.all_rest:  # at rest: no compression, the preload
             for f in on_arms:
                 f(arms)
-        if flight.hall_samples != hall_seen:
-            hall_seen = flight.hall_samples
+        if hall is not None:
             for f in on_hall:
                 f(flight.last_d)
-        contacts = contacts_of()
         if contacts:
             for f in on_contacts:
                 f(contacts, prev_v)
@@ -191,16 +224,21 @@ def _run(scenario: Scenario, seed: int, spec: PrototypeSpec, world: World, rig: 
             prev_v, prev_t = state.velocity, state.t_s
             if stop_when_decided and decided(s, limits, state.t_s, time_limit, hold, planned):
                 break
-        if record and n % LOG_PERIOD_STEPS == 0:
+        if series is not None and n % LOG_PERIOD_STEPS == 0:
             _log(series, world, flight, state or world.state())
         if on_step is not None:
             on_step(world)
-    for p in probes:
-        if hasattr(p, "finish"):
-            p.finish()
+    for f in hooks(probes, "finish"):
+        f()
+    return events
+
+
+def _judge(trial: _Trial, events: list, series: dict | None) -> TrialResult:
+    """The summary from the events and the end of the trial, and its outcome."""
+    s, world, rig, sup = trial.summary, trial.world, trial.rig, trial.flight.supervisor
     # The collision's detection is one before any floor touch (a fall's floor impact may trigger
     # the detector too: that is not the collision's).
-    events = [e for e in sup.events if s.floor_time_s is None or e.t_detect < s.floor_time_s]
+    events = [e for e in events if s.floor_time_s is None or e.t_detect < s.floor_time_s]
     if events:
         ev = events[0]
         s.detection_time_s = ev.t_detect
@@ -213,16 +251,17 @@ def _run(scenario: Scenario, seed: int, spec: PrototypeSpec, world: World, rig: 
                         sorted(sup.channel_faults.items())}
     if sup.target is not None:
         s.target = list(sup.target)
-    s.in_contact_at_end = bool(world.touching(obstacle_ids))
+    s.in_contact_at_end = bool(world.touching(trial.obstacle_ids))
     s.end_position_m = list(world.state().position)
     s.end_time_s = world.t
-    s.outcome = classify(s, limits)
-    conditions = {"speed_m_s": rig.speed, "yaw_deg": math.degrees(rig.yaw), "seed": seed,
-                  "spec": Path(spec.source_path).stem, "variant": scenario.vehicle.variant,
+    s.outcome = classify(s, trial.limits)
+    scenario = trial.scenario
+    conditions = {"speed_m_s": rig.speed, "yaw_deg": math.degrees(rig.yaw), "seed": trial.seed,
+                  "spec": Path(trial.spec.source_path).stem, "variant": scenario.vehicle.variant,
                   "vehicle_mass_kg": world.mass_kg, **rig.conditions()}
     if scenario.faults.kind != "none":
         conditions["fault"] = to_raw(scenario.faults)
-    return TrialResult(s, series if record else {}, conditions)
+    return TrialResult(s, series if series is not None else {}, conditions)
 
 
 SERIES = ("t", "x", "y", "z", "vx", "vy", "vz", "x_d", "y_d", "z_d", "vx_d", "vy_d", "d1", "d2", "d3", "d4", "c_b",

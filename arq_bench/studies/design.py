@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import ArqError
-from ..rigs.outcome import succeeded
+from ..rigs.outcome import Outcome, succeeded
 from ..rigs.run import Prototype, campaign_config, campaign_name, campaign_trials, run_scenario_campaign
 from ..rigs.scenario import load_scenario
 from ..spec import load_spec
@@ -245,7 +245,7 @@ class Study:
         limit_stop, limit_cage = proto.spec.springs.hard_stop_load_limit_n, proto.spec.contact.cage_load_limit_n
         shares = [max(r["result"]["summary"].get("peak_stop_force_n", 0.0) / limit_stop,
                       r["result"]["summary"].get("peak_cage_force_n", 0.0) / limit_cage)
-                  for r in records if r["outcome"] != "error"]
+                  for r in records if r["outcome"] != Outcome.ERROR]
         return Evaluation(sum(shares) / len(shares) if shares else None, details)
 
     # -- the search ---------------------------------------------------------------------------

@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import ArqError
-from ..rigs.outcome import succeeded
+from ..rigs.outcome import Outcome, succeeded
 from ..rigs.run import Prototype, campaign_config, campaign_name, campaign_trials, run_scenario_campaign
 from ..rigs.scenario import Scenario, load_scenario
 from ..stats import Z95, wilson_bounds, wilson_interval
@@ -123,15 +123,15 @@ def limiting_quantity(outcome: str, summary: dict, criterion: dict) -> str | Non
     """What stopped a failed trial, in words a designer acts on (None for a success)."""
     if succeeded(outcome):
         return None
-    if outcome == "overload":
+    if outcome == Outcome.OVERLOAD:
         over = summary.get("overload", "")
         return "hard-stop load" if over.startswith("hard stop") else "cage load"
-    if outcome == "fell":
+    if outcome == Outcome.FELL:
         if summary.get("max_tilt_deg", 0.0) > criterion["max_tilt_deg"]:
             return "tilt"
         return "floor"
-    if outcome == "error":
-        return "error"
+    if outcome == Outcome.ERROR:
+        return Outcome.ERROR
     return outcome  # undetected, stuck, no_contact
 
 
@@ -470,8 +470,8 @@ def write_envelope(env: Envelope, out_dir: Path) -> list[Path]:
     return write_json_and_figure(out_dir, "envelope", env.as_dict(), lambda path: _figure(env, path))
 
 
-CAUSE_MARKS = {"hard-stop load": "H", "cage load": "C", "tilt": "T", "floor": "F", "stuck": "S",
-               "undetected": "U", "no_contact": "N", "error": "E"}
+CAUSE_MARKS = {"hard-stop load": "H", "cage load": "C", "tilt": "T", "floor": "F", Outcome.STUCK: "S",
+               Outcome.UNDETECTED: "U", Outcome.NO_CONTACT: "N", Outcome.ERROR: "E"}
 """The letter a cell's limiting quantity is labelled with in the figure."""
 
 

@@ -51,6 +51,7 @@ from typing import Any
 from ..campaign import TrialSpec, run_campaign
 from ..campaign.store import to_json
 from ..errors import ArqError
+from ..rigs.outcome import Outcome as TrialOutcome
 from ..rigs.outcome import succeeded
 from ..rigs.run import Prototype, campaign_config, campaign_name, campaign_trials, trial_task
 from ..rigs.scenario import load_scenario
@@ -263,7 +264,7 @@ def sobol(factors: Sequence[Factor], evaluate: Evaluator, samples: int, seed: in
 def point_outcomes(records: list[dict]) -> dict:
     """A sample point's outcomes from its stored trials: the success rate and the mean of each
     continuous outcome over the trials that have it (trials that ended in an error are left out)."""
-    done = [r for r in records if r["outcome"] != "error"]
+    done = [r for r in records if r["outcome"] != TrialOutcome.ERROR]
     out: dict = {"trials": len(done), "errors": len(records) - len(done)}
     out["success"] = statistics.fmean(succeeded(r["outcome"]) for r in done) if done else None
     for o in OUTCOMES[1:]:

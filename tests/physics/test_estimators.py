@@ -212,7 +212,7 @@ def test_the_stream_starts_at_its_phase_and_each_trial_draws_its_own():
     def phase_of(seed):
         world = World(flown)
         try:
-            return Simulation(world, None, seed=seed).local_position._phase
+            return Simulation.for_spec(world, None, seed=seed).local_position._phase
         finally:
             world.close()
 

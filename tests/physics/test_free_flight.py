@@ -42,7 +42,7 @@ def _fly(spec, free: bool, general: bool = False):
         free_steps = 0
         for k in range(1500):
             if k % 2 == 0:
-                world.state()  # the clearance check rides on the state reads, as in the step loop
+                world.advance_clearance(world.state())  # the clearance gate from the read, as the step loop does
                 s = 0.01 * math.sin(0.004 * k)
                 world.command([hover * (1 + s), hover * (1 - 0.5 * s), hover * (1 + 0.3 * s), hover * (1 - s)])
             world.step()

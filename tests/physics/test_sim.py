@@ -43,7 +43,7 @@ def run(spec, seed: int, duration: float = 1.0):
     world = World(spec)
     u = world.mass_kg * GRAVITY / 4 / world.rotors.model.thrust_cap_n
     software = OpenLoopHover(u)
-    sim = Simulation(world, software, seed=seed)
+    sim = Simulation.for_spec(world, software, seed=seed)
     states = []
     sim.run(duration, on_step=lambda s, st: states.append(s.world.state()))
     world.close()

@@ -26,6 +26,8 @@ from ...files import write_atomic
 from ...physics.world import Obstacle, World, obstacle_urdf
 from ...spec import PrototypeSpec
 from ..mission import Approach
+from ..outcome import TrialSummary
+from ..probes import FullStop, Probe
 from ..schema import Scenario
 
 SURFACE_X_M = 3.0
@@ -45,6 +47,11 @@ def draw_variation(scenario: Scenario, rng: np.random.Generator | None) -> dict:
             "lateral_m": c.lateral_offset_m + v.lateral_m * u[2],
             "drop_roll_deg": c.drop_roll_deg + v.drop_roll_deg * u[3],
             "drop_pitch_deg": c.drop_pitch_deg + v.drop_pitch_deg * u[4]}
+
+
+def num(v, scale: float = 1.0, fmt: str = ".2f") -> str:
+    """A figure of a stored summary for a line of text: ``-`` for None."""
+    return "-" if v is None else format(v * scale, fmt)
 
 
 def cage_reach(spec: PrototypeSpec, yaw: float, direction: float) -> float:
@@ -78,6 +85,11 @@ class Rig:
     """
 
     name: ClassVar[str] = ""
+    """What a scenario names (``rig = "wall"``); a class without one is not a rig (a base)."""
+    description: ClassVar[str] = ""
+    """One line: what the rig does to the robot (``arq-bench rig --help`` lists them)."""
+    summary: ClassVar[type[TrialSummary]] = TrialSummary
+    """The trial summary's class: a rig with figures of its own declares a subclass with them."""
     hover_start: ClassVar[bool] = True
     """The vehicle starts hovering (its rotors spun up); False: at rest, motors off."""
     motors: ClassVar[bool] = True
@@ -127,9 +139,19 @@ class Rig:
         """The body whose touch is a fall (the floor), or None."""
         return world.floor
 
-    def probes(self) -> list:
-        """The metric probes this rig adds to the trial's common ones."""
+    def probes(self) -> list[Probe]:
+        """The metric probes this rig adds to the trial's common ones (:mod:`arq_bench.rigs.probes`)."""
         return []
+
+    @classmethod
+    def trial_line(cls, outcome: str, s: dict) -> str:
+        """One stored trial in a line of ``rig run``'s text (``s``: its summary, as stored)."""
+        return (f"{outcome:10s} speed {num(s.get('contact_speed_m_s'))} m/s, "
+                f"C_B {num(s.get('intensity'))}, Psi_B {num(s.get('direction_deg'), fmt='.0f')} deg "
+                f"(true {num(s.get('true_direction_deg'), fmt='.0f')}), "
+                f"stop {num(s.get('full_stop_after_contact_s'), 1e3, '.0f')} ms, "
+                f"hover again {num(s.get('hover_again_s'))} s, "
+                f"max tilt {num(s.get('max_tilt_deg'), fmt='.0f')} deg")
 
     def conditions(self) -> dict:
         """The trial's conditions this rig adds to the stored ones (speed, yaw, seed, ...)."""
@@ -182,7 +204,5 @@ class ApproachRig(Rig):
         over the approach's cosine (a rig whose obstacle is not a plane says otherwise)."""
         return APPROACH_STANDOFF_M / max(direction[0], 1e-9)
 
-    def probes(self) -> list:
-        from ..probes import FullStop
-
+    def probes(self) -> list[Probe]:
         return [FullStop(self.direction)]

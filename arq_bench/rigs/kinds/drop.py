@@ -12,14 +12,38 @@ take nothing; see docs/fidelity.md ("The drop rig") for the orientations that lo
 
 from __future__ import annotations
 
+import collections
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 from ...model.assembly import build_assembly
 from ...onboard.supervisor import HoverReference
 from ...physics.world import World
 from ...spec import PrototypeSpec
-from .base import Rig
+from ...spec.schema import GRAVITY_M_S2
+from ..outcome import TrialSummary
+from ..probes import FullStop, Probe, part_of
+from .base import Rig, num
+
+ACC_WINDOW_S = 1e-3
+"""The drop's body acceleration is the velocity change over this window (the bench's physics step),
+whatever the physics step: a stiff contact stops its part within one step, so the same figure per
+step would grow as the step shrinks."""
+
+
+@dataclass
+class DropSummary(TrialSummary):
+    """The drop's figures on top of every trial's (:class:`DropImpact` fills them). The centre
+    body's acceleration is what an accelerometer on it reads, averaged over each physics step."""
+
+    sustains_flight: ClassVar[bool] = False  # (no flight to sustain: surviving is success)
+    first_contact_part: str | None = None  # what met the floor first: "cage 1".."cage 4" or "body"
+    first_impact_peak_acc_m_s2: float | None = None  # centre body, from first contact until the body touches
+    peak_body_acc_m_s2: float = 0.0  # centre body, from first contact to the end
+    body_touchdown_speed_m_s: float | None = None  # the centre body's speed into the floor when it first touches
+    peak_stop_impulse_n_s: float = 0.0  # largest hard-stop impulse in one physics step (the preload's F0 dt at rest)
+    end_tilt_deg: float | None = None  # tilt at the end of the trial (over 90: landed upside down)
 
 
 @dataclass(frozen=True)
@@ -99,8 +123,10 @@ def axial_share(spec: PrototypeSpec, roll_deg: float, pitch_deg: float, arm: int
 
 class DropRig(Rig):
     name = "drop"
+    description = "free fall from a height, motors off, onto the floor (surviving is success)"
     hover_start = False
     motors = False
+    summary = DropSummary
 
     def build(self) -> None:
         self.mission = HoverReference(self.start, self.yaw)
@@ -130,9 +156,91 @@ class DropRig(Rig):
         return None
 
     def probes(self) -> list:
-        from ..probes import DropImpact, FullStop
-
         return [FullStop(self.direction), DropImpact()]  # (the fall stopped by the floor)
+
+    @classmethod
+    def trial_line(cls, outcome: str, s: dict) -> str:
+        q = max(s.get("max_compression_m") or [0.0])
+        return (f"{outcome:10s} first on the floor {s.get('first_contact_part')} at "
+                f"{num(s.get('contact_speed_m_s'))} m/s, arm in {q * 1e3:.1f} mm, "
+                f"hard stop {num(s.get('peak_stop_impulse_n_s'), fmt='.3f')} N s, "
+                f"cage {num(s.get('peak_cage_force_n'), fmt='.0f')} N, "
+                f"body {num(s.get('first_impact_peak_acc_m_s2'), 1 / 9.81, '.0f')} g before it touches, "
+                f"meets the floor at {num(s.get('body_touchdown_speed_m_s'))} m/s, "
+                f"{num(s.get('peak_body_acc_m_s2'), 1 / 9.81, '.0f')} g, "
+                f"end tilt {num(s.get('end_tilt_deg'), fmt='.0f')} deg")
+
+
+class DropImpact(Probe):
+    """The drop's impact, read at every physics step: what met the floor first (:func:`part_of`),
+    the centre body's acceleration (its velocity change over :data:`ACC_WINDOW_S`, gravity taken
+    out: what an accelerometer on it reads) over the first impact (until the centre body itself
+    touches) and over the whole trial, the speed at which the centre body meets the floor (its
+    contact point's, from the step before), the largest hard-stop impulse in one step, and the
+    tilt at the end.
+
+    Impulses and speeds are the figures that hold at any step size: a hard stop or the centre
+    body's contact stops its part within one step, so a load read as force (impulse over the step)
+    grows as the step shrinks (docs/fidelity.md, "The drop rig")."""
+
+    def attach(self, s, world, flight) -> None:
+        super().attach(s, world, flight)
+        self._prev = world.state()
+        self._window = collections.deque([(self._prev.t_s, self._prev.velocity)])
+        self._body_seen = False
+
+    def on_contacts(self, contacts, before) -> None:
+        s, world = self.s, self.world
+        floor = [p for p in contacts if p.distance_m <= 0.0 or p.normal_force_n > 0.0]
+        if not floor:
+            return
+        prev = self._prev
+        if s.first_contact_part is None:
+            s.first_contact_part = part_of(min(floor, key=lambda p: p.distance_m), prev, world.arm_angles_rad)
+        if self._body_seen:
+            return
+        body = [p for p in floor if p.link == -1]
+        if body:
+            self._body_seen = True
+            s.body_touchdown_speed_m_s = max(_speed_into(p, prev) for p in body)
+
+    def on_arms(self, arms) -> None:
+        j = max(arms.stop_impulse)
+        if j > self.s.peak_stop_impulse_n_s:
+            self.s.peak_stop_impulse_n_s = j
+
+    def on_step(self) -> None:
+        s, window = self.s, self._window
+        state = self._prev = self.world.state()
+        t = state.t_s
+        window.append((t, state.velocity))
+        while len(window) > 2 and t - window[1][0] >= ACC_WINDOW_S - 1e-9:
+            window.popleft()
+        if s.contact_time_s is None:
+            return
+        t0, u = window[0]
+        h, v = t - t0, state.velocity
+        acc = math.sqrt((v[0] - u[0]) ** 2 + (v[1] - u[1]) ** 2 + (v[2] - u[2] + GRAVITY_M_S2 * h) ** 2) / h
+        if acc > s.peak_body_acc_m_s2:
+            s.peak_body_acc_m_s2 = acc
+        if not self._body_seen and acc > (s.first_impact_peak_acc_m_s2 or 0.0):
+            s.first_impact_peak_acc_m_s2 = acc
+
+    def finish(self) -> None:
+        self.s.end_tilt_deg = math.degrees(math.acos(max(-1.0, min(1.0, self.world.state().rotation_rows[2][2]))))
+
+
+def _speed_into(p, state) -> float:
+    """How fast the vehicle's material point at contact ``p`` moved into the other body, from a
+    state read before the contact (rigid-body velocity at the point: v + omega x r)."""
+    r, w = state.rotation_rows, state.rates_body
+    wx, wy, wz = (r[i][0] * w[0] + r[i][1] * w[1] + r[i][2] * w[2] for i in range(3))
+    dx, dy, dz = (p.position[i] - state.position[i] for i in range(3))
+    vx = state.velocity[0] + wy * dz - wz * dy
+    vy = state.velocity[1] + wz * dx - wx * dz
+    vz = state.velocity[2] + wx * dy - wy * dx
+    n = p.normal
+    return -(vx * n[0] + vy * n[1] + vz * n[2])
 
 
 def tilt_toward(tilt_deg: float, toward_deg: float) -> tuple[float, float]:

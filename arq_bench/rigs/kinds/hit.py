@@ -7,6 +7,7 @@ import math
 from ...model.obstacles import HITTER_SIZE_M, hitter_urdf
 from ...onboard.supervisor import HoverReference
 from ...physics.world import Obstacle, World
+from ..probes import Probe
 from .base import Rig, cage_reach
 
 HIT_START_S = 0.5
@@ -15,10 +16,13 @@ HITTER_MAX_FORCE_N = 2000.0
 """The most the board's drive pulls it with (it keeps its speed through the hit)."""
 AIR_GAP_M = 0.05
 """Air between the board and the cage at the start."""
+HIT_WINDOW_S = 0.6
+"""The vehicle's speed after a hit is its peak within this time of the first contact."""
 
 
 class HitRig(Rig):
     name = "hit"
+    description = "the robot hovers; a moving board hits it along a chosen body direction"
 
     def build(self) -> None:
         c = self.scenario.conditions
@@ -40,6 +44,16 @@ class HitRig(Rig):
                             HITTER_MAX_FORCE_N)
 
     def probes(self) -> list:
-        from ..probes import SpeedAfterHit
-
         return [SpeedAfterHit()]
+
+
+class SpeedAfterHit(Probe):
+    """The paper's "collision speed" of a passive hit: the peak norm of the vehicle's velocity
+    within :data:`HIT_WINDOW_S` of the first contact."""
+
+    def on_state(self, state, before, t_before) -> None:
+        s = self.s
+        if s.contact_time_s is not None and state.t_s - s.contact_time_s <= HIT_WINDOW_S:
+            v = state.velocity
+            speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+            s.vehicle_speed_after_hit_m_s = max(s.vehicle_speed_after_hit_m_s or 0.0, speed)

@@ -11,6 +11,7 @@ from .base import SURFACE_X_M, ApproachRig
 
 class PoleRig(ApproachRig):
     name = "pole"
+    description = "a trajectory into a cylinder standing on the centre line (the paper's 300 mm pole)"
 
     def place(self) -> None:
         # The pole stands on the centre line; the flight path is offset from it (the start's y).

@@ -9,6 +9,7 @@ from .base import SURFACE_X_M, ApproachRig
 
 class UnstructuredRig(ApproachRig):
     name = "unstructured"
+    description = "a trajectory into a seeded step ladder leaning against a wall (a new one per trial)"
 
     def place(self) -> None:
         # A new ladder per trial, placed so that its front at flight height is at SURFACE_X_M.

@@ -10,6 +10,7 @@ from .base import SURFACE_X_M, ApproachRig
 
 class WallRig(ApproachRig):
     name = "wall"
+    description = "a trajectory into an unknown vertical wall, one arm or two in contact"
 
     def place(self) -> None:
         # One arm: arm 1 (at -theta/2) points at the wall; two arms: the wall is square ahead.
