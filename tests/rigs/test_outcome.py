@@ -7,7 +7,8 @@ import math
 
 import pytest
 
-from arq_bench.rigs.outcome import OUTCOMES, HoverWatch, Limits, TrialSummary, classify, succeeded
+from arq_bench.rigs.kinds.drop import DropSummary
+from arq_bench.rigs.outcome import OUTCOMES, HoverWatch, Limits, Outcome, TrialSummary, classify, succeeded
 from arq_bench.rigs.scenario import Criterion
 from arq_bench.spec import load_spec
 
@@ -51,9 +52,9 @@ def test_a_trial_that_never_reached_the_obstacle_is_not_a_success():
 
 
 def test_the_drop_succeeds_by_surviving_the_floor():
-    drop = TrialSummary(rig="drop", seed=0, contact_time_s=0.6, touched_floor=True)
+    drop = DropSummary(rig="drop", seed=0, contact_time_s=0.6, touched_floor=True)
     assert classify(drop, LIMITS) == "survived" and succeeded("survived")
-    assert classify(TrialSummary(rig="drop", seed=0, peak_stop_force_n=900.0), LIMITS) == "overload"
+    assert classify(DropSummary(rig="drop", seed=0, peak_stop_force_n=900.0), LIMITS) == "overload"
 
 
 # The spec's own limits (the cage's below the hard stop's) and the scenarios' default criterion: loads
@@ -107,7 +108,7 @@ def test_a_fall_wins_over_a_missing_contact_detection_or_hover():
 
 
 def test_the_drop_ignores_the_floor_and_the_tilt_but_not_its_loads():
-    drop = TrialSummary(rig="drop", seed=0, contact_time_s=0.6, touched_floor=True, max_tilt_deg=120.0)
+    drop = DropSummary(rig="drop", seed=0, contact_time_s=0.6, touched_floor=True, max_tilt_deg=120.0)
     assert classify(drop, SPEC_LIMITS) == "survived"
     drop.peak_cage_force_n = BETWEEN
     assert classify(drop, SPEC_LIMITS) == "overload"
@@ -218,6 +219,19 @@ def test_a_summary_as_a_dict_holds_every_figure():
     d = s.as_dict()
     assert d["rig"] == "wall" and d["max_d"] == [0.5, 0.1, 0.0, 0.0] and d["hover_again_s"] == 2.5
     assert set(d) == {f.name for f in dataclasses.fields(TrialSummary)}
+
+
+def test_a_rigs_own_figures_are_in_its_summarys_dict_and_not_in_the_common_one():
+    drop = DropSummary(rig="drop", seed=0, first_contact_part="cage 1").as_dict()
+    assert drop["first_contact_part"] == "cage 1" and set(flown().as_dict()) < set(drop)
+    assert "first_contact_part" not in flown().as_dict()
+
+
+def test_the_outcome_is_its_string_in_comparisons_json_and_text():
+    import json
+
+    assert Outcome.RECOVERED == "recovered" and json.dumps({"o": Outcome.ERROR}) == '{"o": "error"}'
+    assert f"{Outcome.NO_CONTACT}" == "no_contact" and Outcome.ERROR not in OUTCOMES
 
 
 def test_a_collision_missed_before_a_fall_is_undetected_not_fell():
