@@ -3,8 +3,9 @@
 A trial **succeeds** when the robot *survives* (no structural overload: hard-stop and cage
 loads at most the spec's limits; the spring's force is reported, no limit for it is known) and
 *sustains flight* (it is hovering again near its recovery target within the time limit, held
-for ``hover_hold_s``, never touched the floor and never tilted beyond ``max_tilt_deg``). The
-drop test has no flight to sustain: surviving is its success.
+for ``hover_hold_s``, never touched the floor and never tilted beyond ``max_tilt_deg``). A rig
+with no flight to sustain (the drop: its summary class sets ``sustains_flight = False``) succeeds
+by surviving.
 
 "Hovering again" is :class:`HoverWatch`, fed by the trial loop with every state read: closer
 than ``hover_radius_m`` to the recovery target and slower than ``hover_speed_m_s`` (both
@@ -194,7 +195,7 @@ def decided(s: TrialSummary, limits: Limits, t: float, time_limit_s: float, hold
     predicate the trial loop checks at every state read): an overload is final; a hover held long
     enough is a recovery; the floor touched (and the tumble over) is a fall; past the time limit
     without a hover the trial is stuck (or undetected); an approach long past its planned contact
-    never touched. A drop runs its whole duration: what it is for (the loads of the impacts after
+    never touched. A trial not judged on flight (``sustains_flight`` False: the drop) runs its whole duration: what it is for (the loads of the impacts after
     the first, as the spin the first one gave brings the centre body and the other cages down; the
     tilt it comes to rest at) is still to come when its first overload or its first landing is
     over (docs/fidelity.md, "The drop rig")."""

@@ -5,6 +5,12 @@ conditions, varied by the seed), puts the hovering vehicle at its start, plans t
 the experimenter would (through the obstacle, which the robot does not know about), runs the
 onboard stack in the loop on the physics schedule, and returns a :class:`TrialResult`: the
 summary figures, the outcome from the one criterion, and a time series for the plots.
+
+It is the trial's composition root, in three steps: :func:`_build` composes the world, the
+flight software, the simulation (:meth:`~arq_bench.physics.sim.Simulation.for_spec`), the rig's
+summary and the probes; :func:`_step` steps the simulation and hands each probe what the step
+brought (:class:`~arq_bench.physics.sim.StepResult`); :func:`_judge` turns the collision events
+and the end state into the summary's detection figures and outcome. Nothing here names a rig.
 """
 
 from __future__ import annotations

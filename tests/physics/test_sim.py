@@ -92,3 +92,31 @@ def test_other_seeds_differ_only_where_noise_enters(spec):
     assert sa == sb  # open loop: the true motion does not see the sensors
     assert [e for e in a.log if e[0] == "mocap"] != [e for e in b.log if e[0] == "mocap"]
     assert [e[:2] for e in a.log] == [e[:2] for e in b.log]  # same events at the same times
+
+
+class RaisesOnThirdHall(OpenLoopHover):
+    """Returns an "event" from the third Hall reading it gets (as the onboard adapter returns
+    the supervisor's collision event)."""
+
+    def on_hall(self, reading):
+        super().on_hall(reading)
+        n = sum(1 for e in self.log if e[0] == "hall")
+        return ("event", reading.t_arrival_s) if n == 3 else None
+
+
+def test_a_step_returns_what_happened_in_it(spec):
+    world = World(spec)
+    try:
+        u = world.mass_kg * GRAVITY / 4 / world.rotors.model.thrust_cap_n
+        sw = RaisesOnThirdHall(u)
+        sim = Simulation.for_spec(world, sw, seed=0)
+        results = [sim.step() for _ in range(100)]
+    finally:
+        world.close()
+    halls = [r.hall for r in results if r.hall is not None]
+    assert [h.t_arrival_s for h in halls] == [e[2] for e in sw.log if e[0] == "hall"]  # each delivery, once
+    raised = [e for r in results for e in r.events]
+    assert raised == [("event", halls[2].t_arrival_s)]  # the event, in the step that raised it
+    assert next(r for r in results if r.events).hall is halls[2]
+    read = [r.state for r in results if r.state is not None]
+    assert len(read) == 50 and all(r.contacts == () for r in results)  # the inner loop's reads; hovering clear

@@ -38,7 +38,7 @@ def test_stopping_when_decided_changes_no_outcome_of_the_validation_set():
     shorter = 0
     for (name, _), (full, early) in zip(jobs, pairs):
         for f in FIGURES:
-            assert getattr(early, f, None) == getattr(full, f, None), f"{name} seed {early.seed}: {f}"  # (rig-own: drop)
+            assert getattr(early, f, None) == getattr(full, f, None), f"{name} seed {early.seed}: {f}"  # (drop-only)
         assert early.end_time_s <= full.end_time_s
         shorter += early.end_time_s < full.end_time_s - 1.0
     assert len(pairs) > 60 and shorter > len(pairs) / 2  # most stop well before their duration
