@@ -195,10 +195,11 @@ def decided(s: TrialSummary, limits: Limits, t: float, time_limit_s: float, hold
     predicate the trial loop checks at every state read): an overload is final; a hover held long
     enough is a recovery; the floor touched (and the tumble over) is a fall; past the time limit
     without a hover the trial is stuck (or undetected); an approach long past its planned contact
-    never touched. A trial not judged on flight (``sustains_flight`` False: the drop) runs its whole duration: what it is for (the loads of the impacts after
-    the first, as the spin the first one gave brings the centre body and the other cages down; the
-    tilt it comes to rest at) is still to come when its first overload or its first landing is
-    over (docs/fidelity.md, "The drop rig")."""
+    never touched. A trial not judged on flight (``sustains_flight`` False: the drop) runs its
+    whole duration: what it is for (the loads of the impacts after the first, as the spin the
+    first one gave brings the centre body and the other cages down; the tilt it comes to rest at)
+    is still to come when its first overload or its first landing is over (docs/fidelity.md, "The
+    drop rig")."""
     if not s.sustains_flight:
         return False
     if s.peak_stop_force_n > limits.stop_n or s.peak_cage_force_n > limits.cage_n:
