@@ -5,16 +5,22 @@ from __future__ import annotations
 import pytest
 
 from arq_bench.cli import main
+from arq_bench.report.validate import ROWS
+from arq_bench.rigs.kinds import rig_classes
 from arq_bench.rigs.scenario import ScenarioError, load_scenario, parse_override
+from arq_bench.rigs.schema import Paper
 from arq_bench.workspace import packaged
 
 
 @pytest.mark.parametrize("path", sorted(packaged().testbench_dir.glob("*.toml")), ids=lambda p: p.stem)
 def test_every_testbench_scenario_loads(path):
     s = load_scenario(path)
-    assert s.rig in ("drop", "wall", "pole", "hit", "unstructured")
+    assert s.rig in rig_classes()
     assert s.trials.count >= 5
-    assert s.paper.result
+    # A row of the paper's table, or a scenario with a [paper] section: the paper's result to compare
+    # (a rig the paper did not test, the ceiling, has none).
+    if any(row.scenario == path.stem for row in ROWS) or s.paper != Paper():
+        assert s.paper.result
 
 
 def test_each_wall_type_has_ten_trials_like_the_paper():
