@@ -97,6 +97,8 @@ class Simulation:
         PX4's local position estimate that motion capture goes through, or None: mocap goes
         to the software as it arrives.
 
+    Notes
+    -----
     :meth:`for_spec` builds all but the world and the software from the spec.
     """
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from ...physics.world import Obstacle
 from ..mission import Approach
 from ..outcome import TrialSummary
-from ..probes import Probe
+from ..probes import FullStop, Probe
 from .base import APPROACH_STANDOFF_M, Rig
 from .drop import _shapes, touch_order
 
@@ -93,7 +93,7 @@ class CeilingRig(Rig):
         self.mission_start_s = self.mission.t_start
 
     def probes(self) -> list[Probe]:
-        return [CeilingContact()]
+        return [FullStop(self.direction), CeilingContact()]
 
     def conditions(self) -> dict:
         return {"ceiling_m": self.plate_z}
