@@ -34,14 +34,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
-from enum import StrEnum
+from enum import Enum
 from typing import ClassVar
 
 from ..campaign.store import ERROR_OUTCOME
 
 
-class Outcome(StrEnum):
-    """A trial's outcome (see the module docstring); a ``str``, so stored and compared as its value."""
+class Outcome(str, Enum):
+    """A trial's outcome (see the module docstring); a ``str``, so stored, compared, printed and
+    formatted as its value (``enum.StrEnum`` does this from Python 3.11; the package supports 3.10)."""
+
+    __str__ = str.__str__
+    __format__ = str.__format__
 
     OVERLOAD = "overload"
     UNDETECTED = "undetected"
