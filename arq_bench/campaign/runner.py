@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal, Protocol
 
 from ..errors import ArqError
-from .store import LEASE_BEAT_S, ResultStore, to_json
+from .store import ERROR_OUTCOME, LEASE_BEAT_S, ResultStore, to_json
 
 TrialFn = Callable[[Any], dict[str, Any]]
 """A trial function: a :class:`Trial` in, its JSON-serializable result (with ``"outcome"``) out."""
@@ -176,7 +176,8 @@ def _run_one(trial_fn: TrialFn, spec: Trial) -> _Done:
             raise TypeError(f"the trial function returned {type(result).__name__} without a str 'outcome'")
         text = to_json(result)
     except Exception as exc:  # the campaign goes on; the error is stored with the trial
-        result = {"outcome": "error", "error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc()}
+        result = {"outcome": ERROR_OUTCOME, "error": f"{type(exc).__name__}: {exc}",
+                  "traceback": traceback.format_exc()}
         text = to_json(result)
     return _Done(str(result["outcome"]), text, time.perf_counter() - t0)
 
@@ -368,7 +369,8 @@ class Engine:
                         raise ArqError(f"the Dask cluster at {self.scheduler} failed: {type(exc).__name__}: "
                                        f"{exc}; the finished trials are stored, run the campaign again to "
                                        "resume") from exc
-                    done = _Done("error", to_json({"outcome": "error", "error": f"KilledWorker: {exc}"}), 0.0)
+                    killed = {"outcome": ERROR_OUTCOME, "error": f"KilledWorker: {exc}"}
+                    done = _Done(ERROR_OUTCOME, to_json(killed), 0.0)
                 yield futures[fut], done
                 fut.release()
         finally:

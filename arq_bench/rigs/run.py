@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..campaign import CampaignSummary, Engine, ResultStore, run_campaign, seeded_trials
-from ..campaign.store import to_json
+from ..campaign.store import ERROR_OUTCOME, to_json
 from ..errors import ArqError
 from ..spec import PrototypeSpec, load_spec
 from ..stamp import fresh_urdf
@@ -337,7 +337,7 @@ class StoredTrial:
 
     @property
     def errored(self) -> bool:
-        return self.outcome == "error"
+        return self.outcome == ERROR_OUTCOME
 
 
 @dataclass(frozen=True)
