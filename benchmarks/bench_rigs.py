@@ -1,70 +1,101 @@
-"""Rig speed: a closed-loop wall trial against the bare engine, and campaign throughput.
+"""Rig speed: the one-arm wall trial per simulated second, the bare engine, gym-pybullet-drones,
+and campaign throughput, measured in one run.
 
-Prints, in one run:
-  * wall time per simulated second of the one-arm wall trial (onboard stack in the loop,
-    sensors, contacts, logging off; set-up included) against bare ``pb.stepSimulation`` of the
-    same world with the vehicle hovering, arms held (target: the trial under 30 ms per
-    simulated second on one core);
-  * trials per second of a campaign of one-arm wall trials (of the scenario's duration) with 1
-    and 2 workers, and the ratio (target: 2 workers at least 1.8 times 1); the times include
-    starting the worker processes. The trial and the bare engine are timed in five alternate
-    rounds, the campaigns in three; each figure is the best of its rounds.
+What it compares (each figure is labelled so in the output):
 
-    python benchmarks/bench_rigs.py [--trials 12]
+* **full trial**: ``run_trial`` of ``testbench/wall_one_arm.toml`` at its nominal conditions
+  (no speed, yaw or offset variation), seed 0, with the warm start off (``trials.warm_start =
+  false``: the hover and the whole run-up are flown), no early stop (``stop_when_decided=False``:
+  all of ``trials.duration_s`` = 11 s is stepped) and every ``[fidelity]`` effect of the packaged
+  spec on (the benchmark checks that they are); logging off (``record=False``), set-up included.
+  Wall time over the simulated seconds actually stepped, and per trial.
+* **campaign trial**: the same scenario as a campaign flies it: warm start (as the scenario
+  file says) and stopped as soon as its outcome is settled; wall time over the seconds it really
+  simulated (``summary.end_time_s``), and per trial.
+* **bare engine**: ``pb.stepSimulation`` of the full trial's world (the articulated vehicle
+  hovering, its weight cancelled by one force a step as the rotors' wrench is applied, the arms
+  held by their joint motors, the wall and the floor), nothing else in Python, per simulated second.
+* **gym-pybullet-drones** (utiasDSL/gym-pybullet-drones, its ``examples/pid.py``: ``CtrlAviary``
+  + ``DSLPIDControl``, one Crazyflie, ``Physics.PYB``, the example's obstacles, no GUI, no
+  logger), at our physics rate (1000 Hz) and 50 Hz control (its control rate nearest our 50 Hz
+  set-point), for the full trial's flight length (11 s), environment creation included, run by
+  ``benchmarks/gpd_pid.py`` in a subprocess with the Python of an environment that has it
+  installed: ``--gpd-python PATH`` or the environment variable ``ARQ_BENCH_GPD_PYTHON``. Without
+  one the benchmark says so and prints its own figures. Its targets: the full trial at most 25 ms
+  per simulated second and at most 0.5 times gym-pybullet-drones.
+* **campaign throughput** (``--trials``, 0 to skip): trials per second of a campaign of one-arm
+  wall trials with 1 and 2 workers (process start included) and the ratio (target >= 1.8).
+
+The trials, the bare engine and gym-pybullet-drones are timed in ``--rounds`` alternate rounds
+(this machine is shared and its speed drifts over minutes: alternating lets every figure see the
+same machine), the campaigns in three; each figure is the best of its rounds.
+
+    python benchmarks/bench_rigs.py [--rounds 5] [--trials 12] [--gpd-python /work/gpd-venv/bin/python]
+
+Measured (2 cores shared with other work; ``uptime`` load in brackets; ms per simulated second):
+
+  at 7521bc0 (before issue 23's speed work), load 1.2-1.9:
+      full trial 115-121, campaign trial 100 (4.4 s simulated), bare engine 37, gpd 150-160
+      (full trial / gpd 0.76)
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import json
 import math
+import os
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
 
 from arq_bench.campaign import ResultStore
 from arq_bench.physics.client import pb
-from arq_bench.physics.world import GRAVITY, Obstacle, World, obstacle_urdf
+from arq_bench.physics.world import GRAVITY, World
 from arq_bench.rigs.run import Prototype, run_scenario_campaign
 from arq_bench.rigs.scenario import load_scenario
-from arq_bench.rigs.trial import run_trial
+from arq_bench.rigs.trial import make_rig, run_trial
 from arq_bench.spec import load_spec
 from arq_bench.workspace import packaged
 
 NOMINAL = {"variation.speed_rel": 0.0, "variation.yaw_deg": 0.0, "variation.lateral_m": 0.0}
+FULL = {**NOMINAL, "trials.warm_start": False}
+GPD_SCRIPT = Path(__file__).with_name("gpd_pid.py")
+GPD_PHYSICS_HZ, GPD_CONTROL_HZ = 1000, 50
 
 
-def trial_cost(rounds: int = 5) -> tuple[float, float]:
-    """Best wall time per simulated second of the trial and of the bare engine, measured in
-    alternate rounds (this machine's speed drifts over minutes: alternating lets both see the
-    same machine)."""
-    scenario = load_scenario("wall_one_arm", NOMINAL)
-    duration = scenario.trials.duration_s
-    spec = load_spec()
-    run_trial(scenario, 0, record=False)  # (first-use costs: imports, the frame-less URDF copy)
-    best = bare = math.inf
-    with World(spec, obstacles=(Obstacle(obstacle_urdf(packaged().urdf_dir, "wall.urdf"), (3.0, 0.0, 0.0)),),
-               start_position=(0, 0, 1.0)) as world:
-        # The engine alone on the same world: the articulated vehicle hovering (its weight
-        # cancelled by one force per step, as the rotors' wrench is applied), arms held by their
-        # joint motors, nothing else in Python.
+def timed_trial(scenario, stop: bool) -> tuple[float, float]:
+    """Wall time of one trial and the seconds it simulated."""
+    t0 = time.perf_counter()
+    r = run_trial(scenario, 0, record=False, stop_when_decided=stop)
+    return time.perf_counter() - t0, r.summary.end_time_s
+
+
+def bare_engine(scenario, spec, steps: int) -> float:
+    """Wall time of ``steps`` bare engine steps of the full trial's world."""
+    rig = make_rig(scenario, 0, spec, None)
+    with World(spec, obstacles=tuple(rig.obstacles), start_position=rig.start, start_yaw=rig.yaw) as world:
         c, b = world.client, world.body
         world.arms._hold()
         weight = (0.0, 0.0, world.mass_kg * GRAVITY)
-        steps = int(duration / world.dt)
-        for _ in range(rounds):
-            t0 = time.perf_counter()
-            run_trial(scenario, 0, record=False)
-            best = min(best, time.perf_counter() - t0)
-            _, orn = pb.getBasePositionAndOrientation(b, physicsClientId=c)
-            pb.resetBasePositionAndOrientation(b, (0.0, 0.0, 1.0), orn, physicsClientId=c)
-            pb.resetBaseVelocity(b, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), physicsClientId=c)
-            t0 = time.perf_counter()
-            for _ in range(steps):  # (the client by position, as the step loop passes it)
-                pb.applyExternalForce(b, -1, weight, (0.0, 0.0, 0.0), pb.LINK_FRAME, c)
-                pb.stepSimulation(c)
-            bare = min(bare, time.perf_counter() - t0)
-            assert pb.getBasePositionAndOrientation(b, physicsClientId=c)[0][2] > 0.5  # still in the air
-    return best / duration * 1e3, bare / duration * 1e3
+        t0 = time.perf_counter()
+        for _ in range(steps):  # (the client by position, as the step loop passes it)
+            pb.applyExternalForce(b, -1, weight, (0.0, 0.0, 0.0), pb.LINK_FRAME, c)
+            pb.stepSimulation(c)
+        wall = time.perf_counter() - t0
+        assert pb.getBasePositionAndOrientation(b, physicsClientId=c)[0][2] > 0.5  # still in the air
+    return wall
+
+
+def gpd_flight(python: str, duration_s: float) -> dict:
+    """One flight of gym-pybullet-drones' example in its own interpreter (its timing, its JSON)."""
+    out = subprocess.run([python, str(GPD_SCRIPT), "--physics-hz", str(GPD_PHYSICS_HZ), "--control-hz",
+                          str(GPD_CONTROL_HZ), "--duration-s", repr(duration_s)],
+                         capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def throughput(workers: int, n: int) -> float:
@@ -77,21 +108,82 @@ def throughput(workers: int, n: int) -> float:
             return n / (time.perf_counter() - t0)
 
 
+def _commit() -> str:
+    try:
+        out = subprocess.run(["git", "-C", str(Path(__file__).parent), "rev-parse", "--short", "HEAD"],
+                             capture_output=True, text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(Path(__file__).parent), "status", "--porcelain", "--", "arq_bench"],
+                               capture_output=True, text=True).stdout.strip()
+        return out + (" + uncommitted changes" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def _gpd_usable(python: str | None) -> str | None:
+    """Why gym-pybullet-drones cannot be run, or None."""
+    if not python:
+        return "no --gpd-python and no ARQ_BENCH_GPD_PYTHON"
+    try:
+        subprocess.run([python, "-c", "import gym_pybullet_drones"], capture_output=True, check=True)
+    except (OSError, subprocess.CalledProcessError):
+        return f"{python} cannot import gym_pybullet_drones"
+    return None
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--trials", type=int, default=12, help="trials per throughput measurement")
+    ap.add_argument("--rounds", type=int, default=5, help="alternate rounds of the trials, engine and baseline")
+    ap.add_argument("--trials", type=int, default=12, help="trials per throughput measurement (0: skip)")
+    ap.add_argument("--gpd-python", default=os.environ.get("ARQ_BENCH_GPD_PYTHON"),
+                    help="a Python with gym-pybullet-drones installed (default: $ARQ_BENCH_GPD_PYTHON)")
     args = ap.parse_args()
-    trial_ms, bare_ms = trial_cost()
-    print(f"one-arm wall trial, closed loop: {trial_ms:.1f} ms per simulated second (target < 30); "
-          f"bare engine, same world: {bare_ms:.1f} ms ({trial_ms / bare_ms:.1f} x)")
+    with open("/proc/loadavg") if Path("/proc/loadavg").exists() else open(os.devnull) as f:
+        load = " ".join(f.read().split()[:3]) or "unknown"
+    print(f"measured at {_commit()} (load average {load}), best of {args.rounds} alternate rounds")
+    spec = load_spec()
+    effects = {f.name: getattr(spec.fidelity, f.name) for f in dataclasses.fields(spec.fidelity)}
+    assert all(effects.values()), f"an effect of [fidelity] is off: {effects}"
+    full, campaign = load_scenario("wall_one_arm", FULL), load_scenario("wall_one_arm", NOMINAL)
+    steps = int(round(full.trials.duration_s / (1.0 / spec.rates.physics_hz)))
+    why_not = _gpd_usable(args.gpd_python)
+    run_trial(campaign, 0, record=False)  # (first-use costs: imports, the frame-less URDF copy)
+    best = {"full": math.inf, "campaign": math.inf, "bare": math.inf, "gpd": math.inf}
+    simulated = {}
+    for _ in range(args.rounds):
+        wall, simulated["full"] = timed_trial(full, stop=False)
+        best["full"] = min(best["full"], wall)
+        wall, simulated["campaign"] = timed_trial(campaign, stop=True)
+        best["campaign"] = min(best["campaign"], wall)
+        best["bare"] = min(best["bare"], bare_engine(full, spec, steps))
+        if why_not is None:
+            g = gpd_flight(args.gpd_python, simulated["full"])
+            best["gpd"], simulated["gpd"] = min(best["gpd"], g["wall_s"]), g["simulated_s"]
+    per_s = {k: best[k] / simulated.get(k, steps / spec.rates.physics_hz) * 1e3 for k in best if best[k] < math.inf}
+    print(f"full trial (one-arm wall, nominal, no warm start, no early stop, every [fidelity] effect on, set-up "
+          f"included): {per_s['full']:.1f} ms per simulated second ({simulated['full']:.1f} s simulated, "
+          f"{best['full']:.2f} s per trial; target <= 25)")
+    print(f"campaign trial (the same with the scenario's warm start, stopped when decided): {per_s['campaign']:.1f} "
+          f"ms per simulated second ({simulated['campaign']:.2f} s simulated, {best['campaign']:.2f} s per trial)")
+    print(f"bare engine (pb.stepSimulation of the full trial's world, vehicle hovering, arms held, nothing else): "
+          f"{per_s['bare']:.1f} ms per simulated second (full trial / bare engine: {per_s['full'] / per_s['bare']:.1f} x)")
+    if why_not is None:
+        print(f"gym-pybullet-drones (examples/pid.py: CtrlAviary + DSLPIDControl, one drone, {GPD_PHYSICS_HZ} Hz "
+              f"physics, {GPD_CONTROL_HZ} Hz control, {simulated['gpd']:.1f} s flight, set-up included): "
+              f"{per_s['gpd']:.1f} ms per simulated second (full trial / gym-pybullet-drones: "
+              f"{per_s['full'] / per_s['gpd']:.2f}; target <= 0.5)")
+    else:
+        print(f"gym-pybullet-drones: not available ({why_not}); not compared")
+    sys.stdout.flush()
+    if args.trials <= 0:
+        return
     # Interleaved, best of three each: this machine's speed drifts by tens of per cent over
     # minutes, which one measurement of each would take for a scaling effect.
     one = two = 0.0
     for _ in range(3):
         one = max(one, throughput(1, args.trials))
         two = max(two, throughput(2, args.trials))
-    print(f"campaign of {args.trials} one-arm wall trials: 1 worker {one:.2f} trials/s, 2 workers {two:.2f} trials/s, "
-          f"ratio {two / one:.2f} (target >= 1.8)")
+    print(f"campaign of {args.trials} one-arm wall trials (campaign trials): 1 worker {one:.2f} trials/s, 2 workers "
+          f"{two:.2f} trials/s, ratio {two / one:.2f} (target >= 1.8)")
 
 
 if __name__ == "__main__":

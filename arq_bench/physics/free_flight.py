@@ -146,6 +146,21 @@ class FreeFlightBody:
                                        c_[0] * mx + c_[1] * my + c_[2] * mz), pb.LINK_FRAME, c)
         pb.stepSimulation(c)
 
+    def step_wrench(self, fx: float, fy: float, fz: float, mx: float, my: float, mz: float) -> None:
+        """:meth:`apply` of the force (fx, fy, fz) and moment (mx, my, mz), then :meth:`step`
+        (written out: the free-flight step with rotor drag)."""
+        cx, cy, cz = self._c
+        mx = mx - (cy * fz - cz * fy)
+        my = my - (cz * fx - cx * fz)
+        mz = mz - (cx * fy - cy * fx)
+        a, b_, c_ = self._vt
+        c, b = self.client, self.body
+        pb.applyExternalForce(b, -1, (a[0] * fx + a[1] * fy + a[2] * fz, b_[0] * fx + b_[1] * fy + b_[2] * fz,
+                                      c_[0] * fx + c_[1] * fy + c_[2] * fz), (0.0, 0.0, 0.0), pb.LINK_FRAME, c)
+        pb.applyExternalTorque(b, -1, (a[0] * mx + a[1] * my + a[2] * mz, b_[0] * mx + b_[1] * my + b_[2] * mz,
+                                       c_[0] * mx + c_[1] * my + c_[2] * mz), pb.LINK_FRAME, c)
+        pb.stepSimulation(c)
+
     def step(self) -> None:
         pb.stepSimulation(self.client)
 

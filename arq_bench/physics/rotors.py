@@ -83,6 +83,8 @@ class Rotors:
         self._alpha = 1.0 - math.exp(-dt / model.tau_s)
         self._k_f, self._c_f = model.k_f, model.c_f
         self._positions = tuple(positions_xy or ((0.0, 0.0),) * 4)
+        # (The step's constants, flat: the rotors' own positions and spins.)
+        self._own = tuple(c for xy in self._positions for c in xy) + tuple(model.spin)
         omega0 = math.sqrt(max(initial_thrust_n, 0.0) / model.k_f)
         self.omega = [omega0] * 4
         self._target = list(self.omega)
@@ -100,7 +102,17 @@ class Rotors:
         w0, w1, w2, w3 = self.omega
         t0, t1, t2, t3 = self._target
         self.omega = [w0 + (t0 - w0) * a, w1 + (t1 - w1) * a, w2 + (t2 - w2) * a, w3 + (t3 - w3) * a]
-        self.wrench = self.net_wrench(self._positions)
+        self.wrench = self._own_wrench()
+
+    def _own_wrench(self) -> tuple[float, float, float, float]:
+        """:meth:`net_wrench` at the rotors' own positions (the step's: its constants unpacked once)."""
+        k = self._k_f
+        w0, w1, w2, w3 = self.omega
+        f0, f1, f2, f3 = k * w0 * w0, k * w1 * w1, k * w2 * w2, k * w3 * w3
+        x0, y0, x1, y1, x2, y2, x3, y3, s0, s1, s2, s3 = self._own
+        return (0.0 + f0 + f1 + f2 + f3, 0.0 + y0 * f0 + y1 * f1 + y2 * f2 + y3 * f3,
+                0.0 - x0 * f0 - x1 * f1 - x2 * f2 - x3 * f3,
+                (0.0 - s0 * f0 - s1 * f1 - s2 * f2 - s3 * f3) * self._c_f)
 
     def net_wrench(self, positions_xy) -> tuple[float, float, float, float]:
         """The four rotors' net wrench at the present speeds with their thrusts at
@@ -208,7 +220,11 @@ class ElectricRotors(Rotors):
     def command(self, u) -> None:
         """Set the duties for normalized commands (clipped to [0, 1], NaN treated as 0; 1 = the PWM cap)."""
         a, b, sqrt = self._duty_a, self._duty_b, math.sqrt
-        u0, u1, u2, u3 = (min(1.0, x) if x > 0.0 else 0.0 for x in u)
+        u0, u1, u2, u3 = u
+        u0 = (1.0 if u0 > 1.0 else u0) if u0 > 0.0 else 0.0  # (min(1.0, u): u > 0.0 is a number)
+        u1 = (1.0 if u1 > 1.0 else u1) if u1 > 0.0 else 0.0
+        u2 = (1.0 if u2 > 1.0 else u2) if u2 > 0.0 else 0.0
+        u3 = (1.0 if u3 > 1.0 else u3) if u3 > 0.0 else 0.0
         self._duty = [a * sqrt(u0) + b * u0, a * sqrt(u1) + b * u1, a * sqrt(u2) + b * u2, a * sqrt(u3) + b * u3]
 
     def _rotor(self, w: float, v: float) -> tuple[float, float]:
@@ -221,14 +237,52 @@ class ElectricRotors(Rotors):
         return w - self._drag * w * w, 0.0
 
     def step(self) -> None:
-        v_bus, rotor = self.bus_v, self._rotor
+        # :meth:`_rotor` written out for the four rotors, in its operations (the physics rate).
+        v_bus = self.bus_v
+        m = self.motor
+        k, r, braking = m.k_e, m.resistance_ohm, m.braking
+        gain, drag, implicit = self._gain, self._drag, self._implicit
         d0, d1, d2, d3 = self._duty
-        w0, i0 = rotor(self.omega[0], d0 * v_bus)
-        w1, i1 = rotor(self.omega[1], d1 * v_bus)
-        w2, i2 = rotor(self.omega[2], d2 * v_bus)
-        w3, i3 = rotor(self.omega[3], d3 * v_bus)
+        w0, w1, w2, w3 = self.omega
+        v = d0 * v_bus
+        if v - k * w0 >= 0.0 or braking:
+            w0 = (w0 + gain * v - drag * w0 * w0) * implicit
+            i0 = (v - k * w0) / r
+            if not w0 > 0.0:
+                w0 = 0.0
+        else:
+            w0, i0 = w0 - drag * w0 * w0, 0.0
+        v = d1 * v_bus
+        if v - k * w1 >= 0.0 or braking:
+            w1 = (w1 + gain * v - drag * w1 * w1) * implicit
+            i1 = (v - k * w1) / r
+            if not w1 > 0.0:
+                w1 = 0.0
+        else:
+            w1, i1 = w1 - drag * w1 * w1, 0.0
+        v = d2 * v_bus
+        if v - k * w2 >= 0.0 or braking:
+            w2 = (w2 + gain * v - drag * w2 * w2) * implicit
+            i2 = (v - k * w2) / r
+            if not w2 > 0.0:
+                w2 = 0.0
+        else:
+            w2, i2 = w2 - drag * w2 * w2, 0.0
+        v = d3 * v_bus
+        if v - k * w3 >= 0.0 or braking:
+            w3 = (w3 + gain * v - drag * w3 * w3) * implicit
+            i3 = (v - k * w3) / r
+            if not w3 > 0.0:
+                w3 = 0.0
+        else:
+            w3, i3 = w3 - drag * w3 * w3, 0.0
         self.omega = [w0, w1, w2, w3]
         self.currents = [i0, i1, i2, i3]
-        m = self.motor
         self.bus_v = m.v_open_v - m.r_battery_ohm * (d0 * i0 + d1 * i1 + d2 * i2 + d3 * i3)
-        self.wrench = self.net_wrench(self._positions)
+        # (:meth:`_own_wrench`, on the speeds at hand)
+        kf = self._k_f
+        f0, f1, f2, f3 = kf * w0 * w0, kf * w1 * w1, kf * w2 * w2, kf * w3 * w3
+        x0, y0, x1, y1, x2, y2, x3, y3, s0, s1, s2, s3 = self._own
+        self.wrench = (0.0 + f0 + f1 + f2 + f3, 0.0 + y0 * f0 + y1 * f1 + y2 * f2 + y3 * f3,
+                       0.0 - x0 * f0 - x1 * f1 - x2 * f2 - x3 * f3,
+                       (0.0 - s0 * f0 - s1 * f1 - s2 * f2 - s3 * f3) * self._c_f)

@@ -433,6 +433,11 @@ class World:
         s = w0 + w1 + w2 + w3
         self.rotor_drag = ((s * gx, s * gy, s * gz), (sy * gz - sz * gy, sz * gx - sx * gz, sx * gy - sy * gx))
 
+    def _compressed_wrench(self) -> tuple[float, float, float, float]:
+        """The rotors' net wrench with each thrust moved in along its arm by the compression."""
+        return self.rotors.net_wrench([(x - q * ax, y - q * ay) for (x, y), (ax, ay), q in
+                                       zip(self._rotor_xy, self._arm_axis_xy, self.compression)])
+
     def _apply_rotor_wrench(self, h: float | None = None) -> None:
         """Net thrust along body z and the rotor moments, on the base, in one or two calls.
 
@@ -441,11 +446,7 @@ class World:
         adds the yaw (drag) torque when there is any. With rotor drag, the force and the moment
         about the centre of mass go in two calls."""
         rot = self.rotors
-        if self.compression_active:  # each thrust moved in along its arm by the compression
-            total, mx, my, yaw = rot.net_wrench([(x - q * ax, y - q * ay) for (x, y), (ax, ay), q in
-                                                 zip(self._rotor_xy, self._arm_axis_xy, self.compression)])
-        else:
-            total, mx, my, yaw = rot.wrench
+        total, mx, my, yaw = self._compressed_wrench() if self.compression_active else rot.wrench
         c, b = self.client, self.body
         zx, zy, zz = self._z_in_inertial
         if self.rotor_drag is not None and self._inertial_is_body:
@@ -494,7 +495,24 @@ class World:
                 self._enter_free_flight()
         self.rotors.step()
         if self.free:
-            self._free_step()
+            # One step of the rigid free-flight body: the arms are on their stops, so the thrusts
+            # act at the nominal rotor positions (the rotors' own wrench). (The common cases
+            # written out here: the physics rate.)
+            ff = self._ff
+            if self._inertial_is_body:
+                drag = self.rotor_drag
+                if drag is None:
+                    ff.step_thrust(*self.rotors.wrench)
+                else:  # (:meth:`_apply_rotor_wrench`'s first case)
+                    total, mx, my, yaw = (self.rotors.wrench if not self.compression_active else
+                                          self._compressed_wrench())
+                    (dfx, dfy, dfz), (dmx, dmy, dmz) = drag
+                    ff.step_wrench(dfx, dfy, total + dfz, mx + dmx, my + dmy, yaw + dmz)
+            else:
+                self._apply_rotor_wrench()
+                ff.step()
+            self.arms.t += self.dt
+            self.free_steps += 1
         else:
             self.arms.step(self._apply_rotor_wrench, self._holds and self.steps <= self._clear_until)
             if self.arm_joints:
@@ -502,17 +520,6 @@ class World:
                 self.compression_active = not self.arms.all_rest
         self.steps += 1
         self.t = self.steps * self.dt
-
-    def _free_step(self) -> None:
-        """One step of the rigid free-flight body: the arms are on their stops, so the thrusts act
-        at the nominal rotor positions (the rotors' own wrench)."""
-        if self._inertial_is_body and self.rotor_drag is None:
-            self._ff.step_thrust(*self.rotors.wrench)
-        else:
-            self._apply_rotor_wrench()
-            self._ff.step()
-        self.arms.t += self.dt
-        self.free_steps += 1
 
     def place(self, position, orientation_xyzw=None, rpy=None) -> None:
         """Put the vehicle at rest with its base's centre of mass at ``position`` and its body at
