@@ -20,6 +20,7 @@ Per-sample work is plain float arithmetic.
 from __future__ import annotations
 
 import collections
+import functools
 import math
 
 from ..spec import PrototypeSpec
@@ -87,11 +88,21 @@ class GyroAttitudeEstimate:
     def on_imu(self, sample: ImuSample, true_wxyz) -> None:
         """Propagate with one IMU sample, then correct towards ``true_wxyz`` (the truth at its time)."""
         b = self._bias
-        r = sample.rates
+        r = sample[2]  # (sample.rates)
         wx, wy, wz = r[0] - b[0], r[1] - b[1], r[2] - b[2]
         self._rates = (wx, wy, wz)
         dt = self._dt
-        qw, qx, qy, qz = _qmul(self.q, _rotvec_quat(wx * dt, wy * dt, wz * dt))
+        # _qmul(self.q, _rotvec_quat(wx dt, wy dt, wz dt)), written out in their operations (500 Hz).
+        rx, ry, rz = wx * dt, wy * dt, wz * dt
+        angle = math.sqrt(rx * rx + ry * ry + rz * rz)
+        if angle < 1e-12:
+            bw, bx, by, bz = 1.0, 0.5 * rx, 0.5 * ry, 0.5 * rz
+        else:
+            s = math.sin(0.5 * angle) / angle
+            bw, bx, by, bz = math.cos(0.5 * angle), rx * s, ry * s, rz * s
+        aw, ax, ay, az = self.q
+        qw, qx, qy, qz = (aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+                          aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw)
         # The error rotation q^-1 true (its vector part, small), and the correction by alpha of it.
         tw, tx, ty, tz = true_wxyz
         ew = qw * tw + qx * tx + qy * ty + qz * tz
@@ -181,7 +192,8 @@ class LocalPositionEstimate:
 
     def on_imu(self, sample: ImuSample, rotation_rows) -> None:
         """Predict over one IMU period with this sample's specific force (body frame)."""
-        f, b = sample.specific_force, self._bias
+        t, f, _ = sample  # (t_s, specific_force, rates)
+        b = self._bias
         fx, fy, fz = f[0] - b[0], f[1] - b[1], f[2] - b[2]
         clip = self._clip
         clipped = abs(f[0]) >= clip or abs(f[1]) >= clip or abs(f[2]) >= clip
@@ -200,7 +212,7 @@ class LocalPositionEstimate:
         q = self._q_clipped if clipped else self._q_nominal
         self._cov = (p11 + 2.0 * dt * p12 + dt * dt * p22 + q * self._q11, p12 + dt * p22 + q * self._q12,
                      p22 + q * self._q22)
-        t = sample.t_s  # (the sample is the mean over the period that ends at its time)
+        # (t: the sample is the mean over the period that ends at its time)
         self.history.append((t, p, v))
         if t + 1e-12 >= self._next_publish:
             self.outbox.append(MocapSample(t, t + self._delay, p, v))
@@ -240,10 +252,12 @@ class LocalPositionEstimate:
         return latest
 
 
+@functools.lru_cache(maxsize=16)
 def steady_covariance(dt: float, q: float, r: float, measurement_period_s: float) -> tuple[float, float, float]:
     """The filter's covariance (P11, P12, P22) just after a measurement, in steady state: predicted
     at ``dt`` with white acceleration noise ``q`` and updated every ``measurement_period_s`` with
-    position noise ``r`` (iterated to convergence)."""
+    position noise ``r`` (iterated to convergence; 40 000 updates, so kept for its arguments:
+    every trial of a spec starts from the same)."""
     p11, p12, p22 = r, 0.0, q
     steps = max(1, round(measurement_period_s / dt))
     for _ in range(2000):

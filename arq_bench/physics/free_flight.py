@@ -33,6 +33,9 @@ from ..onboard._linalg import mat_to_quat  # (plain arithmetic, no flight softwa
 from .client import connect, pb
 
 
+_LINK_FRAME = pb.LINK_FRAME  # (a module attribute read per step, bound once)
+
+
 def _rotate(q, c):
     """The vector c turned by the unit quaternion q = (x, y, z, w): c + 2w (u x c) + 2 u x (u x c)."""
     x, y, z, w = q
@@ -128,9 +131,9 @@ class FreeFlightBody:
         a, b_, c_ = self._vt
         c, b = self.client, self.body
         pb.applyExternalForce(b, -1, (a[0] * fx + a[1] * fy + a[2] * fz, b_[0] * fx + b_[1] * fy + b_[2] * fz,
-                                      c_[0] * fx + c_[1] * fy + c_[2] * fz), (0.0, 0.0, 0.0), pb.LINK_FRAME, c)
+                                      c_[0] * fx + c_[1] * fy + c_[2] * fz), (0.0, 0.0, 0.0), _LINK_FRAME, c)
         pb.applyExternalTorque(b, -1, (a[0] * mx + a[1] * my + a[2] * mz, b_[0] * mx + b_[1] * my + b_[2] * mz,
-                                       c_[0] * mx + c_[1] * my + c_[2] * mz), pb.LINK_FRAME, c)
+                                       c_[0] * mx + c_[1] * my + c_[2] * mz), _LINK_FRAME, c)
 
     def step_thrust(self, thrust: float, mx: float, my: float, mz: float) -> None:
         """:meth:`apply` for a force along the BIF z axis (the rotors' thrust when the base's
@@ -141,9 +144,9 @@ class FreeFlightBody:
         a, b_, c_ = self._vt
         c, b = self.client, self.body
         pb.applyExternalForce(b, -1, (a[2] * thrust, b_[2] * thrust, c_[2] * thrust), (0.0, 0.0, 0.0),
-                              pb.LINK_FRAME, c)
+                              _LINK_FRAME, c)
         pb.applyExternalTorque(b, -1, (a[0] * mx + a[1] * my + a[2] * mz, b_[0] * mx + b_[1] * my + b_[2] * mz,
-                                       c_[0] * mx + c_[1] * my + c_[2] * mz), pb.LINK_FRAME, c)
+                                       c_[0] * mx + c_[1] * my + c_[2] * mz), _LINK_FRAME, c)
         pb.stepSimulation(c)
 
     def step_wrench(self, fx: float, fy: float, fz: float, mx: float, my: float, mz: float) -> None:
@@ -156,9 +159,9 @@ class FreeFlightBody:
         a, b_, c_ = self._vt
         c, b = self.client, self.body
         pb.applyExternalForce(b, -1, (a[0] * fx + a[1] * fy + a[2] * fz, b_[0] * fx + b_[1] * fy + b_[2] * fz,
-                                      c_[0] * fx + c_[1] * fy + c_[2] * fz), (0.0, 0.0, 0.0), pb.LINK_FRAME, c)
+                                      c_[0] * fx + c_[1] * fy + c_[2] * fz), (0.0, 0.0, 0.0), _LINK_FRAME, c)
         pb.applyExternalTorque(b, -1, (a[0] * mx + a[1] * my + a[2] * mz, b_[0] * mx + b_[1] * my + b_[2] * mz,
-                                       c_[0] * mx + c_[1] * my + c_[2] * mz), pb.LINK_FRAME, c)
+                                       c_[0] * mx + c_[1] * my + c_[2] * mz), _LINK_FRAME, c)
         pb.stepSimulation(c)
 
     def step(self) -> None:

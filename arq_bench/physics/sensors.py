@@ -52,6 +52,10 @@ class ImuSample(NamedTuple):
     rates: tuple[float, float, float]  # body frame, rad/s
 
 
+_new_tuple = tuple.__new__
+"""A NamedTuple made from a tuple of its fields without its ``__new__``'s Python frame (per-sample records)."""
+
+
 class NormalStream:
     """Standard normal numbers for one sensor, drawn from numpy in blocks and handed out one
     float at a time (a Python-level Gaussian per sample cost more than the physics step)."""
@@ -202,15 +206,27 @@ class Imu:
         f = (r[0][0] * ax + r[1][0] * ay + r[2][0] * az,
              r[0][1] * ax + r[1][1] * ay + r[2][1] * az,
              r[0][2] * ax + r[1][2] * ay + r[2][2] * az)
-        e = self._normal.take(6)
+        e0, e1, e2, e3, e4, e5 = self._normal.take(6)
         na, ng, ba, bg = self._na, self._ng, self._ba, self._bg
-        fm = (f[0] + ba[0] + na * e[0], f[1] + ba[1] + na * e[1], f[2] + ba[2] + na * e[2])
-        wm = (rates[0] + bg[0] + ng * e[3], rates[1] + bg[1] + ng * e[4], rates[2] + bg[2] + ng * e[5])
-        if self.clipping:
+        f0, f1, f2 = f[0] + ba[0] + na * e0, f[1] + ba[1] + na * e1, f[2] + ba[2] + na * e2
+        w0, w1, w2 = rates[0] + bg[0] + ng * e3, rates[1] + bg[1] + ng * e4, rates[2] + bg[2] + ng * e5
+        if self.clipping:  # (min(fa, max(-fa, x)) written out: the same number, NaN to -fa included)
             fa, fg = self._fa, self._fg
-            fc = (min(fa, max(-fa, fm[0])), min(fa, max(-fa, fm[1])), min(fa, max(-fa, fm[2])))
-            wc = (min(fg, max(-fg, wm[0])), min(fg, max(-fg, wm[1])), min(fg, max(-fg, wm[2])))
-            if fc != fm or wc != wm:
+            lo, hi = -fa, fa
+            c0 = f0 if f0 > lo else lo
+            c0 = c0 if c0 < hi else hi
+            c1 = f1 if f1 > lo else lo
+            c1 = c1 if c1 < hi else hi
+            c2 = f2 if f2 > lo else lo
+            c2 = c2 if c2 < hi else hi
+            lo, hi = -fg, fg
+            g0 = w0 if w0 > lo else lo
+            g0 = g0 if g0 < hi else hi
+            g1 = w1 if w1 > lo else lo
+            g1 = g1 if g1 < hi else hi
+            g2 = w2 if w2 > lo else lo
+            g2 = g2 if g2 < hi else hi
+            if c0 != f0 or c1 != f1 or c2 != f2 or g0 != w0 or g1 != w1 or g2 != w2:  # (as tuples compare)
                 self.clipped += 1
-            fm, wm = fc, wc
-        return ImuSample(t, fm, wm)
+            f0, f1, f2, w0, w1, w2 = c0, c1, c2, g0, g1, g2
+        return _new_tuple(ImuSample, (t, (f0, f1, f2), (w0, w1, w2)))

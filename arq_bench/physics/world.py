@@ -95,6 +95,10 @@ class VehicleState(NamedTuple):
     rotation_rows: tuple[tuple[float, float, float], ...]  # R, body to world
 
 
+_new_tuple = tuple.__new__
+"""A NamedTuple made from a tuple of its fields without its ``__new__``'s Python frame (per-step records)."""
+
+
 def obstacle_urdf(urdf_dir: str | Path, name: str) -> str:
     """The path of a built obstacle model (``urdf build`` writes them into ``urdf/obstacles/``)."""
     return str(Path(urdf_dir) / "obstacles" / name)
@@ -104,6 +108,21 @@ def _quat_rows(x, y, z, w):
     return ((1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
             (2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
             (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)))
+
+
+_FRAMES: dict[bytes, dict] = {}
+
+
+def _frames_of(urdf: Path) -> dict:
+    """:func:`~arq_bench.model.frames.fixed_frames` of a URDF, parsed once per content (every
+    trial's world reads them; the file is some 50 kB of XML)."""
+    key = hashlib.sha1(str(Path(urdf).resolve()).encode() + b"\0" + Path(urdf).read_bytes()).digest()
+    frames = _FRAMES.get(key)
+    if frames is None:
+        if len(_FRAMES) >= 16:
+            _FRAMES.clear()
+        frames = _FRAMES[key] = fixed_frames(urdf)
+    return dict(frames)  # (the frames are frozen; the mapping is the caller's)
 
 
 def load_without_frames(urdf: Path, frames: set[str], client: int, position, yaw: float,
@@ -189,7 +208,7 @@ class World:
         # URDF_MERGE_FIXED_LINKS: PyBullet 3.2.7 then drops the merged links' inertial offsets,
         # putting each arm's mass at its joint.)
         self.urdf = urdf
-        self.frames = fixed_frames(urdf)
+        self.frames = _frames_of(urdf)
         self._inertials = link_inertials(read_metadata(urdf) or {}, draw.nominal, draw.values) if (
             draw is not None and draw.inertial) else {}
         self.body = load_without_frames(urdf, set(self.frames), c, start_position, start_yaw, self._inertials)
@@ -577,13 +596,16 @@ class World:
             x, y, z, w = orn
         else:
             x, y, z, w = pb.multiplyTransforms((0, 0, 0), orn, (0, 0, 0), self._inertial_inv_orn)[1]
-        r0, r1, r2 = rows = _quat_rows(x, y, z, w)
+        # (_quat_rows written out, element by element: this runs at the IMU and inner-loop rates.)
+        r00, r01, r02 = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
+        r10, r11, r12 = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
+        r20, r21, r22 = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
         if self._gated and self.steps + 2 >= self._clear_until:  # (the last check still vouches)
             self._update_clearance(pos, vel)
         ox, oy, oz = omega
-        rates = (r0[0] * ox + r1[0] * oy + r2[0] * oz, r0[1] * ox + r1[1] * oy + r2[1] * oz,
-                 r0[2] * ox + r1[2] * oy + r2[2] * oz)
-        return VehicleState(self.t, pos, (w, x, y, z), vel, rates, rows)
+        rates = (r00 * ox + r10 * oy + r20 * oz, r01 * ox + r11 * oy + r21 * oz, r02 * ox + r12 * oy + r22 * oz)
+        return _new_tuple(VehicleState, (self.t, pos, (w, x, y, z), vel, rates,
+                                         ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22))))
 
     def close(self) -> None:
         if self._ff is not None:
