@@ -165,7 +165,8 @@ def main() -> None:
     print(f"campaign trial (the same with the scenario's warm start, stopped when decided): {per_s['campaign']:.1f} "
           f"ms per simulated second ({simulated['campaign']:.2f} s simulated, {best['campaign']:.2f} s per trial)")
     print(f"bare engine (pb.stepSimulation of the full trial's world, vehicle hovering, arms held, nothing else): "
-          f"{per_s['bare']:.1f} ms per simulated second (full trial / bare engine: {per_s['full'] / per_s['bare']:.1f} x)")
+          f"{per_s['bare']:.1f} ms per simulated second (full trial / bare engine: "
+          f"{per_s['full'] / per_s['bare']:.1f} x)")
     if why_not is None:
         print(f"gym-pybullet-drones (examples/pid.py: CtrlAviary + DSLPIDControl, one drone, {GPD_PHYSICS_HZ} Hz "
               f"physics, {GPD_CONTROL_HZ} Hz control, {simulated['gpd']:.1f} s flight, set-up included): "

@@ -33,6 +33,9 @@ from collections.abc import Sequence
 
 from .messages import CollisionEvent, DetectorStatus, HallSample
 
+_new_tuple = tuple.__new__
+"""A NamedTuple made from a tuple of all its fields without its ``__new__``'s Python frame (per-sample messages)."""
+
 
 def characterize(d: Sequence[float], arm_angles: Sequence[float]) -> tuple[float, float]:
     """Collision intensity C_B and direction Ψ_B from the arm compressions.
@@ -230,5 +233,5 @@ class HallCollisionDetector:
                 event = CollisionEvent(sample.t, self.t_at_max, self.c_max, self.psi_at_max,
                                        self.source, tuple(i for i, _ in invalid))
                 self.event = event
-        self.status = DetectorStatus(sample.t, c, psi, self.in_contact, self.detected, tuple(invalid))
+        self.status = _new_tuple(DetectorStatus, (sample.t, c, psi, self.in_contact, self.detected, tuple(invalid)))
         return event

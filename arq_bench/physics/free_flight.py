@@ -32,7 +32,6 @@ import numpy as np
 from ..onboard._linalg import mat_to_quat  # (plain arithmetic, no flight software)
 from .client import connect, pb
 
-
 _LINK_FRAME = pb.LINK_FRAME  # (a module attribute read per step, bound once)
 
 

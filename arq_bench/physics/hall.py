@@ -34,6 +34,9 @@ from ..parts.hall import HallCalibration, HallChainDesign, calibration_table, di
 from ..spec import PrototypeSpec
 from .sensors import NormalStream
 
+_new_tuple = tuple.__new__
+"""A NamedTuple made from a tuple of all its fields without its ``__new__``'s Python frame (per-sample messages)."""
+
 __all__ = ["FAULT_KINDS", "HallCalibration", "HallChain", "HallFault", "HallReading", "bench_calibration",
            "disc_magnet_field_t"]
 
@@ -150,8 +153,8 @@ class HallChain:
         top = levels - 1
         # (No _last_good to keep: only a stuck fault reads it, and a chain with faults never
         # comes here.)
-        return HallReading(t, t + self._delay, (top if c0 >= levels else c0, top if c1 >= levels else c1,
-                                                top if c2 >= levels else c2, top if c3 >= levels else c3))
+        return _new_tuple(HallReading, (t, t + self._delay, (top if c0 >= levels else c0, top if c1 >= levels else c1,
+                                                            top if c2 >= levels else c2, top if c3 >= levels else c3)))
 
     def rest_readings(self, samples: int, until_s: float, motor_speed_rad_s: float) -> list[HallReading]:
         """``samples`` readings of the arms at rest with every motor at ``motor_speed_rad_s``, sampled

@@ -131,7 +131,7 @@ class Mocap:
                 return
             arrival = max(arrival - self._jitter * math.log(1.0 - u_jitter), self._last_arrival)
             self._last_arrival = arrival
-        self.queue.append(MocapSample(t, arrival, p, v))
+        self.queue.append(_new_tuple(MocapSample, (t, arrival, p, v)))
 
     def arrived(self, t: float) -> MocapSample | None:
         """The newest sample that has arrived by ``t`` (older ones are dropped), if any."""

@@ -28,6 +28,9 @@ from ..onboard.tare import HallTare
 from ..physics.hall import HallCalibration, HallReading
 from ..physics.sensors import ImuSample, MocapSample
 
+_new_tuple = tuple.__new__
+"""A NamedTuple made from a tuple of all its fields without its ``__new__``'s Python frame (per-sample messages)."""
+
 
 class OnboardFlight:
     """The companion computer and PX4, fed by the simulated sensors.
@@ -100,7 +103,7 @@ class OnboardFlight:
         self.last_d = d
         self.hall_samples += 1
         if armed and self.detector_kind == "hall":
-            self.supervisor.on_sensor(HallSample(reading.t_arrival_s, d, valid))
+            self.supervisor.on_sensor(_new_tuple(HallSample, (reading.t_arrival_s, d, valid)))
 
     def tare_before(self, readings) -> None:
         """Readings of the hover before the trial (a trial that starts at its mission), for the tare."""
