@@ -52,6 +52,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import arq_bench
 from arq_bench.campaign import ResultStore
 from arq_bench.physics.client import pb
 from arq_bench.physics.world import GRAVITY, World
@@ -109,10 +110,12 @@ def throughput(workers: int, n: int) -> float:
 
 
 def _commit() -> str:
+    """The commit of the arq_bench measured (the one imported), marked when its tree has changes."""
+    where = str(Path(arq_bench.__file__).parent)
     try:
-        out = subprocess.run(["git", "-C", str(Path(__file__).parent), "rev-parse", "--short", "HEAD"],
+        out = subprocess.run(["git", "-C", where, "rev-parse", "--short", "HEAD"],
                              capture_output=True, text=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(Path(__file__).parent), "status", "--porcelain", "--", "arq_bench"],
+        dirty = subprocess.run(["git", "-C", where, "status", "--porcelain", "--", "."],
                                capture_output=True, text=True).stdout.strip()
         return out + (" + uncommitted changes" if dirty else "")
     except (OSError, subprocess.CalledProcessError):
