@@ -342,7 +342,7 @@ class World:
 
     def contacts(self) -> tuple[Contact, ...]:
         """The vehicle's contact points after the last step, or none without asking PyBullet
-        when the last state read proved that nothing can touch yet."""
+        when the clearance gate (:meth:`advance_clearance`) proved that nothing can touch yet."""
         if self.free or self.steps <= self._clear_until:
             return ()
         points = pb.getContactPoints(self.body, physicsClientId=self.client)  # (keyword: see physics/client.py)
@@ -584,8 +584,17 @@ class World:
         self.arms.resume()
         self.free = False
 
+    def advance_clearance(self, state: VehicleState) -> None:
+        """Advance the clearance gate from a state read at this step (the step loop does, after
+        its reads and before :meth:`step`): until which step no contact can happen, which
+        :meth:`contacts` and the free-flight switch read. A read alone (:meth:`state`) changes
+        nothing; a check that still vouches for more than two steps is kept."""
+        if self._gated and self.steps + 2 >= self._clear_until:  # (the last check still vouches)
+            self._update_clearance(state.position, state.velocity)
+
     # -- reading --------------------------------------------------------------------------
     def state(self) -> VehicleState:
+        """The vehicle's true state now (a pure read)."""
         if self.free:
             pos, orn, vel, omega = self._ff.base_state()
         else:
@@ -600,8 +609,6 @@ class World:
         r00, r01, r02 = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
         r10, r11, r12 = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
         r20, r21, r22 = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
-        if self._gated and self.steps + 2 >= self._clear_until:  # (the last check still vouches)
-            self._update_clearance(pos, vel)
         ox, oy, oz = omega
         rates = (r00 * ox + r10 * oy + r20 * oz, r01 * ox + r11 * oy + r21 * oz, r02 * ox + r12 * oy + r22 * oz)
         return _new_tuple(VehicleState, (self.t, pos, (w, x, y, z), vel, rates,
