@@ -32,11 +32,18 @@ same machine), the campaigns in three; each figure is the best of its rounds.
 
     python benchmarks/bench_rigs.py [--rounds 5] [--trials 12] [--gpd-python /work/gpd-venv/bin/python]
 
-Measured (2 cores shared with other work; ``uptime`` load in brackets; ms per simulated second):
+Measured 2026-12-23 (2 cores shared with two other sessions' work, load average 1.8-2.7; best of three
+alternate rounds; ms per simulated second; this script run against each package in turn):
 
-  at 7521bc0 (before issue 23's speed work), load 1.2-1.9:
-      full trial 115-121, campaign trial 100 (4.4 s simulated), bare engine 37, gpd 150-160
-      (full trial / gpd 0.76)
+  full trial            261fa1b (main, before the speed pass): 52.8-63.8   2ffb911 (after): 44.9-48.3
+  campaign trial        261fa1b: 63.9-64.8 (0.28 s a trial)             2ffb911: 53.5-59.8 (0.23-0.26 s)
+  bare engine           261fa1b: 12.4-12.9                              2ffb911: 11.7-13.0
+  gym-pybullet-drones, 1000 Hz physics, 50 Hz control, 11 s: 154-198 (full trial / it: 0.28-0.32, target <= 0.5)
+  gym-pybullet-drones at its defaults (240 Hz, 48 Hz), a3324ad: 118.5 (full trial / it: 0.46)
+
+The full trial's 25 ms target is not reached on this machine: what remains is PyBullet's calls
+(two state reads an inner-loop tick, each copying a 30 kB state record) and the plain-float
+arithmetic of the sensors, estimators and onboard stack at their rates (docs/physics.md, "Speed").
 """
 
 from __future__ import annotations
@@ -66,6 +73,8 @@ NOMINAL = {"variation.speed_rel": 0.0, "variation.yaw_deg": 0.0, "variation.late
 FULL = {**NOMINAL, "trials.warm_start": False}
 GPD_SCRIPT = Path(__file__).with_name("gpd_pid.py")
 GPD_PHYSICS_HZ, GPD_CONTROL_HZ = 1000, 50
+GPD_DEFAULT_HZ = (240, 48)
+"""gym-pybullet-drones' own default rates (its examples' ``pyb_freq``, ``ctrl_freq``), timed for reference."""
 
 
 def timed_trial(scenario, stop: bool) -> tuple[float, float]:
@@ -91,10 +100,11 @@ def bare_engine(scenario, spec, steps: int) -> float:
     return wall
 
 
-def gpd_flight(python: str, duration_s: float) -> dict:
+def gpd_flight(python: str, duration_s: float, physics_hz: int = GPD_PHYSICS_HZ,
+               control_hz: int = GPD_CONTROL_HZ) -> dict:
     """One flight of gym-pybullet-drones' example in its own interpreter (its timing, its JSON)."""
-    out = subprocess.run([python, str(GPD_SCRIPT), "--physics-hz", str(GPD_PHYSICS_HZ), "--control-hz",
-                          str(GPD_CONTROL_HZ), "--duration-s", repr(duration_s)],
+    out = subprocess.run([python, str(GPD_SCRIPT), "--physics-hz", str(physics_hz), "--control-hz",
+                          str(control_hz), "--duration-s", repr(duration_s)],
                          capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -150,7 +160,7 @@ def main() -> None:
     steps = int(round(full.trials.duration_s / (1.0 / spec.rates.physics_hz)))
     why_not = _gpd_usable(args.gpd_python)
     run_trial(campaign, 0, record=False)  # (first-use costs: imports, the frame-less URDF copy)
-    best = {"full": math.inf, "campaign": math.inf, "bare": math.inf, "gpd": math.inf}
+    best = {"full": math.inf, "campaign": math.inf, "bare": math.inf, "gpd": math.inf, "gpd_default": math.inf}
     simulated = {}
     for _ in range(args.rounds):
         wall, simulated["full"] = timed_trial(full, stop=False)
@@ -161,6 +171,8 @@ def main() -> None:
         if why_not is None:
             g = gpd_flight(args.gpd_python, simulated["full"])
             best["gpd"], simulated["gpd"] = min(best["gpd"], g["wall_s"]), g["simulated_s"]
+            g = gpd_flight(args.gpd_python, simulated["full"], *GPD_DEFAULT_HZ)
+            best["gpd_default"], simulated["gpd_default"] = min(best["gpd_default"], g["wall_s"]), g["simulated_s"]
     per_s = {k: best[k] / simulated.get(k, steps / spec.rates.physics_hz) * 1e3 for k in best if best[k] < math.inf}
     print(f"full trial (one-arm wall, nominal, no warm start, no early stop, every [fidelity] effect on, set-up "
           f"included): {per_s['full']:.1f} ms per simulated second ({simulated['full']:.1f} s simulated, "
@@ -175,6 +187,9 @@ def main() -> None:
               f"physics, {GPD_CONTROL_HZ} Hz control, {simulated['gpd']:.1f} s flight, set-up included): "
               f"{per_s['gpd']:.1f} ms per simulated second (full trial / gym-pybullet-drones: "
               f"{per_s['full'] / per_s['gpd']:.2f}; target <= 0.5)")
+        print(f"gym-pybullet-drones at its own default rates ({GPD_DEFAULT_HZ[0]} Hz physics, {GPD_DEFAULT_HZ[1]} Hz "
+              f"control; not our physics rate, for reference): {per_s['gpd_default']:.1f} ms per simulated second "
+              f"(full trial / it: {per_s['full'] / per_s['gpd_default']:.2f})")
     else:
         print(f"gym-pybullet-drones: not available ({why_not}); not compared")
     sys.stdout.flush()
