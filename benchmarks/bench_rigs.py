@@ -33,13 +33,17 @@ same machine), the campaigns in three; each figure is the best of its rounds.
     python benchmarks/bench_rigs.py [--rounds 5] [--trials 12] [--gpd-python /work/gpd-venv/bin/python]
 
 Measured 2026-12-23 (2 cores shared with two other sessions' work, load average 1.8-2.7; best of three
-alternate rounds; ms per simulated second; this script run against each package in turn):
+alternate rounds; ms per simulated second; this script run against each package in turn, twice):
 
-  full trial            261fa1b (main, before the speed pass): 52.8-63.8   2ffb911 (after): 44.9-48.3
-  campaign trial        261fa1b: 63.9-64.8 (0.28 s a trial)             2ffb911: 53.5-59.8 (0.23-0.26 s)
-  bare engine           261fa1b: 12.4-12.9                              2ffb911: 11.7-13.0
-  gym-pybullet-drones, 1000 Hz physics, 50 Hz control, 11 s: 154-198 (full trial / it: 0.28-0.32, target <= 0.5)
-  gym-pybullet-drones at its defaults (240 Hz, 48 Hz), a3324ad: 118.5 (full trial / it: 0.46)
+                        261fa1b (main, before)      68ec333 (this speed pass)
+  full trial            47.7-49.6 (0.52-0.55 s)     43.1-47.4 (0.47-0.52 s)
+  campaign trial        57.1-59.0 (0.25-0.26 s)     49.8-73.5 (0.22-0.32 s; the 73.5 in a slow phase:
+                                                    the bare engine at 16.3 in that run)
+  bare engine           11.0-12.1                   11.1-16.3
+  gym-pybullet-drones, 1000 Hz physics, 50 Hz control, 11 s: 146-164
+      full trial / it:  0.30-0.32                   0.29-0.30 (target <= 0.5)
+  gym-pybullet-drones at its defaults (240 Hz, 48 Hz), for reference: 92-97
+      full trial / it:  0.51-0.52                   0.47-0.49
 
 The full trial's 25 ms target is not reached on this machine: what remains is PyBullet's calls
 (two state reads an inner-loop tick, each copying a 30 kB state record) and the plain-float
