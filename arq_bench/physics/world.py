@@ -95,6 +95,10 @@ class VehicleState(NamedTuple):
     rotation_rows: tuple[tuple[float, float, float], ...]  # R, body to world
 
 
+_new_tuple = tuple.__new__
+"""A NamedTuple made from a tuple of its fields without its ``__new__``'s Python frame (per-step records)."""
+
+
 def obstacle_urdf(urdf_dir: str | Path, name: str) -> str:
     """The path of a built obstacle model (``urdf build`` writes them into ``urdf/obstacles/``)."""
     return str(Path(urdf_dir) / "obstacles" / name)
@@ -104,6 +108,21 @@ def _quat_rows(x, y, z, w):
     return ((1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
             (2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
             (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)))
+
+
+_FRAMES: dict[bytes, dict] = {}
+
+
+def _frames_of(urdf: Path) -> dict:
+    """:func:`~arq_bench.model.frames.fixed_frames` of a URDF, parsed once per content (every
+    trial's world reads them; the file is some 50 kB of XML)."""
+    key = hashlib.sha1(str(Path(urdf).resolve()).encode() + b"\0" + Path(urdf).read_bytes()).digest()
+    frames = _FRAMES.get(key)
+    if frames is None:
+        if len(_FRAMES) >= 16:
+            _FRAMES.clear()
+        frames = _FRAMES[key] = fixed_frames(urdf)
+    return dict(frames)  # (the frames are frozen; the mapping is the caller's)
 
 
 def load_without_frames(urdf: Path, frames: set[str], client: int, position, yaw: float,
@@ -189,7 +208,7 @@ class World:
         # URDF_MERGE_FIXED_LINKS: PyBullet 3.2.7 then drops the merged links' inertial offsets,
         # putting each arm's mass at its joint.)
         self.urdf = urdf
-        self.frames = fixed_frames(urdf)
+        self.frames = _frames_of(urdf)
         self._inertials = link_inertials(read_metadata(urdf) or {}, draw.nominal, draw.values) if (
             draw is not None and draw.inertial) else {}
         self.body = load_without_frames(urdf, set(self.frames), c, start_position, start_yaw, self._inertials)
@@ -433,6 +452,11 @@ class World:
         s = w0 + w1 + w2 + w3
         self.rotor_drag = ((s * gx, s * gy, s * gz), (sy * gz - sz * gy, sz * gx - sx * gz, sx * gy - sy * gx))
 
+    def _compressed_wrench(self) -> tuple[float, float, float, float]:
+        """The rotors' net wrench with each thrust moved in along its arm by the compression."""
+        return self.rotors.net_wrench([(x - q * ax, y - q * ay) for (x, y), (ax, ay), q in
+                                       zip(self._rotor_xy, self._arm_axis_xy, self.compression)])
+
     def _apply_rotor_wrench(self, h: float | None = None) -> None:
         """Net thrust along body z and the rotor moments, on the base, in one or two calls.
 
@@ -441,11 +465,7 @@ class World:
         adds the yaw (drag) torque when there is any. With rotor drag, the force and the moment
         about the centre of mass go in two calls."""
         rot = self.rotors
-        if self.compression_active:  # each thrust moved in along its arm by the compression
-            total, mx, my, yaw = rot.net_wrench([(x - q * ax, y - q * ay) for (x, y), (ax, ay), q in
-                                                 zip(self._rotor_xy, self._arm_axis_xy, self.compression)])
-        else:
-            total, mx, my, yaw = rot.wrench
+        total, mx, my, yaw = self._compressed_wrench() if self.compression_active else rot.wrench
         c, b = self.client, self.body
         zx, zy, zz = self._z_in_inertial
         if self.rotor_drag is not None and self._inertial_is_body:
@@ -494,7 +514,24 @@ class World:
                 self._enter_free_flight()
         self.rotors.step()
         if self.free:
-            self._free_step()
+            # One step of the rigid free-flight body: the arms are on their stops, so the thrusts
+            # act at the nominal rotor positions (the rotors' own wrench). (The common cases
+            # written out here: the physics rate.)
+            ff = self._ff
+            if self._inertial_is_body:
+                drag = self.rotor_drag
+                if drag is None:
+                    ff.step_thrust(*self.rotors.wrench)
+                else:  # (:meth:`_apply_rotor_wrench`'s first case)
+                    total, mx, my, yaw = (self.rotors.wrench if not self.compression_active else
+                                          self._compressed_wrench())
+                    (dfx, dfy, dfz), (dmx, dmy, dmz) = drag
+                    ff.step_wrench(dfx, dfy, total + dfz, mx + dmx, my + dmy, yaw + dmz)
+            else:
+                self._apply_rotor_wrench()
+                ff.step()
+            self.arms.t += self.dt
+            self.free_steps += 1
         else:
             self.arms.step(self._apply_rotor_wrench, self._holds and self.steps <= self._clear_until)
             if self.arm_joints:
@@ -502,17 +539,6 @@ class World:
                 self.compression_active = not self.arms.all_rest
         self.steps += 1
         self.t = self.steps * self.dt
-
-    def _free_step(self) -> None:
-        """One step of the rigid free-flight body: the arms are on their stops, so the thrusts act
-        at the nominal rotor positions (the rotors' own wrench)."""
-        if self._inertial_is_body and self.rotor_drag is None:
-            self._ff.step_thrust(*self.rotors.wrench)
-        else:
-            self._apply_rotor_wrench()
-            self._ff.step()
-        self.arms.t += self.dt
-        self.free_steps += 1
 
     def place(self, position, orientation_xyzw=None, rpy=None) -> None:
         """Put the vehicle at rest with its base's centre of mass at ``position`` and its body at
@@ -579,11 +605,14 @@ class World:
             x, y, z, w = orn
         else:
             x, y, z, w = pb.multiplyTransforms((0, 0, 0), orn, (0, 0, 0), self._inertial_inv_orn)[1]
-        r0, r1, r2 = rows = _quat_rows(x, y, z, w)
+        # (_quat_rows written out, element by element: this runs at the IMU and inner-loop rates.)
+        r00, r01, r02 = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
+        r10, r11, r12 = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
+        r20, r21, r22 = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
         ox, oy, oz = omega
-        rates = (r0[0] * ox + r1[0] * oy + r2[0] * oz, r0[1] * ox + r1[1] * oy + r2[1] * oz,
-                 r0[2] * ox + r1[2] * oy + r2[2] * oz)
-        return VehicleState(self.t, pos, (w, x, y, z), vel, rates, rows)
+        rates = (r00 * ox + r10 * oy + r20 * oz, r01 * ox + r11 * oy + r21 * oz, r02 * ox + r12 * oy + r22 * oz)
+        return _new_tuple(VehicleState, (self.t, pos, (w, x, y, z), vel, rates,
+                                         ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22))))
 
     def close(self) -> None:
         if self._ff is not None:
