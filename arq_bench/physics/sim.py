@@ -20,7 +20,7 @@ are due, in the schedule's order, then steps the world:
 then advances the world's clearance gate from the state it read (:meth:`World.advance_clearance`),
 steps the world and asks it for its contacts. :meth:`Simulation.step` returns what happened in
 the step (:class:`StepResult`): the state if it was read, the last Hall reading delivered, the
-collision events the software raised, the contacts after the step.
+collision events the software raised, the contacts after the step, the IMU sample if one was taken.
 
 The simulation is composed, not configured: it takes its world, its sensors (Hall chain, IMU,
 motion capture), PX4's estimators (attitude, local position) and the flight software as
@@ -61,6 +61,8 @@ class StepResult(NamedTuple):
     """What the software's ``on_hall`` and ``on_imu`` returned that was not None (its collision events)."""
     contacts: tuple[Contact, ...]
     """The vehicle's contact points after the step (:meth:`World.contacts`)."""
+    imu: ImuSample | None = None
+    """The IMU sample taken in the step (as the software and PX4's estimators got it), or None."""
 
 
 class FlightSoftware(Protocol):
@@ -159,7 +161,7 @@ class Simulation:
         """One physics step with whatever tasks are due; returns what happened in it."""
         w, sw = self.world, self.software
         n, t = w.steps, w.t
-        state = delivered = None
+        state = delivered = sample = None
         events = NO_EVENTS
         imu, hall, mocap, setpoint, inner = self._due[n % self._cycle]
         if imu and (self._estimators_read_imu or getattr(sw, "uses_imu", True)):
@@ -219,7 +221,7 @@ class Simulation:
         if state is not None:
             w.advance_clearance(state)
         w.step()
-        return StepResult(state, delivered, events, w.contacts())
+        return StepResult(state, delivered, events, w.contacts(), sample)
 
     def _estimators_on_imu(self, sample: ImuSample, state: VehicleState) -> None:
         """PX4's estimators take an IMU sample (the local position starts on the truth at its first)."""

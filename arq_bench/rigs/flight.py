@@ -85,6 +85,8 @@ class OnboardFlight:
         self._attitude = ((1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
         self.last_d: tuple[float, ...] = (0.0,) * self._n
         self.last_reference = None
+        self.last_command: tuple[float, ...] = self._hover if motors else self._off
+        """The normalized motor commands of the last inner-loop tick."""
 
     # -- sensors ----------------------------------------------------------------------------
     def on_hall(self, reading: HallReading) -> CollisionEvent | None:
@@ -134,6 +136,17 @@ class OnboardFlight:
         q, rates = self._attitude
         self.supervisor.on_odometry(Odometry(sample.t_arrival_s, sample.position, sample.velocity, q, rates))
 
+    @property
+    def attitude_estimate(self):
+        """PX4's attitude estimate given to the last inner-loop tick: ``(quaternion_wxyz, rates_body)``
+        (a new tuple each tick)."""
+        return self._attitude
+
+    @property
+    def odometry_sample(self) -> MocapSample | None:
+        """The last local position (or motion capture) sample the companion computer got, or None."""
+        return self._mocap
+
     # -- control ----------------------------------------------------------------------------
     def odometry(self, t: float) -> Odometry | None:
         m = self._mocap
@@ -153,9 +166,12 @@ class OnboardFlight:
     def inner_loop_tick(self, t: float, quaternion_wxyz, rates_body) -> Sequence[float]:
         self._attitude = (quaternion_wxyz, rates_body)
         if not self.motors:
-            return self._off
-        if self._mocap is None:
-            return self._hover
-        cap = self._cap
-        f0, f1, f2, f3 = self.inner.update_thrusts(quaternion_wxyz, rates_body)  # (the mixer's four rotors)
-        return (f0 / cap, f1 / cap, f2 / cap, f3 / cap)
+            u = self._off
+        elif self._mocap is None:
+            u = self._hover
+        else:
+            cap = self._cap
+            f0, f1, f2, f3 = self.inner.update_thrusts(quaternion_wxyz, rates_body)  # (the mixer's four rotors)
+            u = (f0 / cap, f1 / cap, f2 / cap, f3 / cap)
+        self.last_command = u
+        return u

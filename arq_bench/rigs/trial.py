@@ -33,6 +33,7 @@ from .kinds import rig_classes
 from .kinds.base import Rig, draw_variation
 from .outcome import HoverWatch, Limits, TrialSummary, classify, decided
 from .probes import Probe, common_probes, hooks
+from .record import Recorder, Recording
 from .scenario import Scenario, ScenarioError, to_raw
 
 __all__ = ["TrialResult", "check_duration", "draw_variation", "make_rig", "planned_arrival_s", "planned_contact_s",
@@ -49,6 +50,8 @@ class TrialResult:
     summary: TrialSummary
     series: dict[str, list] = field(default_factory=dict)
     conditions: dict = field(default_factory=dict)
+    recording: Recording | None = None
+    """The sensors at their rates (:mod:`arq_bench.rigs.record`), when a recorder was passed."""
 
     def as_dict(self) -> dict:
         return {"summary": self.summary.as_dict(), "conditions": self.conditions}
@@ -99,7 +102,8 @@ def check_duration(scenario: Scenario, t_contact: float, speed: float) -> None:
 def run_trial(scenario: Scenario, seed: int, spec: PrototypeSpec | None = None,
               workdir: str | Path | None = None, record: bool = True, variation: dict | None = None,
               on_step=None, free_flight: bool | None = None, urdf_dir: str | Path | None = None,
-              stop_when_decided: bool | None = None, draw: Draw | None = None) -> TrialResult:
+              stop_when_decided: bool | None = None, draw: Draw | None = None,
+              recorder: Recorder | None = None) -> TrialResult:
     """Run one trial of a scenario with a seed; deterministic for a given (scenario, seed).
 
     ``variation`` (:func:`draw_variation`'s: speed, yaw, lateral offset, the drop's roll and pitch) is
@@ -115,7 +119,10 @@ def run_trial(scenario: Scenario, seed: int, spec: PrototypeSpec | None = None,
     (:func:`~arq_bench.rigs.outcome.decided`) instead of at ``trials.duration_s`` (default: yes,
     unless the trial is recorded for the report's plots or ``on_step`` watches every step).
     ``draw``: fly the robot of this draw of ``spec`` (:mod:`arq_bench.uncertainty`) instead of
-    the nominal one; the onboard software stays configured from ``spec``."""
+    the nominal one; the onboard software stays configured from ``spec``.
+    ``recorder``: a :class:`~arq_bench.rigs.record.Recorder` that records the sensors at their
+    rates for the trial's logs (``TrialResult.recording``); it changes none of the trial's numbers
+    (nor when it stops: that is ``record``'s and ``stop_when_decided``'s)."""
     spec = spec or load_spec()
     urdf_dir = Path(urdf_dir) if urdf_dir else urdf_dir_for(spec.source_path)
     rig = make_rig(scenario, seed, spec, variation, urdf_dir, Path(workdir) if workdir else None)
@@ -129,7 +136,7 @@ def run_trial(scenario: Scenario, seed: int, spec: PrototypeSpec | None = None,
                   start_position=rig.start, start_yaw=rig.yaw, hover_start=rig.hover_start, free_flight=free_flight,
                   start_velocity=rig.start_velocity, draw=draw)
     try:
-        return _run(scenario, seed, world.spec, world, rig, record, on_step, stop_when_decided)
+        return _run(scenario, seed, world.spec, world, rig, record, on_step, stop_when_decided, recorder)
     finally:
         world.close()
 
@@ -150,18 +157,20 @@ class _Trial:
     hover: HoverWatch
     limits: Limits
     obstacle_ids: list[int]
+    recorder: Recorder | None = None
 
 
 def _run(scenario: Scenario, seed: int, spec: PrototypeSpec, world: World, rig: Rig, record: bool,
-         on_step, stop_when_decided: bool = False) -> TrialResult:
+         on_step, stop_when_decided: bool = False, recorder: Recorder | None = None) -> TrialResult:
     """The trial: build it, step it, judge it."""
-    trial = _build(scenario, seed, spec, world, rig)
+    trial = _build(scenario, seed, spec, world, rig, recorder)
     series = {k: [] for k in SERIES} if record else None
     events = _step(trial, series, on_step, stop_when_decided)
     return _judge(trial, events, series)
 
 
-def _build(scenario: Scenario, seed: int, spec: PrototypeSpec, world: World, rig: Rig) -> _Trial:
+def _build(scenario: Scenario, seed: int, spec: PrototypeSpec, world: World, rig: Rig,
+           recorder: Recorder | None = None) -> _Trial:
     """Compose the trial: the flight software (configured from the nominal model), the simulation
     of the world with the spec's sensors and estimators, the rig's set-up, the summary of the
     rig's kind and the probes (every trial's and the rig's own), attached to it."""
@@ -185,10 +194,12 @@ def _build(scenario: Scenario, seed: int, spec: PrototypeSpec, world: World, rig
     probes = [*common_probes(obstacle_ids, rig.fall_surface(world), rig.direction), *rig.probes()]
     for p in probes:
         p.attach(s, world, flight)
+    if recorder is not None:
+        recorder.attach(world, flight)
     return _Trial(scenario, seed, spec, world, rig, flight, sim, s, probes,
                   HoverWatch(crit.hover_radius_m, crit.hover_speed_m_s, crit.hover_hold_s, crit.time_limit_s),
                   Limits(spec.springs.hard_stop_load_limit_n, spec.contact.cage_load_limit_n, crit.max_tilt_deg),
-                  obstacle_ids)
+                  obstacle_ids, recorder)
 
 
 def _step(trial: _Trial, series: dict | None, on_step, stop_when_decided: bool) -> list:
@@ -205,11 +216,14 @@ def _step(trial: _Trial, series: dict | None, on_step, stop_when_decided: bool) 
     crit, limits = trial.scenario.criterion, trial.limits
     # (no contact is judged from when the approach arrives at the obstacle, not from the planned contact point)
     time_limit, hold, planned = crit.time_limit_s, crit.hover_hold_s, trial.rig.t_arrival_planned
+    recorded = trial.recorder.on_step if trial.recorder is not None else None
     events = []
     for n in range(steps):
         if actuate is not None:
             actuate(world, world.t)
-        state, hall, raised, contacts = sim_step()
+        state, hall, raised, contacts, imu = sim_step()
+        if recorded is not None:
+            recorded(state, hall, imu, raised)
         if raised:
             events += raised
         if compliant and not arms.all_rest:  # at rest: no compression, the preload
@@ -267,7 +281,9 @@ def _judge(trial: _Trial, events: list, series: dict | None) -> TrialResult:
                   "vehicle_mass_kg": world.mass_kg, **rig.conditions()}
     if scenario.faults.kind != "none":
         conditions["fault"] = to_raw(scenario.faults)
-    return TrialResult(s, series if series is not None else {}, conditions)
+    recording = (trial.recorder.finish({"conditions": conditions, "summary": s.as_dict()})
+                 if trial.recorder is not None else None)
+    return TrialResult(s, series if series is not None else {}, conditions, recording)
 
 
 SERIES = ("t", "x", "y", "z", "vx", "vy", "vz", "x_d", "y_d", "z_d", "vx_d", "vy_d", "d1", "d2", "d3", "d4", "c_b",
