@@ -35,10 +35,11 @@ from ..campaign.store import ERROR_OUTCOME, to_json
 from ..errors import ArqError
 from ..spec import PrototypeSpec, load_spec
 from ..stamp import fresh_urdf
-from ..uncertainty import check_drawable, check_drawn_robots, tolerance_digest, trial_draw
+from ..uncertainty import Draw, check_drawable, check_drawn_robots, tolerance_digest, trial_draw
 from ..workspace import Workspace, package_sources_digest, urdf_dir_for
 from .scenario import Scenario, to_raw
-from .trial import check_duration, draw_variation, planned_arrival_s, run_trial
+from .record import Recorder
+from .trial import TrialResult, check_duration, draw_variation, planned_arrival_s, run_trial
 
 
 @dataclass(frozen=True)
@@ -206,12 +207,21 @@ def _shared_params(scenario: Scenario, overrides: dict, prototype: Prototype) ->
     return shared
 
 
-def trial_task(trial: TrialRequest) -> dict:
-    """Run one trial of a campaign (in a worker): its result as stored."""
+def fly(trial: TrialRequest, recorder: Recorder | None = None) -> tuple[TrialResult, Draw | None]:
+    """Fly one trial of a campaign as its worker does: its result and the draw its robot was
+    (None: the nominal one). ``recorder``: record it for its logs (:mod:`arq_bench.rigs.record`),
+    which changes none of its numbers: a stored trial re-flown from its request with a recorder
+    is that trial."""
     proto = trial.prototype
     draw = trial_draw(proto.spec, trial.seed, proto.uncertain, trial.numbers, proto.overrides or None)
     result = run_trial(trial.scenario, trial.seed, spec=proto.spec, urdf_dir=proto.urdf_dir.resolve(),
-                       record=trial.record, variation=trial.variation, draw=draw)
+                       record=trial.record, variation=trial.variation, draw=draw, recorder=recorder)
+    return result, draw
+
+
+def trial_task(trial: TrialRequest) -> dict:
+    """Run one trial of a campaign (in a worker): its result as stored."""
+    result, draw = fly(trial)
     out = result.as_dict()
     out["outcome"] = result.summary.outcome
     out["variation"] = trial.variation
