@@ -11,7 +11,7 @@ The layers, from the bottom (a package may import its own layer's and the layers
 * ``onboard`` (the flight software) and ``model`` (the URDF); ``init``, ``tuning``;
 * ``physics`` (the only owner of PyBullet) and ``campaign`` (a generic runner of trials);
 * ``rigs``, then ``springs`` (the sizing, which reads the rigs' scenario files), then ``checks``
-  (calibration and verification: they fly the rigs);
+  (calibration and verification: they fly the rigs), then ``logs`` (flight logs in and trials out);
 * ``report`` and ``studies``; then ``cli``, which nothing imports but ``arq_bench/__main__.py``.
 """
 
@@ -33,6 +33,7 @@ LAYERS = (
     ("rigs",),
     ("springs",),
     ("checks",),
+    ("logs",),
     ("report", "studies"),
     ("cli",),
     ("__main__", "arq_bench"),

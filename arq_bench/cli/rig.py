@@ -9,7 +9,8 @@ import json
 import sys
 from typing import TYPE_CHECKING
 
-from .args import check_output, real, schema_field
+from ..errors import ArqError
+from .args import check_output, real, schema_field, whole
 from .common import (
     _prototype,
     _reach,
@@ -55,10 +56,22 @@ def _cmd_rig_run(args) -> int:
     # (refuses what cannot run, before the database is opened)
     campaign = ScenarioCampaign.of(scenario, overrides, prototype, args.trials, name=args.name)
     db = check_output(args.db or ws.results_dir / "rigs.sqlite", "--db")
+    export = None
+    if args.export:
+        fmt, folder = args.export
+        if fmt not in ("ulog", "mcap"):
+            raise ArqError(f"--export: unknown log format {fmt!r}; one of ulog, mcap")
+        export = (fmt, check_output(folder, "--export", folder=True))
     _reach(args)
     with ResultStore(db) as store, Engine(args.workers, args.scheduler, not args.no_progress) as engine:
         done = campaign.run(store, engine)
     name, summary, records = done.name, done.summary, done.trials
+    if export is not None:
+        from ..logs.export import export_trials
+
+        requests = campaign.trials[:args.export_trials] if args.export_trials else campaign.trials
+        export_trials(requests, export[0], export[1], records, on_written=lambda request, path: print(
+            f"exported trial {request.key} ({export[0]}): {_rel(path)}", file=sys.stderr))
     note = no_contact_note(records, lambda variation: planned_contact_s(scenario, prototype.spec, variation,
                                                                           prototype.urdf_dir))
     if note:
@@ -156,6 +169,14 @@ def add_parser(sub, parser_class) -> None:
     r.add_argument("--fail-under", type=real(ge=0, le=1), metavar="RATE",
                    help="exit 1 when the success rate (successes / trials, an errored trial a failure) is below "
                         "RATE (0 to 1)")
+    r.add_argument("--export", nargs=2, metavar=("FORMAT", "DIR"),
+                   help="also write the trials as logs into DIR: FORMAT ulog (PX4 ULog, trial-KEY.ulg: Flight "
+                        "Review, PlotJuggler) or mcap (a ROS 2 bag folder trial-KEY/ with MCAP storage: Foxglove, "
+                        "PlotJuggler); each trial is re-flown from its seed and variation with its sensors recorded "
+                        "at their rates (the same trial: its numbers do not change); every trial of the run unless "
+                        "--export-trials")
+    r.add_argument("--export-trials", type=whole(1), metavar="N",
+                   help="with --export: only the first N trials of the run (by key)")
     no_progress_arg(r)
     r.set_defaults(func=_cmd_rig_run)
     rl = rsub.add_parser("list", help="list the rigs a scenario can name, one line each")

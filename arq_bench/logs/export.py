@@ -182,7 +182,8 @@ def _rows(rows: Sequence, width: int) -> np.ndarray:
 
 # -- ULog -------------------------------------------------------------------------------------
 def _bench_formats(n: int) -> dict[str, str]:
-    return {"arq_hall": f"uint64_t timestamp;uint64_t timestamp_sample;float[{n}] d;int32_t[{n}] counts;bool[{n}] valid;",
+    return {"arq_hall": f"uint64_t timestamp;uint64_t timestamp_sample;float[{n}] d;int32_t[{n}] counts;"
+                        f"bool[{n}] valid;",
             "arq_arms": f"uint64_t timestamp;float[{n}] compression_m;",
             "arq_supervisor": "uint64_t timestamp;uint8_t mode;",
             "arq_collision": "uint64_t timestamp;uint64_t timestamp_peak;float intensity;float direction_rad;"

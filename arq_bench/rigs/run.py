@@ -37,8 +37,8 @@ from ..spec import PrototypeSpec, load_spec
 from ..stamp import fresh_urdf
 from ..uncertainty import Draw, check_drawable, check_drawn_robots, tolerance_digest, trial_draw
 from ..workspace import Workspace, package_sources_digest, urdf_dir_for
-from .scenario import Scenario, to_raw
 from .record import Recorder
+from .scenario import Scenario, to_raw
 from .trial import TrialResult, check_duration, draw_variation, planned_arrival_s, run_trial
 
 
