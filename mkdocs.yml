@@ -51,6 +51,7 @@ nav:
       - Gains (control): control.md
       - Shock absorbers (springs): springs.md
       - Beyond the paper: beyond.md
+      - Trials out as logs: export.md
   - How it works:
       - The simulated robot: physics.md
       - "Compliant arms: the formulation": arm_formulation.md
@@ -74,3 +75,4 @@ nav:
       - arq_bench.studies: api/studies.md
       - arq_bench.tuning: api/tuning.md
       - arq_bench.checks: api/checks.md
+      - arq_bench.logs.export: api/logs_export.md
