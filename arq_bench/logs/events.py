@@ -9,6 +9,7 @@ the bench's frames (ENU world, FLU body, specific force: +9.81 m/s² up at rest)
   above the spec's detection threshold; the IMU's horizontal (body x-y) specific force jumping
   above the mean of the preceding window; a force/torque sensor's force departing from its
   median; the motion capture's (or local position's) deceleration along the direction of travel.
+  The event's time is the earliest direct detection (Hall, IMU, force), else the deceleration's.
 * **free fall**: the IMU's specific force magnitude below :attr:`Thresholds.free_fall_m_s2` for
   at least :attr:`Thresholds.free_fall_s`.
 * **landing**: the impact after a free fall (the first sample it ends on), or after a descent
@@ -341,16 +342,16 @@ def _collisions(cx: _Context) -> list[Event]:
         sources = tuple(sorted({c[1] for c in g}))
         forces = [c[2] for c in g if c[2] is not None]
         details = sorted({c[3] for c in g if c[3]})
-        t0 = g[0][0]
-        t_onset = _onset(cx, t0)
-        out.append(cx.event("collision", t_onset, g[-1][0], sources, ", ".join(details),
+        direct = [c[0] for c in g if c[1] in _DIRECT]
+        t0 = min(direct) if direct else g[0][0]
+        out.append(cx.event("collision", t0, g[-1][0], sources, ", ".join(details),
                             max(forces) if forces else None))
     return out
 
 
-def _onset(cx: _Context, t: float) -> float:
-    """The detection time (the earliest source's first sample over its threshold)."""
-    return t
+_DIRECT = ("hall", "imu", "force")
+"""Sources that measure the contact itself: a collision's time is the earliest of theirs, as the
+positions' differentiation (over ~50 ms) moves a deceleration's crossing earlier by up to that."""
 
 
 def _free_falls(cx: _Context) -> list[Event]:

@@ -20,13 +20,13 @@ or type of a default keeps that default's fields unless it gives its own.
 
 Channels (:data:`QUANTITIES`): ``imu`` (accel, m/s², specific force; gyro, rad/s; body frame),
 ``attitude`` (q, body to world, w x y z), ``position`` (position, m; velocity, m/s; world frame;
-q, an odometry's orientation), ``mocap`` (position, q: a motion capture's pose), ``rotors`` (command: normalised or PWM, as
-logged), ``esc`` (rpm), ``battery`` (voltage, V; current, A), ``hall`` (compression: 0 at rest,
-1 at full stroke; or adc counts with ``zero`` and ``full``, the counts at rest and at full
-stroke, ``zero`` defaulting to the median of the first :data:`HALL_TARE_SAMPLES` samples as the
-robot tares at arming), ``force`` (force, N; torque, N m; the sensor's frame, as logged),
-``hover_thrust`` (thrust, normalised 0-1), ``armed`` (state, with ``armed_value``, the value that
-means armed) and ``landed`` (state, 1 = landed).
+q, an odometry's orientation), ``mocap`` (position, q: a motion capture's pose), ``rotors``
+(command: normalised or PWM, as logged), ``esc`` (rpm), ``battery`` (voltage, V; current, A),
+``hall`` (compression: 0 at rest, 1 at full stroke; or adc counts with ``zero`` and ``full``,
+the counts at rest and at full stroke, ``zero`` defaulting to the median of the first
+:data:`HALL_TARE_SAMPLES` samples as the robot tares at arming), ``force`` (force, N; torque, N
+m; the sensor's frame, as logged), ``hover_thrust`` (thrust, normalised 0-1), ``armed`` (state,
+with ``armed_value``, the value that means armed) and ``landed`` (state, 1 = landed).
 
 Frames: everything comes out in ONE convention, ROS's REP 103 as MAVROS converts PX4's: the
 world ENU (x east, y north, z up), the body FLU (x forward, y left, z up), the bench's own

@@ -27,16 +27,19 @@ Bad logs raise :class:`~arq_bench.errors.ArqError` with one line naming the file
 an empty file, an unknown format, a file the library cannot parse, a log with no messages, a
 topic whose time goes backwards. Truncation: a ULog has no footer, so a file that stops at a
 message boundary is complete as far as anyone can tell; pyulog drops a last message cut in half
-and reads the rest. A ULog whose header or message definitions are cut (no data messages can
-be read) is refused; one cut inside its data is read up to its last whole message, and
-:attr:`Log.notes` says so when pyulog reports the damage (``file_corruption``). A ROS bag that
+and reads the rest. What counts: a ULog whose header or message definitions are cut (no data
+message can be read) is refused; one cut inside its data is read up to its last whole message,
+and :attr:`Log.notes` says ``truncated`` when the file ends inside a message (the chain of
+message sizes runs past the end of the file) or pyulog reports damage (``file_corruption``). A ROS bag that
 rosbags cannot open (a cut sqlite3 database, an MCAP without its summary that cannot be
 scanned) is refused.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import io
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -237,13 +240,17 @@ def _checked(log: Log) -> Log:
 def _read_ulog(path: Path) -> Log:
     from pyulog import ULog
 
+    said = io.StringIO()  # pyulog prints what it finds damaged on stdout: keep it off the command's output
     try:
-        ulog = ULog(str(path))
+        with contextlib.redirect_stdout(said):
+            ulog = ULog(str(path))
     except Exception as exc:  # pyulog raises bare exceptions on a cut header or definitions
         raise ArqError(f"{path}: not a readable ULog (truncated or damaged before its data: "
                        f"{type(exc).__name__}: {exc})") from None
+    damage = " ".join(said.getvalue().split())
     if not any(d.data["timestamp"].size for d in ulog.data_list):
-        raise ArqError(f"{path}: a ULog with no data messages (truncated after its definitions, or empty)")
+        how = "cut in its header or message definitions" if "definition" in damage else "no data messages"
+        raise ArqError(f"{path}: a ULog with no data to read ({how}: truncated?)")
     origin_us = int(ulog.start_timestamp)
     topics, unset = [], []
     for d in ulog.data_list:
@@ -257,10 +264,36 @@ def _read_ulog(path: Path) -> Log:
         fields = {k: np.asarray(v, dtype=np.float64)[keep] for k, v in d.data.items() if k != "timestamp"}
         topics.append(Topic(d.name, d.name, int(d.multi_id), t, fields))
     topics.sort(key=lambda x: (x.name, x.instance))
-    notes = ["pyulog reports damaged data (a cut or corrupt message): read up to it"] if ulog.file_corruption else []
+    cut = _ulog_cut_at(path)
+    notes = [f"truncated: the last message (at byte {cut} of {path.stat().st_size}) is cut; read up to the "
+             f"last whole one ({max(float(t.t[-1]) for t in topics):.3f} s)"] if cut is not None else []
+    notes += [f"pyulog reports damaged data ({damage or 'a cut or corrupt message'}): read up to it"] \
+        if ulog.file_corruption or damage else []
     if unset:
         notes.append(f"messages with timestamp 0 (never set) left out: {', '.join(sorted(set(unset)))}")
     return Log(path, "ulog", origin_us * 1e-6, tuple(topics), tuple(notes))
+
+
+_ULOG_TYPES = frozenset(b"BFIMPQAaRDLCSOei")
+
+
+def _ulog_cut_at(path: Path) -> int | None:
+    """The byte offset of a ULog's last message if the file ends inside it (a cut file), else None.
+
+    Every ULog message after the 16-byte file header is ``uint16 size, uint8 type, payload``:
+    walking the chain of sizes finds where the last one would end. A chain that meets an unknown
+    type (appended data, a damaged file) says nothing (None): pyulog's own check applies.
+    """
+    data = path.read_bytes()
+    pos, n = 16, len(data)
+    while pos + 3 <= n:
+        size, kind = int.from_bytes(data[pos:pos + 2], "little"), data[pos + 2]
+        if kind not in _ULOG_TYPES:
+            return None
+        if pos + 3 + size > n:
+            return pos
+        pos += 3 + size
+    return pos if pos < n else None
 
 
 def _bag_paths(path: Path, kind: str) -> Path:
