@@ -23,10 +23,12 @@ the bench's frames (ENU world, FLU body, specific force: +9.81 m/s² up at rest)
 
 Each event carries, where a velocity source exists (local position / odometry, else the motion
 capture's positions differentiated), the approach speed and unit direction (ENU), averaged over
-:attr:`Thresholds.approach_s` before it, and the peak acceleration: the largest change of the
-IMU's specific force from its mean over that window, within :attr:`Thresholds.peak_s` after
-the event (the attitude changes little in so short a time); without an IMU, the largest rate of
-change of the velocity source.
+:attr:`Thresholds.approach_s` before it, and the peak acceleration: the largest |f − f₀| of the
+IMU's specific force f within :attr:`Thresholds.peak_s` after the event, f₀ the specific force
+the robot reads when not accelerating (gravity's, in its body frame): its mean over the
+approach window (hovering, cruising), or, if that is not within 30 % of g (falling), its mean
+at rest 0.5-1 s after the event (the attitude changes little in so short a time). Without an
+IMU, the largest rate of change of the velocity source.
 """
 
 from __future__ import annotations
@@ -255,7 +257,9 @@ class _Context:
         if self.imu is not None:
             ti, a = self.imu.t, self.imu.values["accel"]
             before = _window_mean(ti, a, t - th.approach_gap_s - th.approach_s, t - 0.5 / max(self.imu.rate_hz, 1))
-            if before is None:
+            if before is None or abs(np.linalg.norm(before) - self.g_rest) > 0.3 * self.g_rest:
+                before = _window_mean(ti, a, t + 0.5, t + 1.0)  # falling before: the reading at rest after
+            if before is None or abs(np.linalg.norm(before) - self.g_rest) > 0.3 * self.g_rest:
                 before = np.array([0.0, 0.0, self.g_rest])
             i, j = np.searchsorted(ti, t - 1e-9), np.searchsorted(ti, t + th.peak_s, side="right")
             if j > i:

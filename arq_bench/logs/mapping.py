@@ -13,7 +13,9 @@ channel; what it leaves out keeps the defaults (:data:`DEFAULTS`). A channel's e
     scale = 1.0                    # multiplies every quantity (9.81 for an accelerometer in g)
 
 A field ending in ``[{i}]`` or ``_{i}`` stands for every index the topic has (``output[{i}]``:
-``output[0]`` ... ``output[15]``), ``count`` keeps the first ones. An entry that names a topic
+``output[0]`` ... ``output[15]``) but the trailing ones that are NaN or 0 all through the log
+(unused outputs: PX4 logs a disabled motor as NaN, an empty ESC slot as 0); ``count`` keeps
+the first ones instead. An entry that names a topic
 or type of a default keeps that default's fields unless it gives its own.
 ``[log.mapping.thresholds]`` overrides the event detector's thresholds
 (:class:`arq_bench.logs.events.Thresholds`), and ``time_column`` names a CSV's time column.
@@ -383,6 +385,9 @@ def _build(log: Log, channel: str, entry: dict, topic: Topic, strict: str | None
             continue
         if "count" in entry:
             expanded = expanded[: entry["count"]]
+        elif any("{i}" in n for n in names):
+            while len(expanded) > 1 and not np.any(np.nan_to_num(topic.fields[expanded[-1]])):
+                expanded = expanded[:-1]  # an unused output: PX4 logs NaN for a disabled motor, 0 for an ESC slot
         fields[quantity] = expanded
         values[quantity] = np.column_stack([topic.fields[n] for n in expanded]) * float(entry.get("scale", 1.0))
     first = [q for q, _ in QUANTITIES[channel]]
