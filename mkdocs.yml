@@ -50,6 +50,7 @@ nav:
       - Uncertainty and sensitivity: uncertainty.md
       - Gains (control): control.md
       - Shock absorbers (springs): springs.md
+      - A robot's logs: logs.md
       - Beyond the paper: beyond.md
   - How it works:
       - The simulated robot: physics.md
@@ -74,3 +75,4 @@ nav:
       - arq_bench.studies: api/studies.md
       - arq_bench.tuning: api/tuning.md
       - arq_bench.checks: api/checks.md
+      - arq_bench.logs: api/logs.md
