@@ -21,8 +21,9 @@ def px4_sample():
 
 @pytest.fixture(scope="session")
 def collision_logs(tmp_path_factory) -> dict[str, Path]:
-    """The synthetic collision as ``csv``, ``sqlite3`` and ``mcap`` (ROS 2 bag folders)."""
+    """The synthetic collision as ``csv``, ``sqlite3`` and ``mcap`` (ROS 2 bag folders), ``ros1`` (a ROS 1 bag)."""
     root = tmp_path_factory.mktemp("collision")
     return {"csv": write_csv(root / "collision.csv"),
             "sqlite3": write_bag(root / "bag_sqlite3", "sqlite3"),
-            "mcap": write_bag(root / "bag_mcap", "mcap")}
+            "mcap": write_bag(root / "bag_mcap", "mcap"),
+            "ros1": write_bag(root / "collision.bag", "ros1")}

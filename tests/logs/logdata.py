@@ -1,5 +1,5 @@
-"""A synthetic collision written as a robot would log it: a CSV, and ROS 2 bags (sqlite3 and MCAP)
-written with rosbags' own writer (sensor_msgs/msg/Imu, geometry_msgs/msg/PoseStamped,
+"""A synthetic collision written as a robot would log it: a CSV, ROS 2 bags (sqlite3 and MCAP) and a
+ROS 1 bag, written with rosbags' own writers (sensor_msgs/msg/Imu, geometry_msgs/msg/PoseStamped,
 geometry_msgs/msg/WrenchStamped).
 
 The robot flies level at ``SPEED`` m/s along ``DIRECTION`` (ENU), meets a wall at ``T_HIT`` s and
@@ -65,30 +65,36 @@ def write_csv(path: Path) -> Path:
 
 
 def write_bag(path: Path, storage: str) -> Path:
-    """A ROS 2 bag folder at ``path`` (``storage``: ``sqlite3`` or ``mcap``)."""
+    """A bag at ``path`` (``storage``: ``sqlite3`` or ``mcap``, a ROS 2 bag folder; ``ros1``, a ROS 1
+    ``.bag`` file), written with rosbags' writer and the standard messages of its typestore."""
+    from rosbags.rosbag1 import Writer as Writer1
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
 
-    ts = get_typestore(Stores.ROS2_HUMBLE)
+    ros1 = storage == "ros1"
+    ts = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
     Imu, Pose, Wrench = (ts.types[n] for n in ("sensor_msgs/msg/Imu", "geometry_msgs/msg/PoseStamped",
                                                "geometry_msgs/msg/WrenchStamped"))
     Header, Time = ts.types["std_msgs/msg/Header"], ts.types["builtin_interfaces/msg/Time"]
     V3, Q, P, Po = (ts.types[n] for n in ("geometry_msgs/msg/Vector3", "geometry_msgs/msg/Quaternion",
                                           "geometry_msgs/msg/Point", "geometry_msgs/msg/Pose"))
     W = ts.types["geometry_msgs/msg/Wrench"]
+    serialize = ts.serialize_ros1 if ros1 else ts.serialize_cdr
 
     def header(t: float, frame: str):
         ns = int(round(t * 1e9))
-        return Header(stamp=Time(sec=EPOCH + ns // 1_000_000_000, nanosec=ns % 1_000_000_000), frame_id=frame)
+        stamp = Time(sec=EPOCH + ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+        return Header(seq=0, stamp=stamp, frame_id=frame) if ros1 else Header(stamp=stamp, frame_id=frame)
 
     def stamp_ns(t: float) -> int:
         return EPOCH * 1_000_000_000 + int(round(t * 1e9)) + 3_000_000  # received 3 ms after the stamp
 
     t, accel, gyro, force, tm, pos = series()
     zero9 = np.zeros(9)
-    plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
     msgs = []
-    with Writer(path, version=9, storage_plugin=plugin) as writer:
+    writer = Writer1(path) if ros1 else Writer(path, version=9, storage_plugin=StoragePlugin.MCAP
+                                               if storage == "mcap" else StoragePlugin.SQLITE3)
+    with writer:
         imu = writer.add_connection("/robot/imu", Imu.__msgtype__, typestore=ts)
         mocap = writer.add_connection("/vicon/robot/pose", Pose.__msgtype__, typestore=ts)
         ft = writer.add_connection("/ft_sensor/wrench", Wrench.__msgtype__, typestore=ts)
@@ -107,5 +113,5 @@ def write_bag(path: Path, storage: str) -> Path:
                 header=header(ti, "world"), pose=Po(position=P(x=pos[i, 0], y=pos[i, 1], z=pos[i, 2]),
                                                     orientation=Q(x=0.0, y=0.0, z=0.0, w=1.0)))))
         for ns, conn, msg in sorted(msgs, key=lambda m: m[0]):
-            writer.write(conn, ns, ts.serialize_cdr(msg, conn.msgtype))
+            writer.write(conn, ns, serialize(msg, conn.msgtype))
     return path

@@ -73,7 +73,7 @@ def test_a_robot_on_the_bench_never_armed_has_no_events(px4_sample):
     assert find_events(read_log(px4_sample)) == []
 
 
-@pytest.mark.parametrize("kind", ["csv", "sqlite3", "mcap"])
+@pytest.mark.parametrize("kind", ["csv", "sqlite3", "mcap", "ros1"])
 def test_the_written_collision_is_found_at_its_time_with_its_approach(collision_logs, kind):
     events = find_events(read_log(collision_logs[kind]))
     assert [e.kind for e in events] == ["collision"]

@@ -39,7 +39,7 @@ def test_ulog_instances_and_time_since_the_log_start(px4_events):
     assert -1.0 < lo <= 0.0 and hi == pytest.approx(31.1, abs=0.1)  # the README's 31 s
 
 
-@pytest.mark.parametrize("kind", ["csv", "sqlite3", "mcap"])
+@pytest.mark.parametrize("kind", ["csv", "sqlite3", "mcap", "ros1"])
 def test_written_logs_read_back_with_their_types_rates_and_values(collision_logs, kind):
     log = read_log(collision_logs[kind])
     if kind == "csv":
@@ -47,7 +47,7 @@ def test_written_logs_read_back_with_their_types_rates_and_values(collision_logs
         assert topic.rate_hz == pytest.approx(500.0)
         accel = topic.fields["accel_x"]
     else:
-        assert log.format == "rosbag2"
+        assert log.format == ("rosbag1" if kind == "ros1" else "rosbag2")
         types = {t.name: t.type for t in log.topics}
         assert types == {"/robot/imu": "sensor_msgs/msg/Imu", "/vicon/robot/pose": "geometry_msgs/msg/PoseStamped",
                          "/ft_sensor/wrench": "geometry_msgs/msg/WrenchStamped"}
