@@ -9,10 +9,12 @@ Formats, each read with the library made for it:
   file, or a bare ``.mcap``) with ``rosbags`` (no ROS installation): one topic per connection, its
   type as ``sensor_msgs/msg/Imu``; the fields flattened with dots and indices
   (``linear_acceleration.x``, ``orientation_covariance[0]``; a sequence whose length changes
-  between messages is left out). Time: each message's ``header.stamp`` where every message has
-  a non-zero one (the sensor's time), else the time the bag recorded it. The message definitions
-  come from the bag (MCAP, ROS 1) or from rosbags' typestore of the standard messages (ROS 2
-  sqlite3 bags, which carry none).
+  between messages, or one longer than :data:`MAX_ARRAY`, is left out; the topics of
+  :data:`BULK_TYPES` are listed with their rates but not unpacked, and those of a type the bag
+  does not define nor rosbags' typestore knows are left out, with a note). Time: each message's
+  ``header.stamp`` where every message has a non-zero one (the sensor's time), else the time the
+  bag recorded it. The message definitions come from the bag (MCAP, ROS 1) or from rosbags'
+  typestore of the standard messages (ROS 2 sqlite3 bags, which carry none).
 * CSV with a header row of column names: one topic named ``csv``; its time column is the first
   of :data:`CSV_TIME_COLUMNS` present (or the one named), in seconds (``_ms``, ``_us``, ``_ns``
   endings are scaled).
@@ -55,6 +57,17 @@ GAP_PERIODS = 5.0
 """A gap is an interval longer than this many of the topic's median periods (a lost burst of
 messages, not the jitter of a scheduler: PX4's logger and a ROS publisher jitter by well under
 one period)."""
+
+BULK_TYPES = frozenset({"sensor_msgs/Image", "sensor_msgs/CompressedImage", "sensor_msgs/PointCloud2",
+                        "sensor_msgs/PointCloud", "sensor_msgs/LaserScan", "nav_msgs/OccupancyGrid",
+                        "sensor_msgs/CameraInfo", "visualization_msgs/MarkerArray"})
+"""ROS message types listed with their rates but never unpacked: images, scans, point clouds, maps
+and markers are none of the bench's channels, and unpacking them would take longer than the
+rest of a bag."""
+
+MAX_ARRAY = 64
+"""A numeric array field longer than this is left out (an image's bytes, a scan's ranges); the
+bench's channels are vectors, quaternions, 3x3 / 6x6 covariances (36) and a few motors."""
 
 _ULOG_MAGIC = b"ULog\x01\x12\x35"
 _ROSBAG1_MAGIC = b"#ROSBAG V2.0"
@@ -309,13 +322,21 @@ def _read_rosbag(path: Path, kind: str) -> Log:
 
     store = get_typestore(Stores.ROS1_NOETIC if kind == "rosbag1" else Stores.ROS2_HUMBLE)
     series: dict[int, tuple] = {}
+    notes = []
     try:
         with AnyReader([_bag_paths(path, kind)], default_typestore=store) as reader:
             conns = {c.id: c for c in reader.connections}
-            for conn, bag_ns, raw in reader.messages():
-                msg = reader.deserialize(raw, conn.msgtype)
+            unknown = sorted({c.msgtype for c in conns.values() if c.msgtype not in reader.typestore.types})
+            if unknown:
+                notes.append(f"message types without a definition (not in the bag nor in the standard messages), "
+                             f"their topics left out: {', '.join(unknown)}")
+            for conn, bag_ns, raw in reader.messages([c for c in conns.values() if c.msgtype not in unknown]):
                 entry = series.setdefault(conn.id, ([], [], {}, set()))
                 entry[0].append(bag_ns)
+                if _norm_type(conn.msgtype) in BULK_TYPES:
+                    entry[1].append(None)  # listed with its rate, never unpacked
+                    continue
+                msg = reader.deserialize(raw, conn.msgtype)
                 entry[1].append(_stamp(msg))
                 flat: dict[str, float] = {}
                 _flatten(msg, "", flat)
@@ -349,7 +370,7 @@ def _read_rosbag(path: Path, kind: str) -> Log:
         fields = {k: np.asarray(v, dtype=np.float64) for k, v in cols.items() if k not in ragged}
         topics.append(Topic(conn.topic, conn.msgtype, 0, t_abs - origin, fields))
     topics.sort(key=lambda x: (x.name, x.instance))
-    return Log(path, kind, origin, tuple(topics))
+    return Log(path, kind, origin, tuple(topics), tuple(notes))
 
 
 def _stamp(msg) -> float | None:
@@ -365,7 +386,7 @@ def _flatten(value, prefix: str, out: dict[str, float]) -> None:
     if isinstance(value, (bool, int, float, np.integer, np.floating, np.bool_)):
         out[prefix] = float(value)
     elif isinstance(value, np.ndarray):
-        if value.dtype.kind in "biuf":
+        if value.dtype.kind in "biuf" and value.size <= MAX_ARRAY:
             for i, v in enumerate(value.ravel()):
                 out[f"{prefix}[{i}]"] = float(v)
     elif isinstance(value, (list, tuple)):

@@ -87,3 +87,21 @@ def test_a_ulog_cut_in_its_definitions_is_refused(px4_events, tmp_path):
     cut.write_bytes(px4_events.read_bytes()[:20_000])
     with pytest.raises(ArqError, match=r"cut\.ulg: a ULog with no data to read \(cut in its header"):
         read_log(cut)
+
+
+def test_a_camera_topic_is_listed_with_its_rate_but_never_unpacked(tmp_path):
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    Image, Header, Time = (ts.types[n] for n in ("sensor_msgs/msg/Image", "std_msgs/msg/Header",
+                                                 "builtin_interfaces/msg/Time"))
+    with Writer(tmp_path / "cam", version=9) as writer:
+        conn = writer.add_connection("/camera/image_raw", Image.__msgtype__, typestore=ts)
+        for i in range(20):  # 10 Hz, 640 x 480 RGB
+            msg = Image(header=Header(stamp=Time(sec=100 + i // 10, nanosec=(i % 10) * 100_000_000), frame_id="cam"),
+                        height=480, width=640, encoding="rgb8", is_bigendian=0, step=1920,
+                        data=np.zeros(640 * 480 * 3, dtype=np.uint8))
+            writer.write(conn, (100 * 10 + i) * 100_000_000, ts.serialize_cdr(msg, conn.msgtype))
+    topic = read_log(tmp_path / "cam").topic("/camera/image_raw")
+    assert topic.count == 20 and topic.rate_hz == pytest.approx(10.0) and topic.fields == {}
