@@ -10,9 +10,8 @@ The layers, from the bottom (a package may import its own layer's and the layers
 * ``cad``, ``stamp``, ``uncertainty``: meshes, the URDF stamp, the spec's tolerances;
 * ``onboard`` (the flight software) and ``model`` (the URDF); ``init``, ``tuning``;
 * ``physics`` (the only owner of PyBullet) and ``campaign`` (a generic runner of trials);
-* ``rigs``, then ``springs`` (the sizing, which reads the rigs' scenario files) and ``logs`` (a
-  robot's logs read, mapped, searched for events; and the bench's trials written as logs), then ``checks``
-  (calibration and verification: they fly the rigs);
+* ``rigs``, then ``springs`` (the sizing, which reads the rigs' scenario files), then ``checks``
+  (calibration and verification: they fly the rigs), then ``logs`` (flight logs in and trials out);
 * ``report`` and ``studies``; then ``cli``, which nothing imports but ``arq_bench/__main__.py``.
 """
 
@@ -32,8 +31,9 @@ LAYERS = (
     ("init", "tuning"),
     ("physics", "campaign"),
     ("rigs",),
-    ("springs", "logs"),
+    ("springs",),
     ("checks",),
+    ("logs",),
     ("report", "studies"),
     ("cli",),
     ("__main__", "arq_bench"),

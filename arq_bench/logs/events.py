@@ -19,7 +19,10 @@ the bench's frames (ENU world, FLU body, specific force: +9.81 m/s² up at rest)
   without that rest, the time the descent stops.
 * **hover**: speed below :attr:`Thresholds.hover_speed_m_s` and body rate below
   :attr:`Thresholds.hover_rate_rad_s` for :attr:`Thresholds.hover_s`, armed (where the log
-  says), and :attr:`Thresholds.hover_height_m` above the height at arming (the log's first).
+  says), and off the ground: :attr:`Thresholds.hover_height_m` above the height at arming (a
+  log that starts disarmed), above the log's lowest point (a log with no arming in it: a log
+  wholly in the air shows no hover rather than a robot on a table shown hovering), anywhere
+  (a log that starts armed: in flight already, as a bench trial).
 
 Each event carries, where a velocity source exists (local position / odometry, else the motion
 capture's positions differentiated), the approach speed and unit direction (ENU), averaged over
@@ -438,23 +441,33 @@ def _hovers(cx: _Context, arming: list[Event]) -> list[Event]:
         rate_at = np.interp(tv, cx.imu.t, np.nan_to_num(rate, nan=np.inf))
         still &= rate_at < th.hover_rate_rad_s
     armed_at = np.ones(tv.size, bool)
+    starts_armed = None
     if cx.ch.get("armed") is not None:
         c = cx.ch["armed"]
         armed = (c.values["state"][:, 0] == float(c.options.get("armed_value", 1))).astype(float)
         idx = np.searchsorted(c.t, tv, side="right") - 1
         armed_at = np.where(idx >= 0, armed[np.clip(idx, 0, None)], 0.0) > 0.5
+        starts_armed = bool(armed[0])
     still &= armed_at
     pos = cx.ch.get("position") or cx.ch.get("mocap")
     if pos is None:
         return []
     z = np.interp(tv, pos.t, pos.values["position"][:, 2])
-    z0 = float(z[armed_at][0]) if armed_at.any() else float(z[0])
-    still &= z - z0 > th.hover_height_m
+    if starts_armed is None:  # no arming in the log: off the ground is above its lowest point
+        z0, ref = float(np.nanmin(z)), "its lowest point"
+    elif not starts_armed:
+        z0, ref = float(z[armed_at][0]) if armed_at.any() else float(z[0]), "the height at arming"
+    else:  # the log starts armed: in flight already (a trial, a log started in the air)
+        z0, ref = None, ""
+    if z0 is not None:
+        still &= z - z0 > th.hover_height_m
     out = []
     for i, j in _runs(still):
         if tv[j] - tv[i] >= th.hover_s:
+            height = f"{float(np.mean(z[i:j + 1]) - z0):.2f} m above {ref}" if z0 is not None else \
+                f"at {float(np.mean(z[i:j + 1])):.2f} m"
             out.append(cx.event("hover", tv[i], tv[j], ("position", "imu") if cx.imu is not None else ("position",),
-                                f"{float(np.mean(z[i:j + 1]) - z0):.2f} m above the height at arming"))
+                                height))
     return out
 
 

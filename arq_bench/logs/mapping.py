@@ -101,6 +101,7 @@ DEFAULTS: dict[str, tuple[dict, ...]] = {
     "attitude": (
         {"topic": "vehicle_attitude", "q": ["q[0]", "q[1]", "q[2]", "q[3]"], "frame": "NED"},
         {"type": "sensor_msgs/msg/Imu", "q": _Q("orientation"), "frame": "ENU"},
+        {"type": "geometry_msgs/msg/QuaternionStamped", "q": _Q("quaternion"), "frame": "ENU"},
         {"topic": "csv", "q": ["qw", "qx", "qy", "qz"], "frame": "ENU"},
     ),
     "position": (
@@ -120,6 +121,7 @@ DEFAULTS: dict[str, tuple[dict, ...]] = {
     "rotors": (
         {"topic": "actuator_motors", "command": ["control[{i}]"]},
         {"topic": "actuator_outputs", "command": ["output[{i}]"]},
+        {"topic": "/arq/motors", "command": ["data[{i}]"]},
         {"topic": "csv", "command": ["motor_{i}"]},
     ),
     "esc": ({"topic": "esc_status", "rpm": ["esc[{i}].esc_rpm"]}, {"topic": "csv", "rpm": ["rpm_{i}"]}),
@@ -129,8 +131,8 @@ DEFAULTS: dict[str, tuple[dict, ...]] = {
         {"topic": "csv", "voltage": ["voltage"], "current": ["current"]},
     ),
     "hall": (
-        {"topic": "arq_hall", "compression": ["compression[{i}]"]},
-        {"topic": "/arq/hall", "compression": ["data[{i}]"]},
+        {"topic": "arq_hall", "compression": ["d[{i}]"]},
+        {"type": "arq_bench_msgs/msg/Hall", "compression": ["d[{i}]"]},
         {"topic": "csv", "compression": ["hall_{i}"]},
     ),
     "force": (
@@ -142,6 +144,7 @@ DEFAULTS: dict[str, tuple[dict, ...]] = {
         {"topic": "vehicle_status", "state": ["arming_state"], "armed_value": 2},
         {"topic": "actuator_armed", "state": ["armed"], "armed_value": 1},
         {"type": "mavros_msgs/msg/State", "state": ["armed"], "armed_value": 1},
+        {"topic": "/arq/armed", "state": ["data"], "armed_value": 1},
         {"topic": "csv", "state": ["armed"], "armed_value": 1},
     ),
     "landed": (
@@ -150,7 +153,10 @@ DEFAULTS: dict[str, tuple[dict, ...]] = {
     ),
 }
 """The defaults, tried in order per channel: PX4's own topics by name, the common ROS messages by
-TYPE (any topic name), then a CSV's columns by name."""
+TYPE (any topic name), the bench's own exported logs (``arq_hall``, ``arq_bench_msgs/msg/Hall``,
+``/arq/motors``: :mod:`arq_bench.logs.export`), then a CSV's columns by name. A
+``geometry_msgs/msg/PoseStamped`` is taken as the motion capture's pose; a local position
+published as one is named in the mapping (``[log.mapping.position] topic = ...``)."""
 
 
 @dataclass(frozen=True)
@@ -396,8 +402,9 @@ def _build(log: Log, channel: str, entry: dict, topic: Topic, strict: str | None
     frame = entry.get("frame", "")
     if channel == "hall":
         values = _hall(values, entry)
-    if channel == "attitude" and np.nanmax(np.linalg.norm(values["q"], axis=1)) < 0.5:
-        return None  # an Imu without orientation (all zeros): no attitude here
+    if channel == "attitude" and (np.nanmax(np.linalg.norm(values["q"], axis=1)) < 0.5
+                                  or np.all(topic.fields.get("orientation_covariance[0]", 0.0) == -1.0)):
+        return None  # an Imu without orientation (zeros, or covariance -1 as REP 145 says): no attitude here
     _convert(channel, frame, values, entry)
     opts = {k: entry[k] for k in ("armed_value",) if k in entry}
     return Channel(channel, topic.name, topic.type, topic.t, values, fields, frame, opts)
