@@ -47,10 +47,10 @@ nav:
       - The prototype spec: spec.md
       - URDFs: urdf.md
       - Rigs, campaigns, validation: rigs.md
+      - A robot's logs: logs.md
       - Uncertainty and sensitivity: uncertainty.md
       - Gains (control): control.md
       - Shock absorbers (springs): springs.md
-      - A robot's logs: logs.md
       - Beyond the paper: beyond.md
   - How it works:
       - The simulated robot: physics.md
@@ -72,7 +72,7 @@ nav:
       - arq_bench.campaign: api/campaign.md
       - arq_bench.report: api/report.md
       - arq_bench.springs: api/springs.md
+      - arq_bench.logs: api/logs.md
       - arq_bench.studies: api/studies.md
       - arq_bench.tuning: api/tuning.md
       - arq_bench.checks: api/checks.md
-      - arq_bench.logs: api/logs.md

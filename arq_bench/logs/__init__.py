@@ -1,1 +1,1 @@
-"""Robot logs: reading PX4 ULog, ROS bags and CSV, mapping them onto the bench channels, finding events."""
+"""Logs: the robot's own flight logs read into the bench, and the bench's trials written out as logs."""

@@ -120,3 +120,17 @@ def test_a_drop_is_a_free_fall_then_a_landing(tmp_path):
     assert kinds == [("free_fall", 0.5), ("landing", 0.8)]
     assert "0.300 s" in events[0].detail
     assert events[1].peak_accel_m_s2 == pytest.approx(19 * g, rel=0.01)
+
+
+@pytest.mark.parametrize(("armed", "hovers"), [(None, 0), (1, 1), (0, 0)])
+def test_a_hover_needs_the_robot_off_the_ground_as_the_log_can_tell(tmp_path, armed, hovers):
+    """Still at 1 m for 2 s: a hover when the log starts armed (in flight already, as a bench trial);
+    nothing when it has no arming (1 m is its lowest point: a robot on a table) or is never armed."""
+    t = np.arange(0.0, 2.0, 0.01)
+    cols = "time,x,y,z,vx,vy,vz" + (",armed" if armed is not None else "")
+    rows = [f"{a:.2f},0,0,1,0,0,0" + (f",{armed}" if armed is not None else "") for a in t]
+    (tmp_path / "h.csv").write_text(cols + "\n" + "\n".join(rows) + "\n")
+    found = [e for e in find_events(read_log(tmp_path / "h.csv")) if e.kind == "hover"]
+    assert len(found) == hovers
+    if hovers:
+        assert (found[0].t_s, found[0].end_s) == (0.0, pytest.approx(1.99))
