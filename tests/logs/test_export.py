@@ -11,10 +11,10 @@ is one line and exit 2, before anything runs."""
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
+from logdata import PX4_LOGS
 from pyulog import ULog
 from rosbags.rosbag2 import Reader
 
@@ -32,9 +32,8 @@ from arq_bench.rigs.scenario import load_scenario
 from arq_bench.rigs.trial import run_trial
 
 SHORT = {"trials.duration_s": 2.5}
-REAL_PX4_LOG = next((p / "shared" / "data" / "px4-logs" / "sample.ulg" for p in Path(__file__).resolve().parents
-                     if (p / "shared" / "data" / "px4-logs" / "sample.ulg").exists()), Path("sample.ulg"))
-"""A real PX4 log (PX4's ULog library's test data, in shared/ beside the project or above it)."""
+REAL_PX4_LOG = PX4_LOGS / "sample.ulg"
+"""A real PX4 log (PX4's ULog library's test data, copied into tests/data/px4-logs)."""
 
 
 @pytest.fixture(scope="module")
@@ -87,8 +86,6 @@ def test_the_recording_keeps_each_sensor_at_its_rate(trial):
 
 
 def test_the_ulog_has_px4s_sensor_combined_fields_and_types_as_a_real_px4_log():
-    if not REAL_PX4_LOG.exists():
-        pytest.skip(f"{REAL_PX4_LOG} not here")
     real = ULog(str(REAL_PX4_LOG), ["sensor_combined"]).message_formats["sensor_combined"].fields
     from arq_bench.logs.export import ulog_of
     from arq_bench.rigs.record import Recording
