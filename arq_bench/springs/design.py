@@ -262,7 +262,9 @@ def request_from_spec(spec, **overrides) -> SizingRequest:
     angles = spec.geometry.arm_angles_deg
     base = dict(
         vehicle_mass_kg=vehicle_mass_properties(spec).mass, sliding_mass_kg=arm.mass.mass,
-        stroke_m=spec.geometry.stroke_m, speed_m_s=paper_speed(overrides.get("contact") or "one_arm"),
+        stroke_m=spec.geometry.stroke_m,
+        speed_m_s=overrides["speed_m_s"] if overrides.get("speed_m_s") is not None else
+        paper_speed(overrides.get("contact") or "one_arm"),  # (the scenario files only when needed: they load the rigs)
         contact_angle_deg=abs(angles[1] - angles[0]) / 2,
         cage_stiffness_n_m=spec.contact.cage_series_stiffness_n_m,
         hard_stop_load_limit_n=spec.springs.hard_stop_load_limit_n, cage_load_limit_n=spec.contact.cage_load_limit_n,

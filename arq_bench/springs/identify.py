@@ -127,9 +127,13 @@ def identify_from_figures(speed_m_s: float | None = None, full_stop_s: float | N
 
 
 FIELDS = {"k": "stiffness_n_m", "c": "damping_n_s_m", "F0": "preload_n", "k_c": "cage_stiffness_n_m",
-          "c_c": "cage_damping_n_s_m"}
-LINEAR = {"F0"}
-"""Fitted as they are (bounded below by 0: a preload may be none); the others in log (positive)."""
+          "c_c": "cage_damping_n_s_m", "t0": "contact_time_s"}
+LINEAR = {"F0", "t0"}
+"""Fitted as they are (the preload bounded below by 0: it may be none; the contact time free); the
+others in log (positive)."""
+CONTACT_TIME = "contact_time_s"
+"""Not a field of the chain: when the first contact was on the trace's clock (``t0``: fitted when the
+trace's times are not from the contact, as a logged trace's are not)."""
 RESIDUAL_LIMIT = 3.0
 """A fit explains a trace when its rms residual is at most this many times the trace's noise."""
 RESOLUTION_SHARE = 2e-3
@@ -203,11 +207,14 @@ def fit_trace(t_s, q_m, speed_m_s: float, chain: ImpactChain, params: tuple[str,
 
     Parameters
     ----------
-    t_s, q_m : times from first contact (s) and compressions (m) of the arm
+    t_s, q_m : times from first contact (s) and compressions (m) of the arm (with ``t0`` among
+        ``params``: times on any clock, the contact's time fitted, from ``guess["contact_time_s"]``
+        or 0)
     speed_m_s : impact speed
     chain : the impact chain; what is not fitted is taken as known, what is fitted starts
         from its value here (or from ``guess``)
-    params : which of ``k``, ``c``, ``F0`` (absorber), ``k_c``, ``c_c`` (cage) to fit
+    params : which of ``k``, ``c``, ``F0`` (absorber), ``k_c``, ``c_c`` (cage), ``t0`` (the contact's
+        time) to fit
 
     Returns
     -------
@@ -233,28 +240,31 @@ def fit_trace(t_s, q_m, speed_m_s: float, chain: ImpactChain, params: tuple[str,
         raise ArqError(f"springs identify: params: {', '.join(unknown)}: not one of {', '.join(FIELDS)}")
     names = [FIELDS[p] for p in params]
     linear = np.array([p in LINEAR for p in params])
-    start = {n: float((guess or {}).get(n, getattr(chain, n))) for n in names}
+    start = {n: float((guess or {}).get(n, 0.0 if n == CONTACT_TIME else getattr(chain, n))) for n in names}
     peak = max(float(np.max(np.abs(q))), 1e-9)
     force_scale = max(start.get("stiffness_n_m", chain.stiffness_n_m) * peak, 1e-6)
-    scale = np.where(linear, force_scale, 1.0)
+    period = float(np.median(np.diff(t)))
+    scale = np.array([period if n == CONTACT_TIME else force_scale if lin else 1.0 for n, lin in zip(names, linear)])
 
     def values_of(p):
         return dict(zip(names, np.where(linear, p * scale, np.exp(p))))
 
-    horizon = TRACE_HORIZON * float(t[-1] - min(t[0], 0.0))
+    horizon = TRACE_HORIZON * float(t[-1] - min(t[0], start.get(CONTACT_TIME, 0.0)))
 
     def model_q(p):
-        r = impact_response(replace(chain, **values_of(p)), speed_m_s, max_time_s=horizon)
-        return np.interp(t, r.t, r.q, right=0.0)
+        vals = values_of(p)
+        t0 = vals.pop(CONTACT_TIME, 0.0)
+        r = impact_response(replace(chain, **vals), speed_m_s, max_time_s=horizon)
+        return np.interp(t - t0, r.t, r.q, left=0.0, right=0.0)
 
     def to_p(vals):
-        return np.array([vals[n] / force_scale if lin else math.log(max(vals[n], 1e-3))
-                         for n, lin in zip(names, linear)])
+        return np.array([vals[n] / sc if lin else math.log(max(vals[n], 1e-3))
+                         for n, lin, sc in zip(names, linear, scale)])
 
     starts = [to_p(start)]
     if "preload_n" in names:
         starts += [to_p({**start, "preload_n": share * force_scale}) for share in PRELOAD_STARTS]
-    lower = np.where(linear, 0.0, -np.inf)
+    lower = np.array([-np.inf if n == CONTACT_TIME else 0.0 if lin else -np.inf for n, lin in zip(names, linear)])
     noise = max(trace_noise(q), RESOLUTION_SHARE * peak)
     best = None
     for p0 in starts:
@@ -266,7 +276,7 @@ def fit_trace(t_s, q_m, speed_m_s: float, chain: ImpactChain, params: tuple[str,
         if rms <= RESIDUAL_LIMIT * noise:
             break  # explained: the other starts are for fits that are not
     sol, rms = best
-    values = {n: float(getattr(chain, n)) for n in FIELDS.values()}
+    values = {n: float(getattr(chain, n)) for n in FIELDS.values() if n != CONTACT_TIME}
     values.update({n: float(v) for n, v in values_of(sol.x).items()})
     # Standard errors from the Jacobian at the optimum, the residual taken as the trace's noise.
     try:

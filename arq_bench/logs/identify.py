@@ -1,0 +1,864 @@
+"""Identify the prototype's numbers from the events of a robot's log: each with its fit's residual
+and uncertainty, and the spec field it belongs to (if it is one).
+
+What each event identifies (:func:`calibrate`; the channels in the bench's frames and units,
+:func:`arq_bench.logs.mapping.resolve`):
+
+* **hover** (:func:`identify_hover`): the rotors' thrust. The spec's thrust model is PX4's linear
+  one (:mod:`arq_bench.physics.rotors`): a motor command ``u`` (1 the PWM cap, PX4's output at
+  its maximum) makes ``u T_cap`` with ``T_cap = rotors.pwm_cap_fraction x rotors.max_thrust_n``;
+  an ESC speed ``omega`` makes ``k_T omega^2``. What holds the robot is its mass times the
+  specific force the IMU reads along the body's z axis, ``m f_z`` (``g`` in a still hover; the
+  IMU's reading takes out a slow climb or sink, as PX4's hover thrust estimator does). So with
+  the spec's mass (its parts', :func:`~arq_bench.model.assembly.vehicle_mass_properties`) the log
+  gives the maximum thrust ``m f_z / (pwm_cap_fraction sum u)`` (``rotors.max_thrust_n``) and
+  the thrust constant ``k_T = m f_z / sum(omega^2)`` from the ESC speeds, and with the spec's
+  thrust the mass ``T_cap sum u / f_z``. The hover throttle ``mean(u) g / f_z`` is compared with
+  PX4's own ``hover_thrust_estimate`` where the log has it. Uncertainty: the standard error of
+  the estimate over :data:`HOVER_BLOCK_S` blocks of the hover (their scatter, not the samples':
+  the samples within a block are not independent); residual: the rms scatter of the
+  per-sample estimate about it, relative.
+* **arm / disarm** (:func:`identify_imu_rest`): the IMU at rest (before arming; after disarming),
+  else the longest still window of the log: per axis of the accelerometer and the gyro, the
+  white-noise density ``N`` (the Allan deviation's ``tau^-1/2`` line at ``tau = 1 s``), the
+  bias instability ``B`` (its flat floor over ``sqrt(2 ln 2 / pi)``) and the gyro's bias (its
+  mean), by overlapping Allan deviation (``allantools.oadev``), uncertainty from the Allan
+  deviation's own confidence at the ``tau`` read. ``imu.accel_noise_m_s2`` and
+  ``imu.gyro_noise_rad_s`` are the bench's per-sample noise at its IMU rate, ``N sqrt(rate)``.
+* **collision** (:func:`identify_collision`): the stop time (the IMU's specific force turned
+  into the world by the attitude, less gravity, integrated from the approach velocity from the
+  contact until the robot no longer moves into the obstacle, as the bench's probe measures it),
+  the collision's intensity C_B and direction Psi_B (the paper's characterization of the Hall
+  channels, :func:`arq_bench.onboard.detector.characterize`, at its largest C_B), the peak
+  deceleration, and from the Hall trace of the arm that went in furthest the absorber's
+  stiffness, damping and preload (:func:`arq_bench.springs.identify.fit_trace` on the spec's
+  impact chain with its cage's contact points, the contact's time fitted as well, its
+  uncertainty carried into theirs).
+* **free fall / landing** (:func:`identify_drop`): the drop's height from the fall's time, the
+  impact's peak acceleration, and the bounce: the rebound's height from the time the IMU reads
+  a free fall again after the impact (``g t^2 / 8``), or from the velocity source.
+
+Not done here: the cage contact's stiffness and damping. The bench calibrates them by flying
+its wall rig over a grid of trials (:mod:`arq_bench.checks.calibration`, minutes); a log's
+collision gives that calibration its figures (the speed, the stop time and C_B above) and the
+series estimate of the cage in series with the absorber
+(:func:`~arq_bench.springs.identify.series_estimate`), which is reported.
+
+Pure numpy / scipy (and allantools); no PyBullet.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, replace
+
+import numpy as np
+
+from ..errors import ArqError
+from ..onboard.detector import characterize
+from ..spec.tolerance import Tolerance
+from ..springs.design import Spring, chain_of, request_from_spec, spec_cage_points
+from ..springs.identify import fit_trace, series_estimate
+from .events import G, Event, Thresholds, find_events
+from .mapping import Channel, Mapping, resolve, rotate
+from .read import Log
+
+HOVER_BLOCK_S = 0.1
+"""The hover is cut into blocks this long for its uncertainty: about the position loop's time
+constant (3 rad/s: its thrust varies over a few tenths of a second), so the blocks' estimates
+scatter as independent ones would, where 250 samples a second do not."""
+HOVER_MIN_BLOCKS = 3
+REST_MIN_S = 5.0
+"""The shortest still window the IMU's noise is read from: the Allan deviation reaches tau of
+a tenth of it with some confidence; its bias instability needs far longer (minutes) and is
+then a lower bound (the deviation still falling at the window's end)."""
+REST_MARGIN_S = 0.5
+"""Left out at each end of a rest window (the robot handled, the motors spinning up)."""
+STILL_RATE_RAD_S = 0.05
+"""Body rate below which the robot is still (a few times a MEMS gyro's noise at 250 Hz)."""
+BIAS_INSTABILITY_FACTOR = math.sqrt(2.0 * math.log(2.0) / math.pi)
+"""The Allan deviation's floor over the bias instability (IEEE Std 952: 0.664)."""
+TOLERANCE_SIGMAS = 2.0
+"""A written tolerance is this many standard uncertainties of the fit (about 95 %): the spec's
+tolerances are drawn uniformly within their +-, so the band is where the value may be."""
+CONTACT_SEARCH_S = 0.015
+"""How far before the Hall trace's threshold crossing the contact is searched for: the cage
+compresses and the preload holds the arm before the absorber moves (about 4 ms at 2.5 m/s on the
+paper's ARQ), plus a sample period (5 ms at 200 Hz) and the link's delay."""
+CONTACT_STEP_S = 0.001
+"""The grid the contact time is first searched on (then refined to a fifth of it)."""
+TRACE_AFTER_S = 0.3
+"""At most this long of the Hall trace after the contact is fitted (the arm is back within it)."""
+BOUNCE_MIN_S = 0.01
+"""The shortest airborne run after an impact taken as a bounce (0.12 mm of rebound)."""
+BOUNCE_WINDOW_S = 1.5
+"""A bounce is looked for this long after the impact."""
+
+
+@dataclass(frozen=True)
+class Identified:
+    """One number identified from a log.
+
+    Attributes
+    ----------
+    name : str
+        What it is (``absorber stiffness``, ``stop time``, ...).
+    value : float
+    unit : str
+    uncertainty : float
+        One standard uncertainty, in ``unit`` (NaN: none stated).
+    residual : str
+        The fit's residual, in words and numbers (or what the figure was read from).
+    field : str or None
+        The spec field it is (dotted), or None: reported only.
+    spec_value : float or None
+        The spec's value of ``field`` (or of the figure the spec implies), for comparison.
+    key : str
+        A short machine name (``stiffness_n_m``, ``stop_s``, ...).
+    """
+
+    name: str
+    value: float
+    unit: str
+    uncertainty: float
+    residual: str
+    field: str | None = None
+    spec_value: float | None = None
+    key: str = ""
+
+    @property
+    def relative_uncertainty(self) -> float:
+        return abs(self.uncertainty / self.value) if self.value else math.inf
+
+    def tolerance(self) -> Tolerance | None:
+        """The tolerance to write with the number: :data:`TOLERANCE_SIGMAS` uncertainties, relative
+        (two significant digits); None when the uncertainty is unknown."""
+        if not math.isfinite(self.uncertainty) or not self.value:
+            return None
+        rel = TOLERANCE_SIGMAS * self.relative_uncertainty
+        return Tolerance(relative=float(f"{rel:.2g}"))
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["uncertainty"] = None if not math.isfinite(self.uncertainty) else self.uncertainty
+        return d
+
+
+@dataclass(frozen=True)
+class EventCalibration:
+    """What one event (or the IMU's rest window) identifies.
+
+    Attributes
+    ----------
+    number : int or None
+        The event's number in ``log events`` (1-based); None for a rest window found without one.
+    kind : str
+        ``hover``, ``imu_rest``, ``collision`` or ``drop``.
+    t_s, end_s : float
+        The window it was identified from, s on the log's clock.
+    numbers : tuple of Identified
+    notes : tuple of str
+        What was not identified, and why; the checks against the log's own figures.
+    checks : dict
+        Figures the log itself gives to check against (PX4's hover thrust estimate).
+    """
+
+    number: int | None
+    kind: str
+    t_s: float
+    end_s: float
+    numbers: tuple[Identified, ...]
+    notes: tuple[str, ...] = ()
+    checks: dict = field(default_factory=dict)
+
+    def get(self, key: str) -> Identified:
+        return next(n for n in self.numbers if n.key == key)
+
+    def as_dict(self) -> dict:
+        return {"event": self.number, "kind": self.kind, "t_s": self.t_s, "end_s": self.end_s,
+                "numbers": [n.as_dict() for n in self.numbers], "notes": list(self.notes), "checks": self.checks}
+
+
+# ----------------------------------------------------------------------------------------- helpers
+
+
+def _window(c: Channel, lo: float, hi: float) -> np.ndarray:
+    return (c.t >= lo) & (c.t <= hi)
+
+
+def _interp_rows(t: np.ndarray, tc: np.ndarray, x: np.ndarray) -> np.ndarray:
+    return np.column_stack([np.interp(t, tc, x[:, k]) for k in range(x.shape[1])])
+
+
+def _attitude_at(ch: dict[str, Channel], t: np.ndarray) -> np.ndarray | None:
+    """The body-to-world attitude (w x y z) at times ``t``: the attitude channel, else an odometry's."""
+    for name in ("attitude", "position", "mocap"):
+        c = ch.get(name)
+        if c is not None and "q" in c.values and np.isfinite(c.values["q"]).all():
+            q = c.values["q"]
+            q = q * np.where(np.sum(q * q[:1], axis=1) < 0, -1.0, 1.0)[:, None]  # one hemisphere to interpolate
+            qi = _interp_rows(t, c.t, q)
+            return qi / np.linalg.norm(qi, axis=1, keepdims=True)
+    return None
+
+
+def _period(t: np.ndarray) -> float:
+    return float(np.median(np.diff(t))) if t.size > 1 else math.nan
+
+
+def _spec_mass(spec) -> float:
+    from ..model.assembly import vehicle_mass_properties
+
+    return vehicle_mass_properties(spec).mass
+
+
+# ------------------------------------------------------------------------------------------- hover
+
+
+def identify_hover(ch: dict[str, Channel], event: Event, spec, number: int | None = None) -> EventCalibration:
+    """The rotors' thrust and the robot's mass from a hover (module docstring).
+
+    Raises
+    ------
+    ArqError
+        The log has neither rotor commands nor ESC speeds in the hover.
+    """
+    lo, hi = event.t_s, event.end_s
+    mass = _spec_mass(spec)
+    design = spec.rotor_design
+    rotors, esc, imu = ch.get("rotors"), ch.get("esc"), ch.get("imu")
+    numbers, notes, checks = [], [], {}
+
+    def specific_force(t):
+        if imu is None:
+            return np.full(t.size, G), "g (the log has no IMU)"
+        sel = _window(imu, lo - 0.05, hi + 0.05)
+        if sel.sum() < 5:
+            return np.full(t.size, G), "g (no IMU samples in the hover)"
+        return np.interp(t, imu.t[sel], imu.values["accel"][sel, 2]), "the IMU's body-z specific force"
+
+    def blocks(t, est):
+        edges = np.arange(t[0], t[-1] + 1e-9, HOVER_BLOCK_S)
+        idx = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, None)
+        means = np.array([est[idx == b].mean() for b in np.unique(idx)])
+        value = float(np.mean(est))
+        se = float(np.std(means, ddof=1) / math.sqrt(means.size)) if means.size >= HOVER_MIN_BLOCKS else math.nan
+        scatter = float(np.std(est) / abs(value)) if value else math.nan
+        return value, se, scatter, means.size
+
+    if rotors is not None:
+        sel = _window(rotors, lo, hi)
+        u = rotors.values["command"][sel]
+        t = rotors.t[sel]
+        ok = np.isfinite(u).all(axis=1)
+        u, t = u[ok], t[ok]
+        n_rot = u.shape[1] if u.ndim == 2 else 0
+        if t.size >= 5 and n_rot:
+            usum = u.sum(axis=1)
+            fz, fz_what = specific_force(t)
+            if np.nanmax(usum) > 1.5 * n_rot:
+                notes.append(f"rotor commands ({rotors.topic}) reach {np.nanmax(u):.4g}: not normalised (0-1, 1 the "
+                             "PWM cap); the thrust from commands is not identified (PWM microseconds: map the "
+                             "normalised topic, e.g. actuator_motors)")
+            else:
+                cap = mass * fz / usum  # N per rotor at command 1 (the PWM cap)
+                value, se, scatter, nb = blocks(t, cap / spec.rotors.pwm_cap_fraction)
+                numbers.append(Identified(
+                    "maximum thrust per rotor (from the commands)", value, "N", se,
+                    f"per-sample scatter {100 * scatter:.2g} % over {t.size} samples, {nb} blocks of "
+                    f"{HOVER_BLOCK_S:g} s; held weight: the spec's {mass:.4g} kg x {fz_what}",
+                    "rotors.max_thrust_n" if spec.rotors.max_thrust_n is not None else None,
+                    design.max_thrust_n, "max_thrust_n"))
+                numbers.append(Identified(
+                    "thrust coefficient k_T (from the commands)", value / design.max_speed_rad_s ** 2, "N s^2/rad^2",
+                    se / design.max_speed_rad_s ** 2, f"maximum thrust over the spec's top speed squared "
+                    f"({design.max_speed_rad_s:g} rad/s)", None, design.thrust_coefficient_n_s2_rad2,
+                    "thrust_coefficient_from_commands"))
+                m_est = design.cap_thrust_n * usum / fz
+                mv, mse, mscatter, _ = blocks(t, m_est)
+                numbers.append(Identified(
+                    "mass the hover implies", mv, "kg", mse,
+                    f"per-sample scatter {100 * mscatter:.2g} %; the spec's thrust at the PWM cap "
+                    f"{design.cap_thrust_n:.4g} N x the commands over {fz_what}", None, mass, "mass_kg"))
+                throttle = usum / n_rot * G / fz
+                hv, hse, _, _ = blocks(t, throttle)
+                numbers.append(Identified("hover throttle (mean command, g over f_z)", hv, "", hse,
+                                          f"{n_rot} rotors", None, design.cap_thrust_n and
+                                          mass * G / (n_rot * design.cap_thrust_n), "hover_throttle"))
+                ht = ch.get("hover_thrust")
+                if ht is not None:
+                    hs = _window(ht, lo, hi)
+                    if hs.any():
+                        px4 = float(np.nanmean(ht.values["thrust"][hs, 0]))
+                        checks["px4_hover_thrust_estimate"] = px4
+                        checks["hover_throttle"] = hv
+                        checks["difference"] = hv - px4
+                        notes.append(f"PX4's hover_thrust_estimate over the hover: {px4:.4f}; the commands give "
+                                     f"{hv:.4f} ({100 * (hv - px4) / px4:+.2f} %)")
+    if esc is not None:
+        sel = _window(esc, lo, hi)
+        rpm = esc.values["rpm"][sel]
+        t = esc.t[sel]
+        ok = np.isfinite(rpm).all(axis=1) & (rpm > 0).all(axis=1)
+        rpm, t = rpm[ok], t[ok]
+        if t.size >= 5:
+            omega2 = (rpm * (2 * math.pi / 60.0)) ** 2
+            fz, fz_what = specific_force(t)
+            k_t = mass * fz / omega2.sum(axis=1)
+            value, se, scatter, nb = blocks(t, k_t)
+            numbers.append(Identified(
+                "thrust coefficient k_T (from the ESC speeds)", value, "N s^2/rad^2", se,
+                f"per-sample scatter {100 * scatter:.2g} % over {t.size} samples, {nb} blocks; held weight: the "
+                f"spec's {mass:.4g} kg x {fz_what}",
+                "rotors.thrust_coefficient_n_s2_rad2" if spec.rotors.thrust_coefficient_n_s2_rad2 is not None else None,
+                design.thrust_coefficient_n_s2_rad2, "thrust_coefficient_n_s2_rad2"))
+            mv, mse, _, _ = blocks(t, design.thrust_coefficient_n_s2_rad2 * omega2.sum(axis=1) / fz)
+            numbers.append(Identified("mass the ESC speeds imply", mv, "kg", mse,
+                                      f"the spec's k_T {design.thrust_coefficient_n_s2_rad2:.4g} x the speeds "
+                                      f"squared over {fz_what}", None, mass, "mass_from_esc_kg"))
+    if not numbers:
+        raise ArqError(f"event {number or ''} (hover at {lo:.3f} s): the log has no rotor commands or ESC speeds in "
+                       "it: no thrust to identify (map rotors or esc)")
+    return EventCalibration(number, "hover", lo, hi, tuple(numbers), tuple(notes), checks)
+
+
+# -------------------------------------------------------------------------------------------- IMU
+
+
+def allan_noise(x: np.ndarray, rate_hz: float) -> dict:
+    """White-noise density, bias instability and random walk of one axis, by overlapping Allan
+    deviation (``allantools.oadev``, octave-spaced tau).
+
+    Parameters
+    ----------
+    x : the axis's samples at rest (a rate, m/s² or rad/s)
+    rate_hz : their sampling rate
+
+    Returns
+    -------
+    dict
+        ``noise_density`` (unit/sqrt(Hz): the ``tau^-1/2`` line at tau = 1 s, read where the
+        deviation's log-log slope is nearest -1/2), ``noise_density_se``, ``bias_instability``
+        (the deviation's floor over :data:`BIAS_INSTABILITY_FACTOR`), ``bias_instability_se``,
+        ``bias_instability_tau_s``, ``floor_at_end`` (True: the floor is the longest tau's, a bound),
+        ``random_walk`` (unit sqrt(Hz): the ``tau^+1/2`` line at tau = 3 s where the slope is
+        nearest +1/2; NaN when it never rises) and the curve (``taus_s``, ``adev``).
+    """
+    import allantools
+
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    if x.size < 100:
+        raise ArqError(f"Allan deviation: {x.size} samples: too few (100 at least)")
+    taus, adev, err, _n = allantools.oadev(x, rate=rate_hz, data_type="freq", taus="octave")
+    ok = np.isfinite(adev) & (adev > 0)
+    taus, adev, err = taus[ok], adev[ok], err[ok]
+    if taus.size < 3:
+        raise ArqError("Allan deviation: too short a window for three tau")
+    lt, la = np.log10(taus), np.log10(adev)
+    slope = np.gradient(la, lt)
+    i = int(np.argmin(np.abs(slope + 0.5)))
+    n_density = float(adev[i] * math.sqrt(taus[i]))
+    n_se = float(err[i] * math.sqrt(taus[i]))
+    j = int(np.argmin(adev))
+    b = float(adev[j] / BIAS_INSTABILITY_FACTOR)
+    b_se = float(err[j] / BIAS_INSTABILITY_FACTOR)
+    rising = slope > 0.25
+    if rising.any():
+        k = int(np.argmin(np.where(rising, np.abs(slope - 0.5), np.inf)))
+        rw = float(adev[k] * math.sqrt(3.0 / taus[k]))
+    else:
+        rw = math.nan
+    return {"noise_density": n_density, "noise_density_se": n_se, "noise_density_tau_s": float(taus[i]),
+            "bias_instability": b, "bias_instability_se": b_se, "bias_instability_tau_s": float(taus[j]),
+            "floor_at_end": j == taus.size - 1, "random_walk": rw,
+            "taus_s": taus.tolist(), "adev": adev.tolist()}
+
+
+def rest_window(ch: dict[str, Channel], events: list[Event], event: Event | None = None) -> tuple[float, float, str]:
+    """The IMU's rest window: before ``event`` (an arm) or after it (a disarm); without one, before
+    the first arming, else the longest still, disarmed window. (start, end, what it is).
+
+    Raises
+    ------
+    ArqError
+        No window of :data:`REST_MIN_S` (after :data:`REST_MARGIN_S` off each end).
+    """
+    imu = ch.get("imu")
+    if imu is None or "gyro" not in imu.values:
+        raise ArqError("the log has no IMU with a gyro: no rest window")
+    t0, t1 = float(imu.t[0]), float(imu.t[-1])
+    if event is not None:
+        if event.kind == "arm":
+            prev = [e.t_s for e in events if e.kind == "disarm" and e.t_s < event.t_s]
+            lo, hi, what = max(prev) if prev else t0, event.t_s, "before arming"
+        else:
+            nxt = [e.t_s for e in events if e.kind == "arm" and e.t_s > event.t_s]
+            lo, hi, what = event.t_s, min(nxt) if nxt else t1, "after disarming"
+        lo, hi = lo + REST_MARGIN_S, hi - REST_MARGIN_S
+        if hi - lo < REST_MIN_S:
+            raise ArqError(f"the IMU is at rest {max(hi - lo, 0):.1f} s {what} at {event.t_s:.3f} s: "
+                           f"{REST_MIN_S:g} s needed for its noise")
+        return lo, hi, what
+    arms = [e.t_s for e in events if e.kind == "arm"]
+    if arms and arms[0] - t0 - 2 * REST_MARGIN_S >= REST_MIN_S and not (ch.get("armed") is not None and _armed_at(
+            ch["armed"], t0)):
+        return t0 + REST_MARGIN_S, arms[0] - REST_MARGIN_S, "before arming"
+    rate = np.linalg.norm(imu.values["gyro"], axis=1)
+    still = np.nan_to_num(rate, nan=np.inf) < STILL_RATE_RAD_S
+    mag = np.linalg.norm(imu.values["accel"], axis=1)
+    still &= np.abs(np.nan_to_num(mag) - G) < 0.05 * G
+    if ch.get("armed") is not None:
+        still &= ~_armed_at(ch["armed"], imu.t)
+    edges = np.diff(np.concatenate(([0], still.astype(np.int8), [0])))
+    runs = list(zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1))
+    if runs:
+        i, j = max(runs, key=lambda r: imu.t[r[1]] - imu.t[r[0]])
+        lo, hi = float(imu.t[i]) + REST_MARGIN_S, float(imu.t[j]) - REST_MARGIN_S
+        if hi - lo >= REST_MIN_S:
+            return lo, hi, "the longest still, disarmed window"
+    raise ArqError(f"the IMU is never at rest for {REST_MIN_S:g} s in this log (disarmed, body rate below "
+                   f"{STILL_RATE_RAD_S:g} rad/s): no noise to read")
+
+
+def _armed_at(c: Channel, t):
+    armed = c.values["state"][:, 0] == float(c.options.get("armed_value", 1))
+    idx = np.searchsorted(c.t, np.atleast_1d(t), side="right") - 1
+    out = np.where(idx >= 0, armed[np.clip(idx, 0, None)], False)
+    return out if np.ndim(t) else bool(out[0])
+
+
+def identify_imu_rest(ch: dict[str, Channel], lo: float, hi: float, what: str, spec,
+                      number: int | None = None) -> EventCalibration:
+    """Noise density and bias instability per axis of the IMU at rest in [lo, hi] (module docstring)."""
+    imu = ch["imu"]
+    sel = _window(imu, lo, hi)
+    t = imu.t[sel]
+    rate = 1.0 / _period(t)
+    numbers, notes = [], []
+    spec_rate = spec.imu.rate_hz
+    dens = {}
+    for quantity, unit, label in (("accel", "m/s^2", "accelerometer"), ("gyro", "rad/s", "gyro")):
+        if quantity not in imu.values:
+            continue
+        x = imu.values[quantity][sel]
+        for axis, name in enumerate("xyz"):
+            a = allan_noise(x[:, axis], rate)
+            dens.setdefault(quantity, []).append(a)
+            numbers.append(Identified(
+                f"{label} {name} noise density", a["noise_density"], f"{unit}/sqrt(Hz)", a["noise_density_se"],
+                f"Allan deviation at tau {a['noise_density_tau_s']:.3g} s, {t.size} samples at {rate:.4g} Hz",
+                None, None, f"{quantity}_noise_density_{name}"))
+            numbers.append(Identified(
+                f"{label} {name} bias instability", a["bias_instability"], unit, a["bias_instability_se"],
+                f"the Allan deviation's floor at tau {a['bias_instability_tau_s']:.3g} s"
+                + (" (still falling at the window's end: an upper bound)" if a["floor_at_end"] else ""),
+                None, None, f"{quantity}_bias_instability_{name}"))
+        if quantity == "gyro":
+            mean = x.mean(axis=0)
+            for axis, name in enumerate("xyz"):
+                numbers.append(Identified(f"gyro {name} bias (its mean at rest)", float(mean[axis]), "rad/s",
+                                          float(x[:, axis].std() / math.sqrt(t.size)), "one robot's turn-on bias: "
+                                          "the spec's imu.gyro_bias_rad_s is the spread of it over robots", None,
+                                          spec.imu.gyro_bias_rad_s, f"gyro_bias_{name}"))
+    for quantity, fld, label in (("accel", "imu.accel_noise_m_s2", "accelerometer"),
+                                 ("gyro", "imu.gyro_noise_rad_s", "gyro")):
+        if quantity not in dens:
+            continue
+        d = np.array([a["noise_density"] for a in dens[quantity]])
+        se = np.array([a["noise_density_se"] for a in dens[quantity]])
+        value = float(d.mean() * math.sqrt(spec_rate))
+        unc = float(math.sqrt(np.sum(se ** 2)) / d.size * math.sqrt(spec_rate))
+        numbers.append(Identified(
+            f"{label} noise per sample at the bench's {spec_rate:g} Hz", value, "m/s^2" if quantity == "accel" else
+            "rad/s", unc, f"the three axes' mean density x sqrt({spec_rate:g} Hz) (their spread "
+            f"{100 * d.std() / d.mean():.2g} %)", fld, getattr(spec.imu, fld.split('.')[1]),
+            fld.split(".")[1]))
+    notes.append(f"IMU at rest {what}: {lo:.3f} .. {hi:.3f} s ({hi - lo:.1f} s); the bias instability of a window "
+                 "this short is rough (its floor needs minutes)")
+    return EventCalibration(number, "imu_rest", lo, hi, tuple(numbers), tuple(notes))
+
+
+# -------------------------------------------------------------------------------------- collision
+
+
+def _world_accel(ch: dict[str, Channel], lo: float, hi: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """(t, a) the IMU's specific force turned into the world, less gravity, in [lo, hi]."""
+    imu = ch.get("imu")
+    if imu is None:
+        return None
+    sel = _window(imu, lo, hi)
+    t = imu.t[sel]
+    if t.size < 5:
+        return None
+    q = _attitude_at(ch, t)
+    if q is None:
+        return None
+    return t, rotate(q, imu.values["accel"][sel]) - np.array([0.0, 0.0, G])
+
+
+def hall_trace(ch: dict[str, Channel], event: Event, spec) -> tuple[int, np.ndarray, np.ndarray] | None:
+    """(arm index, t, d) of the arm that went in furthest around a collision."""
+    hall = ch.get("hall")
+    if hall is None:
+        return None
+    sel = _window(hall, event.t_s - 0.1, event.end_s + TRACE_AFTER_S)
+    d = hall.values["compression"][sel]
+    if not sel.any() or not np.isfinite(d).any():
+        return None
+    arm = int(np.nanargmax(np.nanmax(d, axis=0)))
+    return arm, hall.t[sel], d[:, arm]
+
+
+def fit_absorber(t: np.ndarray, d: np.ndarray, speed_m_s: float, spec, threshold: float,
+                 start: dict | None = None):
+    """The absorber's (k, c, F0) and the contact's time from one arm's Hall trace ``d(t)`` (0 at
+    rest, 1 at full stroke): :func:`~arq_bench.springs.identify.fit_trace` with the contact time
+    among its parameters, on the spec's impact chain (its masses, stroke and absorber to start
+    from, its cage's contact points, the wall's friction) at ``speed_m_s``.
+
+    The trace is fitted from :data:`CONTACT_SEARCH_S` before it first passes ``threshold`` (the
+    samples at rest before the contact say when it was) until the arm is back (or
+    :data:`TRACE_AFTER_S`); the compression is ``d`` times the stroke (the Hall reading's own
+    conversion).
+
+    Returns
+    -------
+    (TraceFit, t_contact_s, t_contact_se_s, stderr)
+        ``stderr``: the fit's standard errors, scaled up by its residual over the trace's noise where
+        that is above 1 (the model's misfit counted as noise).
+    """
+    stroke = spec.geometry.stroke_m
+    req = request_from_spec(spec, speed_m_s=speed_m_s)
+    req = replace(req, cage_points=spec_cage_points(spec, 0.0), wall_friction=spec.contact.friction)
+    chain = chain_of(req, Spring.of_spec(spec))
+    d = np.nan_to_num(np.clip(d, -0.05, 1.05))
+    above = np.nonzero(d > threshold)[0]
+    if not above.size:
+        raise ArqError(f"the Hall trace never passes the detection threshold {threshold:g}")
+    first = int(above[0])
+    peak = first + int(np.argmax(d[first:]))
+    back = np.nonzero(d[peak:] < 0.02)[0]
+    end = min(d.size, peak + (int(back[0]) + 3 if back.size else d.size))
+    end = min(end, int(np.searchsorted(t, t[first] + TRACE_AFTER_S)))
+    begin = int(np.searchsorted(t, t[first] - CONTACT_SEARCH_S))
+    ref = float(t[first])
+    tt, q = t[begin:end] - ref, d[begin:end] * stroke
+    guess = {**(start or {}), "contact_time_s": -float(d[first]) * stroke / speed_m_s - _period(t)}
+    fit = fit_trace(tt, q, speed_m_s, chain, params=("k", "c", "F0", "t0"), guess=guess)
+    scale = max(1.0, fit.residual_ratio)
+    stderr = {k: scale * v for k, v in fit.stderr.items()}
+    return fit, ref + fit.values["contact_time_s"], stderr["contact_time_s"], stderr
+
+
+def identify_collision(ch: dict[str, Channel], event: Event, spec, thresholds: Thresholds,
+                       number: int | None = None) -> EventCalibration:
+    """Stop time, C_B and Psi_B, peak deceleration, the absorber from the Hall trace (module docstring).
+
+    Raises
+    ------
+    ArqError
+        The log has neither a Hall channel nor an IMU with an attitude around the collision.
+    """
+    numbers, notes = [], []
+    arm_angles = [math.radians(a) for a in spec.geometry.arm_angles_deg]
+    speed = event.approach_speed_m_s
+    direction = np.array(event.approach_direction) if event.approach_direction is not None else None
+    trace = hall_trace(ch, event, spec)
+    t_contact, t_contact_se = event.t_s, _period(ch["imu"].t) if "imu" in ch else math.nan
+    fit = None
+    if trace is not None:
+        arm, th, dh = trace
+        hall = ch["hall"]
+        sel = _window(hall, event.t_s - 0.1, event.end_s + TRACE_AFTER_S)
+        dd = np.clip(np.nan_to_num(hall.values["compression"][sel]), 0.0, 1.0)
+        if dd.shape[1] == len(arm_angles):
+            cb = np.array([characterize(row, arm_angles) for row in dd])
+            i = int(np.argmax(cb[:, 0]))  # the first of equal maxima, as the paper's detector keeps it
+            c_b, psi = float(cb[i, 0]), float(cb[i, 1])
+            res = _resolution(hall.values["compression"][:, arm])
+            numbers.append(Identified("intensity C_B", c_b, "", res / math.sqrt(12.0),
+                                      f"the Hall channels at {float(hall.t[sel][i]):.3f} s (one reading; the "
+                                      f"uncertainty: its resolution {res:.3g} / sqrt(12))", None, None, "intensity"))
+            numbers.append(Identified("direction Psi_B", math.degrees(psi), "deg",
+                                      math.degrees(res / math.sqrt(12.0) / max(c_b, 1e-9)),
+                                      "atan2 of the arms' compressions projected on body x, y (counter-clockwise)",
+                                      None, None, "direction_deg"))
+        else:
+            notes.append(f"{dd.shape[1]} Hall channels for the spec's {len(arm_angles)} arms: no C_B, Psi_B")
+        if speed is None or not speed > 0:
+            notes.append("no approach speed (the log has no velocity source): the absorber is not fitted")
+        else:
+            fit, t_contact, t_contact_se, se = fit_absorber(th, dh, speed, spec, thresholds.hall_compression)
+            what = (f"rms residual {fit.rms_residual_m * 1e3:.3f} mm, {fit.residual_ratio:.2f} x the trace's noise "
+                    f"{fit.noise_m * 1e3:.3f} mm, {fit.samples} Hall samples of arm {arm + 1}, contact at "
+                    f"{t_contact:.4f} s (+- {t_contact_se * 1e3:.2f} ms) at {speed:.3f} m/s"
+                    + ("" if fit.explained else "; NOT explained by the model"))
+            for key, name, unit in (("stiffness_n_m", "absorber stiffness", "N/m"),
+                                    ("damping_n_s_m", "absorber damping", "N s/m"),
+                                    ("preload_n", "absorber preload", "N")):
+                numbers.append(Identified(name, fit.values[key], unit, se[key], what,
+                                          f"springs.{key}" if fit.explained else None,
+                                          getattr(spec.springs, key), key))
+            if not fit.explained:
+                notes.append("the absorber's fit does not explain the Hall trace (residual above "
+                             "springs.identify.RESIDUAL_LIMIT x its noise): reported, never written")
+    else:
+        notes.append("the log has no Hall channel: no C_B, Psi_B or absorber")
+    acc = _world_accel(ch, t_contact - 0.1, t_contact + thresholds.peak_s + 0.3)
+    if acc is not None and speed is not None and direction is not None:
+        ta, a = acc
+        along = a @ direction
+        after = ta >= t_contact
+        tt, aa = ta[after], along[after]
+        v = speed + np.concatenate(([0.0], np.cumsum(0.5 * (aa[1:] + aa[:-1]) * np.diff(tt))))
+        v = v + aa[0] * (tt[0] - t_contact) if tt.size else v
+        stop = np.nonzero(v <= 0.0)[0]
+        if stop.size and stop[0] > 0:
+            k = int(stop[0])
+            t_stop = tt[k - 1] + (tt[k] - tt[k - 1]) * v[k - 1] / (v[k - 1] - v[k])
+            period = _period(ta)
+            a_stop = abs(float(aa[k])) or 1.0
+            v_se = _approach_se(ch, event, thresholds)
+            unc = math.sqrt((period / math.sqrt(12.0)) ** 2 + t_contact_se ** 2 + (v_se / a_stop) ** 2)
+            numbers.append(Identified("stop time", float(t_stop - t_contact), "s", unc,
+                                      f"the IMU's acceleration along the approach integrated from {speed:.3f} m/s "
+                                      f"at the contact ({period * 1e3:.2g} ms samples)", None, None, "stop_s"))
+        else:
+            notes.append("the robot never stops moving into the obstacle in the IMU's integration: no stop time")
+        win = (ta >= t_contact) & (ta <= t_contact + thresholds.peak_s)
+        mag = np.linalg.norm(a[win], axis=1)
+        if mag.size:
+            pre = (ta < t_contact) & (ta >= t_contact - 0.1)
+            noise = float(np.std(np.linalg.norm(a[pre], axis=1))) if pre.sum() > 3 else math.nan
+            numbers.append(Identified("peak deceleration", float(mag.max()), "m/s^2", noise,
+                                      f"the largest |a| of the IMU in the world in the {thresholds.peak_s:g} s after "
+                                      "the contact (uncertainty: its scatter in the 0.1 s before)", None, None,
+                                      "peak_deceleration_m_s2"))
+    elif acc is None:
+        notes.append("no IMU with an attitude: no stop time or peak deceleration")
+    else:
+        notes.append("no approach velocity: no stop time")
+    stop = next((n for n in numbers if n.key == "stop_s"), None)
+    c_b = next((n for n in numbers if n.key == "intensity"), None)
+    if stop is not None and c_b is not None and speed:
+        try:
+            s = series_estimate(_spec_mass(spec), speed, stop.value, c_b.value, spec.geometry.stroke_m,
+                                fit.preload_n if fit is not None else spec.springs.preload_n)
+            numbers.append(Identified("cage stiffness in series (series estimate)", s["k_cage"], "N/m", math.nan,
+                                      f"the whole chain's k_eff {s['k_eff']:.0f} N/m stopping the spec's mass in the "
+                                      f"stop time, the absorber reaching C_B under its peak force "
+                                      f"{s['peak_force']:.0f} N", None, spec.contact.cage_series_stiffness_n_m,
+                                      "cage_series_stiffness_n_m"))
+        except ArqError as exc:
+            notes.append(f"no series estimate of the cage: {exc}")
+    notes.append("the cage contact's stiffness and damping are not calibrated here: the bench does it by flying "
+                 "its wall rig over a grid of trials (python -m arq_bench.checks.calibration, against the paper's "
+                 "figures); the figures above are what it would be run against")
+    return EventCalibration(number, "collision", t_contact, event.end_s, tuple(numbers), tuple(notes))
+
+
+def _resolution(d: np.ndarray) -> float:
+    """The smallest step between distinct readings of a Hall channel (its ADC count in d)."""
+    u = np.unique(np.round(d[np.isfinite(d)], 7))
+    steps = np.diff(u)
+    steps = steps[steps > 1e-6]
+    return float(steps.min()) if steps.size else math.nan
+
+
+def _approach_se(ch: dict[str, Channel], event: Event, th: Thresholds) -> float:
+    """The approach speed's standard error: its samples' scatter over the approach window."""
+    pos = ch.get("position")
+    if pos is None or "velocity" not in pos.values or event.approach_direction is None:
+        return 0.0
+    lo, hi = event.t_s - th.approach_gap_s - th.approach_s, event.t_s - th.approach_gap_s
+    sel = _window(pos, lo, hi)
+    v = pos.values["velocity"][sel] @ np.array(event.approach_direction)
+    return float(np.std(v) / math.sqrt(v.size)) if v.size > 2 else 0.0
+
+
+# ------------------------------------------------------------------------------------------- drop
+
+
+def identify_drop(ch: dict[str, Channel], fall: Event, landing: Event | None, thresholds: Thresholds,
+                  number: int | None = None) -> EventCalibration:
+    """The drop's height, the impact's peak acceleration and the bounce (module docstring)."""
+    imu = ch.get("imu")
+    if imu is None:
+        raise ArqError("a drop needs the IMU")
+    t, mag = imu.t, np.linalg.norm(imu.values["accel"], axis=1)
+    period = _period(t)
+    numbers, notes = [], []
+    t_fall = fall.end_s - fall.t_s
+    numbers.append(Identified("fall time", t_fall, "s", period / math.sqrt(6.0), "the IMU's specific force below "
+                              f"{thresholds.free_fall_m_s2:.3g} m/s^2", None, None, "fall_s"))
+    numbers.append(Identified("drop height (g t^2 / 2)", 0.5 * G * t_fall ** 2, "m", G * t_fall * period / math.sqrt(6),
+                              "from the fall time", None, None, "drop_height_m"))
+    v_impact = G * t_fall
+    numbers.append(Identified("impact speed (g t)", v_impact, "m/s", G * period / math.sqrt(6), "from the fall time",
+                              None, None, "impact_speed_m_s"))
+    if landing is None:
+        raise ArqError(f"the free fall at {fall.t_s:.3f} s has no impact after it in the log: nothing to identify "
+                       "of a landing")
+    t_imp = landing.t_s
+    rest = _rest_reading(imu, t_imp)
+    i, j = np.searchsorted(t, t_imp - 1e-9), np.searchsorted(t, t_imp + thresholds.peak_s, side="right")
+    peak = float(np.max(np.linalg.norm(imu.values["accel"][i:j] - rest, axis=1)))
+    clipped = np.isclose(np.abs(imu.values["accel"][i:j]), np.nanmax(np.abs(imu.values["accel"]))).any()
+    numbers.append(Identified("peak acceleration at the impact", peak, "m/s^2", math.nan,
+                              f"the largest |f - f0| of the IMU in the {thresholds.peak_s:g} s after the impact"
+                              + (" (the accelerometer is at its largest reading: clipped?)" if clipped else ""),
+                              None, None, "peak_accel_m_s2"))
+    # The bounce: the IMU reads a free fall again after the impact.
+    k_end = np.searchsorted(t, t_imp + BOUNCE_WINDOW_S)
+    lo = i + int(np.argmax(mag[i:j])) if j > i else i
+    air = np.nan_to_num(mag[lo:k_end], nan=G) < thresholds.free_fall_m_s2
+    edges = np.diff(np.concatenate(([0], air.astype(np.int8), [0])))
+    runs = [(a, b) for a, b in zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1)
+            if t[lo + b] - t[lo + a] + period >= BOUNCE_MIN_S]
+    if runs:
+        a, b = runs[0]
+        t_air = float(t[lo + b] - t[lo + a] + period)
+        h = G * t_air ** 2 / 8.0
+        numbers.append(Identified("bounce height (g t^2 / 8)", h, "m", G * t_air * period / 4.0 / math.sqrt(6),
+                                  f"airborne {t_air * 1e3:.0f} ms after the impact (the IMU in free fall)", None, None,
+                                  "bounce_height_m"))
+        numbers.append(Identified("coefficient of restitution", (G * t_air / 2.0) / v_impact, "", math.nan,
+                                  "rebound speed g t_air / 2 over the impact speed", None, None, "restitution"))
+    else:
+        vel = ch.get("position")
+        up = None
+        if vel is not None and "velocity" in vel.values:
+            sel = _window(vel, t_imp, t_imp + BOUNCE_WINDOW_S)
+            if sel.any():
+                up = float(np.nanmax(vel.values["velocity"][sel, 2]))
+        if up is not None and up > 0.05:
+            numbers.append(Identified("bounce height (v^2 / 2 g)", up ** 2 / (2 * G), "m", math.nan,
+                                      f"the velocity source's largest upward speed after the impact {up:.3f} m/s",
+                                      None, None, "bounce_height_m"))
+        else:
+            notes.append(f"no bounce: the IMU never reads a free fall of {BOUNCE_MIN_S * 1e3:g} ms again in the "
+                         f"{BOUNCE_WINDOW_S:g} s after the impact (a rebound below {G * BOUNCE_MIN_S ** 2 / 8 * 1e3:.2f}"
+                         " mm)")
+    return EventCalibration(number, "drop", fall.t_s, t_imp, tuple(numbers), tuple(notes))
+
+
+def _rest_reading(imu: Channel, t_imp: float) -> np.ndarray:
+    sel = _window(imu, t_imp + 0.5, t_imp + 1.0)
+    if sel.sum() >= 5:
+        m = imu.values["accel"][sel].mean(axis=0)
+        if abs(np.linalg.norm(m) - G) < 0.3 * G:
+            return m
+    return np.array([0.0, 0.0, G])
+
+
+# ------------------------------------------------------------------------------------------- all
+
+
+IDENTIFIES = {"hover": "the rotors' thrust and the mass", "arm": "the IMU's noise at rest before it",
+              "disarm": "the IMU's noise at rest after it", "collision": "the stop, C_B, Psi_B and the absorber",
+              "free_fall": "the drop (with its landing)", "landing": "the drop (after a free fall)"}
+"""What each kind of event identifies."""
+
+
+def calibrate(log: Log, spec, mapping: Mapping | None = None, event: int | None = None) -> list[EventCalibration]:
+    """Every number the log identifies: of event ``event`` (1-based, as ``log events`` numbers them),
+    or, without one, of every event that identifies something and of the IMU's rest window.
+
+    Raises
+    ------
+    ArqError
+        An event number the log does not have, an event of a kind that identifies nothing, a log
+        with no channel anything is identified from.
+    """
+    mapping = mapping or Mapping()
+    th = Thresholds.from_mapping(mapping)
+    ch = resolve(log, mapping)
+    events = find_events(log, mapping, th)
+    if event is not None:
+        if not 1 <= event <= len(events):
+            raise ArqError(f"{log.path}: --event {event}: the log has {len(events)} events (arq-bench log events "
+                           "lists them)")
+        return [_one(log, ch, events, event, spec, th)]
+    out, skipped = [], []
+    for n, e in enumerate(events, start=1):
+        if e.kind in ("arm", "disarm") or (e.kind == "landing" and "free fall" not in e.detail) \
+                or (e.kind == "free_fall"):
+            continue  # the IMU's rest window once, below; a drop from its landing
+        try:
+            out.append(_one(log, ch, events, n, spec, th))
+        except ArqError as exc:
+            skipped.append(f"event {n} ({e.kind}): {exc}")
+    try:
+        lo, hi, what = rest_window(ch, events)
+        number = next((n for n, e in enumerate(events, start=1) if e.kind == "arm" and what == "before arming"), None)
+        out.append(identify_imu_rest(ch, lo, hi, what, spec, number))
+    except ArqError as exc:
+        skipped.append(f"IMU at rest: {exc}")
+    if not out:
+        raise ArqError(f"{log.path}: nothing to identify ({'; '.join(skipped) or 'no events'})")
+    if skipped:
+        out[-1] = replace(out[-1], notes=out[-1].notes + tuple(f"not identified: {s}" for s in skipped))
+    return sorted(out, key=lambda c: c.t_s)
+
+
+def _one(log: Log, ch, events: list[Event], n: int, spec, th: Thresholds) -> EventCalibration:
+    e = events[n - 1]
+    where = f"{log.path}: event {n} ({e.kind} at {e.t_s:.3f} s)"
+    try:
+        if e.kind == "hover":
+            return identify_hover(ch, e, spec, n)
+        if e.kind in ("arm", "disarm"):
+            lo, hi, what = rest_window(ch, events, e)
+            return identify_imu_rest(ch, lo, hi, what, spec, n)
+        if e.kind == "collision":
+            if ch.get("hall") is None and (ch.get("imu") is None or _attitude_at(ch, ch["imu"].t[:1]) is None):
+                raise ArqError("the log has neither a Hall channel nor an IMU with an attitude")
+            return identify_collision(ch, e, spec, th, n)
+        if e.kind == "free_fall":
+            landing = next((x for x in events if x.kind == "landing" and "free fall" in x.detail
+                            and x.t_s >= e.end_s - 1e-6), None)
+            return identify_drop(ch, e, landing, th, n)
+        if e.kind == "landing":
+            fall = next((x for x in reversed(events) if x.kind == "free_fall" and x.end_s <= e.t_s + 1e-6), None)
+            if fall is None or "free fall" not in e.detail:
+                raise ArqError("a landing after a descent, not a drop: it identifies nothing (a drop is a landing "
+                               "after a free fall)")
+            return identify_drop(ch, fall, e, th, n)
+    except ArqError as exc:
+        raise ArqError(f"{where}: {exc}") from None
+    raise ArqError(f"{where}: a {e.kind} identifies nothing (kinds that do: {', '.join(IDENTIFIES)})")
+
+
+def spec_values(calibrations: list[EventCalibration]) -> dict[str, Identified]:
+    """The identified numbers that are spec fields, by field (a field identified twice: the one of
+    smaller relative uncertainty)."""
+    out: dict[str, Identified] = {}
+    for c in calibrations:
+        for n in c.numbers:
+            if n.field is None or not math.isfinite(n.value):
+                continue
+            old = out.get(n.field)
+            if old is None or n.relative_uncertainty < old.relative_uncertainty:
+                out[n.field] = n
+    return out
+
+
+def write_calibration(spec_path, calibrations: list[EventCalibration], log_path) -> dict[str, Identified]:
+    """Write every identified spec field into the spec at ``spec_path``: ``source = "calibrated"``, a
+    note naming the log, the event and the residual, and a tolerance of :data:`TOLERANCE_SIGMAS`
+    uncertainties. Returns what was written, by field (the spec is checked to load after each)."""
+    from ..spec.writer import rewrite_numbers
+
+    values = spec_values(calibrations)
+    by_number = {id(n): c for c in calibrations for n in c.numbers}
+    for fld, n in values.items():
+        c = by_number[id(n)]
+        event = f"event {c.number}" if c.number is not None else "the IMU's rest window"
+        unc = f" +- {n.uncertainty:.4g}" if math.isfinite(n.uncertainty) else ""
+        note = (f"arq-bench calibrate --log {log_path}: {event} ({c.kind}, {c.t_s:.3f}-{c.end_s:.3f} s), "
+                f"{n.value:.6g}{unc} {n.unit}; {n.residual}")
+        t = n.tolerance()
+        rewrite_numbers(spec_path, {fld: float(f"{n.value:.6g}")}, "calibrated", note,
+                        tolerances={fld: t} if t is not None else None)
+    return values
