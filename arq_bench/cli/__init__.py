@@ -6,7 +6,8 @@ so does a ``rig run`` whose success rate is below its ``--fail-under``.
 
 One module per command group (:mod:`.model`: init and urdf; :mod:`.validate`; :mod:`.rig`;
 :mod:`.studies`: envelope, design search, sensitivity; :mod:`.springs`; :mod:`.spec`;
-:mod:`.control`; :mod:`.log`: a robot's logs), each with its ``add_parser``; the flags they share are declared once in
+:mod:`.control`; :mod:`.log`: a robot's logs; :mod:`.calibrate`: the spec's numbers from a log),
+each with its ``add_parser``; the flags they share are declared once in
 :mod:`.common`, the flags' argument types in :mod:`.args`. The top of the package's layers:
 nothing in arq_bench imports it but ``arq_bench/__main__.py``.
 """
@@ -18,10 +19,10 @@ import os
 import sys
 
 from ..errors import ArqError
-from . import control, log, model, rig, spec, springs, studies, validate
+from . import calibrate, control, log, model, rig, spec, springs, studies, validate
 from .common import Parser
 
-COMMAND_GROUPS = (model, validate, rig, studies, springs, spec, control, log)
+COMMAND_GROUPS = (model, validate, rig, studies, springs, spec, control, log, calibrate)
 """The command groups, in the order ``arq-bench --help`` lists them."""
 
 

@@ -59,7 +59,7 @@ from ..onboard.detector import characterize
 from ..spec.tolerance import Tolerance
 from ..springs.design import Spring, chain_of, request_from_spec, spec_cage_points
 from ..springs.identify import fit_trace, series_estimate
-from .events import G, Event, Thresholds, find_events
+from .events import Event, G, Thresholds, find_events
 from .mapping import Channel, Mapping, resolve, rotate
 from .read import Log
 
@@ -68,6 +68,12 @@ HOVER_BLOCK_S = 0.1
 constant (3 rad/s: its thrust varies over a few tenths of a second), so the blocks' estimates
 scatter as independent ones would, where 250 samples a second do not."""
 HOVER_MIN_BLOCKS = 3
+HOVER_VELOCITY_MIN_HZ = 20.0
+"""The slowest velocity source a hover's vertical acceleration is taken from (two samples or more a
+block); a slower one (PX4's 10 Hz local position in a log) leaves it to the IMU."""
+GRAVITY_REL_UNCERTAINTY = 0.0015
+"""Gravity where the log was flown, relative to :data:`~arq_bench.logs.events.G`: 9.780 m/s² at the
+equator to 9.832 at the poles, uniform over that span (its standard deviation, 0.15 %)."""
 REST_MIN_S = 5.0
 """The shortest still window the IMU's noise is read from: the Allan deviation reaches tau of
 a tenth of it with some confidence; its bias instability needs far longer (minutes) and is
@@ -76,6 +82,9 @@ REST_MARGIN_S = 0.5
 """Left out at each end of a rest window (the robot handled, the motors spinning up)."""
 STILL_RATE_RAD_S = 0.05
 """Body rate below which the robot is still (a few times a MEMS gyro's noise at 250 Hz)."""
+WHITE_SLOPE = (-0.75, -0.3)
+"""The log-log slopes of the Allan deviation read as its white-noise line (-1/2, with the scatter of
+a short window's estimates)."""
 BIAS_INSTABILITY_FACTOR = math.sqrt(2.0 * math.log(2.0) / math.pi)
 """The Allan deviation's floor over the bias instability (IEEE Std 952: 0.664)."""
 TOLERANCE_SIGMAS = 2.0
@@ -89,6 +98,10 @@ CONTACT_STEP_S = 0.001
 """The grid the contact time is first searched on (then refined to a fifth of it)."""
 TRACE_AFTER_S = 0.3
 """At most this long of the Hall trace after the contact is fitted (the arm is back within it)."""
+MAX_APPROACH_CLIMB = 0.5
+"""The vertical share of the approach's direction above which a collision is not a wall's (30 deg)."""
+CLIP_SHARE = 0.99
+"""An accelerometer axis at this share of the spec's full scale (``imu.accel_range_m_s2``) is clipped."""
 BOUNCE_MIN_S = 0.01
 """The shortest airborne run after an impact taken as a bounce (0.12 mm of rebound)."""
 BOUNCE_WINDOW_S = 1.5
@@ -215,6 +228,59 @@ def _spec_mass(spec) -> float:
 # ------------------------------------------------------------------------------------------- hover
 
 
+def _imu_fz(ch: dict[str, Channel], t: np.ndarray, lo: float, hi: float) -> np.ndarray | None:
+    imu = ch.get("imu")
+    if imu is None:
+        return None
+    sel = _window(imu, lo - 0.05, hi + 0.05)
+    return np.interp(t, imu.t[sel], imu.values["accel"][sel, 2]) if sel.sum() >= 5 else None
+
+
+def held_specific_force(ch: dict[str, Channel], t: np.ndarray, lo: float, hi: float,
+                        spec) -> tuple[np.ndarray, str, float]:
+    """The specific force along the body's z axis that the rotors make at times ``t`` of a hover in
+    [lo, hi], how it was found and its relative standard uncertainty (besides the samples' scatter).
+
+    From the velocity source where it runs at :data:`HOVER_VELOCITY_MIN_HZ` or faster: gravity and
+    the vertical acceleration (its change over each :data:`HOVER_BLOCK_S` block) over the tilt's
+    cosine (the attitude); an accelerometer's bias does not move it. Else the IMU's body-z
+    specific force, as PX4's hover thrust estimator reads it, uncertain by the accelerometer's bias
+    (the spec's ``imu.accel_bias_m_s2``, the spread of a robot's turn-on bias). Either way gravity is
+    :data:`G`, uncertain by :data:`GRAVITY_REL_UNCERTAINTY` (where on Earth the log was flown)."""
+    pos, q = ch.get("position"), _attitude_at(ch, t)
+    if pos is not None and "velocity" in pos.values and q is not None and pos.rate_hz >= HOVER_VELOCITY_MIN_HZ:
+        vsel = _window(pos, lo - 0.2, hi + 0.2)
+        vz = pos.values["velocity"][vsel, 2]
+        if vsel.sum() >= 2 and np.isfinite(vz).all():
+            edges = np.append(np.arange(lo, hi - 0.5 * HOVER_BLOCK_S, HOVER_BLOCK_S), hi)
+            if edges.size < 2:
+                edges = np.array([lo, hi])
+            v_at = np.interp(edges, pos.t[vsel], vz)
+            a_block = np.diff(v_at) / np.maximum(np.diff(edges), 1e-9)
+            idx = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, a_block.size - 1)
+            cos_tilt = 1.0 - 2.0 * (q[:, 1] ** 2 + q[:, 2] ** 2)
+            return ((G + a_block[idx]) / np.maximum(cos_tilt, 0.5),
+                    f"(g + the vertical acceleration of {pos.topic}) over the tilt's cosine", GRAVITY_REL_UNCERTAINTY)
+    fz = _imu_fz(ch, t, lo, hi)
+    if fz is not None:
+        return fz, "the IMU's body-z specific force", math.hypot(GRAVITY_REL_UNCERTAINTY,
+                                                                 spec.imu.accel_bias_m_s2 / G)
+    return np.full(t.size, G), "g (the log has neither an IMU nor a velocity source)", 0.05
+
+
+def _blocks(t: np.ndarray, est: np.ndarray, extra_rel: float) -> tuple[float, float, float, int]:
+    """(mean, standard error, per-sample relative scatter, blocks) of a per-sample estimate over a
+    hover: the error from the scatter of its :data:`HOVER_BLOCK_S` blocks' means, with ``extra_rel``
+    (relative) added in quadrature."""
+    edges = np.arange(t[0], t[-1] + 1e-9, HOVER_BLOCK_S)
+    idx = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, None)
+    means = np.array([est[idx == b].mean() for b in np.unique(idx)])
+    value = float(np.mean(est))
+    se = float(np.std(means, ddof=1) / math.sqrt(means.size)) if means.size >= HOVER_MIN_BLOCKS else math.nan
+    scatter = float(np.std(est) / abs(value)) if value else math.nan
+    return value, math.hypot(se, extra_rel * value), scatter, int(means.size)
+
+
 def identify_hover(ch: dict[str, Channel], event: Event, spec, number: int | None = None) -> EventCalibration:
     """The rotors' thrust and the robot's mass from a hover (module docstring).
 
@@ -226,99 +292,75 @@ def identify_hover(ch: dict[str, Channel], event: Event, spec, number: int | Non
     lo, hi = event.t_s, event.end_s
     mass = _spec_mass(spec)
     design = spec.rotor_design
-    rotors, esc, imu = ch.get("rotors"), ch.get("esc"), ch.get("imu")
+    rotors, esc = ch.get("rotors"), ch.get("esc")
     numbers, notes, checks = [], [], {}
-
-    def specific_force(t):
-        if imu is None:
-            return np.full(t.size, G), "g (the log has no IMU)"
-        sel = _window(imu, lo - 0.05, hi + 0.05)
-        if sel.sum() < 5:
-            return np.full(t.size, G), "g (no IMU samples in the hover)"
-        return np.interp(t, imu.t[sel], imu.values["accel"][sel, 2]), "the IMU's body-z specific force"
-
-    def blocks(t, est):
-        edges = np.arange(t[0], t[-1] + 1e-9, HOVER_BLOCK_S)
-        idx = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, None)
-        means = np.array([est[idx == b].mean() for b in np.unique(idx)])
-        value = float(np.mean(est))
-        se = float(np.std(means, ddof=1) / math.sqrt(means.size)) if means.size >= HOVER_MIN_BLOCKS else math.nan
-        scatter = float(np.std(est) / abs(value)) if value else math.nan
-        return value, se, scatter, means.size
-
     if rotors is not None:
         sel = _window(rotors, lo, hi)
-        u = rotors.values["command"][sel]
-        t = rotors.t[sel]
-        ok = np.isfinite(u).all(axis=1)
+        u, t = rotors.values["command"][sel], rotors.t[sel]
+        ok = np.isfinite(u).all(axis=1) & (u.sum(axis=1) > 0)
         u, t = u[ok], t[ok]
-        n_rot = u.shape[1] if u.ndim == 2 else 0
-        if t.size >= 5 and n_rot:
+        n_rot = u.shape[1]
+        if t.size >= HOVER_MIN_BLOCKS and np.nanmax(u) > 1.5:
+            notes.append(f"rotor commands ({rotors.topic}) reach {np.nanmax(u):.4g}: not normalised (0-1, 1 the "
+                         "PWM cap); no thrust from them (PWM microseconds: map the normalised topic, e.g. "
+                         "actuator_motors)")
+        elif t.size >= HOVER_MIN_BLOCKS:
             usum = u.sum(axis=1)
-            fz, fz_what = specific_force(t)
-            if np.nanmax(usum) > 1.5 * n_rot:
-                notes.append(f"rotor commands ({rotors.topic}) reach {np.nanmax(u):.4g}: not normalised (0-1, 1 the "
-                             "PWM cap); the thrust from commands is not identified (PWM microseconds: map the "
-                             "normalised topic, e.g. actuator_motors)")
-            else:
-                cap = mass * fz / usum  # N per rotor at command 1 (the PWM cap)
-                value, se, scatter, nb = blocks(t, cap / spec.rotors.pwm_cap_fraction)
+            fz, how, extra = held_specific_force(ch, t, lo, hi, spec)
+            held = f"held: the spec's {mass:.4g} kg x {how}"
+            value, se, scatter, nb = _blocks(t, mass * fz / usum / spec.rotors.pwm_cap_fraction, extra)
+            what = f"per-sample scatter {100 * scatter:.2g} % over {t.size} samples, {nb} blocks of {HOVER_BLOCK_S:g} s"
+            numbers.append(Identified(
+                "maximum thrust per rotor (from the commands)", value, "N", se, f"{what}; {held}",
+                "rotors.max_thrust_n" if spec.rotors.max_thrust_n is not None else None, design.max_thrust_n,
+                "max_thrust_n"))
+            w2 = design.max_speed_rad_s ** 2
+            numbers.append(Identified(
+                "thrust coefficient k_T (from the commands)", value / w2, "N s^2/rad^2", se / w2,
+                f"the maximum thrust over the spec's top speed squared ({design.max_speed_rad_s:g} rad/s)",
+                "rotors.thrust_coefficient_n_s2_rad2" if spec.rotors.thrust_coefficient_n_s2_rad2 is not None
+                and esc is None else None, design.thrust_coefficient_n_s2_rad2, "thrust_coefficient_from_commands"))
+            mv, mse, mscatter, _ = _blocks(t, design.cap_thrust_n * usum / fz, extra)
+            numbers.append(Identified(
+                "mass the hover implies", mv, "kg", mse, f"per-sample scatter {100 * mscatter:.2g} %; the spec's "
+                f"thrust at the PWM cap {design.cap_thrust_n:.4g} N x the commands over {how}", None, mass,
+                "mass_kg"))
+            fi = _imu_fz(ch, t, lo, hi)
+            if fi is not None:
+                hv, hse, _, _ = _blocks(t, usum / n_rot * G / fi, 0.0)
                 numbers.append(Identified(
-                    "maximum thrust per rotor (from the commands)", value, "N", se,
-                    f"per-sample scatter {100 * scatter:.2g} % over {t.size} samples, {nb} blocks of "
-                    f"{HOVER_BLOCK_S:g} s; held weight: the spec's {mass:.4g} kg x {fz_what}",
-                    "rotors.max_thrust_n" if spec.rotors.max_thrust_n is not None else None,
-                    design.max_thrust_n, "max_thrust_n"))
-                numbers.append(Identified(
-                    "thrust coefficient k_T (from the commands)", value / design.max_speed_rad_s ** 2, "N s^2/rad^2",
-                    se / design.max_speed_rad_s ** 2, f"maximum thrust over the spec's top speed squared "
-                    f"({design.max_speed_rad_s:g} rad/s)", None, design.thrust_coefficient_n_s2_rad2,
-                    "thrust_coefficient_from_commands"))
-                m_est = design.cap_thrust_n * usum / fz
-                mv, mse, mscatter, _ = blocks(t, m_est)
-                numbers.append(Identified(
-                    "mass the hover implies", mv, "kg", mse,
-                    f"per-sample scatter {100 * mscatter:.2g} %; the spec's thrust at the PWM cap "
-                    f"{design.cap_thrust_n:.4g} N x the commands over {fz_what}", None, mass, "mass_kg"))
-                throttle = usum / n_rot * G / fz
-                hv, hse, _, _ = blocks(t, throttle)
-                numbers.append(Identified("hover throttle (mean command, g over f_z)", hv, "", hse,
-                                          f"{n_rot} rotors", None, design.cap_thrust_n and
-                                          mass * G / (n_rot * design.cap_thrust_n), "hover_throttle"))
+                    "hover throttle (the mean command x g / the IMU's f_z)", hv, "", hse,
+                    f"{n_rot} rotors; as PX4's hover thrust estimator has it", None,
+                    mass * G / (n_rot * design.cap_thrust_n), "hover_throttle"))
                 ht = ch.get("hover_thrust")
-                if ht is not None:
-                    hs = _window(ht, lo, hi)
-                    if hs.any():
-                        px4 = float(np.nanmean(ht.values["thrust"][hs, 0]))
-                        checks["px4_hover_thrust_estimate"] = px4
-                        checks["hover_throttle"] = hv
-                        checks["difference"] = hv - px4
-                        notes.append(f"PX4's hover_thrust_estimate over the hover: {px4:.4f}; the commands give "
-                                     f"{hv:.4f} ({100 * (hv - px4) / px4:+.2f} %)")
+                hs = _window(ht, lo, hi) if ht is not None else None
+                if hs is not None and hs.any():
+                    px4 = float(np.nanmean(ht.values["thrust"][hs, 0]))
+                    checks.update(px4_hover_thrust_estimate=px4, hover_throttle=hv, difference=hv - px4)
+                    notes.append(f"PX4's hover_thrust_estimate over the hover: {px4:.4f}; the commands give "
+                                 f"{hv:.4f} ({100 * (hv - px4) / px4:+.2f} %)")
     if esc is not None:
         sel = _window(esc, lo, hi)
-        rpm = esc.values["rpm"][sel]
-        t = esc.t[sel]
+        rpm, t = esc.values["rpm"][sel], esc.t[sel]
         ok = np.isfinite(rpm).all(axis=1) & (rpm > 0).all(axis=1)
         rpm, t = rpm[ok], t[ok]
-        if t.size >= 5:
-            omega2 = (rpm * (2 * math.pi / 60.0)) ** 2
-            fz, fz_what = specific_force(t)
-            k_t = mass * fz / omega2.sum(axis=1)
-            value, se, scatter, nb = blocks(t, k_t)
+        if t.size >= HOVER_MIN_BLOCKS:
+            omega2 = ((rpm * (2 * math.pi / 60.0)) ** 2).sum(axis=1)
+            fz, how, extra = held_specific_force(ch, t, lo, hi, spec)
+            value, se, scatter, nb = _blocks(t, mass * fz / omega2, extra)
             numbers.append(Identified(
                 "thrust coefficient k_T (from the ESC speeds)", value, "N s^2/rad^2", se,
-                f"per-sample scatter {100 * scatter:.2g} % over {t.size} samples, {nb} blocks; held weight: the "
-                f"spec's {mass:.4g} kg x {fz_what}",
+                f"per-sample scatter {100 * scatter:.2g} % over {t.size} samples, {nb} blocks; held: the spec's "
+                f"{mass:.4g} kg x {how}",
                 "rotors.thrust_coefficient_n_s2_rad2" if spec.rotors.thrust_coefficient_n_s2_rad2 is not None else None,
                 design.thrust_coefficient_n_s2_rad2, "thrust_coefficient_n_s2_rad2"))
-            mv, mse, _, _ = blocks(t, design.thrust_coefficient_n_s2_rad2 * omega2.sum(axis=1) / fz)
+            mv, mse, _, _ = _blocks(t, design.thrust_coefficient_n_s2_rad2 * omega2 / fz, extra)
             numbers.append(Identified("mass the ESC speeds imply", mv, "kg", mse,
                                       f"the spec's k_T {design.thrust_coefficient_n_s2_rad2:.4g} x the speeds "
-                                      f"squared over {fz_what}", None, mass, "mass_from_esc_kg"))
+                                      f"squared over {how}", None, mass, "mass_from_esc_kg"))
     if not numbers:
-        raise ArqError(f"event {number or ''} (hover at {lo:.3f} s): the log has no rotor commands or ESC speeds in "
-                       "it: no thrust to identify (map rotors or esc)")
+        raise ArqError("the log has no rotor commands or ESC speeds in the hover: no thrust to identify (map rotors "
+                       "or esc)")
     return EventCalibration(number, "hover", lo, hi, tuple(numbers), tuple(notes), checks)
 
 
@@ -337,8 +379,9 @@ def allan_noise(x: np.ndarray, rate_hz: float) -> dict:
     Returns
     -------
     dict
-        ``noise_density`` (unit/sqrt(Hz): the ``tau^-1/2`` line at tau = 1 s, read where the
-        deviation's log-log slope is nearest -1/2), ``noise_density_se``, ``bias_instability``
+        ``noise_density`` (unit/sqrt(Hz): the ``tau^-1/2`` line at tau = 1 s, read over the tau
+        between the deviation's short-tau hump and its floor where its log-log slope is within
+        :data:`WHITE_SLOPE`), ``noise_density_se``, ``bias_instability``
         (the deviation's floor over :data:`BIAS_INSTABILITY_FACTOR`), ``bias_instability_se``,
         ``bias_instability_tau_s``, ``floor_at_end`` (True: the floor is the longest tau's, a bound),
         ``random_walk`` (unit sqrt(Hz): the ``tau^+1/2`` line at tau = 3 s where the slope is
@@ -357,10 +400,21 @@ def allan_noise(x: np.ndarray, rate_hz: float) -> dict:
         raise ArqError("Allan deviation: too short a window for three tau")
     lt, la = np.log10(taus), np.log10(adev)
     slope = np.gradient(la, lt)
-    i = int(np.argmin(np.abs(slope + 0.5)))
-    n_density = float(adev[i] * math.sqrt(taus[i]))
-    n_se = float(err[i] * math.sqrt(taus[i]))
     j = int(np.argmin(adev))
+    # The white-noise line: the tau past the deviation's hump at the shortest tau (a low-pass filter
+    # before the log flattens it), up to its floor, where the slope is about -1/2; their estimates
+    # sigma(tau) sqrt(tau) averaged in log, weighted by their confidence.
+    hump = int(np.argmax(adev[: j + 1]))
+    white = [k for k in range(hump, j + 1) if WHITE_SLOPE[0] <= slope[k] <= WHITE_SLOPE[1]]
+    if not white:
+        white = [int(np.argmin(np.abs(slope + 0.5)))]
+    est = np.log(adev[white] * np.sqrt(taus[white]))
+    w = (adev[white] / err[white]) ** 2
+    n_density = float(np.exp(np.sum(w * est) / np.sum(w)))
+    rel = max(float(np.min(err[white] / adev[white])),
+              float(np.std(est) / math.sqrt(len(white))) if len(white) > 1 else 0.0)
+    n_se = n_density * rel
+    i = white[int(np.argmax(w))]
     b = float(adev[j] / BIAS_INSTABILITY_FACTOR)
     b_se = float(err[j] / BIAS_INSTABILITY_FACTOR)
     rising = slope > 0.25
@@ -370,6 +424,7 @@ def allan_noise(x: np.ndarray, rate_hz: float) -> dict:
     else:
         rw = math.nan
     return {"noise_density": n_density, "noise_density_se": n_se, "noise_density_tau_s": float(taus[i]),
+            "noise_density_taus_s": [float(taus[k]) for k in white],
             "bias_instability": b, "bias_instability_se": b_se, "bias_instability_tau_s": float(taus[j]),
             "floor_at_end": j == taus.size - 1, "random_walk": rw,
             "taus_s": taus.tolist(), "adev": adev.tolist()}
@@ -447,7 +502,8 @@ def identify_imu_rest(ch: dict[str, Channel], lo: float, hi: float, what: str, s
             dens.setdefault(quantity, []).append(a)
             numbers.append(Identified(
                 f"{label} {name} noise density", a["noise_density"], f"{unit}/sqrt(Hz)", a["noise_density_se"],
-                f"Allan deviation at tau {a['noise_density_tau_s']:.3g} s, {t.size} samples at {rate:.4g} Hz",
+                f"the Allan deviation's -1/2 line over tau {a['noise_density_taus_s'][0]:.3g}-"
+                f"{a['noise_density_taus_s'][-1]:.3g} s, {t.size} samples at {rate:.4g} Hz",
                 None, None, f"{quantity}_noise_density_{name}"))
             numbers.append(Identified(
                 f"{label} {name} bias instability", a["bias_instability"], unit, a["bias_instability_se"],
@@ -565,6 +621,7 @@ def identify_collision(ch: dict[str, Channel], event: Event, spec, thresholds: T
     speed = event.approach_speed_m_s
     direction = np.array(event.approach_direction) if event.approach_direction is not None else None
     trace = hall_trace(ch, event, spec)
+    flew_in, why_not = _flew_into(event, spec)
     t_contact, t_contact_se = event.t_s, _period(ch["imu"].t) if "imu" in ch else math.nan
     fit = None
     if trace is not None:
@@ -572,11 +629,13 @@ def identify_collision(ch: dict[str, Channel], event: Event, spec, thresholds: T
         hall = ch["hall"]
         sel = _window(hall, event.t_s - 0.1, event.end_s + TRACE_AFTER_S)
         dd = np.clip(np.nan_to_num(hall.values["compression"][sel]), 0.0, 1.0)
+        if dd.shape[1] < len(arm_angles):  # the mapping leaves out trailing channels that read 0 all through
+            dd = np.hstack([dd, np.zeros((dd.shape[0], len(arm_angles) - dd.shape[1]))])
         if dd.shape[1] == len(arm_angles):
             cb = np.array([characterize(row, arm_angles) for row in dd])
             i = int(np.argmax(cb[:, 0]))  # the first of equal maxima, as the paper's detector keeps it
             c_b, psi = float(cb[i, 0]), float(cb[i, 1])
-            res = _resolution(hall.values["compression"][:, arm])
+            res = min(_resolution(hall.values["compression"][:, k]) for k in range(hall.values["compression"].shape[1]))
             numbers.append(Identified("intensity C_B", c_b, "", res / math.sqrt(12.0),
                                       f"the Hall channels at {float(hall.t[sel][i]):.3f} s (one reading; the "
                                       f"uncertainty: its resolution {res:.3g} / sqrt(12))", None, None, "intensity"))
@@ -586,8 +645,8 @@ def identify_collision(ch: dict[str, Channel], event: Event, spec, thresholds: T
                                       None, None, "direction_deg"))
         else:
             notes.append(f"{dd.shape[1]} Hall channels for the spec's {len(arm_angles)} arms: no C_B, Psi_B")
-        if speed is None or not speed > 0:
-            notes.append("no approach speed (the log has no velocity source): the absorber is not fitted")
+        if not flew_in:
+            notes.append(why_not)
         else:
             fit, t_contact, t_contact_se, se = fit_absorber(th, dh, speed, spec, thresholds.hall_compression)
             what = (f"rms residual {fit.rms_residual_m * 1e3:.3f} mm, {fit.residual_ratio:.2f} x the trace's noise "
@@ -606,7 +665,7 @@ def identify_collision(ch: dict[str, Channel], event: Event, spec, thresholds: T
     else:
         notes.append("the log has no Hall channel: no C_B, Psi_B or absorber")
     acc = _world_accel(ch, t_contact - 0.1, t_contact + thresholds.peak_s + 0.3)
-    if acc is not None and speed is not None and direction is not None:
+    if acc is not None and flew_in:
         ta, a = acc
         along = a @ direction
         after = ta >= t_contact
@@ -637,8 +696,8 @@ def identify_collision(ch: dict[str, Channel], event: Event, spec, thresholds: T
                                       "peak_deceleration_m_s2"))
     elif acc is None:
         notes.append("no IMU with an attitude: no stop time or peak deceleration")
-    else:
-        notes.append("no approach velocity: no stop time")
+    elif trace is None:
+        notes.append(why_not)
     stop = next((n for n in numbers if n.key == "stop_s"), None)
     c_b = next((n for n in numbers if n.key == "intensity"), None)
     if stop is not None and c_b is not None and speed:
@@ -656,6 +715,24 @@ def identify_collision(ch: dict[str, Channel], event: Event, spec, thresholds: T
                  "its wall rig over a grid of trials (python -m arq_bench.checks.calibration, against the paper's "
                  "figures); the figures above are what it would be run against")
     return EventCalibration(number, "collision", t_contact, event.end_s, tuple(numbers), tuple(notes))
+
+
+def _flew_into(event: Event, spec) -> tuple[bool, str]:
+    """Whether the robot flew into the obstacle as the impact chain has it (horizontally, at least the
+    speed its Hall detection is sized for: ``detection.detect_from_m_s``), and why not."""
+    speed, direction = event.approach_speed_m_s, event.approach_direction
+    slowest = spec.detection.detect_from_m_s
+    if speed is None or direction is None:
+        return False, "no approach velocity (the log has no velocity source): no stop time, no absorber fit"
+    if speed < slowest:
+        return False, (f"the approach is {speed:.3f} m/s, below the {slowest:g} m/s the Hall detection is sized for "
+                       "(detection.detect_from_m_s): an obstacle that hit the robot, not the robot flying into it; "
+                       "no stop time, no absorber fit (the impact chain has the robot moving into a still obstacle)")
+    if abs(direction[2]) > MAX_APPROACH_CLIMB:
+        return False, (f"the approach is {math.degrees(math.asin(min(1.0, abs(direction[2])))):.0f} deg off the "
+                       "horizontal (a fall, a landing): the impact chain is an arm pushed along itself by a wall; no "
+                       "stop time, no absorber fit")
+    return True, ""
 
 
 def _resolution(d: np.ndarray) -> float:
@@ -680,7 +757,7 @@ def _approach_se(ch: dict[str, Channel], event: Event, th: Thresholds) -> float:
 # ------------------------------------------------------------------------------------------- drop
 
 
-def identify_drop(ch: dict[str, Channel], fall: Event, landing: Event | None, thresholds: Thresholds,
+def identify_drop(ch: dict[str, Channel], fall: Event, landing: Event | None, thresholds: Thresholds, spec,
                   number: int | None = None) -> EventCalibration:
     """The drop's height, the impact's peak acceleration and the bounce (module docstring)."""
     imu = ch.get("imu")
@@ -704,10 +781,11 @@ def identify_drop(ch: dict[str, Channel], fall: Event, landing: Event | None, th
     rest = _rest_reading(imu, t_imp)
     i, j = np.searchsorted(t, t_imp - 1e-9), np.searchsorted(t, t_imp + thresholds.peak_s, side="right")
     peak = float(np.max(np.linalg.norm(imu.values["accel"][i:j] - rest, axis=1)))
-    clipped = np.isclose(np.abs(imu.values["accel"][i:j]), np.nanmax(np.abs(imu.values["accel"]))).any()
+    clipped = bool(np.any(np.abs(imu.values["accel"][i:j]) >= CLIP_SHARE * spec.imu.accel_range_m_s2))
     numbers.append(Identified("peak acceleration at the impact", peak, "m/s^2", math.nan,
                               f"the largest |f - f0| of the IMU in the {thresholds.peak_s:g} s after the impact"
-                              + (" (the accelerometer is at its largest reading: clipped?)" if clipped else ""),
+                              + (f" (an axis at the spec's full scale {spec.imu.accel_range_m_s2:g} m/s^2: clipped, "
+                                 "a lower bound)" if clipped else ""),
                               None, None, "peak_accel_m_s2"))
     # The bounce: the IMU reads a free fall again after the impact.
     k_end = np.searchsorted(t, t_imp + BOUNCE_WINDOW_S)
@@ -737,9 +815,9 @@ def identify_drop(ch: dict[str, Channel], fall: Event, landing: Event | None, th
                                       f"the velocity source's largest upward speed after the impact {up:.3f} m/s",
                                       None, None, "bounce_height_m"))
         else:
+            least_mm = G * BOUNCE_MIN_S ** 2 / 8 * 1e3
             notes.append(f"no bounce: the IMU never reads a free fall of {BOUNCE_MIN_S * 1e3:g} ms again in the "
-                         f"{BOUNCE_WINDOW_S:g} s after the impact (a rebound below {G * BOUNCE_MIN_S ** 2 / 8 * 1e3:.2f}"
-                         " mm)")
+                         f"{BOUNCE_WINDOW_S:g} s after the impact (a rebound below {least_mm:.2f} mm)")
     return EventCalibration(number, "drop", fall.t_s, t_imp, tuple(numbers), tuple(notes))
 
 
@@ -818,13 +896,13 @@ def _one(log: Log, ch, events: list[Event], n: int, spec, th: Thresholds) -> Eve
         if e.kind == "free_fall":
             landing = next((x for x in events if x.kind == "landing" and "free fall" in x.detail
                             and x.t_s >= e.end_s - 1e-6), None)
-            return identify_drop(ch, e, landing, th, n)
+            return identify_drop(ch, e, landing, th, spec, n)
         if e.kind == "landing":
             fall = next((x for x in reversed(events) if x.kind == "free_fall" and x.end_s <= e.t_s + 1e-6), None)
             if fall is None or "free fall" not in e.detail:
                 raise ArqError("a landing after a descent, not a drop: it identifies nothing (a drop is a landing "
                                "after a free fall)")
-            return identify_drop(ch, fall, e, th, n)
+            return identify_drop(ch, fall, e, th, spec, n)
     except ArqError as exc:
         raise ArqError(f"{where}: {exc}") from None
     raise ArqError(f"{where}: a {e.kind} identifies nothing (kinds that do: {', '.join(IDENTIFIES)})")
