@@ -71,6 +71,10 @@ HOVER_MIN_BLOCKS = 3
 HOVER_VELOCITY_MIN_HZ = 20.0
 """The slowest velocity source a hover's vertical acceleration is taken from (two samples or more a
 block); a slower one (PX4's 10 Hz local position in a log) leaves it to the IMU."""
+HOVER_MAX_TILT_DEG = 3.0
+"""A robot that holds its place tilted by more than this is held by something else too (wind, a contact
+it leans on: m g tan 3 deg is 5 % of its weight sideways), so its thrust need not hold its weight
+alone: reported, never written (a trimmed multirotor hovers within a degree or two)."""
 GRAVITY_REL_UNCERTAINTY = 0.0015
 """Gravity where the log was flown, relative to :data:`~arq_bench.logs.events.G`: 9.780 m/s² at the
 equator to 9.832 at the poles, uniform over that span (its standard deviation, 0.15 %)."""
@@ -268,6 +272,13 @@ def held_specific_force(ch: dict[str, Channel], t: np.ndarray, lo: float, hi: fl
     return np.full(t.size, G), "g (the log has neither an IMU nor a velocity source)", 0.05
 
 
+def _mean_tilt_deg(ch: dict[str, Channel], t: np.ndarray) -> float | None:
+    q = _attitude_at(ch, t)
+    if q is None:
+        return None
+    return math.degrees(math.acos(min(1.0, float(np.mean(1.0 - 2.0 * (q[:, 1] ** 2 + q[:, 2] ** 2))))))
+
+
 def _blocks(t: np.ndarray, est: np.ndarray, extra_rel: float) -> tuple[float, float, float, int]:
     """(mean, standard error, per-sample relative scatter, blocks) of a per-sample estimate over a
     hover: the error from the scatter of its :data:`HOVER_BLOCK_S` blocks' means, with ``extra_rel``
@@ -308,18 +319,23 @@ def identify_hover(ch: dict[str, Channel], event: Event, spec, number: int | Non
             usum = u.sum(axis=1)
             fz, how, extra = held_specific_force(ch, t, lo, hi, spec)
             held = f"held: the spec's {mass:.4g} kg x {how}"
+            tilt = _mean_tilt_deg(ch, t)
+            leaning = tilt is not None and tilt > HOVER_MAX_TILT_DEG
+            if leaning:
+                notes.append(f"the robot holds its place tilted {tilt:.1f} deg (more than {HOVER_MAX_TILT_DEG:g}): "
+                             "something else holds it too (wind, a contact); its thrust is reported, never written")
             value, se, scatter, nb = _blocks(t, mass * fz / usum / spec.rotors.pwm_cap_fraction, extra)
             what = f"per-sample scatter {100 * scatter:.2g} % over {t.size} samples, {nb} blocks of {HOVER_BLOCK_S:g} s"
             numbers.append(Identified(
                 "maximum thrust per rotor (from the commands)", value, "N", se, f"{what}; {held}",
-                "rotors.max_thrust_n" if spec.rotors.max_thrust_n is not None else None, design.max_thrust_n,
-                "max_thrust_n"))
+                "rotors.max_thrust_n" if spec.rotors.max_thrust_n is not None and not leaning else None,
+                design.max_thrust_n, "max_thrust_n"))
             w2 = design.max_speed_rad_s ** 2
             numbers.append(Identified(
                 "thrust coefficient k_T (from the commands)", value / w2, "N s^2/rad^2", se / w2,
                 f"the maximum thrust over the spec's top speed squared ({design.max_speed_rad_s:g} rad/s)",
                 "rotors.thrust_coefficient_n_s2_rad2" if spec.rotors.thrust_coefficient_n_s2_rad2 is not None
-                and esc is None else None, design.thrust_coefficient_n_s2_rad2, "thrust_coefficient_from_commands"))
+                and esc is None and not leaning else None, design.thrust_coefficient_n_s2_rad2, "thrust_coefficient_from_commands"))
             mv, mse, mscatter, _ = _blocks(t, design.cap_thrust_n * usum / fz, extra)
             numbers.append(Identified(
                 "mass the hover implies", mv, "kg", mse, f"per-sample scatter {100 * mscatter:.2g} %; the spec's "
@@ -347,13 +363,15 @@ def identify_hover(ch: dict[str, Channel], event: Event, spec, number: int | Non
         if t.size >= HOVER_MIN_BLOCKS:
             omega2 = ((rpm * (2 * math.pi / 60.0)) ** 2).sum(axis=1)
             fz, how, extra = held_specific_force(ch, t, lo, hi, spec)
+            tilt = _mean_tilt_deg(ch, t)
+            leaning = tilt is not None and tilt > HOVER_MAX_TILT_DEG
             value, se, scatter, nb = _blocks(t, mass * fz / omega2, extra)
             numbers.append(Identified(
                 "thrust coefficient k_T (from the ESC speeds)", value, "N s^2/rad^2", se,
                 f"per-sample scatter {100 * scatter:.2g} % over {t.size} samples, {nb} blocks; held: the spec's "
                 f"{mass:.4g} kg x {how}",
-                "rotors.thrust_coefficient_n_s2_rad2" if spec.rotors.thrust_coefficient_n_s2_rad2 is not None else None,
-                design.thrust_coefficient_n_s2_rad2, "thrust_coefficient_n_s2_rad2"))
+                "rotors.thrust_coefficient_n_s2_rad2" if spec.rotors.thrust_coefficient_n_s2_rad2 is not None
+                and not leaning else None, design.thrust_coefficient_n_s2_rad2, "thrust_coefficient_n_s2_rad2"))
             mv, mse, _, _ = _blocks(t, design.thrust_coefficient_n_s2_rad2 * omega2 / fz, extra)
             numbers.append(Identified("mass the ESC speeds imply", mv, "kg", mse,
                                       f"the spec's k_T {design.thrust_coefficient_n_s2_rad2:.4g} x the speeds "
@@ -765,7 +783,7 @@ def identify_drop(ch: dict[str, Channel], fall: Event, landing: Event | None, th
         raise ArqError("a drop needs the IMU")
     t, mag = imu.t, np.linalg.norm(imu.values["accel"], axis=1)
     period = _period(t)
-    numbers, notes = [], []
+    numbers, notes, checks = [], [], {}
     t_fall = fall.end_s - fall.t_s
     numbers.append(Identified("fall time", t_fall, "s", period / math.sqrt(6.0), "the IMU's specific force below "
                               f"{thresholds.free_fall_m_s2:.3g} m/s^2", None, None, "fall_s"))
@@ -798,9 +816,11 @@ def identify_drop(ch: dict[str, Channel], fall: Event, landing: Event | None, th
         a, b = runs[0]
         t_air = float(t[lo + b] - t[lo + a] + period)
         h = G * t_air ** 2 / 8.0
+        t_up = float(t[lo + a])
         numbers.append(Identified("bounce height (g t^2 / 8)", h, "m", G * t_air * period / 4.0 / math.sqrt(6),
-                                  f"airborne {t_air * 1e3:.0f} ms after the impact (the IMU in free fall)", None, None,
-                                  "bounce_height_m"))
+                                  f"airborne {t_air * 1e3:.0f} ms from {t_up:.3f} s (the IMU in free fall): the apex "
+                                  "above where it left the ground", None, None, "bounce_height_m"))
+        checks.update(airborne_from_s=t_up, airborne_to_s=t_up + t_air)
         numbers.append(Identified("coefficient of restitution", (G * t_air / 2.0) / v_impact, "", math.nan,
                                   "rebound speed g t_air / 2 over the impact speed", None, None, "restitution"))
     else:
@@ -818,7 +838,7 @@ def identify_drop(ch: dict[str, Channel], fall: Event, landing: Event | None, th
             least_mm = G * BOUNCE_MIN_S ** 2 / 8 * 1e3
             notes.append(f"no bounce: the IMU never reads a free fall of {BOUNCE_MIN_S * 1e3:g} ms again in the "
                          f"{BOUNCE_WINDOW_S:g} s after the impact (a rebound below {least_mm:.2f} mm)")
-    return EventCalibration(number, "drop", fall.t_s, t_imp, tuple(numbers), tuple(notes))
+    return EventCalibration(number, "drop", fall.t_s, t_imp, tuple(numbers), tuple(notes), checks)
 
 
 def _rest_reading(imu: Channel, t_imp: float) -> np.ndarray:
