@@ -106,6 +106,9 @@ MAX_APPROACH_CLIMB = 0.5
 """The vertical share of the approach's direction above which a collision is not a wall's (30 deg)."""
 CLIP_SHARE = 0.99
 """An accelerometer axis at this share of the spec's full scale (``imu.accel_range_m_s2``) is clipped."""
+BOUNCE_FREE_FALL_M_S2 = 0.1 * G
+"""The specific force below which the robot is in the air after an impact: tighter than the drop's
+own free fall (0.3 g), as a robot that rests on a cage or an arm on the floor reads 0.2 g and more."""
 BOUNCE_MIN_S = 0.01
 """The shortest airborne run after an impact taken as a bounce (0.12 mm of rebound)."""
 BOUNCE_WINDOW_S = 1.5
@@ -335,7 +338,8 @@ def identify_hover(ch: dict[str, Channel], event: Event, spec, number: int | Non
                 "thrust coefficient k_T (from the commands)", value / w2, "N s^2/rad^2", se / w2,
                 f"the maximum thrust over the spec's top speed squared ({design.max_speed_rad_s:g} rad/s)",
                 "rotors.thrust_coefficient_n_s2_rad2" if spec.rotors.thrust_coefficient_n_s2_rad2 is not None
-                and esc is None and not leaning else None, design.thrust_coefficient_n_s2_rad2, "thrust_coefficient_from_commands"))
+                and esc is None and not leaning else None, design.thrust_coefficient_n_s2_rad2,
+                "thrust_coefficient_from_commands"))
             mv, mse, mscatter, _ = _blocks(t, design.cap_thrust_n * usum / fz, extra)
             numbers.append(Identified(
                 "mass the hover implies", mv, "kg", mse, f"per-sample scatter {100 * mscatter:.2g} %; the spec's "
@@ -808,7 +812,7 @@ def identify_drop(ch: dict[str, Channel], fall: Event, landing: Event | None, th
     # The bounce: the IMU reads a free fall again after the impact.
     k_end = np.searchsorted(t, t_imp + BOUNCE_WINDOW_S)
     lo = i + int(np.argmax(mag[i:j])) if j > i else i
-    air = np.nan_to_num(mag[lo:k_end], nan=G) < thresholds.free_fall_m_s2
+    air = np.nan_to_num(mag[lo:k_end], nan=G) < BOUNCE_FREE_FALL_M_S2
     edges = np.diff(np.concatenate(([0], air.astype(np.int8), [0])))
     runs = [(a, b) for a, b in zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1)
             if t[lo + b] - t[lo + a] + period >= BOUNCE_MIN_S]
@@ -831,9 +835,13 @@ def identify_drop(ch: dict[str, Channel], fall: Event, landing: Event | None, th
             if sel.any():
                 up = float(np.nanmax(vel.values["velocity"][sel, 2]))
         if up is not None and up > 0.05:
-            numbers.append(Identified("bounce height (v^2 / 2 g)", up ** 2 / (2 * G), "m", math.nan,
-                                      f"the velocity source's largest upward speed after the impact {up:.3f} m/s",
-                                      None, None, "bounce_height_m"))
+            notes.append(f"the IMU never reads the robot in the air again after the impact (below "
+                         f"{BOUNCE_FREE_FALL_M_S2:.3g} m/s^2 for {BOUNCE_MIN_S * 1e3:g} ms): it rebounds on its "
+                         "arms or cage without leaving the ground")
+            numbers.append(Identified("rebound height (v^2 / 2 g)", up ** 2 / (2 * G), "m", math.nan,
+                                      f"the largest upward speed of {vel.topic} after the impact, {up:.3f} m/s, as "
+                                      "if it flew", None, None, "rebound_height_m"))
+            checks.update(rebound_speed_m_s=up)
         else:
             least_mm = G * BOUNCE_MIN_S ** 2 / 8 * 1e3
             notes.append(f"no bounce: the IMU never reads a free fall of {BOUNCE_MIN_S * 1e3:g} ms again in the "

@@ -19,8 +19,14 @@ from scipy.signal import welch
 from arq_bench.cli import main
 from arq_bench.logs.events import find_events
 from arq_bench.logs.export import write_ulog
-from arq_bench.logs.identify import (TOLERANCE_SIGMAS, allan_noise, calibrate, identify_imu_rest, rest_window,
-                                     spec_values)
+from arq_bench.logs.identify import (
+    TOLERANCE_SIGMAS,
+    allan_noise,
+    calibrate,
+    identify_imu_rest,
+    rest_window,
+    spec_values,
+)
 from arq_bench.logs.mapping import resolve
 from arq_bench.logs.read import read_log
 from arq_bench.model.assembly import vehicle_mass_properties
@@ -158,13 +164,17 @@ def test_a_drops_height_and_bounce_are_the_trials(tmp_path_factory):
     log = read_log(path)
     (drop,) = [c for c in calibrate(log, load_spec()) if c.kind == "drop"]
     assert drop.get("drop_height_m").value == pytest.approx(1.8, rel=0.01)  # the scenario's drop_height_m
-    bounce = drop.get("bounce_height_m")
-    truth = log.topic("vehicle_local_position_groundtruth")  # the centre of mass, NED
-    t, z = truth.t, -truth.fields["z"]
-    lo, hi = drop.checks["airborne_from_s"], drop.checks["airborne_to_s"]
-    airborne = (t >= lo) & (t <= hi)
-    rise = float(np.max(z[airborne]) - np.interp(lo, t, z))  # the apex above where it left the ground
-    assert bounce.value == pytest.approx(rise, abs=max(2 * bounce.uncertainty, 5e-4))
+    # The bench's robot lands on a cage and rebounds on its arm without leaving the floor (its centre of
+    # mass rises 8 mm): the IMU never reads it in the air again, and the true centre of mass never falls
+    # freely after the impact (its downward acceleration over any 10 ms stays below 0.9 g).
+    assert any(n.startswith("no bounce") for n in drop.notes)
+    assert "bounce_height_m" not in {n.key for n in drop.numbers}
+    truth = log.topic("vehicle_local_position_groundtruth")  # the centre of mass, NED, 500 Hz
+    t, vz = truth.t, -truth.fields["vz"]
+    after = (t > drop.end_s + 0.03) & (t < drop.end_s + 1.5)
+    k = 5  # 10 ms at 500 Hz
+    acc = (vz[after][k:] - vz[after][:-k]) / (t[after][k:] - t[after][:-k])
+    assert acc.min() > -0.9 * 9.80665
 
 
 # -- --write ----------------------------------------------------------------------------------------
