@@ -327,6 +327,13 @@ def identify_hover(ch: dict[str, Channel], event: Event, spec, number: int | Non
             if leaning:
                 notes.append(f"the robot holds its place tilted {tilt:.1f} deg (more than {HOVER_MAX_TILT_DEG:g}): "
                              "something else holds it too (wind, a contact); its thrust is reported, never written")
+            electric = spec.fidelity.motor_electrical
+            if electric:
+                notes.append("the spec's motors are electric (fidelity.motor_electrical): below the cap they make "
+                             "more than the linear model's u T_cap (their bus sags less than at the cap), so the "
+                             "thrust from the commands, which takes the linear model, is reported, not written "
+                             "(the ESC speeds' k_T is the propeller's own)")
+            leaning = leaning or electric
             value, se, scatter, nb = _blocks(t, mass * fz / usum / spec.rotors.pwm_cap_fraction, extra)
             what = f"per-sample scatter {100 * scatter:.2g} % over {t.size} samples, {nb} blocks of {HOVER_BLOCK_S:g} s"
             numbers.append(Identified(

@@ -101,6 +101,9 @@ def test_hover_recovers_the_thrust_and_the_mass_of_the_spec(wall, known):
     assert _within(thrust, known.rotor_design.max_thrust_n), (thrust.value, thrust.uncertainty)
     assert _within(mass, vehicle_mass_properties(known).mass), (mass.value, mass.uncertainty)
     assert thrust.uncertainty < 0.01 * thrust.value
+    # against a spec whose motors are electric, the linear model's thrust is not the spec's: reported only
+    (electric,) = [c for c in calibrate(read_log(path), load_spec()) if c.kind == "hover"]
+    assert electric.get("max_thrust_n").field is None and any("electric" in n for n in electric.notes)
 
 
 def test_a_hover_leaning_on_something_is_reported_never_written(tmp_path_factory, known):
