@@ -45,6 +45,8 @@ SPEC_COMMANDS = (
     ["rig", "run", "wall_one_arm", "--spec", "{f}", "--trials", "1"],
     ["validate", "--quick", "--spec", "{f}"],
     ["validate", "--quick", "--baseline", "{f}"],
+    ["calibrate", "--log", str(Path(__file__).resolve().parent / "data" / "px4-logs" / "sample_px4_events.ulg"),
+     "--spec", "{f}"],
 )
 """Every command that reads a prototype spec, with the spec to read as {f}."""
 

@@ -31,7 +31,7 @@ def _fmt(x: float, unc: float | None = None) -> str:
         if abs(x) >= 1e5 or (0 < abs(x) < 1e-3):
             return f"{x:.3e}"
         return f"{x:.{min(digits, 9)}f}"
-    return f"{x:.4g}"
+    return f"{x:.6g}"
 
 
 def _spec_for(args):
@@ -85,7 +85,7 @@ def cmd_calibrate(args) -> int:
             print(f"\nwrote {len(written)} numbers into {_rel(path)} (source \"calibrated\"):")
             for f, n in written.items():
                 t = n.tolerance()
-                print(f"  {f} = {float(f'{n.value:.6g}'):g} {n.unit} (was {_fmt(n.spec_value)})"
+                print(f"  {f} = {float(f'{n.value:.6g}'):g} {n.unit} (was {n.spec_value:g})"
                       + (f", tolerance ±{t.relative * 100:g} %" if t is not None else ""))
     elif fields:
         print(f"\n--write would put {', '.join(sorted(fields))} into {_rel(path)}")
