@@ -6,9 +6,9 @@ by hand beyond the parts), and recovers on the one-arm wall at 2.58 m/s in at le
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
-from conftest import REPO
 from specfiles import snapshot
 
 from arq_bench.cli import main
@@ -16,6 +16,8 @@ from arq_bench.model.assembly import vehicle_mass_properties
 from arq_bench.spec import load_spec
 
 from . import edits
+
+REPO = Path(__file__).resolve().parents[2]
 
 FLOWN = {"arq10": edits.arq10, "petg_cage": edits.petg_cage, "four_cell": edits.four_cell_battery}
 REFUSED = {"arq10_paper_magnet": (lambda: edits.arq10("paper"), "hall: at rest"),
