@@ -65,7 +65,7 @@ def main() -> None:
         world.command([world.mass_kg * GRAVITY / 4 / world.rotors.model.thrust_cap_n] * 4)
         w = measure(world.step, steps)
     with World(spec, start_position=(0, 0, 50.0)) as world:
-        sim = Simulation(world, Hover(world.mass_kg * GRAVITY / 4 / world.rotors.model.thrust_cap_n))
+        sim = Simulation.for_spec(world, Hover(world.mass_kg * GRAVITY / 4 / world.rotors.model.thrust_cap_n))
         s = measure(sim.step, steps)
     for name, wall in (("bare", bare), ("world", w), ("sim", s)):
         rows.append((name, wall / args.seconds * 1e3, steps / wall))

@@ -193,7 +193,6 @@ def _exit_with_campaign(campaign_pid: int, period_s: float = 1.0) -> None:
     its queue forever; this daemon thread ends it within ``period_s``. (Workers never write the
     database, so an orphan could do no harm to the results, only waste a core.)
     """
-    import threading
 
     def watch() -> None:
         while True:
@@ -263,6 +262,7 @@ class Engine:
         self.connect_timeout_s = connect_timeout_s
         self._pool: ProcessPoolExecutor | None = None
         self._client = None
+        self._closed = False
 
     def __enter__(self) -> Engine:
         return self
@@ -271,7 +271,9 @@ class Engine:
         self.close()
 
     def close(self) -> None:
-        """Shut the pool down (the trials running finish first) or leave the cluster."""
+        """Shut the pool down (the trials running finish first) or leave the cluster; the engine
+        runs nothing more."""
+        self._closed = True
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
@@ -283,6 +285,7 @@ class Engine:
         """Start the workers now rather than at the first batch that needs them: a caller about to
         start threads of its own (Optuna's heartbeat, in a design search) calls it first, so the
         workers are still forked from a single-threaded process. Nothing for one worker or Dask."""
+        self._check_open()
         if self._pool is None and self.workers > 1 and self.scheduler is None:
             self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=_pool_context(),
                                              initializer=_exit_with_campaign, initargs=(os.getpid(),))
@@ -297,14 +300,19 @@ class Engine:
             return "in-process"
         return f"process pool ({self.workers} workers)"
 
+    def _check_open(self) -> None:
+        if self._closed:
+            raise ArqError("the campaign engine is closed: open a new Engine to run more trials")
+
     def _in_process(self, todo: int) -> bool:
         return self.workers == 1 or (self._pool is None and todo <= 1)
 
     def run(self, trial_fn: TrialFn, todo: Sequence[Any]) -> Iterator[tuple[Any, _Done]]:
-        """Start ``todo`` now (before the caller starts its progress bar's and heartbeat's threads,
-        so a new pool's workers are forked from a single-threaded process); the returned iterator
-        yields ``(trial, done)`` as trials finish. Closing it early cancels the trials
-        not started."""
+        """Submit ``todo`` to the pool now (before the caller starts its progress bar's and
+        heartbeat's threads, so a new pool's workers are forked from a single-threaded process; in
+        this process, each trial runs as the iterator reaches it); the returned iterator yields
+        ``(trial, done)`` as trials finish. Closing it early cancels the trials not started."""
+        self._check_open()
         todo = sorted(todo, key=_weight, reverse=True)  # (stable: equal weights keep their order)
         if not todo:
             return iter(())

@@ -66,6 +66,14 @@ def _reach(args) -> None:
     reach_scheduler(getattr(args, "scheduler", None))
 
 
+def _engine(args):
+    """The execution engine of a command's campaigns (its ``--workers``, ``--scheduler``,
+    ``--no-progress``), opened once and reused by every batch."""
+    from ..campaign import Engine
+
+    return Engine(args.workers, args.scheduler, not args.no_progress)
+
+
 def project_arg(p) -> None:
     p.add_argument("--project", metavar="DIR", help="the workspace (default: found from the current directory up)")
 

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 from ..errors import ArqError
 from .args import check_output, real, schema_field, whole
 from .common import (
+    _engine,
     _prototype,
     _reach,
     _rel,
@@ -43,7 +44,7 @@ def _cmd_rig_list(args) -> int:
 
 
 def _cmd_rig_run(args) -> int:
-    from ..campaign import Engine, ResultStore
+    from ..campaign import ResultStore
     from ..rigs.kinds import rig_classes
     from ..rigs.run import ScenarioCampaign
     from ..rigs.scenario import load_scenario, parse_override
@@ -58,12 +59,14 @@ def _cmd_rig_run(args) -> int:
     db = check_output(args.db or ws.results_dir / "rigs.sqlite", "--db")
     export = None
     if args.export:
+        from ..logs.export import FORMATS
+
         fmt, folder = args.export
-        if fmt not in ("ulog", "mcap"):
-            raise ArqError(f"--export: unknown log format {fmt!r}; one of ulog, mcap")
+        if fmt not in FORMATS:
+            raise ArqError(f"--export: unknown log format {fmt!r}; one of {', '.join(FORMATS)}")
         export = (fmt, check_output(folder, "--export", folder=True))
     _reach(args)
-    with ResultStore(db) as store, Engine(args.workers, args.scheduler, not args.no_progress) as engine:
+    with ResultStore(db) as store, _engine(args) as engine:
         done = campaign.run(store, engine)
     name, summary, records = done.name, done.summary, done.trials
     if export is not None:

@@ -10,6 +10,7 @@ from pathlib import Path
 from ..errors import ArqError
 from .args import check_output, globs, output_dir, power_of_two, real, schema_field, whole
 from .common import (
+    _engine,
     _note,
     _prototype,
     _reach,
@@ -28,7 +29,7 @@ from .common import (
 
 
 def _cmd_envelope(args) -> int:
-    from ..campaign import Engine, ResultStore
+    from ..campaign import ResultStore
     from ..rigs.scenario import load_scenario, parse_override
     from ..stats import wilson_bounds
     from ..studies.envelope import (
@@ -58,7 +59,7 @@ def _cmd_envelope(args) -> int:
               f"interval's lower bound does, and {n}/{n} gives {wilson_bounds(1.0, n)[0]:.2f}; "
               + (f"it takes --trials {least} or more" if least else "none can meet a target of 1")
               + " (the cells will be misses or undecided)")
-    with ResultStore(db) as store, Engine(args.workers, args.scheduler, not args.no_progress) as engine:
+    with ResultStore(db) as store, _engine(args) as engine:
         env = run_envelope(args.scenario, axes, prototype, ws, store, overrides, target=args.target,
                            trials=args.trials, adaptive=args.adaptive, along=args.along, engine=engine)
     written = write_envelope(env, out)
@@ -91,7 +92,7 @@ def _cmd_envelope(args) -> int:
 
 
 def _cmd_design_search(args) -> int:
-    from ..campaign import Engine, ResultStore
+    from ..campaign import ResultStore
     from ..rigs.scenario import parse_override
     from ..studies.design import DesignAxis, Study
     from ..studies.envelope import Axis
@@ -124,7 +125,7 @@ def _cmd_design_search(args) -> int:
                   seed=args.seed, uncertain=args.uncertain)
     _reach(args)
     command = "arq-bench design search " + " ".join(shlex.quote(a) for a in sys.argv[3:] if a)
-    with ResultStore(db) as store, Engine(args.workers, args.scheduler, not args.no_progress) as engine:
+    with ResultStore(db) as store, _engine(args) as engine:
         study.store, study.engine = store, engine
         result = study.run(args.budget, write=args.write, command=command)
     figures = result["figures"]
@@ -158,7 +159,7 @@ SENSITIVITY_ROWS = 15
 
 
 def _cmd_sensitivity(args) -> int:
-    from ..campaign import Engine, ResultStore
+    from ..campaign import ResultStore
     from ..rigs.run import ScenarioCampaign
     from ..rigs.scenario import load_scenario, parse_override
     from ..studies.sensitivity import NOISE, OUTCOMES, factors_of, run_sensitivity, write_sensitivity
@@ -173,7 +174,7 @@ def _cmd_sensitivity(args) -> int:
                        folder=True)
     db = check_output(args.db or ws.results_dir / "rigs.sqlite", "--db")
     _reach(args)
-    with ResultStore(db) as store, Engine(args.workers, args.scheduler, not args.no_progress) as engine:
+    with ResultStore(db) as store, _engine(args) as engine:
         result = run_sensitivity(args.scenario, prototype, ws, store, overrides, params=args.params,
                                  method=args.method, trials=args.trials, trajectories=args.trajectories,
                                  samples=args.samples, keep=args.keep, engine=engine)

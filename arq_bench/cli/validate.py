@@ -7,6 +7,7 @@ from pathlib import Path
 
 from .args import check_output, output_dir
 from .common import (
+    _engine,
     _note,
     _reach,
     _rel,
@@ -30,7 +31,6 @@ def _report_dir(args, ws, prototype) -> Path:
 
 
 def _cmd_validate(args) -> int:
-    from ..campaign import Engine
     from ..report.validate import run_validation
     from ..rigs.run import Prototype
 
@@ -46,7 +46,7 @@ def _cmd_validate(args) -> int:
             p = out / f"results.sqlite{suffix}"
             if p.exists():
                 p.unlink()
-    with Engine(args.workers, args.scheduler, not args.no_progress) as engine:
+    with _engine(args) as engine:
         results = run_validation(out, prototype, ws, quick=args.quick, engine=engine, baseline=baseline,
                                  uncertain=args.uncertain)
     if baseline is None and not prototype.is_paper_arq:  # said once the campaign ran: a refusal stays one line

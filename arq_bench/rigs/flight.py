@@ -69,7 +69,6 @@ class OnboardFlight:
         det = HallCollisionDetector.from_params(params) if detector == "hall" else imu
         self.detector_kind = detector
         self._imu_primary = detector == "imu"
-        self.hall_samples = 0
         # The Hall detector's fallback: the IMU's, listened to while a Hall channel is bad.
         self.supervisor = RecoverySupervisor(params, mission, det, recovery_enabled=recovery,
                                              fallback=None if self._imu_primary else imu)
@@ -106,7 +105,6 @@ class OnboardFlight:
              nan if c2 is None else to_d(c2 - s2), nan if c3 is None else to_d(c3 - s3))
         valid = (c0 is not None, c1 is not None, c2 is not None, c3 is not None)
         self.last_d = d
-        self.hall_samples += 1
         if armed and self.detector_kind == "hall":
             return self.supervisor.on_sensor(_new_tuple(HallSample, (reading.t_arrival_s, d, valid)))
         return None

@@ -51,6 +51,10 @@ class Prototype:
     urdf_dir: Path
     overrides: dict = field(default_factory=dict)
     uncertain: bool = False
+    refused: str = ""
+    """Why a worker cannot fly it (its file changed or went since the campaign started; set by
+    :func:`_travelled`, raised by :func:`fly`, so the trial is stored as an error with that line
+    instead of the worker dying while it unpickles the trial)."""
 
     @property
     def name(self) -> str:
@@ -81,7 +85,7 @@ class Prototype:
     def __reduce__(self):
         """A prototype travels to a worker as its file, its overrides and its values hash (a loaded
         spec holds read-only mappings, which do not pickle); the worker loads it once
-        (:func:`load_spec` keeps it) and refuses a file changed since."""
+        (:func:`load_spec` keeps it) and refuses to fly a file changed since (:attr:`refused`)."""
         return (_travelled, (self.spec.source_path, self.overrides, str(self.urdf_dir), self.uncertain, self.digest))
 
     def under_uncertainty(self) -> Prototype:
@@ -134,11 +138,18 @@ def paper_arq_digest() -> str:
 
 
 def _travelled(path: str, overrides: dict, urdf_dir: str, uncertain: bool, digest: str) -> Prototype:
-    """A :class:`Prototype` as it arrives in a worker (:meth:`Prototype.__reduce__`)."""
-    prototype = Prototype(load_spec(path, overrides or None), Path(urdf_dir), dict(overrides), uncertain)
+    """A :class:`Prototype` as it arrives in a worker (:meth:`Prototype.__reduce__`): never raises
+    (an exception while a worker unpickles its trial kills the worker, not the trial), a file that
+    no longer loads or has changed is :attr:`Prototype.refused`."""
+    try:
+        prototype = Prototype(load_spec(path, overrides or None), Path(urdf_dir), dict(overrides), uncertain)
+    except (ArqError, OSError) as exc:
+        return Prototype(None, Path(urdf_dir), dict(overrides), uncertain,
+                         refused=f"{path}: no longer loads since the campaign started ({exc}); run the campaign again")
     if prototype.digest != digest:
-        raise ArqError(f"{path}: changed since the campaign started (its values hash is {prototype.digest}, the "
-                       f"campaign's {digest}); run the campaign again")
+        return dataclasses.replace(prototype, refused=(
+            f"{path}: changed since the campaign started (its values hash is {prototype.digest}, the "
+            f"campaign's {digest}); run the campaign again"))
     return prototype
 
 
@@ -213,6 +224,8 @@ def fly(trial: TrialRequest, recorder: Recorder | None = None) -> tuple[TrialRes
     which changes none of its numbers: a stored trial re-flown from its request with a recorder
     is that trial."""
     proto = trial.prototype
+    if proto.refused:
+        raise ArqError(proto.refused)
     draw = trial_draw(proto.spec, trial.seed, proto.uncertain, trial.numbers, proto.overrides or None)
     result = run_trial(trial.scenario, trial.seed, spec=proto.spec, urdf_dir=proto.urdf_dir.resolve(),
                        record=trial.record, variation=trial.variation, draw=draw, recorder=recorder)

@@ -208,7 +208,8 @@ def _step(trial: _Trial, series: dict | None, on_step, stop_when_decided: bool) 
     flight software raised, in order."""
     world, flight, s, hover = trial.world, trial.flight, trial.summary, trial.hover
     probes = trial.probes
-    on_arms, on_hall, on_contacts, on_state, after_step = (hooks(probes, h) for h in Probe.HOOKS[:5])
+    on_arms, on_hall, on_contacts, on_state, after_step = (
+        hooks(probes, h) for h in ("on_arms", "on_hall", "on_contacts", "on_state", "on_step"))
     steps = int(round(trial.scenario.trials.duration_s / world.dt))
     prev_v, prev_t = None, 0.0
     sim_step, arms, compliant = trial.sim.step, world.arms, bool(world.arm_joints)

@@ -306,8 +306,8 @@ def check_axes(axes: list[Axis], runner: _Runner, trials: int) -> None:
     if len(set(fields)) != len(fields):
         raise ArqError(f"--vary: a field is given twice ({', '.join(fields)})")
     for a in axes:
-        for v in a.values:
-            load_scenario(runner.ref, {**runner.base_overrides, a.field: v}, runner.workspace)
+        for v in a.values:  # (loaded once: a one-axis envelope's cells are these scenarios)
+            runner.scenario_of({a.field: v})
     for combo in itertools.product(*(a.values for a in axes)):  # (every cell: its approach must arrive in time)
         runner.campaign(dict(zip(fields, combo)), trials)
 

@@ -9,8 +9,10 @@ import shutil
 
 import pytest
 
+from arq_bench.campaign import Engine, ResultStore
+from arq_bench.cli import main
 from arq_bench.errors import ArqError
-from arq_bench.rigs.run import Prototype, ScenarioCampaign
+from arq_bench.rigs.run import Prototype, ScenarioCampaign, TrialRequest, fly
 from arq_bench.rigs.scenario import load_scenario
 from arq_bench.workspace import MARKER, Workspace, packaged
 
@@ -31,15 +33,37 @@ def test_a_trial_request_arrives_with_the_same_scenario_prototype_and_params():
     assert [t.weight for t in campaign.trials] == [1.0, 0.0]  # (the recorded trial, which runs longest, first)
 
 
+def _changed(spec):
+    text = spec.read_text()
+    spec.write_text(text.replace('damping_n_s_m = { value = 15.0, source = "assumed", note = "oil damper',
+                                 'damping_n_s_m = { value = 16.0, source = "assumed", note = "oil damper', 1))
+
+
 def test_a_spec_file_changed_after_the_campaign_started_is_refused_in_the_worker(tmp_path):
+    """Unpickling never raises (an exception there kills a pool's worker, not its trial): the prototype
+    arrives refused, and flying it raises the one line."""
     (tmp_path / MARKER).write_text("")
     (tmp_path / "cad").mkdir()
     spec = tmp_path / "cad" / "arq.toml"
     shutil.copy(packaged().default_spec, spec)
     prototype = Prototype.of(Workspace(tmp_path), spec=spec)
-    sent = pickle.dumps(prototype)
-    text = spec.read_text()
-    spec.write_text(text.replace('damping_n_s_m = { value = 15.0, source = "assumed", note = "oil damper',
-                                 'damping_n_s_m = { value = 16.0, source = "assumed", note = "oil damper', 1))
+    sent = pickle.dumps(TrialRequest("0000", 1, load_scenario("wall_one_arm"), {}, prototype, {}))
+    _changed(spec)
+    got = pickle.loads(sent)
+    assert "changed since the campaign started" in got.prototype.refused
     with pytest.raises(ArqError, match="changed since the campaign started"):
-        pickle.loads(sent)
+        fly(got)
+    spec.unlink()
+    assert "no longer loads" in pickle.loads(sent).prototype.refused
+
+
+def test_a_changed_spec_is_stored_as_an_error_per_trial_and_the_pool_survives(tmp_path):
+    assert main(["init", str(tmp_path / "ws")]) == 0
+    ws = Workspace(tmp_path / "ws")
+    prototype = Prototype.of(ws)
+    campaign = ScenarioCampaign.of(load_scenario("wall_one_arm", {}, ws), {}, prototype, 3)
+    _changed(ws.spec_path(None))
+    with ResultStore(tmp_path / "results.sqlite") as store, Engine(workers=2, progress=False) as engine:
+        done = campaign.run(store, engine)
+    assert [t.outcome for t in done.trials] == ["error"] * 3
+    assert all("changed since the campaign started" in t.result["error"] for t in done.trials)

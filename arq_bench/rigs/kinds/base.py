@@ -87,7 +87,7 @@ class Rig:
     name: ClassVar[str] = ""
     """What a scenario names (``rig = "wall"``); a class without one is not a rig (a base)."""
     description: ClassVar[str] = ""
-    """One line: what the rig does to the robot (``arq-bench rig --help`` lists them)."""
+    """One line: what the rig does to the robot (``arq-bench rig list`` lists them)."""
     summary: ClassVar[type[TrialSummary]] = TrialSummary
     """The trial summary's class: a rig with figures of its own declares a subclass with them."""
     hover_start: ClassVar[bool] = True

@@ -9,8 +9,10 @@ the end of the cruise plus the approach's standoff. The rig adds one figure to t
 (:class:`CeilingSummary`): how far above the centre of mass the plate first touched.
 
 This module is the whole rig (with ``testbench/ceiling.toml``): the rig discovery
-(:func:`arq_bench.rigs.kinds.rig_classes`) finds it, and the trial, the CLI and the report ask
-it what they need.
+(:func:`arq_bench.rigs.kinds.rig_classes`) finds it, and the trial and the CLI ask it what they
+need (``rig run`` prints its trials' lines, ``rig list`` its description). The validation report
+aggregates the figures of the paper's rows only: a new rig's own summary fields are in its trials'
+JSON, not in the report's table.
 """
 
 from __future__ import annotations
