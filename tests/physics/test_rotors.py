@@ -224,3 +224,30 @@ def test_a_battery_that_cannot_hold_the_cap_is_refused_with_one_line(tmp_path):
                                         r"\(17.9 A\), where each motor needs 6.99 V, more than the battery holds"):
         load_spec(None, {"fidelity.motor_electrical": True, "rotors.battery_resistance_ohm": 0.1})
     load_spec(None, {"fidelity.motor_electrical": True, "rotors.battery_resistance_ohm": 0.05})
+
+
+@pytest.mark.parametrize("braking", [True, False])
+def test_the_written_out_electric_step_is_one_rotor_step_per_rotor_bit_for_bit(electric, braking):
+    """``ElectricRotors.step`` is :meth:`ElectricRotors._rotor` written out for the four rotors (the
+    physics rate), its wrench :meth:`Rotors._own_wrench`: the same bits, over commands that drive,
+    hold, coast (a current that would reverse) and stop."""
+    import dataclasses
+
+    import numpy as np
+
+    from arq_bench.physics.rotors import ElectricRotors
+
+    spec, model, motor = electric
+    motor = dataclasses.replace(motor, braking=braking)
+    rotors = ElectricRotors(model, motor, 1e-3, initial_thrust_n=PAPER_MASS_KG * G / 4)
+    rng = np.random.default_rng(3)
+    for n in range(400):
+        u = [0.0, 1.0, 0.5, 0.05] if n % 50 == 0 else rng.uniform(-0.1, 1.1, 4).tolist()
+        rotors.command(u)
+        before_w, duty, bus = list(rotors.omega), list(rotors._duty), rotors.bus_v
+        rotors.step()
+        expected = [rotors._rotor(w, d * bus) for w, d in zip(before_w, duty)]
+        assert rotors.omega == [w for w, _ in expected]
+        assert rotors.currents == [i for _, i in expected]
+        assert rotors.bus_v == motor.v_open_v - motor.r_battery_ohm * sum(d * i for d, (_, i) in zip(duty, expected))
+        assert rotors.wrench == rotors._own_wrench()
