@@ -105,7 +105,6 @@ class TrialSummary:
     first_impact_cage_force_n: float = 0.0  # peak cage load within FIRST_IMPACT_S of first contact
     floor_time_s: float | None = None  # first touch of the floor (a fall), from the start
     peak_deceleration_m_s2: float = 0.0
-    vehicle_speed_after_hit_m_s: float | None = None
     detected_by: str | None = None  # whose event was first: "hall", "imu", or the IMU as the Hall's fallback
     channel_faults: dict = field(default_factory=dict)  # Hall channels refused: arm -> first time, reason
     overload: str = ""

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from ...model.obstacles import HITTER_SIZE_M, hitter_urdf
 from ...onboard.supervisor import HoverReference
 from ...physics.world import Obstacle, World
+from ..outcome import TrialSummary
 from ..probes import Probe
 from .base import Rig, cage_reach
 
@@ -20,9 +22,17 @@ HIT_WINDOW_S = 0.6
 """The vehicle's speed after a hit is its peak within this time of the first contact."""
 
 
+@dataclass
+class HitSummary(TrialSummary):
+    """The hit's figure on top of every trial's (:class:`SpeedAfterHit` fills it)."""
+
+    vehicle_speed_after_hit_m_s: float | None = None  # the vehicle's peak speed within HIT_WINDOW_S of the hit
+
+
 class HitRig(Rig):
     name = "hit"
     description = "the robot hovers; a moving board hits it along a chosen body direction"
+    summary = HitSummary
 
     def build(self) -> None:
         c = self.scenario.conditions
