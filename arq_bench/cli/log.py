@@ -19,7 +19,8 @@ from ..logs.events import Thresholds, find_events
 from ..logs.mapping import QUANTITIES, Mapping, load_mapping, resolve
 from ..logs.read import GAP_PERIODS, Log, read_log
 from ..workspace import MARKER, current, find_root
-from .common import json_arg, project_arg
+from .args import check_output, output_dir, real, whole
+from .common import _prototype, _workspace, json_arg, project_arg, set_arg, spec_arg
 
 
 def _mapping(args) -> Mapping:
@@ -122,6 +123,83 @@ def cmd_events(args) -> int:
     return 0
 
 
+def _figure_text(value, unit: str) -> str:
+    if value is None:
+        return "-"
+    if unit == "s":
+        return f"{value * 1e3:.1f} ms"
+    return f"{value:.3f}" if unit == "" else f"{value:.2f} {unit}"
+
+
+def cmd_compare(args) -> int:
+    """``log compare``: the log's collision beside the bench's trial under its conditions
+    (:mod:`arq_bench.logs.compare`); the figure and the table's JSON into ``-o DIR``."""
+    from ..logs.compare import check_approach, compare_log, plot_comparison
+    from ..rigs.scenario import load_scenario, parse_override
+
+    ws = _workspace(args)
+    scenario = load_scenario(args.scenario, dict(parse_override(o) for o in args.set or []), ws)
+    check_approach(scenario)
+    prototype = _prototype(args, ws, scenario)
+    prototype.check_built(scenario.vehicle.variant, scenario)
+    log, mapping = _read(args)
+    out = check_output(args.out or ws.results_dir / f"compare-{Path(args.file).stem}-event{args.event}", "-o",
+                       folder=True)
+    cmp = compare_log(log, args.event, scenario, prototype.spec, mapping=mapping, mass_kg=args.mass, seed=args.seed,
+                      urdf_dir=prototype.urdf_dir)
+    data = cmp.as_dict()
+    out.mkdir(parents=True, exist_ok=True)
+    figure = plot_comparison(cmp, out / "compare.png")
+    data["figure"] = str(figure)
+    (out / "compare.json").write_text(json.dumps(data, indent=2) + "\n")
+    if args.json:
+        print(json.dumps(data, indent=2))
+        return 0
+    lc, bc, o = cmp.log_conditions, cmp.bench_conditions, cmp.overrides
+    print(f"{log.path}: event #{args.event}, a collision at {lc.t_contact_s:.3f} s "
+          f"(the normal from the {lc.normal_from}'s deceleration)")
+    print(f"  log:   approach {lc.speed_m_s:.3f} m/s at {lc.approach_angle_deg:+.1f} deg from the deceleration's "
+          f"direction, heading {lc.yaw_deg if lc.yaw_deg is not None else float('nan'):+.1f} deg from it")
+    print(f"  flown: {cmp.scenario} (seed {cmp.seed}, {cmp.mass_kg:.3f} kg): speed {o['conditions.speed_m_s']:.3f} m/s, "
+          f"approach_angle {o['conditions.approach_angle_deg']:+.2f} deg, yaw "
+          f"{o.get('conditions.yaw_deg', scenario.conditions.yaw_deg):+.2f} deg "
+          f"(the normal's bias {cmp.normal_bias_deg:+.2f} deg, from {len(cmp.normal_biases)} short trials)")
+    print(f"  bench: approach {bc.speed_m_s:.3f} m/s at {bc.approach_angle_deg:+.1f} deg from the deceleration's "
+          f"direction, heading {bc.yaw_deg if bc.yaw_deg is not None else float('nan'):+.1f} deg from it; "
+          f"outcome {cmp.outcome}")
+    print(f"  {'figure':<18} {'log':>11} {'bench':>11} {'bench-log':>11} {'relative':>9}   bench's own summary")
+    for r in data["figures"]:
+        rel = f"{r['relative'] * 100:+.1f} %" if r["relative"] is not None else "-"
+        diff = r["difference"]
+        dtext = "-" if diff is None else (f"{diff * 1e3:+.1f} ms" if r["unit"] == "s" else
+                                          f"{diff:+.3f}" if r["unit"] == "" else f"{diff:+.2f} {r['unit']}")
+        print(f"  {r['label']:<18} {_figure_text(r['log'], r['unit']):>11} {_figure_text(r['bench'], r['unit']):>11} "
+              f"{dtext:>11} {rel:>9}   {_figure_text(r['bench_summary'], r['unit'])}")
+    print(f"figure: {figure}")
+    return 0
+
+
+def _add_compare(lsub, parser_class) -> None:
+    p = lsub.add_parser("compare", help="fly the bench's trial under a log's collision (speed, approach angle, yaw, "
+                                        "mass) and put the two side by side: a figure and the paper's figures")
+    p.add_argument("file", metavar="FILE", help="a .ulg, a ROS 1 .bag, a ROS 2 bag (folder, .db3 or .mcap), a .csv")
+    p.add_argument("--event", required=True, type=whole(1), metavar="N", help="the collision's number in `log events`")
+    p.add_argument("--scenario", required=True, metavar="S",
+                   help="an approach scenario (a rig of wall, pole, unstructured) by name or path")
+    spec_arg(p, "the robot flown (and whose arm angles the log's C_B and Psi_B are computed with)")
+    p.add_argument("--mass", type=real(gt=0), metavar="KG",
+                   help="fly the spec's robot at this mass (its battery's mass changed; e.g. from `calibrate`)")
+    p.add_argument("--seed", type=whole(0), help="the trial's seed (default: the scenario's trials.seed)")
+    set_arg(p, "override a scenario field (e.g. trials.duration_s=4)")
+    p.add_argument("-o", "--out", type=output_dir, metavar="DIR",
+                   help="where compare.png and compare.json go (default: the workspace's results/compare-FILE-eventN)")
+    p.add_argument("--mapping", metavar="TOML", help="the mapping ([log.mapping] table; default: the "
+                                                     "workspace's arq-bench.toml, else the defaults)")
+    project_arg(p)
+    json_arg(p)
+    p.set_defaults(func=cmd_compare)
+
+
 def add_parser(sub, parser_class) -> None:
     """Add ``log`` and its sub-commands to the top-level sub-parsers."""
     log = sub.add_parser("log", help="a robot's log (PX4 ULog, ROS bag, CSV): its topics, channels and events")
@@ -138,3 +216,4 @@ def add_parser(sub, parser_class) -> None:
         project_arg(p)
         json_arg(p)
         p.set_defaults(func=func)
+    _add_compare(lsub, parser_class)

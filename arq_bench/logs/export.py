@@ -60,10 +60,11 @@ from ..onboard.messages import Mode
 from ..rigs.record import Recorder, Recording
 from ..rigs.run import StoredTrial, TrialRequest, fly
 from ..version import __version__
+from .read import Log, Topic
 
 __all__ = ["BOOT_OFFSET_S", "COLLISION_MSG", "COLLISION_MSGTYPE", "FORMATS", "HALL_MSG", "HALL_MSGTYPE",
            "ULOG_FORMATS", "export_trials", "frd_of_flu", "ned_of_enu", "quaternion_ned_frd", "typestore",
-           "write_bag", "write_log", "write_ulog"]
+           "log_of", "write_bag", "write_log", "write_ulog"]
 
 FORMATS = ("ulog", "mcap")
 """The log formats :func:`write_log` writes."""
@@ -308,6 +309,24 @@ def ulog_of(rec: Recording) -> ULog:
     for t, level, text in sorted(messages):
         ulog.logged_messages.append(ULog.MessageLogging(struct.pack("<BQ", level, int(_us(t))) + text.encode(), None))
     return ulog
+
+
+def log_of(rec: Recording, name: str = "(recording)") -> Log:
+    """The recording as the :class:`~arq_bench.logs.read.Log` its ULog reads back as
+    (``read_log(write_ulog(rec, path))``: the same topics, fields, frames and microsecond
+    clock), without the file and its float32 rounding: every value as the recording has it, in
+    float64. What :mod:`arq_bench.logs.compare` measures a bench trial on, so that the bench's
+    figures come from the very functions the robot's log is measured with."""
+    origin = int(_us(0.0))
+    topics = []
+    for topic, cols in _topics(rec).items():
+        ts = np.asarray(cols["timestamp"]).astype(np.int64)
+        n = ts.size
+        fields = {k: np.array(np.broadcast_to(np.asarray(v, dtype=np.float64), (n,)))
+                  for k, v in cols.items() if k != "timestamp"}
+        topics.append(Topic(topic, topic, 0, (ts - origin) * 1e-6, fields))
+    topics.sort(key=lambda x: (x.name, x.instance))
+    return Log(Path(name), "ulog", origin * 1e-6, tuple(topics))
 
 
 def write_ulog(rec: Recording, path: str | Path) -> Path:
