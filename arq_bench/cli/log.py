@@ -160,7 +160,8 @@ def cmd_compare(args) -> int:
           f"(the normal from the {lc.normal_from}'s deceleration)")
     print(f"  log:   approach {lc.speed_m_s:.3f} m/s at {lc.approach_angle_deg:+.1f} deg from the deceleration's "
           f"direction, heading {lc.yaw_deg if lc.yaw_deg is not None else float('nan'):+.1f} deg from it")
-    print(f"  flown: {cmp.scenario} (seed {cmp.seed}, {cmp.mass_kg:.3f} kg): speed {o['conditions.speed_m_s']:.3f} m/s, "
+    print(f"  flown: {cmp.scenario} (seed {cmp.seed}, {cmp.mass_kg:.3f} kg): "
+          f"speed {o['conditions.speed_m_s']:.3f} m/s, "
           f"approach_angle {o['conditions.approach_angle_deg']:+.2f} deg, yaw "
           f"{o.get('conditions.yaw_deg', scenario.conditions.yaw_deg):+.2f} deg "
           f"(the normal's bias {cmp.normal_bias_deg:+.2f} deg, from {len(cmp.normal_biases)} short trials)")

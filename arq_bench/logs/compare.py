@@ -46,13 +46,14 @@ from ..rigs.scenario import Scenario
 from ..rigs.trial import make_rig, planned_arrival_s, run_trial
 from ..spec import PrototypeSpec
 from ..uncertainty import Draw
-from .events import G, Event, _velocity, _window_mean, find_events
+from .events import Event, G, _velocity, _window_mean, find_events
 from .export import log_of
 from .mapping import Channel, Mapping, resolve, rotate
 from .read import Log
 
-__all__ = ["APPROACH_RIGS", "FIGURES", "CollisionFigures", "Comparison", "ContactConditions", "collision_event",
-           "bench_scenario", "check_approach", "collision_figures", "compare_log", "contact_conditions", "plot_comparison", "traces"]
+__all__ = ["APPROACH_RIGS", "FIGURES", "CollisionFigures", "Comparison", "ContactConditions", "bench_scenario",
+           "check_approach", "collision_event", "collision_figures", "compare_log", "contact_conditions",
+           "plot_comparison", "traces", "world_acceleration"]
 
 BEFORE_S = 0.3
 """The figure starts this long before the contact."""
@@ -445,7 +446,8 @@ def _battery_draw(spec: PrototypeSpec, mass_kg: float, variant: str) -> tuple[Dr
         raise ArqError(f"--mass: {spec.source_path} has no battery component to change the mass by")
     battery = spec.components[name].mass_kg + (mass_kg - nominal)
     if battery <= 0.0:
-        raise ArqError(f"--mass {mass_kg:g}: below the robot without its battery ({nominal - spec.components[name].mass_kg:.3f} kg)")
+        without = nominal - spec.components[name].mass_kg
+        raise ArqError(f"--mass {mass_kg:g}: below the robot without its battery ({without:.3f} kg)")
     return Draw(spec, {f"components.{name}.mass_kg": battery}), mass_kg
 
 
@@ -470,7 +472,8 @@ def bench_scenario(scenario: Scenario, cond: ContactConditions, spec: PrototypeS
     for value, lo, hi, what in ((speed, 0.0, 10.0, "approach speed"),
                                 (angle, -60.0, 60.0, "approach angle from the normal")):
         if not lo < value < hi:
-            raise ArqError(f"the log's {what}, {value:g}, is outside what the bench's approach flies ({lo:g} .. {hi:g})")
+            raise ArqError(f"the log's {what}, {value:g}, is outside what the bench's approach flies "
+                           f"({lo:g} .. {hi:g})")
     overrides = {"conditions.speed_m_s": speed, "conditions.approach_angle_deg": angle,
                  "variation.speed_rel": 0.0, "variation.yaw_deg": 0.0, "variation.lateral_m": 0.0}
     if cond.yaw_deg is not None:
