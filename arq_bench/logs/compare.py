@@ -187,7 +187,9 @@ def collision_event(events: list[Event], number: int, where: str = "the log") ->
         raise ArqError(f"--event {number}: {where} has {len(events)} events ({have})")
     event = events[number - 1]
     if event.kind != "collision":
-        raise ArqError(f"--event {number}: event #{number} of {where} is a {event.kind}, not a collision ({have})")
+        kind = event.kind.replace("_", " ")
+        raise ArqError(f"--event {number}: event #{number} of {where} is a{'n' if kind[0] in 'aeiou' else ''} {kind}, "
+                       f"not a collision ({have})")
     return event
 
 
