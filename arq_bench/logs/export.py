@@ -318,12 +318,19 @@ def log_of(rec: Recording, name: str = "(recording)") -> Log:
     float64. What :mod:`arq_bench.logs.compare` measures a bench trial on, so that the bench's
     figures come from the very functions the robot's log is measured with."""
     origin = int(_us(0.0))
+    ulog = ULog(None)
+    formats = {**ULOG_FORMATS, **_bench_formats(rec.arm_count)}
+    for fmt, text in formats.items():
+        ulog.message_formats[fmt] = ULog.MessageFormat(f"{fmt}:{text}".encode(), None)
     topics = []
-    for topic, cols in _topics(rec).items():
+    for msg_id, (topic, cols) in enumerate(_topics(rec).items()):
         ts = np.asarray(cols["timestamp"]).astype(np.int64)
         n = ts.size
-        fields = {k: np.array(np.broadcast_to(np.asarray(v, dtype=np.float64), (n,)))
-                  for k, v in cols.items() if k != "timestamp"}
+        # every field of the message's format, as the ULog has it (those the recording does not set: 0)
+        names = ULog._MessageAddLogged(struct.pack("<BH", 0, msg_id) + topic.encode(), None,
+                                       ulog.message_formats).dtype.names
+        fields = {k: np.array(np.broadcast_to(np.asarray(cols.get(k, 0.0), dtype=np.float64), (n,)))
+                  for k in names if k != "timestamp" and not k.startswith("_padding")}
         topics.append(Topic(topic, topic, 0, (ts - origin) * 1e-6, fields))
     topics.sort(key=lambda x: (x.name, x.instance))
     return Log(Path(name), "ulog", origin * 1e-6, tuple(topics))

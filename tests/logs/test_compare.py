@@ -75,13 +75,25 @@ def test_the_figures_of_the_ulog_are_the_recordings_to_float32(flown):
     assert f64.peak_deceleration_m_s2 == pytest.approx(s.peak_deceleration_m_s2, rel=0.01)
 
 
+def test_log_of_a_recording_is_its_ulog_read_back_in_float64(flown):
+    """:func:`log_of` gives the topics, fields and clock :func:`read_log` finds in the written ULog,
+    the values to the ULog's float32 (relative 6e-8; the times to the microsecond both have)."""
+    trial, path = flown
+    written, direct = read_log(path), log_of(trial.recording)
+    assert [(t.name, sorted(t.fields)) for t in direct.topics] == [(t.name, sorted(t.fields)) for t in written.topics]
+    for a, b in zip(direct.topics, written.topics):
+        assert np.array_equal(a.t, b.t), a.name
+        for k, v in a.fields.items():
+            np.testing.assert_allclose(b.fields[k], v, rtol=1e-7, atol=1e-30, equal_nan=True, err_msg=f"{a.name}.{k}")
+
+
 def test_compare_flies_back_the_speed_and_yaw_the_log_was_flown_at(same, flown):
     """The approach speed as the log shows it (its local position estimate's mean over 0.3 s before
     the contact) is 0.3 % below the commanded one (the robot still settling into its cruise); the
     short trials command the speed that shows the log's, which is the one flown within 0.1 % (the
-    same settling, at a speed 0.3 % different). The yaw and the approach angle: the deceleration's direction is off the wall's normal
-    by the cage's friction on the wall (about 6 degrees here), which the short trials find: within
-    0.5 deg of what was flown (the friction's share changes with the yaw by less)."""
+    same settling, at a speed 0.3 % different). The yaw and the approach angle: the deceleration's
+    direction is off the wall's normal by the cage's friction on the wall (about 7 degrees here),
+    which the short trials find: within 0.5 deg of what was flown."""
     o = same.overrides
     assert o["conditions.speed_m_s"] == pytest.approx(SPEED, rel=0.001)
     assert same.log_conditions.speed_m_s < SPEED * 0.999  # (what the log shows is not what was flown)
