@@ -123,12 +123,15 @@ def cmd_events(args) -> int:
     return 0
 
 
-def _figure_text(value, unit: str) -> str:
+def _figure_text(value, unit: str, figure: str, signed: bool = False) -> str:
     if value is None:
         return "-"
+    sign = "+" if signed else ""
+    if figure == "stop_time_s":
+        return f"{value * 1e3:{sign}.1f} ms"
     if unit == "s":
-        return f"{value * 1e3:.1f} ms"
-    return f"{value:.3f}" if unit == "" else f"{value:.2f} {unit}"
+        return f"{value:{sign}.3f} s"
+    return f"{value:{sign}.3f}" if unit == "" else f"{value:{sign}.2f} {unit}"
 
 
 def cmd_compare(args) -> int:
@@ -164,18 +167,18 @@ def cmd_compare(args) -> int:
           f"speed {o['conditions.speed_m_s']:.3f} m/s, "
           f"approach_angle {o['conditions.approach_angle_deg']:+.2f} deg, yaw "
           f"{o.get('conditions.yaw_deg', scenario.conditions.yaw_deg):+.2f} deg "
-          f"(the normal's bias {cmp.normal_bias_deg:+.2f} deg, from {len(cmp.normal_biases)} short trials)")
+          f"(the normal's bias {cmp.normal_bias_deg:+.2f} deg; {len(cmp.normal_biases)} short trials)")
     print(f"  bench: approach {bc.speed_m_s:.3f} m/s at {bc.approach_angle_deg:+.1f} deg from the deceleration's "
           f"direction, heading {bc.yaw_deg if bc.yaw_deg is not None else float('nan'):+.1f} deg from it; "
           f"outcome {cmp.outcome}")
     print(f"  {'figure':<18} {'log':>11} {'bench':>11} {'bench-log':>11} {'relative':>9}   bench's own summary")
     for r in data["figures"]:
         rel = f"{r['relative'] * 100:+.1f} %" if r["relative"] is not None else "-"
-        diff = r["difference"]
-        dtext = "-" if diff is None else (f"{diff * 1e3:+.1f} ms" if r["unit"] == "s" else
-                                          f"{diff:+.3f}" if r["unit"] == "" else f"{diff:+.2f} {r['unit']}")
-        print(f"  {r['label']:<18} {_figure_text(r['log'], r['unit']):>11} {_figure_text(r['bench'], r['unit']):>11} "
-              f"{dtext:>11} {rel:>9}   {_figure_text(r['bench_summary'], r['unit'])}")
+        f, u = r["figure"], r["unit"]
+        print(f"  {r['label']:<18} {_figure_text(r['log'], u, f):>11} {_figure_text(r['bench'], u, f):>11} "
+              f"{_figure_text(r['difference'], u, f, True):>11} {rel:>9}   {_figure_text(r['bench_summary'], u, f)}")
+    print("  largest d per arm: log " + " ".join(f"{d:.3f}" for d in cmp.log_figures.max_d)
+          + ", bench " + " ".join(f"{d:.3f}" for d in cmp.bench_figures.max_d))
     print(f"figure: {figure}")
     return 0
 

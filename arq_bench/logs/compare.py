@@ -461,13 +461,15 @@ def check_approach(scenario: Scenario) -> None:
 
 
 def bench_scenario(scenario: Scenario, cond: ContactConditions, spec: PrototypeSpec,
-                   normal_bias_deg: float = 0.0, speed_m_s: float | None = None) -> tuple[Scenario, dict]:
+                   normal_bias_deg: float = 0.0, speed_m_s: float | None = None,
+                   yaw_lag_deg: float = 0.0) -> tuple[Scenario, dict]:
     """The scenario flown under the log's conditions, and the overrides that make it; ArqError for a
     rig that is not an approach or a condition outside what the scenario can fly.
 
     ``normal_bias_deg``: how far the measured normal's azimuth is counter-clockwise of the true
     normal's; the approach angle and the yaw, both measured from the normal, are that much larger.
-    ``speed_m_s``: the speed to command (default: the log's approach speed)."""
+    ``speed_m_s``: the speed to command (default: the log's approach speed); ``yaw_lag_deg``: added
+    to the yaw commanded (the yaw loop's lag behind it at contact)."""
     check_approach(scenario)
     angle = round(cond.approach_angle_deg + normal_bias_deg, 3)
     speed = round(cond.speed_m_s if speed_m_s is None else speed_m_s, 4)
@@ -483,7 +485,7 @@ def bench_scenario(scenario: Scenario, cond: ContactConditions, spec: PrototypeS
         # conditions.yaw_deg: the heading of the rig at yaw 0, with the normal along +x, is taken off the log's.
         zero = _with(scenario, {**overrides, "conditions.yaw_deg": 0.0})
         rig_yaw = math.degrees(make_rig(zero, 0, spec, draw_variation(zero, None)).yaw)
-        overrides["conditions.yaw_deg"] = round(_wrap_deg(cond.yaw_deg + normal_bias_deg - rig_yaw), 3)
+        overrides["conditions.yaw_deg"] = round(_wrap_deg(cond.yaw_deg + normal_bias_deg + yaw_lag_deg - rig_yaw), 3)
     return _with(scenario, overrides), overrides
 
 
@@ -497,9 +499,10 @@ def _with(scenario: Scenario, overrides: dict) -> Scenario:
 
 
 NORMAL_ITERATIONS = 4
-"""At most this many short trials find the normal's bias (:func:`compare_log`)."""
+"""At most this many short trials find the normal's bias, the speed and the yaw to command (:func:`compare_log`)."""
 NORMAL_CONVERGED_DEG = 0.1
-"""... and they stop when it changes by less than this."""
+"""... and they stop when the bias changes by less than this (and the heading the trial shows is
+within it of the log's, the speed within :data:`SPEED_CONVERGED`)."""
 SPEED_CONVERGED = 2e-4
 """... and the approach speed the short trial shows is within this fraction of the log's (one 500 Hz
 IMU sample's worth of a 0.3 s mean is 0.7 %: well under it)."""
@@ -580,21 +583,28 @@ def compare_log(log: Log, event_number: int, scenario: Scenario, spec: Prototype
     seed = flown.trials.seed if seed is None else int(seed)
     # The fixed point bias = found(bias), by the secant on found(bias) - bias (found changes with the
     # bias by about half as much: plain iteration would halve the error each trial, the secant settles in 3).
-    bias, biases, last, speed = 0.0, [], None, cond.speed_m_s
+    # With it, the speed and the heading are commanded so that the trial shows the log's: the speed
+    # measured is the commanded one less the settling into the cruise, the heading at contact the
+    # commanded yaw less the yaw loop's lag (each a few tenths, nearly the same from one trial to the next).
+    bias, biases, last, speed, turn = 0.0, [], None, cond.speed_m_s, 0.0
     for _ in range(NORMAL_ITERATIONS):
         short_s = planned_arrival_s(flown, spec, draw_variation(flown, None), urdf_dir) + SHORT_AFTER_S
         short = _with(flown, {"trials.duration_s": min(flown.trials.duration_s, short_s)})
         trial = _fly(short, seed, spec, draw, urdf_dir)
-        found = trial.normal_bias_deg
+        found, shown = trial.normal_bias_deg, trial.conditions
         biases.append((bias, found))
-        # The speed measured as the log's was, against the speed commanded: commanded so that it shows the log's.
-        speed *= cond.speed_m_s / trial.conditions.speed_m_s
-        speed_off = abs(trial.conditions.speed_m_s - cond.speed_m_s) / cond.speed_m_s
-        if abs(found - bias) < NORMAL_CONVERGED_DEG:
-            if speed_off > SPEED_CONVERGED:
-                flown, overrides = bench_scenario(scenario, cond, spec, bias, speed)
-            break
+        speed *= cond.speed_m_s / shown.speed_m_s
+        lag = 0.0
+        if cond.yaw_deg is not None and shown.yaw_deg is not None:  # (the normal's share is in both: it cancels)
+            lag = _wrap_deg((cond.yaw_deg - shown.yaw_deg) - (cond.approach_angle_deg - shown.approach_angle_deg))
+            turn += lag
+        settled = (abs(shown.speed_m_s - cond.speed_m_s) <= SPEED_CONVERGED * cond.speed_m_s
+                   and abs(lag) < NORMAL_CONVERGED_DEG)
         step = found - bias
+        if abs(step) < NORMAL_CONVERGED_DEG:
+            if not settled:
+                flown, overrides = bench_scenario(scenario, cond, spec, bias, speed, turn)
+            break
         if last is not None and abs(step - last[1]) > 1e-6:
             slope = (step - last[1]) / (bias - last[0])
             new = bias - step / slope if slope < 0 else found
@@ -602,7 +612,7 @@ def compare_log(log: Log, event_number: int, scenario: Scenario, spec: Prototype
             new = found
         last = (bias, step)
         bias = round(max(-30.0, min(30.0, new)), 3)
-        flown, overrides = bench_scenario(scenario, cond, spec, bias, speed)
+        flown, overrides = bench_scenario(scenario, cond, spec, bias, speed, turn)
     bench = _fly(flown, seed, spec, draw, urdf_dir)
     angles = [math.radians(a) for a in spec.geometry.arm_angles_deg]
     return Comparison(str(log.path), event_number, cond, bench.conditions, flown.name or flown.rig, overrides, seed,
