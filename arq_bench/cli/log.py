@@ -167,7 +167,8 @@ def cmd_compare(args) -> int:
           f"speed {o['conditions.speed_m_s']:.3f} m/s, "
           f"approach_angle {o['conditions.approach_angle_deg']:+.2f} deg, yaw "
           f"{o.get('conditions.yaw_deg', scenario.conditions.yaw_deg):+.2f} deg "
-          f"(the normal's bias {cmp.normal_bias_deg:+.2f} deg; {len(cmp.normal_biases)} short trials)")
+          f"(the normal's bias {cmp.normal_bias_deg:+.2f} deg; {len(cmp.normal_biases)} short "
+          f"trial{'s' if len(cmp.normal_biases) != 1 else ''})")
     print(f"  bench: approach {bc.speed_m_s:.3f} m/s at {bc.approach_angle_deg:+.1f} deg from the deceleration's "
           f"direction, heading {bc.yaw_deg if bc.yaw_deg is not None else float('nan'):+.1f} deg from it; "
           f"outcome {cmp.outcome}")
