@@ -20,7 +20,7 @@ from ..logs.mapping import QUANTITIES, Mapping, load_mapping, resolve
 from ..logs.read import GAP_PERIODS, Log, read_log
 from ..workspace import MARKER, current, find_root
 from .args import check_output, output_dir, real, whole
-from .common import _prototype, _workspace, json_arg, project_arg, set_arg, spec_arg
+from .common import _prototype, _rel, _workspace, json_arg, project_arg, set_arg, spec_arg
 
 
 def _mapping(args) -> Mapping:
@@ -180,7 +180,7 @@ def cmd_compare(args) -> int:
               f"{_figure_text(r['difference'], u, f, True):>11} {rel:>9}   {_figure_text(r['bench_summary'], u, f)}")
     print("  largest d per arm: log " + " ".join(f"{d:.3f}" for d in cmp.log_figures.max_d)
           + ", bench " + " ".join(f"{d:.3f}" for d in cmp.bench_figures.max_d))
-    print(f"figure: {figure}")
+    print(f"figure: {_rel(figure)}")
     return 0
 
 
