@@ -131,7 +131,7 @@ def test_the_same_spec_gives_differences_near_zero(same):
 
 def test_a_heavier_robot_stops_later_compresses_further_and_decelerates_less(same, flown):
     """The same log against the spec's robot 0.3 kg heavier (its battery's mass): at the same
-    approach, the bench (checked: 1.72 kg at 2.2 m/s stops 4 ms later, C_B +0.065, peak -11 %) moves
+    approach, the bench (checked: 1.72 kg here stops 3.7 ms later, C_B +0.08, peak -9 %) moves
     each figure well beyond the same-spec differences above, the stop time as sqrt(m / k) would.
     The peak falls only while the arm does not reach its stroke's end (d 0.82 here): at 2.64 m/s the
     heavier robot's arm bottoms (d 1.0) and the hard stop raises the peak instead (docs/logs.md)."""
