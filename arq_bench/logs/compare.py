@@ -14,7 +14,9 @@ events`` numbers them) and an approach scenario (a rig of :data:`APPROACH_RIGS`)
    ``conditions.yaw_deg``, every ``variation`` zeroed) and a :class:`~arq_bench.rigs.record.Recorder`,
    the robot of the spec, or of the spec with the battery's mass changed so that the robot weighs
    ``mass_kg`` (a :class:`~arq_bench.uncertainty.Draw`: the software stays configured from the
-   spec, as the robot's was);
+   spec, as the robot's was); the normal taken from the deceleration is off the true one by the
+   friction's share of the impulse, so short trials first find that bias (and the speed and yaw
+   to command so that the trial shows the log's speed and heading): :func:`compare_log`;
 3. measures both with the same functions: the bench's recording is turned into the log its
    ULog would read back as (:func:`arq_bench.logs.export.log_of`, in float64), and the log and
    it each go through :func:`~arq_bench.logs.mapping.resolve`, :func:`~arq_bench.logs.events.find_events`,
@@ -43,7 +45,7 @@ from ..rigs.kinds import rig_classes
 from ..rigs.kinds.base import ApproachRig, draw_variation
 from ..rigs.record import Recorder
 from ..rigs.scenario import Scenario
-from ..rigs.trial import make_rig, planned_arrival_s, run_trial
+from ..rigs.trial import TrialResult, make_rig, planned_arrival_s, run_trial
 from ..spec import PrototypeSpec
 from ..uncertainty import Draw
 from .events import Event, G, _velocity, _window_mean, find_events
@@ -512,7 +514,9 @@ SHORT_AFTER_S = 0.6
 
 @dataclass(frozen=True)
 class _BenchTrial:
-    result: object
+    """One bench trial flown by :func:`compare_log`, measured as a log."""
+
+    result: TrialResult
     log: Log
     channels: dict
     events: list
