@@ -226,9 +226,9 @@ MESH_CASES = [
     ("inside_out", _inside_out, "", " encloses a negative volume (-6.74e-05 m^3): its triangles face inwards"),
 ]
 MESH_READERS = (("urdf", "build"), ("springs", "size"), ("springs", "verify"), ("springs", "identify"),
-                ("rig", "run"), ("validate", "--quick"))
-"""The commands that draw the parts themselves: the springs need the model's masses, and a command that
-flies checks the [reference] figures and the control loops against the sum of the parts before it
+                ("rig", "run"), ("validate", "--quick"), ("calibrate", "--log"))
+"""The commands that draw the parts themselves: the springs and a calibration need the model's masses, and a
+command that flies checks the [reference] figures and the control loops against the sum of the parts before it
 looks for a URDF; the others show a URDF, which `urdf build` refuses to make from such a mesh."""
 
 

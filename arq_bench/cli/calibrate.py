@@ -35,6 +35,7 @@ def _fmt(x: float, unc: float | None = None) -> str:
 
 
 def _spec_for(args):
+    from ..model.assembly import vehicle_mass_properties
     from ..spec import load_spec
 
     ws = _workspace(args)
@@ -47,7 +48,11 @@ def _spec_for(args):
         if home is not None:
             home.check_writable(f"calibrate --write {path}")
         check_output(path, "calibrate --write")
-    return path, load_spec(path)
+    spec = load_spec(path)
+    # The hover's mass and thrust are the sum of the spec's parts: refuse (one line) parts that do not
+    # make a solid, as every command that draws them does, before any log is read.
+    vehicle_mass_properties(spec)
+    return path, spec
 
 
 def cmd_calibrate(args) -> int:

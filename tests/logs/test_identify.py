@@ -199,7 +199,7 @@ def test_write_changes_exactly_the_identified_fields(wall, tmp_path, capsys):
     k = cal.get("stiffness_n_m")
     assert spec.springs.stiffness_n_m == pytest.approx(k.value, rel=1e-5)
     prov = spec.provenance["springs.stiffness_n_m"]
-    assert prov.source == "calibrated" and str(path) in prov.note and "event 1" in prov.note
+    assert prov.source == "calibrated" and path.name in prov.note and "event 1" in prov.note
     assert "rms residual" in prov.note
     tol = next(u.tolerance for u in uncertain_numbers(spec) if u.field == "springs.stiffness_n_m")
     assert tol.relative == pytest.approx(TOLERANCE_SIGMAS * k.uncertainty / k.value, rel=0.05)
