@@ -27,6 +27,14 @@ inertia and rotor constants, :meth:`arq_bench.physics.world.World.model_mass_pro
 real robot's software is configured from its model; the bench calibration of the Hall chain is
 measured on the drawn robot, as it would be on a real one.
 
+A drawn robot is a built one, not a design: it is checked like any spec (bounds, plausible ranges,
+the checks across fields: one that could not be built refuses the campaign, naming its seed), but
+for the one margin a design must keep and a built robot has or has not, the Hall chain's tared rest
+reading below the threshold (:meth:`arq_bench.parts.hall.HallFigures.problem`; the nominal spec is
+refused for it). Such a robot is flown, as the real one from that batch would be, and its trial
+records what its detector does (``false_detection`` when it fires before any contact,
+:mod:`arq_bench.rigs.outcome`).
+
 A :class:`Draw` may also be given its numbers (``values``), as the sensitivity study sets them
 at its sample points.
 """
@@ -301,7 +309,8 @@ class Draw:
     def spec(self) -> PrototypeSpec:
         """The spec of the robot flown: the nominal one with every number drawn for the robot in it
         (an arm's own numbers, :attr:`arm_values`, at their nominal values: :attr:`arm_specs` has
-        them), checked like any spec (bounds, plausible ranges, the checks across fields)."""
+        them), checked like any spec (bounds, plausible ranges, the checks across fields) as a robot
+        as built (the Hall chain's rest-reading margin left out: module docstring)."""
         path = self.nominal.source_path
         if load_spec(path, dict(self.base_overrides)).canonical_json != self.nominal.canonical_json:
             raise ArqError(f"{path}: a draw is made of the spec as its file and its overrides say (it was loaded "
@@ -323,7 +332,7 @@ class Draw:
         overrides = {**dict(self.base_overrides),
                      **{k: list(v) if isinstance(v, tuple) else v for k, v in values.items()}}
         try:
-            return load_spec(self.nominal.source_path, overrides)
+            return load_spec(self.nominal.source_path, overrides, as_built=True)
         except ArqError as exc:
             raise ArqError(f"{what} does not fit together ({exc}); narrow the tolerances of the numbers "
                            "it names") from None
@@ -377,7 +386,8 @@ def check_drawn_robots(spec: PrototypeSpec, seeds, base_overrides: Mapping[str, 
                        parts_alike: bool = False) -> None:
     """Refuse (one line, naming the seed) a campaign under uncertainty one of whose trials would fly
     a robot that does not fit together (a check across fields fails for its draw, or for one of its
-    arms'), before any of them runs; each seed is checked once per process. ``base_overrides``:
+    arms'; not the Hall chain's rest-reading margin: such a robot is flown, module docstring), before
+    any of them runs; each seed is checked once per process. ``base_overrides``:
     those ``spec`` was loaded with; ``parts_alike``: the arms' parts drawn alike."""
     key = (SpecContent.of(spec), repr(sorted((base_overrides or {}).items())), parts_alike)
     if key not in _CHECKED:

@@ -380,14 +380,19 @@ class HallFigures:
     def as_dict(self) -> dict:
         return asdict(self)
 
-    def problem(self) -> str:
-        """Why the chain cannot be flown, in one line ("" when it can)."""
+    def problem(self, rest_margin: bool = True) -> str:
+        """Why the chain cannot be flown, in one line ("" when it can).
+
+        ``rest_margin`` False leaves out the rest reading's margin below the threshold (a robot as
+        built, a draw of a design's tolerances: its rest reading is what it is, and its trial shows
+        whether its detector fires at rest, a false detection); a chain that saturates, or that no
+        compression takes above the threshold, is refused still."""
         fix = ("a larger magnet (dimensions.magnet_radius_m, magnet_thickness_m, hall.magnet_remanence_t), "
                "a smaller geometry.hall_gap_at_full_stroke_m or a shorter geometry.stroke_m")
         if self.saturation:
             return (f"{self.saturation}: the chain reads the rail, not the arm; a weaker magnet, a larger "
                     "geometry.hall_gap_at_full_stroke_m or a less sensitive sensor (hall.sensitivity_v_per_t)")
-        if self.margin <= 0:
+        if rest_margin and self.margin <= 0:
             return (f"at rest, tared in hover, one arm reads d up to {self.rest_d_worst:.3f} "
                     f"({self.rest_counts_worst:.0f} counts above its zero with its rest anywhere within its count: "
                     f"the motors' ripple is {self.ripple_flight_counts:.2f} counts at the PWM cap's speed, the noise "

@@ -16,6 +16,9 @@ hover-again time is when that hover began, from the first contact.
 The outcome names the first thing that went wrong, in this order:
 
     overload    a hard-stop or cage load above its limit
+    false_detection  a collision detected before any contact (and before any fall): the detector
+                fired with nothing touching, e.g. a drawn robot whose tared Hall rest reading is
+                over the threshold (:mod:`arq_bench.uncertainty`); a failure
     undetected  in contact, but no collision was detected (before any fall: a collision missed
                 that then made the robot fall is undetected, with the C_B it did read,
                 ``contact_intensity``, not a floor impact's)
@@ -48,6 +51,7 @@ class Outcome(str, Enum):
     __format__ = str.__format__
 
     OVERLOAD = "overload"
+    FALSE_DETECTION = "false_detection"
     UNDETECTED = "undetected"
     FELL = "fell"
     NO_CONTACT = "no_contact"
@@ -228,6 +232,8 @@ def classify(s: TrialSummary, limits: Limits) -> Outcome:
         return Outcome.OVERLOAD
     if not s.sustains_flight:
         return Outcome.SURVIVED
+    if s.detection_time_s is not None and (s.contact_time_s is None or s.detection_time_s < s.contact_time_s):
+        return Outcome.FALSE_DETECTION
     if s.contact_time_s is not None and s.detection_time_s is None:
         return Outcome.UNDETECTED  # (not detected before any fall: the fall is its consequence)
     if s.touched_floor or s.max_tilt_deg > limits.max_tilt_deg:

@@ -12,6 +12,7 @@ spec's own numbers.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable, Iterator
 
@@ -35,9 +36,15 @@ ALLOCATION_RCOND = 1e-6
 cannot set thrust, roll, pitch and yaw independently."""
 
 
-def check_consistency(spec: PrototypeSpec) -> None:
-    """Refuse (``FieldError``) a spec whose fields do not fit together; the first misfit is named."""
-    for check in (_arm_layout, _cage_encloses_propeller, _parts_named, _hall_chain, _hall_design, _dimensions,
+def check_consistency(spec: PrototypeSpec, as_built: bool = False) -> None:
+    """Refuse (``FieldError``) a spec whose fields do not fit together; the first misfit is named.
+
+    ``as_built``: the spec is of a robot as built (a draw of a design's tolerances), not a design:
+    the one margin a design must keep and a built robot simply has or has not (the Hall chain's
+    rest reading below the threshold, :meth:`arq_bench.parts.hall.HallFigures.problem`) is left
+    out; every other check stands."""
+    hall_design = functools.partial(_hall_design, rest_margin=not as_built)
+    for check in (_arm_layout, _cage_encloses_propeller, _parts_named, _hall_chain, hall_design, _dimensions,
                   _battery_count, _thrust, _arm_directions, _propellers_apart, _cages_apart, _spins,
                   _cage_covers_propeller, _components_in_frame, _rates, _springs, _reference, _lift):
         check(spec)
@@ -140,11 +147,11 @@ def hall_design_figures(spec: PrototypeSpec):
                         relative_tolerance(spec, "hall.quiescent_fraction"))
 
 
-def _hall_design(spec: PrototypeSpec) -> None:
-    """A chain that cannot tell an arm at rest from a push, that saturates, or that no compression
-    within the stroke takes above the threshold, is refused (:mod:`arq_bench.parts.hall`: what the
-    tare removes and what remains)."""
-    problem = hall_design_figures(spec).problem()
+def _hall_design(spec: PrototypeSpec, rest_margin: bool = True) -> None:
+    """A chain that cannot tell an arm at rest from a push (unless ``rest_margin`` is False: a robot
+    as built), that saturates, or that no compression within the stroke takes above the threshold,
+    is refused (:mod:`arq_bench.parts.hall`: what the tare removes and what remains)."""
+    problem = hall_design_figures(spec).problem(rest_margin)
     if problem:
         raise FieldError("hall", problem)
 

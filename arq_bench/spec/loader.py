@@ -53,7 +53,8 @@ class SpecError(ArqError):
     """A prototype spec that cannot be used; the message names the file and the field."""
 
 
-def load_spec(path: str | Path | None = None, overrides: dict[str, Any] | None = None) -> PrototypeSpec:
+def load_spec(path: str | Path | None = None, overrides: dict[str, Any] | None = None,
+              as_built: bool = False) -> PrototypeSpec:
     """Read, validate and freeze a prototype spec.
 
     Parameters
@@ -67,6 +68,11 @@ def load_spec(path: str | Path | None = None, overrides: dict[str, Any] | None =
         ``assumed`` with the note "command-line override"; its reason to go beyond the plausible
         range is kept, and so is its spread: the file's tolerance (written, or the default of the
         file's source), fitted to the field's range around the new value when drawn.
+    as_built
+        The spec is of a robot as built, a draw of a design's tolerances (:mod:`arq_bench.uncertainty`),
+        not a design: the checks across fields stand but for the Hall chain's rest-reading margin
+        (:func:`~arq_bench.spec.consistency.check_consistency`): a built robot whose tared rest
+        reading is over the threshold is flown, and its trial records what its detector does.
 
     Returns
     -------
@@ -83,11 +89,11 @@ def load_spec(path: str | Path | None = None, overrides: dict[str, Any] | None =
         text = read_text(path)
     except ArqError as exc:
         raise SpecError(str(exc)) from None
-    key = (str(path.resolve()), text, json.dumps(overrides or {}, sort_keys=True, default=repr))
+    key = (str(path.resolve()), text, json.dumps(overrides or {}, sort_keys=True, default=repr), as_built)
     if key not in _LOADED:  # the same file text and overrides: the same (frozen) spec, not parsed again
         if len(_LOADED) >= 64:
             _LOADED.clear()
-        _LOADED[key] = _load(path, text, overrides)
+        _LOADED[key] = _load(path, text, overrides, as_built)
     return _LOADED[key]
 
 
@@ -108,7 +114,7 @@ def _hints(cls: type) -> dict:
     return typing.get_type_hints(cls)
 
 
-def _load(path: Path, text: str, overrides: dict[str, Any] | None) -> PrototypeSpec:
+def _load(path: Path, text: str, overrides: dict[str, Any] | None, as_built: bool = False) -> PrototypeSpec:
     raw = copy.deepcopy(_parsed(path, text))
     for dotted, value in (overrides or {}).items():
         _apply_override(raw, dotted, value, path)
@@ -122,7 +128,7 @@ def _load(path: Path, text: str, overrides: dict[str, Any] | None) -> PrototypeS
             canonical_json=json.dumps(_values_only(raw), sort_keys=True, separators=(",", ":")),
         )
         check_inputs(spec)
-        check_consistency(spec)
+        check_consistency(spec, as_built)
         spec = _with_cage(spec)
     except FieldError as exc:
         raise SpecError(f"{path}: {exc.where}: {exc.reason}") from None

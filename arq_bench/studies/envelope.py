@@ -133,6 +133,8 @@ def limiting_quantity(outcome: str, summary: dict, criterion: dict) -> str | Non
         if summary.get("max_tilt_deg", 0.0) > criterion["max_tilt_deg"]:
             return "tilt"
         return "floor"
+    if outcome == Outcome.FALSE_DETECTION:
+        return "false detection"
     if outcome == Outcome.ERROR:
         return Outcome.ERROR
     return outcome  # undetected, stuck, no_contact
@@ -502,7 +504,8 @@ def write_envelope(env: Envelope, out_dir: Path) -> list[Path]:
 
 
 CAUSE_MARKS = {"hard-stop load": "H", "cage load": "C", "tilt": "T", "floor": "F", Outcome.STUCK: "S",
-               Outcome.UNDETECTED: "U", Outcome.NO_CONTACT: "N", Outcome.ERROR: "E"}
+               Outcome.UNDETECTED: "U", Outcome.NO_CONTACT: "N", "false detection": "D",
+               Outcome.ERROR: "E"}
 """The letter a cell's limiting quantity is labelled with in the figure."""
 
 
