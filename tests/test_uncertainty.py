@@ -14,7 +14,8 @@ from arq_bench.cli import main
 from arq_bench.errors import ArqError
 from arq_bench.spec import SpecError, load_spec
 from arq_bench.spec.tolerance import DEFAULT_POSITION_TOLERANCE_M, DEFAULT_TOLERANCE, default_tolerance
-from arq_bench.uncertainty import Draw, check_drawable, draw_values, number, trial_draw, uncertain_numbers
+from arq_bench.uncertainty import (Draw, check_drawable, check_drawn_robots, draw_values, drawn_robot, number, trial_draw,
+                                   uncertain_numbers)
 
 
 @pytest.fixture(scope="module")
@@ -226,3 +227,34 @@ def test_an_overridden_number_keeps_the_files_tolerance(tmp_path):
     check_drawable(edge)
     for seed in range(20):
         _ = Draw(edge, draw_values(edge, seed)).spec
+
+
+SEED_OVER_THE_REST_MARGIN = 4303219638442704519
+"""A seed whose drawn robot (the packaged ARQ, each arm its own parts) has two arms whose tared Hall
+rest reading is over the design's margin (arms 1 and 2: d 0.115 and more at rest, the worst position
+of the rest within its count, above the threshold 0.1): the real robot of that batch would fly."""
+
+
+def _plain(values):
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in values.items()}
+
+
+def test_a_drawn_robot_over_only_the_hall_rest_margin_is_flown_and_the_same_numbers_as_a_design_are_refused(spec):
+    values, arms = drawn_robot(spec, SEED_OVER_THE_REST_MARGIN)
+    with pytest.raises(SpecError, match="hall: at rest, tared in hover, one arm reads d up to 0.1"):
+        load_spec(spec.source_path, {**_plain(values), **_plain(arms[0])})  # as a design: refused
+    check_drawn_robots(spec, [SEED_OVER_THE_REST_MARGIN])  # as built: no refusal
+    draw = Draw(spec, values, {}, arms)
+    assert draw.arm_specs[0].hall.sensitivity_v_per_t == arms[0]["hall.sensitivity_v_per_t"]
+
+
+def test_a_drawn_robot_failing_another_hall_check_is_still_refused(spec):
+    # A swing that ends below the rest output: the chain reads its rail at rest, no robot of it reads
+    # the arm (not a margin, a misfit).
+    with pytest.raises(ArqError, match="the drawn robot does not fit together .* at rest the sensor's output"):
+        _ = Draw(spec, {"hall.output_max_v": 2.52}).spec
+    # The margin alone, set (a sensitivity study's point): flown as built, refused as a design.
+    weak = {"hall.sensitivity_v_per_t": 3.0}
+    assert Draw(spec, weak).spec.hall.sensitivity_v_per_t == 3.0
+    with pytest.raises(SpecError, match="not below detection.threshold"):
+        load_spec(overrides=weak)
