@@ -47,8 +47,21 @@ def test_detected_but_not_hovering_again_is_stuck():
 
 
 def test_a_trial_that_never_reached_the_obstacle_is_not_a_success():
-    assert classify(flown(contact_time_s=None), LIMITS) == "no_contact"
+    assert classify(flown(contact_time_s=None, detection_time_s=None), LIMITS) == "no_contact"
     assert not succeeded("no_contact")
+
+
+def test_a_detection_before_any_contact_is_a_false_detection_and_a_failure():
+    assert classify(flown(detection_time_s=0.07, contact_time_s=None, hover_again_s=None), LIMITS) == \
+        "false_detection"
+    # The detector fired on the approach, before the robot touched the wall it then hit and recovered from.
+    assert classify(flown(detection_time_s=1.99), LIMITS) == "false_detection"
+    assert classify(flown(detection_time_s=2.0), LIMITS) == "recovered"  # (at the contact: not before it)
+    assert not succeeded("false_detection")
+    # An overload is still named first; the drop is judged on surviving alone.
+    assert classify(flown(detection_time_s=1.0, peak_cage_force_n=520.0), LIMITS) == "overload"
+    assert classify(DropSummary(rig="drop", seed=0, contact_time_s=0.6, detection_time_s=0.1), LIMITS) == \
+        "survived"
 
 
 def test_the_drop_succeeds_by_surviving_the_floor():

@@ -53,6 +53,7 @@ def test_a_failure_is_named_by_what_limited_it():
     assert limiting_quantity("fell", {"max_tilt_deg": 91.0}, crit) == "tilt"
     assert limiting_quantity("fell", {"max_tilt_deg": 20.0}, crit) == "floor"
     assert limiting_quantity("stuck", {}, crit) == "stuck"
+    assert limiting_quantity("false_detection", {}, crit) == "false detection"
 
 
 def test_a_cell_meets_the_target_only_when_its_wilson_lower_bound_does():
