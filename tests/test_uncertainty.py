@@ -14,8 +14,16 @@ from arq_bench.cli import main
 from arq_bench.errors import ArqError
 from arq_bench.spec import SpecError, load_spec
 from arq_bench.spec.tolerance import DEFAULT_POSITION_TOLERANCE_M, DEFAULT_TOLERANCE, default_tolerance
-from arq_bench.uncertainty import (Draw, check_drawable, check_drawn_robots, draw_values, drawn_robot, number, trial_draw,
-                                   uncertain_numbers)
+from arq_bench.uncertainty import (
+    Draw,
+    check_drawable,
+    check_drawn_robots,
+    draw_values,
+    drawn_robot,
+    number,
+    trial_draw,
+    uncertain_numbers,
+)
 
 
 @pytest.fixture(scope="module")
