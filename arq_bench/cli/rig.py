@@ -181,19 +181,25 @@ def _fail_under(records: list[StoredTrial], rate: float | None) -> int:
 
 
 def no_contact_note(records: list[StoredTrial], planned_contact) -> str | None:
-    """One line when every trial of a campaign ended ``no_contact`` (the robot never touched the
-    obstacle), with what that usually means; None otherwise. ``planned_contact(variation)``: when
-    a trial's approach was planned to reach the obstacle (s), to tell a detection before it."""
+    """One line when no trial of a campaign touched the obstacle (each ended ``no_contact``, or
+    ``false_detection`` with no contact at all), with what that usually means; None otherwise.
+    ``planned_contact(variation)``: when a trial's approach was planned to reach the obstacle (s), to
+    tell a detection before it."""
     from ..rigs.outcome import Outcome
 
-    if not records or any(r.outcome != Outcome.NO_CONTACT for r in records):
+    def untouched(r: StoredTrial) -> bool:
+        return r.outcome == Outcome.NO_CONTACT or (r.outcome == Outcome.FALSE_DETECTION
+                                                   and r.summary.get("contact_time_s") is None)
+
+    if not records or not all(untouched(r) for r in records):
         return None
     early = []
     for r in records:
         t = r.summary.get("detection_time_s")
         if t is not None:
             early.append((t, planned_contact(r.variation)))
-    text = (f"every trial ({len(records)}/{len(records)}) ended without touching the obstacle (no_contact): "
+    text = (f"every trial ({len(records)}/{len(records)}) ended without touching the obstacle "
+            f"({' or '.join(sorted({str(r.outcome) for r in records}))}): "
             "the robot never reached it, so nothing here measures a collision")
     if early:
         first = min(early)

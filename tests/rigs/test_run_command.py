@@ -85,3 +85,11 @@ def test_the_note_names_a_false_detection_before_the_planned_contact():
     note = no_contact_note(records, lambda variation: 2.0)  # every approach planned to touch at 2.0 s
     assert "2 of them detected a collision before any contact (the earliest at 1.25 s, 0.75 s before" in note
     assert no_contact_note([], lambda v: 0.0) is None
+    # Stored now as false_detection (a detection before any contact): the same note, but not when a
+    # false detection did reach the obstacle after it.
+    records = [StoredTrial(f"{i:04d}", i, "false_detection", {"summary": {"detection_time_s": t, "contact_time_s": c},
+                                                                "variation": {"v": t}}, {})
+               for i, (t, c) in enumerate(((1.25, None), (1.5, None)))]
+    assert "2 of them detected a collision before any contact" in no_contact_note(records, lambda variation: 2.0)
+    records[1].summary["contact_time_s"] = 2.1
+    assert no_contact_note(records, lambda variation: 2.0) is None
