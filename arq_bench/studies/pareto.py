@@ -18,9 +18,10 @@ and steers away from them, rather than a pruned, wasted trial:
 
 * ``hall``: the Hall chain's rest reading over the detector's threshold, ``(rest_d_worst -
   threshold) / threshold`` (:mod:`arq_bench.parts.hall`; negative, the margin, when it passes; 1 when
-  the chain saturates or no compression within the stroke reads above the threshold); under
-  ``--uncertain`` also a robot drawn from the candidate's tolerances whose chain is refused, by its
-  own reading (:func:`drawn_hall_violation`);
+  the chain saturates or no compression within the stroke reads above the threshold). Under
+  ``--uncertain`` a robot drawn from the candidate's tolerances whose tared rest reading is over the
+  threshold is flown, as built (:mod:`arq_bench.uncertainty`): its false detections are failures of
+  the candidate's campaigns, and lower its limit speed;
 * ``spec``: 1 when another of the spec's checks refuses it (a part that does not fit, a bound);
 * ``rig``: 1 when the rig refuses it (its loops' margins, a drawn robot that does not fit for
   another reason);
@@ -163,22 +164,6 @@ def hall_violation(spec) -> float:
     return (fig.rest_d_worst - fig.threshold) / fig.threshold
 
 
-_DRAWN_HALL = re.compile(r"the drawn robot does not fit together \(.*?: hall: at rest, tared in hover, one arm reads d "
-                         r"up to (?P<d>[0-9.]+) .*?not below detection\.threshold (?P<t>[0-9.eE+-]+)")
-
-
-def drawn_hall_violation(message: str) -> float | None:
-    """The Hall constraint value of a candidate whose campaign refused a robot drawn under
-    ``--uncertain`` for its Hall chain (its rest reading over the threshold, as
-    :func:`hall_violation`, read from the refusal, :meth:`arq_bench.parts.hall.HallFigures.problem`);
-    None for any other refusal."""
-    m = _DRAWN_HALL.search(message)
-    if m is None:
-        return None
-    threshold = float(m.group("t").rstrip(":.,"))
-    return (float(m.group("d")) - threshold) / threshold
-
-
 class TradeStudy(Study):
     """A multi-objective design search over a scenario (see the module docstring).
 
@@ -299,11 +284,7 @@ class TradeStudy(Study):
         c["hall"] = hall_violation(spec)
         def refused_by_the_rig(exc: ArqError) -> dict:
             out["refused"] = str(exc)
-            drawn = drawn_hall_violation(str(exc))  # (a robot drawn under --uncertain, its Hall chain refused)
-            if drawn is None:
-                c["rig"] = 1.0
-            else:
-                c["hall"] = max(drawn, 1e-6)
+            c["rig"] = 1.0
             return out
 
         try:

@@ -8,7 +8,6 @@ import contextlib
 import json
 import sqlite3
 from pathlib import Path
-from types import SimpleNamespace
 
 import pytest
 
@@ -241,40 +240,3 @@ def test_a_candidate_of_a_table_material_is_drawn_per_trial_from_its_own_overrid
         assert drawn.parts.cage.material == "petg"
         densities.add(drawn.materials["petg"].density_kg_m3)
     assert json.dumps(overrides, sort_keys=True) == before and len(densities) == 3
-
-
-def test_a_drawn_robot_refused_for_its_hall_chain_counts_by_its_own_reading(workspace):
-    """Under --uncertain a campaign refuses a drawn robot whose Hall chain reads the ripple: that
-    candidate's hall constraint is the drawn chain's reading over the threshold, as the nominal
-    chain's would be; any other refusal is not read as one."""
-    from arq_bench.spec import SpecError
-    from arq_bench.studies.pareto import _replaced, drawn_hall_violation, hall_violation
-
-    path = workspace / "cad" / "arq.toml"
-    with pytest.raises(SpecError) as refused:
-        load_spec(path, {"geometry.stroke_m": 0.015})
-    expected = hall_violation(_replaced(load_spec(path), ["geometry", "stroke_m"], 0.015))
-    assert expected > 0
-    message = f"the trial of seed 7: the drawn robot does not fit together ({refused.value}); narrow the tolerances"
-    assert drawn_hall_violation(message) == pytest.approx(expected, abs=0.005)  # (the message's 3 decimals)
-    assert drawn_hall_violation(str(refused.value)) is None  # (the nominal chain: the loader's refusal)
-    assert drawn_hall_violation("the drawn robot does not fit together (x.toml: springs.preload_n: negative)") is None
-    # A candidate whose drawn robot is refused so, before or while its campaigns run, is a hall refusal.
-    from arq_bench.studies.design import DesignAxis
-
-    study = TradeStudy("wall_one_arm", [DesignAxis.parse("geometry.stroke_m=0.010:0.012")], Workspace(workspace), None,
-                       trials=2, target=0.3, uncertain=True)
-
-    def refuse(*_args, **_kw):
-        raise ArqError(message)
-
-    for where in ("prototype", "_measure"):
-        with pytest.MonkeyPatch.context() as mp:
-            if where == "_measure":
-                mp.setattr(study, "prototype", lambda values: SimpleNamespace(check_built=lambda *a: None))
-                mp.setattr(study, "total_mass_kg", lambda proto: 1.0)
-                mp.setattr(study, "base_mass_kg", lambda: 1.0)
-            mp.setattr(study, where, refuse)
-            point = study.measure({"geometry.stroke_m": 0.011})
-        assert point["constraints"]["hall"] == pytest.approx(expected, abs=0.005), where
-        assert point["constraints"]["rig"] == 0.0 and not point["measured"] and point["refused"] == message
