@@ -53,7 +53,13 @@ def floor_urdf() -> str:
     return _urdf("floor", _box_link("floor", (30.0, 30.0, 0.2), (0.0, 0.0, -0.1), rgba="0.5 0.5 0.45 1"))
 
 
-def wall_urdf(width_m: float = 4.0, height_m: float = 3.0, thickness_m: float = 0.1) -> str:
+WALL_THICKNESS_M = 1.0
+"""The wall's depth behind its face: a building's wall to a cage, and deep enough that a cage's
+soft contact (several cm in at 5 m/s) is pushed back out of the face it came through, never out
+of the back (at 0.1 m it was at 5 m/s, and the trial an error: :class:`arq_bench.rigs.probes.TunnelledError`)."""
+
+
+def wall_urdf(width_m: float = 4.0, height_m: float = 3.0, thickness_m: float = WALL_THICKNESS_M) -> str:
     """A vertical wall whose face is the plane x = 0, facing -x."""
     return _urdf("wall", _box_link("wall", (thickness_m, width_m, height_m),
                                    (thickness_m / 2, 0.0, height_m / 2), rgba="0.85 0.8 0.7 1"))

@@ -24,12 +24,34 @@ from __future__ import annotations
 
 import math
 
+from ..errors import ArqError
 from .outcome import FIRST_IMPACT_S, TrialSummary
 
 CAGE_MIN_RADIUS_M = 0.15
 """A contact farther than this from the body's z axis is on a cage (both variants)."""
 FLOOR_GRACE_S = 0.05
 """Floor contacts in the first steps are the vehicle settling at its start, not a fall."""
+
+
+class TunnelledError(ArqError):
+    """A contact the engine pushes the wrong way (the trial is not a measurement: it ends in ``error``)."""
+
+
+def _check_resolved(p, centre, t: float) -> None:
+    """Raise :class:`TunnelledError` for a penetrating contact whose normal (from the obstacle to
+    the vehicle) points away from the vehicle's centre of mass: the engine pushes a point out of a
+    box through its nearest face, and a point driven deeper than half the box's thickness is
+    nearest the far face, so it is pushed on through the obstacle (or wedged in it) instead of back.
+    Every contact of a cage with an obstacle it meets from outside has the centre on the normal's
+    side."""
+    q = p.position_on_other
+    n = p.normal
+    if n[0] * (centre[0] - q[0]) + n[1] * (centre[1] - q[1]) + n[2] * (centre[2] - q[2]) < 0.0:
+        raise TunnelledError(
+            f"at t = {t:.3f} s the vehicle's link {p.link} is {p.penetration_m * 1000:.0f} mm into obstacle body "
+            f"{p.other} (link {p.other_link}) and the engine pushes it on through, away from the vehicle: it went "
+            "deeper than half the obstacle's thickness, and the trial's contact is not resolved (a thicker "
+            "obstacle, or a stiffer contact: contact.cage_contact_factor)")
 
 
 def first_touch(t_report: float, step_s: float, depth_m: float, speed_m_s: float) -> float:
@@ -178,6 +200,8 @@ class Contacts(Probe):
                 continue
             if other in self.obstacle_ids:
                 state = state or world.state()
+                if p.distance_m < 0.0:
+                    _check_resolved(p, state.position, world.t)
                 arm = cage_of(p.position, state, world.arm_angles_rad)
                 if arm is not None:
                     per_cage[arm] = per_cage.get(arm, 0.0) + p.normal_force_n

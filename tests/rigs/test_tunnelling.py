@@ -1,0 +1,58 @@
+"""A contact the engine cannot resolve is not a measurement.
+
+PyBullet pushes a point of the vehicle that is inside a box out through the box's nearest face.
+Once the point is deeper than half the box's thickness, the nearest face is the far one: the cage
+is pushed on through the obstacle, or wedged in it, and the trial would record whatever follows
+(on the 0.1 m wall the bench had, a cage 5 cm into it at 5 m/s stayed there: "stuck", the robot
+pressed on the wall for the rest of the trial). Such a trial raises (outcome ``error``, its reason
+named), and the wall is deep enough that a cage's soft contact never gets there."""
+
+from __future__ import annotations
+
+import shutil
+
+import pytest
+
+from arq_bench.cli import main
+from arq_bench.model.obstacles import WALL_THICKNESS_M, wall_urdf
+from arq_bench.rigs.outcome import Outcome
+from arq_bench.rigs.probes import TunnelledError
+from arq_bench.rigs.scenario import load_scenario
+from arq_bench.rigs.trial import run_trial
+from arq_bench.spec import load_spec
+from arq_bench.uncertainty import Draw
+
+FAST = {"conditions.speed_m_s": 5.0}
+STRONG_CAGE = {"contact.cage_strength_factor": 20.0}
+"""A cage that does not break at 5 m/s (the paper ARQ's breaks at about 410 N against 300): the
+trial then runs on into the contact it cannot resolve."""
+
+
+@pytest.fixture(scope="module")
+def ws(tmp_path_factory):
+    root = tmp_path_factory.mktemp("tunnel") / "ws"
+    assert main(["init", str(root)]) == 0
+    return root
+
+
+def test_a_cage_driven_deeper_than_half_the_wall_raises_and_the_deep_wall_recovers_it(ws):
+    spec = load_spec(ws / "cad" / "arq.toml")
+    scenario = load_scenario("wall_one_arm", FAST)
+    draw = Draw(spec, STRONG_CAGE)
+    # The wall the bench had, in a folder of its own (PyBullet keeps a file it loaded by its path).
+    thin = ws / "urdf_thin"
+    shutil.copytree(ws / "urdf", thin)
+    (thin / "obstacles" / "wall.urdf").write_text(wall_urdf(thickness_m=0.1))
+    for seed in (3, 4):
+        with pytest.raises(TunnelledError, match=r"mm into obstacle body .* pushes it on through"):
+            run_trial(scenario, seed, spec=spec, record=False, draw=draw, urdf_dir=thin)
+        deep = run_trial(scenario, seed, spec=spec, record=False, draw=draw).summary
+        assert deep.outcome == Outcome.RECOVERED  # (on the wall as it is)
+    assert WALL_THICKNESS_M >= 0.5
+    # At the paper's speed the cage stays well within either wall: the same trial on both.
+    slow = load_scenario("wall_one_arm")
+    a = run_trial(slow, 3, spec=spec, record=False, urdf_dir=thin).summary
+    b = run_trial(slow, 3, spec=spec, record=False).summary
+    assert a.outcome == b.outcome == Outcome.RECOVERED
+    assert a.full_stop_after_contact_s == pytest.approx(b.full_stop_after_contact_s, rel=1e-9)
+    assert a.peak_cage_force_n == pytest.approx(b.peak_cage_force_n, rel=1e-9)
