@@ -33,20 +33,27 @@ FLOOR_GRACE_S = 0.05
 """Floor contacts in the first steps are the vehicle settling at its start, not a fall."""
 
 
+TUNNELLED_COSINE = -0.5
+"""A contact normal this far from the direction to the vehicle's centre (cosine; 120 degrees) is one
+the engine pushes on through the obstacle (:func:`_check_resolved`)."""
+
+
 class TunnelledError(ArqError):
     """A contact the engine pushes the wrong way (the trial is not a measurement: it ends in ``error``)."""
 
 
 def _check_resolved(p, centre, t: float) -> None:
     """Raise :class:`TunnelledError` for a penetrating contact whose normal (from the obstacle to
-    the vehicle) points away from the vehicle's centre of mass: the engine pushes a point out of a
-    box through its nearest face, and a point driven deeper than half the box's thickness is
-    nearest the far face, so it is pushed on through the obstacle (or wedged in it) instead of back.
-    Every contact of a cage with an obstacle it meets from outside has the centre on the normal's
-    side."""
+    the vehicle) points away from the vehicle's centre of mass (more than 120 degrees from the
+    direction to it): the engine pushes a point out of a box through its nearest face, and a point
+    driven deeper than half the box's thickness is nearest the far face, so it is pushed on through
+    the obstacle (or wedged in it) instead of back. A cage meeting an obstacle from outside has the
+    centre on the normal's side; at an obstacle's edge (a fallen robot against the foot of the
+    wall) the normal turns, but not past a right angle from the centre."""
     q = p.position_on_other
     n = p.normal
-    if n[0] * (centre[0] - q[0]) + n[1] * (centre[1] - q[1]) + n[2] * (centre[2] - q[2]) < 0.0:
+    dx, dy, dz = centre[0] - q[0], centre[1] - q[1], centre[2] - q[2]
+    if n[0] * dx + n[1] * dy + n[2] * dz < TUNNELLED_COSINE * math.sqrt(dx * dx + dy * dy + dz * dz):
         raise TunnelledError(
             f"at t = {t:.3f} s the vehicle's link {p.link} is {p.penetration_m * 1000:.0f} mm into obstacle body "
             f"{p.other} (link {p.other_link}) and the engine pushes it on through, away from the vehicle: it went "

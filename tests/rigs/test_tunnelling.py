@@ -56,3 +56,19 @@ def test_a_cage_driven_deeper_than_half_the_wall_raises_and_the_deep_wall_recove
     assert a.outcome == b.outcome == Outcome.RECOVERED
     assert a.full_stop_after_contact_s == pytest.approx(b.full_stop_after_contact_s, rel=1e-9)
     assert a.peak_cage_force_n == pytest.approx(b.peak_cage_force_n, rel=1e-9)
+
+
+def test_a_normal_turned_at_an_obstacles_edge_is_not_a_tunnel_but_one_pointing_away_is():
+    """The numbers of two contacts the bench met: a fallen robot against the foot of the wall (its
+    normal turned down by the edge, 100 degrees from the centre) and a cage 57 mm into the 0.1 m wall
+    (its normal along +x, away from the robot)."""
+    from arq_bench.physics.contacts import Contact
+    from arq_bench.rigs.probes import _check_resolved
+
+    def contact(q, normal):
+        return Contact(1, 0, -1, q, q, normal, -0.0003, 0.0, (0.0, 0.0, 0.0))
+
+    _check_resolved(contact((3.0, -0.019, 0.001), (-0.978, 0.0, -0.211)), (2.96, -0.028, 0.283), 3.243)
+    _check_resolved(contact((3.0, 0.04, 1.09), (-1.0, 0.0, 0.0)), (2.75, 0.05, 1.11), 1.64)
+    with pytest.raises(TunnelledError, match="pushes it on through"):
+        _check_resolved(contact((3.05, 0.04, 1.09), (1.0, 0.0, 0.0)), (2.75, 0.05, 1.11), 1.64)
