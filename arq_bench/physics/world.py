@@ -244,6 +244,7 @@ class World:
         self.compression_active = False
         self.arm_angles_rad = tuple(math.radians(a) for a in spec.geometry.arm_angles_deg)
         self._setup_clearance(obstacles, floor)
+        self._slabs = self._find_slabs()
         # Free flight as one rigid body (arq_bench/physics/free_flight.py), where it is exact:
         # fixed obstacles only, and a preload that holds each arm on its stop under the largest
         # push along it that free flight can make (the sliding mass at the largest acceleration).
@@ -321,6 +322,24 @@ class World:
         self._gated = all(o.fixed for o in obstacles)
         self._a_max = self.spec.arm_count * self.spec.rotor_thrust_limits_n[1] / self.mass_kg + GRAVITY
         self._clear_until = -1
+
+    def _find_slabs(self) -> frozenset[tuple[int, int]]:
+        """The obstacles' links (body, link) wider and taller than the vehicle (the second largest
+        side of a box, in its own frame, above the diameter of the sphere that holds the vehicle): a
+        wall, a plate, which the vehicle meets from one side only and cannot reach around."""
+        c = self.client
+        out = set()
+        for body in self.obstacles:
+            for link in range(-1, pb.getNumJoints(body, physicsClientId=c)):
+                for shape in pb.getCollisionShapeData(body, link, physicsClientId=c):
+                    if shape[2] == pb.GEOM_BOX and sorted(shape[3])[1] > 2 * self._bound_r:
+                        out.add((body, link))
+        return frozenset(out)
+
+    def is_slab(self, body: int, link: int = -1) -> bool:
+        """Whether this link of an obstacle is a slab (:meth:`_find_slabs`): a contact with it whose
+        normal points away from the vehicle is one the engine has pushed through it."""
+        return (body, link) in self._slabs
 
     def _update_clearance(self, pos, vel) -> None:
         """From a state read: until which step no contact is possible (the centre of mass moves

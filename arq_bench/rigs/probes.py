@@ -43,13 +43,15 @@ class TunnelledError(ArqError):
 
 
 def _check_resolved(p, centre, t: float) -> None:
-    """Raise :class:`TunnelledError` for a penetrating contact whose normal (from the obstacle to
-    the vehicle) points away from the vehicle's centre of mass (more than 120 degrees from the
-    direction to it): the engine pushes a point out of a box through its nearest face, and a point
-    driven deeper than half the box's thickness is nearest the far face, so it is pushed on through
-    the obstacle (or wedged in it) instead of back. A cage meeting an obstacle from outside has the
-    centre on the normal's side; at an obstacle's edge (a fallen robot against the foot of the
-    wall) the normal turns, but not past a right angle from the centre."""
+    """Raise :class:`TunnelledError` for a penetrating contact with a slab (a wall, a plate:
+    :meth:`arq_bench.physics.world.World.is_slab`) whose normal (from the slab to the vehicle) points
+    away from the vehicle's centre of mass (more than 120 degrees from the direction to it): the
+    engine pushes a point out of a box through its nearest face, and a point driven deeper than half
+    the box's thickness is nearest the far face, so it is pushed on through (or wedged in it)
+    instead of back. A cage meeting a slab has the centre on the normal's side; at its edge (a
+    fallen robot against the foot of the wall) the normal turns, but not past a right angle from the
+    centre. (A bar narrower than the vehicle, a ladder's rail, can pass between the cage and the body
+    and be touched from inside the cage: it is not checked.)"""
     q = p.position_on_other
     n = p.normal
     dx, dy, dz = centre[0] - q[0], centre[1] - q[1], centre[2] - q[2]
@@ -207,7 +209,7 @@ class Contacts(Probe):
                 continue
             if other in self.obstacle_ids:
                 state = state or world.state()
-                if p.distance_m < 0.0:
+                if p.distance_m < 0.0 and world.is_slab(other, p.other_link):
                     _check_resolved(p, state.position, world.t)
                 arm = cage_of(p.position, state, world.arm_angles_rad)
                 if arm is not None:
