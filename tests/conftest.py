@@ -25,3 +25,14 @@ def built(tmp_path_factory) -> Path:
     shutil.copy(default_spec_path(), spec_path)
     build(load_spec(spec_path))
     return root
+
+
+@pytest.fixture(scope="module")
+def paper_workspace(tmp_path_factory) -> Path:
+    """A workspace of the paper's ARQ as ``arq-bench init`` makes it, one per test module (its tests
+    may add files to it)."""
+    from arq_bench.cli import main
+
+    root = tmp_path_factory.mktemp("ws") / "ws"
+    assert main(["init", str(root)]) == 0
+    return root

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import pytest
 
-from arq_bench.cli import main
 from arq_bench.rigs.outcome import Outcome, succeeded
 from arq_bench.rigs.run import Prototype, campaign_trials, fly
 from arq_bench.rigs.scenario import load_scenario
@@ -21,15 +20,9 @@ SEED = 4303219638442704519
 are over the rest-reading margin (d 0.115 and more, the rest at its worst within its count)."""
 
 
-@pytest.fixture(scope="module")
-def ws(tmp_path_factory):
-    root = tmp_path_factory.mktemp("falsedraw") / "ws"
-    assert main(["init", str(root)]) == 0
-    return root
-
-
-def test_a_campaign_of_a_hundred_with_a_robot_over_the_rest_margin_is_not_refused_and_that_robot_flies(ws):
-    spec = load_spec(ws / "cad" / "arq.toml")
+def test_a_campaign_of_a_hundred_with_a_robot_over_the_rest_margin_is_not_refused_and_that_robot_flies(
+        paper_workspace):
+    spec = load_spec(paper_workspace / "cad" / "arq.toml")
     proto = Prototype(spec, urdf_dir_for(spec.source_path), uncertain=True)
     trials = campaign_trials(load_scenario("wall_one_arm"), {}, proto, 100)  # (it refused on SEED)
     trial = next(t for t in trials if t.seed == SEED)

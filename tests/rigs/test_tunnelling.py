@@ -13,7 +13,6 @@ import shutil
 
 import pytest
 
-from arq_bench.cli import main
 from arq_bench.model.obstacles import WALL_THICKNESS_M, wall_urdf
 from arq_bench.rigs.outcome import Outcome
 from arq_bench.rigs.probes import TunnelledError
@@ -28,14 +27,8 @@ STRONG_CAGE = {"contact.cage_strength_factor": 20.0}
 trial then runs on into the contact it cannot resolve."""
 
 
-@pytest.fixture(scope="module")
-def ws(tmp_path_factory):
-    root = tmp_path_factory.mktemp("tunnel") / "ws"
-    assert main(["init", str(root)]) == 0
-    return root
-
-
-def test_a_cage_driven_deeper_than_half_the_wall_raises_and_the_deep_wall_recovers_it(ws):
+def test_a_cage_driven_deeper_than_half_the_wall_raises_and_the_deep_wall_recovers_it(paper_workspace):
+    ws = paper_workspace
     spec = load_spec(ws / "cad" / "arq.toml")
     scenario = load_scenario("wall_one_arm", FAST)
     draw = Draw(spec, STRONG_CAGE)

@@ -9,16 +9,14 @@ from pathlib import Path
 
 import pytest
 
-from arq_bench.cli import main
 from arq_bench.spec import load_spec
 
 REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
-def ws(tmp_path_factory):
-    root = tmp_path_factory.mktemp("fast") / "ws"
-    assert main(["init", str(root)]) == 0
+def ws(paper_workspace):
+    root = paper_workspace
     for name in ("arq_5ms", "arq_pareto"):
         shutil.copy(REPO / "docs" / "examples" / f"{name}.toml", root / "cad" / f"{name}.toml")
     return root
