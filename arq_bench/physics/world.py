@@ -323,23 +323,33 @@ class World:
         self._a_max = self.spec.arm_count * self.spec.rotor_thrust_limits_n[1] / self.mass_kg + GRAVITY
         self._clear_until = -1
 
-    def _find_slabs(self) -> frozenset[tuple[int, int]]:
-        """The obstacles' links (body, link) wider and taller than the vehicle (the second largest
-        side of a box, in its own frame, above the diameter of the sphere that holds the vehicle): a
-        wall, a plate, which the vehicle meets from one side only and cannot reach around."""
+    def _find_slabs(self) -> dict[tuple[int, int], tuple[tuple[float, float, float], tuple[float, float, float]]]:
+        """The fixed obstacles' boxes wider and taller than the vehicle (the second largest side, in the
+        box's own frame, above the diameter of the sphere that holds the vehicle): a wall, a plate, which
+        the vehicle meets from one side only and cannot reach around. (body, link) -> the box's thin
+        axis (unit, world frame) and its centre (world frame)."""
         c = self.client
-        out = set()
-        for body in self.obstacles:
+        out = {}
+        for body, model in zip(self.obstacles, self.obstacle_models):
+            if not model.fixed:
+                continue
             for link in range(-1, pb.getNumJoints(body, physicsClientId=c)):
                 for shape in pb.getCollisionShapeData(body, link, physicsClientId=c):
-                    if shape[2] == pb.GEOM_BOX and sorted(shape[3])[1] > 2 * self._bound_r:
-                        out.add((body, link))
-        return frozenset(out)
+                    sides = shape[3]
+                    if shape[2] != pb.GEOM_BOX or sorted(sides)[1] <= 2 * self._bound_r:
+                        continue
+                    frame = (pb.getBasePositionAndOrientation(body, physicsClientId=c) if link < 0 else
+                             pb.getLinkState(body, link, physicsClientId=c)[:2])
+                    centre, orn = pb.multiplyTransforms(frame[0], frame[1], shape[5], shape[6])
+                    rows = pb.getMatrixFromQuaternion(orn)
+                    k = min(range(3), key=lambda i: sides[i])
+                    out[body, link] = ((rows[k], rows[3 + k], rows[6 + k]), tuple(centre))
+        return out
 
-    def is_slab(self, body: int, link: int = -1) -> bool:
-        """Whether this link of an obstacle is a slab (:meth:`_find_slabs`): a contact with it whose
-        normal points away from the vehicle is one the engine has pushed through it."""
-        return (body, link) in self._slabs
+    def slab(self, body: int, link: int = -1):
+        """This link of an obstacle as a slab (:meth:`_find_slabs`: its thin axis and centre, world
+        frame), or None when it is not one."""
+        return self._slabs.get((body, link))
 
     def _update_clearance(self, pos, vel) -> None:
         """From a state read: until which step no contact is possible (the centre of mass moves

@@ -33,33 +33,29 @@ FLOOR_GRACE_S = 0.05
 """Floor contacts in the first steps are the vehicle settling at its start, not a fall."""
 
 
-TUNNELLED_COSINE = -0.5
-"""A contact normal this far from the direction to the vehicle's centre (cosine; 120 degrees) is one
-the engine pushes on through the obstacle (:func:`_check_resolved`)."""
-
-
 class TunnelledError(ArqError):
     """A contact the engine pushes the wrong way (the trial is not a measurement: it ends in ``error``)."""
 
 
-def _check_resolved(p, centre, t: float) -> None:
+def _check_resolved(p, centre, slab, t: float) -> None:
     """Raise :class:`TunnelledError` for a penetrating contact with a slab (a wall, a plate:
-    :meth:`arq_bench.physics.world.World.is_slab`) whose normal (from the slab to the vehicle) points
-    away from the vehicle's centre of mass (more than 120 degrees from the direction to it): the
-    engine pushes a point out of a box through its nearest face, and a point driven deeper than half
-    the box's thickness is nearest the far face, so it is pushed on through (or wedged in it)
-    instead of back. A cage meeting a slab has the centre on the normal's side; at its edge (a
-    fallen robot against the foot of the wall) the normal turns, but not past a right angle from the
-    centre. (A bar narrower than the vehicle, a ladder's rail, can pass between the cage and the body
-    and be touched from inside the cage: it is not checked.)"""
-    q = p.position_on_other
+    :meth:`arq_bench.physics.world.World.slab`, its thin axis and centre) whose normal (from the slab
+    to the vehicle) points mostly along that axis towards the slab's other side than the vehicle's
+    centre is on: the engine pushes a point out of a box through its nearest face, and a point driven
+    deeper than half the box's thickness is nearest the far face, so it is pushed on through (or
+    wedged in it) instead of back. A contact at the slab's edge (a fallen robot against the foot of
+    the wall) turns the normal, but keeps it on the vehicle's side. (A bar narrower than the vehicle,
+    a ladder's rail, can pass between the cage and the body and be touched from inside the cage: it
+    is no slab, and not checked.)"""
+    (ax, ay, az), (mx, my, mz) = slab
     n = p.normal
-    dx, dy, dz = centre[0] - q[0], centre[1] - q[1], centre[2] - q[2]
-    if n[0] * dx + n[1] * dy + n[2] * dz < TUNNELLED_COSINE * math.sqrt(dx * dx + dy * dy + dz * dz):
+    along = n[0] * ax + n[1] * ay + n[2] * az
+    side = (centre[0] - mx) * ax + (centre[1] - my) * ay + (centre[2] - mz) * az
+    if (along if side > 0.0 else -along) < -0.5:
         raise TunnelledError(
             f"at t = {t:.3f} s the vehicle's link {p.link} is {p.penetration_m * 1000:.0f} mm into obstacle body "
-            f"{p.other} (link {p.other_link}) and the engine pushes it on through, away from the vehicle: it went "
-            "deeper than half the obstacle's thickness, and the trial's contact is not resolved (a thicker "
+            f"{p.other} (link {p.other_link}) and the engine pushes it on through, to the slab's far side: it "
+            "went deeper than half the obstacle's thickness, and the trial's contact is not resolved (a thicker "
             "obstacle, or a stiffer contact: contact.cage_contact_factor)")
 
 
@@ -209,8 +205,10 @@ class Contacts(Probe):
                 continue
             if other in self.obstacle_ids:
                 state = state or world.state()
-                if p.distance_m < 0.0 and world.is_slab(other, p.other_link):
-                    _check_resolved(p, state.position, world.t)
+                if p.distance_m < 0.0:
+                    slab = world.slab(other, p.other_link)
+                    if slab is not None:
+                        _check_resolved(p, state.position, slab, world.t)
                 arm = cage_of(p.position, state, world.arm_angles_rad)
                 if arm is not None:
                     per_cage[arm] = per_cage.get(arm, 0.0) + p.normal_force_n

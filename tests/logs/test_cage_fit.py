@@ -38,9 +38,10 @@ def _within(n, truth):
 def test_the_cage_of_the_robot_that_flew_the_log_is_recovered(fitted):
     """Both numbers within their stated uncertainty; the contact factor also told from the spec's
     (its start). The damping is not, from this one collision: its interval (about +-3 N s/m) carries the
-    absorber's uncertainty in series, which a one-count change of the exported Hall trace doubled
-    (10.6 +- 1.6 on the 0.1 m wall, 10.3 +- 3.0 on the 1 m one, whose trials agree to 1e-11): from one
-    log the damping is measured, and told from the spec's 15 only at 1.6 of its sds."""
+    absorber's uncertainty in series, which a one-count change of the exported Hall trace made 1.9
+    times as large (10.6 +- 1.6 on the 0.1 m wall at 5b0cfdc, 10.3 +- 3.0 on the 1 m one, whose trials
+    agree to 1e-11): from one log the damping is measured, and told from the spec's 15 only at 1.6 of
+    its sds."""
     _, cal, fit, flown = fitted
     for field, key in zip(CAGE_FIELDS, ("cage_contact_factor", "contact_damping_n_s_m")):
         n = cal.get(key)

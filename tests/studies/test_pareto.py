@@ -8,6 +8,7 @@ import contextlib
 import json
 import sqlite3
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
@@ -240,3 +241,28 @@ def test_a_candidate_of_a_table_material_is_drawn_per_trial_from_its_own_overrid
         assert drawn.parts.cage.material == "petg"
         densities.add(drawn.materials["petg"].density_kg_m3)
     assert json.dumps(overrides, sort_keys=True) == before and len(densities) == 3
+
+
+def test_a_candidate_whose_drawn_robot_does_not_fit_together_is_a_rig_refusal(workspace):
+    """Under --uncertain a campaign still refuses a drawn robot that does not fit together (a negative
+    preload, say: not the Hall rest margin, whose robots are flown), before or while the candidate's
+    campaigns run: the candidate is then refused by the rig, not flown, its Hall chain judged nominal."""
+    from arq_bench.studies.design import DesignAxis
+
+    study = TradeStudy("wall_one_arm", [DesignAxis.parse("geometry.stroke_m=0.010:0.012")], Workspace(workspace), None,
+                       trials=2, target=0.3, uncertain=True)
+    message = "the trial of seed 7: the drawn robot does not fit together (x.toml: springs.preload_n: negative)"
+
+    def refuse(*_args, **_kw):
+        raise ArqError(message)
+
+    for where in ("prototype", "_measure"):
+        with pytest.MonkeyPatch.context() as mp:
+            if where == "_measure":
+                mp.setattr(study, "prototype", lambda values: SimpleNamespace(check_built=lambda *a: None))
+                mp.setattr(study, "total_mass_kg", lambda proto: 1.0)
+                mp.setattr(study, "base_mass_kg", lambda: 1.0)
+            mp.setattr(study, where, refuse)
+            point = study.measure({"geometry.stroke_m": 0.011})
+        assert point["constraints"]["rig"] == 1.0, where
+        assert point["constraints"]["hall"] <= 0.0 and not point["measured"] and point["refused"] == message
