@@ -288,8 +288,13 @@ def _cmd_sensitivity(args) -> int:
 
 
 def _search_args(p) -> None:
-    """The flags ``design search`` and ``design pareto`` share: the prototype, the workspace, the
-    scenario's overrides, where the trials are stored and run, and the output."""
+    """The flags ``design search`` and ``design pareto`` share: the search's budget, seed and speeds,
+    the prototype, the workspace, the scenario's overrides, where the trials are stored and run, and
+    the output."""
+    p.add_argument("--budget", type=whole(1, 10000), default=20, help="trials of the search (default 20)")
+    p.add_argument("--seed", type=whole(0), default=0, help="the sampler's seed (default 0)")
+    p.add_argument("--speeds", metavar="LO:HI:STEP", help="the speeds of the limit speed's envelope (default: "
+                   "0.75 to 2.25 times the scenario's by 0.125)")
     uncertain_arg(p, "measure every candidate (and the held-out check) with its toleranced numbers drawn per trial")
     spec_arg(p, "the prototype to start from")
     project_arg(p)
@@ -336,16 +341,12 @@ def add_parser(sub, parser_class) -> None:
                     help="a spec number and its buildable range, e.g. springs.stiffness_n_m=3000:20000:log (repeat)")
     ds.add_argument("--objective", choices=("limit-speed", "success", "peak-load"), default="limit-speed",
                     help="limit-speed (default: the highest speed meeting --target), success, peak-load")
-    ds.add_argument("--budget", type=whole(1, 10000), default=20, help="trials of the search (default 20)")
     ds.add_argument("--trials", type=schema_field(Trials, "count"), default=10,
                     help="rig trials per measurement (default 10)")
-    ds.add_argument("--speeds", metavar="LO:HI:STEP", help="the speeds for limit-speed (default: 0.75 to 2.25 "
-                    "times the scenario's by 0.125)")
     ds.add_argument("--target", type=real(gt=0, le=1), default=None,
                     help="success rate for limit-speed (default: 0.95, or the most a cell of --trials can meet)")
     ds.add_argument("--max-mass-gain", type=real(ge=0), help="refuse candidates heavier than this share over the "
                     "prototype (e.g. 0.15)")
-    ds.add_argument("--seed", type=whole(0), default=0, help="the sampler's seed (default 0)")
     ds.add_argument("--write", metavar="SPEC", help="save the best design as this new spec (cad/NAME.toml), build its "
                     "URDFs and measure it on seeds the search never saw")
     _search_args(ds)
@@ -358,11 +359,8 @@ def add_parser(sub, parser_class) -> None:
                     "(dimensions.cage_spoke_section_m[0]=0.004:0.012), or the cage's material from a list "
                     "(the spec's own, or arq_bench/parts/materials.py's: cfrp_ud, cfrp_fabric, gfrp_fabric, "
                     "pa12_sls, petg, al6061_t6) (repeat)")
-    dp.add_argument("--budget", type=whole(1, 10000), default=20, help="trials of the search (default 20)")
     dp.add_argument("--trials", type=schema_field(Trials, "count"), default=10,
                     help="rig trials per cell of the limit speed's envelope (default 10)")
-    dp.add_argument("--speeds", metavar="LO:HI:STEP", help="the speeds of the envelope (default: 0.75 to 2.25 "
-                    "times the scenario's by 0.125)")
     dp.add_argument("--target", type=real(gt=0, le=1), default=None,
                     help="success rate a cell must meet (default: 0.95, or the most a cell of --trials can meet)")
     dp.add_argument("--max-mass-gain", type=real(ge=0), help="a constraint: at most this share over the prototype's "
@@ -370,7 +368,6 @@ def add_parser(sub, parser_class) -> None:
     dp.add_argument("--sampler", choices=("tpe", "nsga2"), default="tpe",
                     help="Optuna's multi-objective TPE (default) or NSGA-II")
     dp.add_argument("--population", type=whole(2, 1000), default=8, help="NSGA-II's generation (default 8)")
-    dp.add_argument("--seed", type=whole(0), default=0, help="the sampler's seed (default 0)")
     dp.add_argument("--write", metavar="SPEC", help="save a point of the front as this new spec (cad/NAME.toml), "
                     "build its URDFs and measure it on seeds the search never saw (default point: the fastest)")
     pick = dp.add_mutually_exclusive_group()
