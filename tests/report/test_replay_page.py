@@ -269,8 +269,21 @@ def test_play_advances_time_at_the_chosen_speed(page, speed):
     first = pg.evaluate("arqReplay.clock()")
     pg.wait_for_function(f"arqReplay.clock().ticks >= {first['ticks'] + 2}")
     second = pg.evaluate("arqReplay.clock()")
-    pg.evaluate("document.getElementById('play').click()")
+    pg.evaluate("arqReplay.clock().playing && document.getElementById('play').click()")
     assert first["playing"] and second["playing"]
     rate = (second["sim_s"] - first["sim_s"]) / ((second["tick_ms"] - first["tick_ms"]) / 1000.0)
     assert rate == pytest.approx(float(speed), rel=1e-9)
-    assert not pg.evaluate("arqReplay.clock().playing")  # (and the button pauses it)
+
+
+def test_the_button_plays_and_pauses_and_plays_again_from_the_start_at_the_end(page):
+    # Each toggle in one evaluation, so that no animation frame runs between the click and the
+    # reading (on a loaded machine one late frame can carry a playing trial to its end, after
+    # which the button plays it again from the start: that is the third case).
+    pg, _ = page
+    toggle = """(f) => { arqReplay.show(f); const c = () => arqReplay.clock().playing;
+        const b = document.getElementById('play'); const s = [c()];
+        b.click(); s.push(c(), b.textContent, arqReplay.frame());
+        b.click(); s.push(c(), b.textContent); return s; }"""
+    assert pg.evaluate(toggle, 0) == [False, True, "pause", 0, False, "play"]
+    n = pg.evaluate("arqReplay.frames")
+    assert pg.evaluate(toggle, n - 1) == [False, True, "pause", 0, False, "play"]
