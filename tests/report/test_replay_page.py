@@ -259,18 +259,24 @@ def test_moving_the_slider_moves_the_robot_and_the_time_cursor(page, tmp_path):
 @pytest.mark.parametrize("speed", ["1", "0.25"])
 def test_play_advances_time_at_the_chosen_speed(page, speed):
     pg, _ = page
-    pg.evaluate("arqReplay.show(0)")
     pg.click(f"button[data-speed='{speed}']")
-    pg.evaluate("arqReplay.clock().playing || document.getElementById('play').click()")  # (playing, from 0)
-    start = pg.evaluate("arqReplay.clock().ticks")
     # The trial's time against the page's own animation clock, between two of its frames while it
-    # plays (a loaded machine draws fewer frames, each advancing time by as much more).
-    pg.wait_for_function(f"arqReplay.clock().ticks >= {start + 2}")
-    first = pg.evaluate("arqReplay.clock()")
-    pg.wait_for_function(f"arqReplay.clock().ticks >= {first['ticks'] + 2}")
-    second = pg.evaluate("arqReplay.clock()")
-    pg.evaluate("arqReplay.clock().playing && document.getElementById('play').click()")
-    assert first["playing"] and second["playing"]
+    # plays (a loaded machine draws fewer frames, each advancing time by as much more). The trial
+    # is 2.5 s long: on a loaded machine a few slow frames of software GL can carry it to its end
+    # before the second reading, and then it is played again from the start.
+    for _ in range(5):
+        pg.evaluate("arqReplay.clock().playing && document.getElementById('play').click()")
+        pg.evaluate("arqReplay.show(0); document.getElementById('play').click()")  # (playing, from 0)
+        start = pg.evaluate("arqReplay.clock().ticks")
+        pg.wait_for_function(f"arqReplay.clock().ticks >= {start + 2} || !arqReplay.clock().playing")
+        first = pg.evaluate("arqReplay.clock()")
+        pg.wait_for_function(f"arqReplay.clock().ticks >= {first['ticks'] + 2} || !arqReplay.clock().playing")
+        second = pg.evaluate("arqReplay.clock()")
+        pg.evaluate("arqReplay.clock().playing && document.getElementById('play').click()")
+        if first["playing"] and second["playing"]:
+            break
+    else:
+        pytest.fail("the trial reached its end before two frames were drawn, five times over")
     rate = (second["sim_s"] - first["sim_s"]) / ((second["tick_ms"] - first["tick_ms"]) / 1000.0)
     assert rate == pytest.approx(float(speed), rel=1e-9)
 
