@@ -31,6 +31,10 @@ CAGE_MIN_RADIUS_M = 0.15
 """A contact farther than this from the body's z axis is on a cage (both variants)."""
 FLOOR_GRACE_S = 0.05
 """Floor contacts in the first steps are the vehicle settling at its start, not a fall."""
+IN_PLANE_MIN = 1e-9
+"""A contact normal whose horizontal part is shorter than this (unit normal) is vertical: the
+collision has no direction in the plane (``true_direction_deg`` is then ``None``). Round-off
+leaves about 1e-14 there; a normal tilted by a microradian is still given its direction."""
 
 
 class TunnelledError(ArqError):
@@ -239,7 +243,10 @@ class Contacts(Probe):
             nx, ny = into[0], into[1]
             r = state.rotation_rows
             yaw = math.atan2(r[1][0], r[0][0])
-            s.true_direction_deg = math.degrees(math.remainder(math.atan2(ny, nx) - yaw, 2 * math.pi))
+            # (a vertical normal, a plate above or the floor, has no direction in the plane: its
+            # horizontal part is round-off, whose angle would change from one build to the next)
+            s.true_direction_deg = (math.degrees(math.remainder(math.atan2(ny, nx) - yaw, 2 * math.pi))
+                                    if math.hypot(nx, ny) > IN_PLANE_MIN else None)
             # Where the robot is touched (the bearing of the point, not of the normal: on a cage's
             # side the two differ, see the pole row of the report)
             dx, dy, dz = (touching.position[i] - state.position[i] for i in range(3))

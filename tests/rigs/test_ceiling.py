@@ -37,6 +37,7 @@ def test_the_ceiling_is_first_touched_on_top_of_the_robot_along_the_vertical(cei
     assert s.rig == "ceiling" and s.contact_time_s is not None
     nx, ny, nz = s.contact_normal
     assert nz == pytest.approx(1.0, abs=1e-6) and math.hypot(nx, ny) < 1e-6  # into the plate: straight up
+    assert s.true_direction_deg is None  # (a vertical collision has no direction in the plane)
     assert s.contact_part.startswith(("cage", "body"))
     assert s.first_contact_above_com_m > 0.0  # the top of the robot, above its centre of mass
     assert s.contact_speed_m_s == pytest.approx(1.0, rel=0.1)  # the commanded climb

@@ -26,8 +26,10 @@ from ..probes import FullStop, Probe
 from .base import APPROACH_STANDOFF_M, Rig
 from .drop import _shapes, touch_order
 
-PLATE_SIZE_M = (3.0, 3.0, 0.05)
-"""The plate: 3 m square (the climb's lateral drift is centimetres), 50 mm thick."""
+PLATE_SIZE_M = (3.0, 3.0, 1.0)
+"""The plate: 3 m square (the climb's lateral drift is centimetres), 1 m deep like the wall
+(:data:`~arq_bench.model.obstacles.WALL_THICKNESS_M`): a thin box lets a fast enough cage past
+its mid-plane, where PyBullet pushes a point out of the far face; only its underside is met."""
 UPSIDE_DOWN_DEG = 180.0
 """The roll at which :func:`~arq_bench.rigs.kinds.drop.touch_order` ranks the parts by how high they reach."""
 
