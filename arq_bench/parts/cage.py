@@ -43,6 +43,7 @@ factor measured on the paper's cage (``contact.cage_contact_factor``,
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -68,6 +69,15 @@ the column (the load 5 mm off the spoke's axis knocks a real strut down by tens 
 strength-governed break is better known (about +-15 %). ``contact.cage_strength_factor`` carries it
 under uncertainty."""
 
+
+
+@functools.cache
+def _gauss_legendre(points: int):
+    """Gauss-Legendre nodes and weights on [-1, 1] (computed once: a drawn robot's arms each load a
+    spec, and each spec's cage is analysed three times)."""
+    x, w = np.polynomial.legendre.leggauss(points)
+    x.flags.writeable = w.flags.writeable = False
+    return x, w
 
 @dataclass(frozen=True)
 class CageModel:
@@ -113,7 +123,7 @@ class CageModel:
 
     def _quadrature(self, half_angle_rad: float | None = None):
         a = self.half_angle_rad if half_angle_rad is None else half_angle_rad
-        x, w = np.polynomial.legendre.leggauss(QUADRATURE_POINTS)
+        x, w = _gauss_legendre(QUADRATURE_POINTS)
         return a * (x + 1) / 2, w * a / 2
 
     def unit_actions(self, psi):

@@ -164,6 +164,20 @@ class HallChainDesign:
         """The output the field asks for, before the sensor's swing clips it (V)."""
         return self.quiescent_v + self.sensitivity_at_supply_v_per_t * self.field_t(compression_m)
 
+    def raw_volts_sweep(self, points: int):
+        """(compression, :meth:`raw_volts`) at ``stroke_m * i / points`` for i = 0 ... points, in
+        order (a generator: a scan may stop early): the bench sweep the design checks scan, the same
+        numbers as :meth:`raw_volts` point by point (the same operations in the same order, on locals)."""
+        stroke, base = self.stroke_m, self.gap_at_full_stroke_m + self.stroke_m
+        r, length = self.magnet_radius_m, self.magnet_thickness_m
+        r2, half_br = r * r, self.magnet_remanence_t / 2
+        v0, k = self.quiescent_v, self.sensitivity_at_supply_v_per_t
+        sqrt = math.sqrt
+        for i in range(points + 1):
+            q = stroke * i / points
+            z = base - q
+            yield q, v0 + k * (half_br * ((z + length) / sqrt(r2 + (z + length) ** 2) - z / sqrt(r2 + z * z)))
+
     def volts(self, compression_m: float) -> float:
         """The sensor's noise-free output at a compression (V), clipped to its swing."""
         lo, hi = self.swing_v
@@ -241,9 +255,8 @@ def calibration_table(chain: HallChainDesign, points: int = CALIBRATION_POINTS, 
     stroke, per_count, lo, hi = chain.stroke_m, chain.volts_per_count, *chain.swing_v
     counts: list[float] = []
     ds: list[float] = []
-    for i in range(points + 1):
-        q = stroke * i / points
-        v = chain.raw_volts(q) + offset_counts * per_count
+    for q, raw in chain.raw_volts_sweep(points):
+        v = raw + offset_counts * per_count
         c = chain.counts_of_volts(min(max(v, lo), hi))
         if not counts or c > counts[-1]:
             counts.append(float(c))
@@ -303,9 +316,9 @@ def threshold_compression_m(chain: HallChainDesign, calibration: HallCalibration
     through ``calibration`` (m; None if none within the stroke). ``chain`` may be another sensor
     than the calibration's (a drawn one): its rest is then tared to the calibration's rest count."""
     shift = chain.counts_at(0.0) - calibration.rest_count
-    for i in range(points + 1):
-        q = chain.stroke_m * i / points
-        if calibration.to_d(chain.counts_at(q) - shift) > threshold:
+    lo, hi = chain.swing_v
+    for q, v in chain.raw_volts_sweep(points):  # (counts_at(q) for each q, from one sweep)
+        if calibration.to_d(chain.counts_of_volts(min(max(v, lo), hi)) - shift) > threshold:
             return q
     return None
 
@@ -315,9 +328,7 @@ def saturated_from_m(chain: HallChainDesign, points: int = 2000) -> float | None
     (m; None if it is nowhere in the stroke)."""
     lo, hi = chain.swing_v
     top = min(hi, chain.adc_reference_v)
-    for i in range(points + 1):
-        q = chain.stroke_m * i / points
-        v = chain.raw_volts(q)
+    for q, v in chain.raw_volts_sweep(points):
         if v >= top or v <= lo:
             return q
     return None
@@ -386,12 +397,9 @@ class HallFigures:
         ``rest_margin`` False leaves out the rest reading's margin below the threshold (a robot as
         built, a draw of a design's tolerances: its rest reading is what it is, and its trial shows
         whether its detector fires at rest, a false detection); a chain that saturates, or that no
-        compression takes above the threshold, is refused still."""
-        fix = ("a larger magnet (dimensions.magnet_radius_m, magnet_thickness_m, hall.magnet_remanence_t), "
-               "a smaller geometry.hall_gap_at_full_stroke_m or a shorter geometry.stroke_m")
+        compression takes above the threshold, is refused still (:func:`hall_fit_problem`)."""
         if self.saturation:
-            return (f"{self.saturation}: the chain reads the rail, not the arm; a weaker magnet, a larger "
-                    "geometry.hall_gap_at_full_stroke_m or a less sensitive sensor (hall.sensitivity_v_per_t)")
+            return _saturation_problem(self.saturation)
         if rest_margin and self.margin <= 0:
             return (f"at rest, tared in hover, one arm reads d up to {self.rest_d_worst:.3f} "
                     f"({self.rest_counts_worst:.0f} counts above its zero with its rest anywhere within its count: "
@@ -399,11 +407,55 @@ class HallFigures:
                     f"{NOISE_SIGMAS * self.noise_counts:.2f} at {NOISE_SIGMAS:g} sigma; d {self.rest_d_nominal:.3f} "
                     f"as specified), not below detection.threshold {self.threshold:g}: "
                     f"{self.counts_per_mm_rest:.2f} counts per mm at rest, one count is d "
-                    f"{1 / self.counts_per_d_rest:.3f}; {fix}")
-        if self.threshold_compression_m is None:
-            return (f"no compression within the stroke reads above detection.threshold {self.threshold:g}; {fix}")
-        return ""
+                    f"{1 / self.counts_per_d_rest:.3f}; {_STRONGER}")
+        return "" if self.threshold_compression_m is not None else _threshold_problem(self.threshold)
 
+
+_STRONGER = ("a larger magnet (dimensions.magnet_radius_m, magnet_thickness_m, hall.magnet_remanence_t), "
+             "a smaller geometry.hall_gap_at_full_stroke_m or a shorter geometry.stroke_m")
+"""What makes a chain read an arm's push better (the remedy its problems name)."""
+
+
+def _saturation_problem(saturation: str) -> str:
+    return (f"{saturation}: the chain reads the rail, not the arm; a weaker magnet, a larger "
+            "geometry.hall_gap_at_full_stroke_m or a less sensitive sensor (hall.sensitivity_v_per_t)")
+
+
+def _threshold_problem(threshold: float) -> str:
+    return f"no compression within the stroke reads above detection.threshold {threshold:g}; {_STRONGER}"
+
+
+def _fit(chain: HallChainDesign, threshold: float):
+    """What decides whether a chain can be flown at all: its bench calibration (None: the count does
+    not change over the stroke), the compression from which it saturates, the one that reads above
+    ``threshold``, and why it saturates where it must not ("" if it does not)."""
+    lo, hi = chain.swing_v
+    cal = calibration_table(chain)
+    q_sat = saturated_from_m(chain)
+    q_thr = None if cal is None else threshold_compression_m(chain, cal, threshold)
+    saturation = ""
+    if q_sat is not None and (q_sat == 0.0 or q_thr is None or q_sat <= q_thr):
+        where = "at rest" if q_sat == 0.0 else f"from {q_sat * 1e3:.2f} mm of compression, before the threshold,"
+        v = chain.raw_volts(q_sat)
+        saturation = (f"{where} the sensor's output ({v:.2f} V) is at its swing's end ({lo:.2f}-{hi:.2f} V: "
+                      f"hall.output_min_v, output_max_v at hall.supply_v) or the ADC's reference "
+                      f"(hall.adc_reference_v, {chain.adc_reference_v:g} V)")
+    if cal is None and not saturation:
+        saturation = "the count does not change over the stroke"
+    return cal, q_sat, q_thr, saturation
+
+
+@functools.lru_cache(maxsize=256)
+def hall_fit_problem(chain: HallChainDesign, threshold: float) -> str:
+    """:meth:`HallFigures.problem` without the rest margin (``rest_margin=False``: a robot as built)
+    of :func:`hall_figures`' figures, from only what it reads (the saturation and the compression
+    that reads above the threshold), not the rest readings over the ripple's phases and the
+    sensor's tolerance: the same line, a fraction of the work (a drawn robot's four arms each load
+    a spec of their own)."""
+    _, _, q_thr, saturation = _fit(chain, threshold)
+    if saturation:
+        return _saturation_problem(saturation)
+    return "" if q_thr is not None else _threshold_problem(threshold)
 
 
 @functools.lru_cache(maxsize=256)  # keyed by the chain's own numbers: a spec loaded again is not analysed again
@@ -427,17 +479,7 @@ def hall_figures(chain: HallChainDesign, arm_angles_deg, threshold: float, fligh
         tolerances, :mod:`arq_bench.spec.tolerance`).
     """
     stroke = chain.stroke_m
-    lo, hi = chain.swing_v
-    cal = calibration_table(chain)
-    q_sat = saturated_from_m(chain)
-    q_thr = None if cal is None else threshold_compression_m(chain, cal, threshold)
-    saturation = ""
-    if q_sat is not None and (q_sat == 0.0 or q_thr is None or q_sat <= q_thr):
-        where = "at rest" if q_sat == 0.0 else f"from {q_sat * 1e3:.2f} mm of compression, before the threshold,"
-        v = chain.raw_volts(q_sat)
-        saturation = (f"{where} the sensor's output ({v:.2f} V) is at its swing's end ({lo:.2f}-{hi:.2f} V: "
-                      f"hall.output_min_v, output_max_v at hall.supply_v) or the ADC's reference "
-                      f"(hall.adc_reference_v, {chain.adc_reference_v:g} V)")
+    cal, q_sat, q_thr, saturation = _fit(chain, threshold)
     cpmm = (chain.counts_per_mm(0.0), chain.counts_per_mm(stroke / 2), chain.counts_per_mm(stroke))
     per_d = cpmm[0] * stroke * 1e3  # counts per unit d at rest
     ripple_flight, ripple_full = chain.ripple_counts(flight_motor_fraction), chain.ripple_counts(1.0)
@@ -459,8 +501,6 @@ def hall_figures(chain: HallChainDesign, arm_angles_deg, threshold: float, fligh
         untared = (min(rest_d), max(rest_d))
         q_low = threshold_compression_m(replace(chain, sensitivity_v_per_t=chain.sensitivity_v_per_t
                                                 * (1 - sensitivity_tolerance)), cal, threshold)
-    if cal is None and not saturation:
-        saturation = "the count does not change over the stroke"
     return HallFigures(
         rest_volts=chain.volts(0.0), full_volts=chain.volts(stroke), rest_count=chain.counts_at(0.0),
         full_count=chain.counts_at(stroke), saturation=saturation, saturated_from_m=q_sat, counts_per_mm_rest=cpmm[0],

@@ -151,7 +151,12 @@ def _hall_design(spec: PrototypeSpec, rest_margin: bool = True) -> None:
     """A chain that cannot tell an arm at rest from a push (unless ``rest_margin`` is False: a robot
     as built), that saturates, or that no compression within the stroke takes above the threshold,
     is refused (:mod:`arq_bench.parts.hall`: what the tare removes and what remains)."""
-    problem = hall_design_figures(spec).problem(rest_margin)
+    if rest_margin:
+        problem = hall_design_figures(spec).problem()
+    else:
+        from ..parts.hall import HallChainDesign, hall_fit_problem
+
+        problem = hall_fit_problem(HallChainDesign.of_spec(spec), spec.detection.threshold)
     if problem:
         raise FieldError("hall", problem)
 

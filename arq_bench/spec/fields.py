@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import fnmatch
+import functools
 from collections.abc import Mapping
 from typing import Any
 
@@ -45,8 +46,18 @@ def matching(pattern: str, names, itself: str = "") -> list[str]:
 def check_inputs(spec) -> None:
     """Every ``inputs`` entry of every number names a field of the spec (a pattern: at least one
     other than the number itself); raises ``FieldError`` naming the number's ``inputs``."""
-    names = list(spec_fields(spec, unset=True))
-    for where, p in spec.provenance.items():
-        for pattern in p.inputs:
-            if not matching(pattern, names, where):
-                raise FieldError(f"{where}.inputs", f"{pattern!r}: no such field in the spec")
+    unknown = _unknown_input(tuple(spec_fields(spec, unset=True)),
+                             tuple((where, pattern) for where, p in spec.provenance.items() for pattern in p.inputs))
+    if unknown is not None:
+        where, pattern = unknown
+        raise FieldError(f"{where}.inputs", f"{pattern!r}: no such field in the spec")
+
+
+@functools.lru_cache(maxsize=16)
+def _unknown_input(names: tuple[str, ...], inputs: tuple[tuple[str, str], ...]) -> tuple[str, str] | None:
+    """The first (number, pattern) of ``inputs`` that matches none of ``names`` but the number itself
+    (kept per names and inputs: the robots drawn from one spec all have the same)."""
+    for where, pattern in inputs:
+        if not matching(pattern, names, where):
+            return where, pattern
+    return None

@@ -26,6 +26,7 @@ written tolerance against them, and :mod:`arq_bench.uncertainty` draws.
 from __future__ import annotations
 
 import fnmatch
+import functools
 from dataclasses import dataclass
 
 TOLERANCE = "tolerance"
@@ -120,6 +121,7 @@ def matches(where: str, patterns) -> bool:
     return any(fnmatch.fnmatchcase(where, p) for p in patterns)
 
 
+@functools.lru_cache(maxsize=4096)
 def never_drawn(where: str) -> str:
     """Why the number at ``where`` is never drawn ("" if it may be)."""
     return next((why for pattern, why in NEVER_DRAWN if fnmatch.fnmatchcase(where, pattern)), "")

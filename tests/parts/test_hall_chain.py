@@ -3,6 +3,8 @@ and the chains the spec check refuses (the user's report of issue 20) and lets f
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
 import math
 
 import pytest
@@ -18,6 +20,7 @@ from arq_bench.parts.hall import (
     disc_magnet_field_t,
     disc_magnet_gradient_t_per_m,
     hall_figures,
+    hall_fit_problem,
     tare_shift,
 )
 from arq_bench.spec import load_spec
@@ -140,6 +143,38 @@ def test_saturation_near_full_stroke_is_reported_not_refused(spec):
     # The A1302 at the top of its sensitivity (+23 %) reaches its rail in the last 0.1 mm.
     f = hall_design_figures(load_spec(overrides={"hall.sensitivity_v_per_t": 16.0}))
     assert f.problem() == "" and 0.0115 < f.saturated_from_m < 0.012
+
+
+def _varied_chains(spec):
+    """The paper's chain with its magnet, gap and sensor moved far, each with a threshold of 0.1 or
+    1: chains that fit, saturate (at rest, before the threshold), read one count over the stroke,
+    and that no compression takes above the threshold."""
+    base = HallChainDesign.of_spec(spec)
+    return [(dataclasses.replace(base, magnet_remanence_t=br, sensitivity_v_per_t=sens, gap_at_full_stroke_m=gap,
+                                 quiescent_fraction=q), threshold)
+            for br, sens, gap, q, threshold in itertools.product((0.002, 0.02, 1.2, 3.0), (2.0, 13.0, 60.0),
+                                                                  (0.0005, 0.0025, 0.01), (0.2, 0.5, 0.9), (0.1, 1.0))]
+
+
+def test_the_sweep_is_the_raw_volts_point_by_point(spec):
+    for chain in [HallChainDesign.of_spec(spec), *(c for c, _ in _varied_chains(spec)[::25])]:
+        for points in (400, 2000, 7):
+            sweep = list(chain.raw_volts_sweep(points))
+            assert len(sweep) == points + 1
+            assert sweep == [(chain.stroke_m * i / points, chain.raw_volts(chain.stroke_m * i / points))
+                             for i in range(points + 1)]  # (exactly: the same operations)
+
+
+def test_the_as_built_check_is_the_figures_own_answer_without_the_rest_margin(spec):
+    """hall_fit_problem (what a drawn robot's arms are checked with) against the full figures'
+    problem(rest_margin=False), over chains of every kind of answer."""
+    answers = []
+    for chain, threshold in _varied_chains(spec):
+        expected = hall_figures(chain, spec.geometry.arm_angles_deg, threshold, 0.9).problem(rest_margin=False)
+        assert hall_fit_problem(chain, threshold) == expected
+        answers.append(expected)
+    kinds = {a[:12] for a in answers}  # it fits; it saturates at rest, or before the threshold; one count; never reads
+    assert {"", "at rest the ", "the count do", "no compressi"} <= kinds and any(a.startswith("from ") for a in answers)
 
 
 def test_the_rest_reading_over_every_position_within_its_count_bounds_the_nominal(spec, figures):
