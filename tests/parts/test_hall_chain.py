@@ -21,7 +21,9 @@ from arq_bench.parts.hall import (
     disc_magnet_gradient_t_per_m,
     hall_figures,
     hall_fit_problem,
+    saturated_from_m,
     tare_shift,
+    threshold_compression_m,
 )
 from arq_bench.spec import load_spec
 from arq_bench.spec.consistency import hall_design_figures
@@ -163,6 +165,26 @@ def test_the_sweep_is_the_raw_volts_point_by_point(spec):
             assert len(sweep) == points + 1
             assert sweep == [(chain.stroke_m * i / points, chain.raw_volts(chain.stroke_m * i / points))
                              for i in range(points + 1)]  # (exactly: the same operations)
+
+
+def test_the_scans_find_what_a_point_by_point_loop_finds(spec):
+    """Saturation and the threshold's compression from the sweep, against the definitions written out
+    point by point with :meth:`raw_volts` and :meth:`counts_at` (a second method)."""
+    checked = {"saturated": 0, "threshold": 0}
+    for chain, threshold in _varied_chains(spec)[::3]:
+        lo, hi = chain.swing_v
+        top = min(hi, chain.adc_reference_v)
+        grid = [chain.stroke_m * i / 2000 for i in range(2001)]
+        expected = next((q for q in grid if chain.raw_volts(q) >= top or chain.raw_volts(q) <= lo), None)
+        assert saturated_from_m(chain) == expected
+        checked["saturated"] += expected is not None
+        cal = calibration_table(chain)
+        if cal is not None:
+            shift = chain.counts_at(0.0) - cal.rest_count
+            expected = next((q for q in grid if cal.to_d(chain.counts_at(q) - shift) > threshold), None)
+            assert threshold_compression_m(chain, cal, threshold) == expected
+            checked["threshold"] += expected is not None
+    assert min(checked.values()) > 5  # (both found, and not found, in the chains checked)
 
 
 def test_the_as_built_check_is_the_figures_own_answer_without_the_rest_margin(spec):

@@ -286,8 +286,8 @@ def test_the_button_plays_and_pauses_and_plays_again_from_the_start_at_the_end(p
     # reading (on a loaded machine one late frame can carry a playing trial to its end, after
     # which the button plays it again from the start: that is the third case).
     pg, _ = page
-    toggle = """(f) => { arqReplay.show(f); const c = () => arqReplay.clock().playing;
-        const b = document.getElementById('play'); const s = [c()];
+    toggle = """(f) => { const c = () => arqReplay.clock().playing; const b = document.getElementById('play');
+        if (c()) b.click(); arqReplay.show(f); const s = [c()];
         b.click(); s.push(c(), b.textContent, arqReplay.frame());
         b.click(); s.push(c(), b.textContent); return s; }"""
     assert pg.evaluate(toggle, 0) == [False, True, "pause", 0, False, "play"]
