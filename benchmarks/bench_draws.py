@@ -16,9 +16,9 @@ its own tree first on the path); before ``32c60a2`` it prints the first two figu
 
 Measured 2026-12-24 (2 cores, load average about 1; best of three rounds of 20 robots; two runs each):
 a drawn robot 105-116 ms at ``e29d4bd`` (each of its five specs computed the Hall chain's full design
-figures, the cage's quadrature nodes and the inputs' patterns again), 44-49 ms at ``32c60a2``; a design
-spec's load 23 ms before, 12 after; the Hall check of one arm 2.0 ms as built against 6.3-6.5 ms for the
-figures.
+figures, the cage's quadrature nodes and the inputs' patterns again), 44-49 ms at ``32c60a2`` and 46-50
+since its sweep calls the one field formula again instead of a written-out copy; a design spec's load 23 ms
+before, 12 after; the Hall check of one arm 2.6-3.1 ms as built against 7.0-7.4 ms for the figures.
 """
 
 from __future__ import annotations

@@ -167,16 +167,13 @@ class HallChainDesign:
     def raw_volts_sweep(self, points: int):
         """(compression, :meth:`raw_volts`) at ``stroke_m * i / points`` for i = 0 ... points, in
         order (a generator: a scan may stop early): the bench sweep the design checks scan, the same
-        numbers as :meth:`raw_volts` point by point (the same operations in the same order, on locals)."""
+        numbers as :meth:`raw_volts` point by point, with the chain's constants read once."""
         stroke, base = self.stroke_m, self.gap_at_full_stroke_m + self.stroke_m
-        r, length = self.magnet_radius_m, self.magnet_thickness_m
-        r2, half_br = r * r, self.magnet_remanence_t / 2
+        magnet = self.magnet_remanence_t, self.magnet_radius_m, self.magnet_thickness_m
         v0, k = self.quiescent_v, self.sensitivity_at_supply_v_per_t
-        sqrt = math.sqrt
         for i in range(points + 1):
             q = stroke * i / points
-            z = base - q
-            yield q, v0 + k * (half_br * ((z + length) / sqrt(r2 + (z + length) ** 2) - z / sqrt(r2 + z * z)))
+            yield q, v0 + k * disc_magnet_field_t(base - q, *magnet)
 
     def volts(self, compression_m: float) -> float:
         """The sensor's noise-free output at a compression (V), clipped to its swing."""
@@ -334,6 +331,20 @@ def saturated_from_m(chain: HallChainDesign, points: int = 2000) -> float | None
     return None
 
 
+_STRONGER = ("a larger magnet (dimensions.magnet_radius_m, magnet_thickness_m, hall.magnet_remanence_t), "
+             "a smaller geometry.hall_gap_at_full_stroke_m or a shorter geometry.stroke_m")
+"""What makes a chain read an arm's push better (the remedy its problems name)."""
+
+
+def _saturation_problem(saturation: str) -> str:
+    return (f"{saturation}: the chain reads the rail, not the arm; a weaker magnet, a larger "
+            "geometry.hall_gap_at_full_stroke_m or a less sensitive sensor (hall.sensitivity_v_per_t)")
+
+
+def _threshold_problem(threshold: float) -> str:
+    return f"no compression within the stroke reads above detection.threshold {threshold:g}; {_STRONGER}"
+
+
 @dataclass(frozen=True)
 class HallFigures:
     """What a design review asks of one chain (:func:`hall_figures`)."""
@@ -409,20 +420,6 @@ class HallFigures:
                     f"{self.counts_per_mm_rest:.2f} counts per mm at rest, one count is d "
                     f"{1 / self.counts_per_d_rest:.3f}; {_STRONGER}")
         return "" if self.threshold_compression_m is not None else _threshold_problem(self.threshold)
-
-
-_STRONGER = ("a larger magnet (dimensions.magnet_radius_m, magnet_thickness_m, hall.magnet_remanence_t), "
-             "a smaller geometry.hall_gap_at_full_stroke_m or a shorter geometry.stroke_m")
-"""What makes a chain read an arm's push better (the remedy its problems name)."""
-
-
-def _saturation_problem(saturation: str) -> str:
-    return (f"{saturation}: the chain reads the rail, not the arm; a weaker magnet, a larger "
-            "geometry.hall_gap_at_full_stroke_m or a less sensitive sensor (hall.sensitivity_v_per_t)")
-
-
-def _threshold_problem(threshold: float) -> str:
-    return f"no compression within the stroke reads above detection.threshold {threshold:g}; {_STRONGER}"
 
 
 def _fit(chain: HallChainDesign, threshold: float):
